@@ -1,0 +1,145 @@
+"""World-frame geometry of a spec's fixtures and regions, before any physics is built.
+
+The generator places props with these frames and the validator checks declared placements with
+them. Articulated regions (drawer interiors) are given at the joint value the spec's initial state
+implies, the same value the builder writes into the initial keyframe.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from shapely.geometry import Polygon
+from shapely.geometry import box as shapely_box
+
+from embodied.scene.catalog import fixture_class, prop_class
+from embodied.scene.geometry import FixtureGeometry
+from embodied.scene.spec import FixtureSpec, SceneSpec, rotate_xy
+
+OPEN_FRACTION_INITIAL = 0.8  # joint travel of an initially OPEN door or drawer
+
+
+@dataclass(frozen=True)
+class RegionFrame:
+    """A surface or interior in the world: centre (3,), half extents (3,) along its own axes."""
+
+    node_id: int
+    name: str
+    kind: Literal["surface", "interior"]
+    center: np.ndarray
+    half: np.ndarray
+    yaw: float
+
+    @property
+    def support_z(self) -> float:
+        """Height at which a prop resting in this region has its bottom (m)."""
+        return float(self.center[2] - self.half[2]) if self.kind == "interior" else float(self.center[2])
+
+    def to_local(self, x: float, y: float) -> tuple[float, float]:
+        return rotate_xy(x - self.center[0], y - self.center[1], -self.yaw)
+
+    def to_world(self, u: float, v: float) -> tuple[float, float]:
+        dx, dy = rotate_xy(u, v, self.yaw)
+        return (self.center[0] + dx, self.center[1] + dy)
+
+    def footprint_inside(self, x: float, y: float, half_xy: tuple[float, float], yaw: float, margin: float = 0.0) -> bool:
+        """True when a rectangle (half extents `half_xy`, rotated by `yaw`) at (x, y) fits inside."""
+        for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+            cx, cy = rotate_xy(sx * half_xy[0], sy * half_xy[1], yaw)
+            u, v = self.to_local(x + cx, y + cy)
+            if abs(u) > self.half[0] - margin + 1e-6 or abs(v) > self.half[1] - margin + 1e-6:
+                return False
+        return True
+
+
+def fixture_geometry(fx: FixtureSpec) -> FixtureGeometry:
+    return fixture_class(fx.class_name).geometry(fx.size)
+
+
+def fixture_size(fx: FixtureSpec) -> tuple[float, float, float]:
+    return fx.size or fixture_class(fx.class_name).size
+
+
+def fixture_world_z(scene: SceneSpec, fx: FixtureSpec) -> float:
+    """Height of the fixture frame: 0 on the floor, or the host surface height when mounted."""
+    if fx.mounted_on is None:
+        return 0.0
+    return region_frame(scene, fx.mounted_on, fx.surface).support_z
+
+
+def fixture_footprint(fx: FixtureSpec) -> Polygon:
+    """The fixture's footprint in the world xy plane (articulations closed)."""
+    w, d, _ = fixture_size(fx)
+    corners = [rotate_xy(sx * 0.5 * w, sy * 0.5 * d, fx.yaw) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    return Polygon([(fx.x + cx, fx.y + cy) for cx, cy in corners])
+
+
+def front_zone(fx: FixtureSpec, depth: float) -> Polygon:
+    """Rectangle of `depth` metres in front of the fixture (where the robot stands to use it)."""
+    w, d, _ = fixture_size(fx)
+    corners = [rotate_xy(u, v, fx.yaw) for u, v in ((-0.5 * w, 0.5 * d), (0.5 * w, 0.5 * d), (0.5 * w, 0.5 * d + depth), (-0.5 * w, 0.5 * d + depth))]
+    return Polygon([(fx.x + cx, fx.y + cy) for cx, cy in corners])
+
+
+def region_names(scene: SceneSpec, node_id: int) -> list[tuple[str, str]]:
+    """(name, kind) of every region a node offers; empty for nodes without regions."""
+    fx = next((f for f in scene.fixtures if f.id == node_id), None)
+    if fx is not None:
+        g = fixture_geometry(fx)
+        out = [(s.name, "surface") for s in g.surfaces] + [(i.name, "interior") for i in g.interiors]
+        for art in g.articulations:
+            out += [(i.name, "interior") for i in art.interiors]
+        return out
+    p = next((p for p in scene.props if p.id == node_id), None)
+    if p is not None and "SURFACES" in prop_class(p.class_name).properties:
+        return [("top", "surface")]
+    return []
+
+
+def region_frame(scene: SceneSpec, node_id: int, name: str) -> RegionFrame:
+    """World frame of region `name` of node `node_id`. Raises KeyError naming the valid regions."""
+    fx = next((f for f in scene.fixtures if f.id == node_id), None)
+    if fx is not None:
+        g = fixture_geometry(fx)
+        base = np.array([fx.x, fx.y, fixture_world_z(scene, fx)])
+        for s in g.surfaces:
+            if s.name == name:
+                return _frame(node_id, name, "surface", base, fx.yaw, np.array(s.center), np.array([*s.half, 0.0]))
+        for i in g.interiors:
+            if i.name == name:
+                return _frame(node_id, name, "interior", base, fx.yaw, np.array(i.center), np.array(i.half))
+        for art in g.articulations:
+            for i in art.interiors:
+                if i.name != name:
+                    continue
+                lo, hi = art.range
+                q = lo + OPEN_FRACTION_INITIAL * (hi - lo) if "OPEN" in fx.states else lo
+                offset = np.array(art.anchor) + (np.array(art.axis) * q if art.joint == "slide" else 0.0)
+                return _frame(node_id, name, "interior", base, fx.yaw, offset + np.array(i.center), np.array(i.half))
+    p = next((p for p in scene.props if p.id == node_id), None)
+    if p is not None and "SURFACES" in prop_class(p.class_name).properties and name == "top":
+        cls = prop_class(p.class_name)
+        hx, hy = cls.half_xy
+        center = np.array([p.position[0], p.position[1], p.position[2] + cls.height])
+        return RegionFrame(node_id, "top", "surface", center, np.array([0.8 * hx, 0.8 * hy, 0.0]), p.yaw)
+    valid = [n for n, _ in region_names(scene, node_id)]
+    raise KeyError(f"node {node_id} has no region '{name}'; valid regions: {valid or 'none'}")
+
+
+def _frame(node_id, name, kind, base, yaw, local_center, half) -> RegionFrame:
+    dx, dy = rotate_xy(local_center[0], local_center[1], yaw)
+    center = np.array([base[0] + dx, base[1] + dy, base[2] + local_center[2]])
+    return RegionFrame(node_id, name, kind, center, half, yaw)
+
+
+def room_polygon(scene: SceneSpec, room_id: int) -> Polygon:
+    r = scene.room(room_id).rect
+    return shapely_box(r.xmin, r.ymin, r.xmax, r.ymax)
+
+
+def yaw_facing(dx: float, dy: float) -> float:
+    """Yaw that turns local +y towards the planar direction (dx, dy)."""
+    return math.atan2(dy, dx) - math.pi / 2

@@ -1,0 +1,278 @@
+"""Parametric fixture templates: (width, depth, height) + parameters -> `FixtureGeometry`.
+
+Each template is a pure function registered in `TEMPLATES`; the catalog names one template and its
+parameters per fixture class. Frames and units are described in `geometry.py`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from embodied.scene.geometry import (
+    HANDLE_RGBA,
+    Articulation,
+    Box,
+    Cylinder,
+    FixtureGeometry,
+    Interior,
+    Rocker,
+    Surface,
+    Vec3,
+)
+
+WALL = 0.02  # carcass panel thickness (m)
+GAP = 0.003  # clearance between moving parts and the carcass (m)
+HANDLE_STANDOFF = 0.045  # distance from a door face to the handle bar axis (m)
+DARK = (0.2, 0.2, 0.22, 1.0)
+
+
+def _handle_bar(center: Vec3, vertical: bool, length: float) -> tuple[Box, tuple[Box, ...]]:
+    """A handle bar with two standoffs back to the face at y = center.y - HANDLE_STANDOFF."""
+    cx, cy, cz = center
+    r = 0.011
+    half_len = 0.5 * length
+    bar = Box(
+        "handle",
+        center,
+        (r, r, half_len) if vertical else (half_len, r, r),
+        HANDLE_RGBA,
+    )
+    standoff_half = (0.5 * HANDLE_STANDOFF - r) / 1.0
+    sy = cy - HANDLE_STANDOFF + standoff_half
+    ends = (-1.0, 1.0)
+    offset = half_len - 0.015
+    standoffs = tuple(
+        Box(
+            f"handle_mount{i}",
+            (cx, sy, cz + s * offset) if vertical else (cx + s * offset, sy, cz),
+            (0.007, standoff_half, 0.007),
+            HANDLE_RGBA,
+        )
+        for i, s in enumerate(ends)
+    )
+    return bar, standoffs
+
+
+def table(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
+    """A slab on four legs; one surface 'top'."""
+    w, d, h = size
+    t = params.get("top_thickness", 0.04)
+    leg = params.get("leg", 0.025)
+    boxes = [Box("top", (0.0, 0.0, h - 0.5 * t), (0.5 * w, 0.5 * d, 0.5 * t))]
+    lz = 0.5 * (h - t)
+    for i, (sx, sy) in enumerate(((-1, -1), (1, -1), (-1, 1), (1, 1))):
+        boxes.append(
+            Box(
+                f"leg{i}",
+                (sx * (0.5 * w - 2 * leg), sy * (0.5 * d - 2 * leg), lz),
+                (leg, leg, lz),
+                params.get("leg_rgba"),
+            )
+        )
+    surface = Surface("top", (0.0, 0.0, h), (0.5 * w - 0.02, 0.5 * d - 0.02))
+    return FixtureGeometry(size, tuple(boxes), surfaces=(surface,))
+
+
+def cabinet(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
+    """A carcass with an open front, shelf levels and an optional door, drawer and rocker switch.
+
+    Parameters: `closure` ('door' | 'drawer' | 'none'), `levels` (interior shelf levels),
+    `plinth` (m), `top_surface` (bool), `control` (None | 'top' | 'right': a control strip with a
+    rocker switch), `drawer_height` (m), `handle_z` (m, door handle height cap), `top_rgba`.
+    """
+    w, d, h = size
+    closure = params.get("closure", "door")
+    levels = int(params.get("levels", 1))
+    plinth = params.get("plinth", 0.06)
+    control = params.get("control")
+    strip = params.get("strip", 0.1)
+    t = WALL
+
+    # Open region of the front: x in [x0, x1], z in [z0, z1].
+    x0, x1 = -0.5 * w, 0.5 * w
+    z0, z1 = plinth + t, h - t
+    if control == "top":
+        z1 = h - strip
+    if control == "right":
+        x1 = 0.5 * w - params.get("strip_width", 0.3 * w)
+
+    boxes: list[Box] = [
+        Box("bottom", (0.0, 0.0, plinth + 0.5 * t), (0.5 * w, 0.5 * d, 0.5 * t)),
+        Box("top", (0.0, 0.0, h - 0.5 * t), (0.5 * w, 0.5 * d, 0.5 * t), params.get("top_rgba")),
+        Box("side_left", (-0.5 * w + 0.5 * t, 0.0, 0.5 * (plinth + h)), (0.5 * t, 0.5 * d, 0.5 * (h - plinth))),
+        Box("side_right", (0.5 * w - 0.5 * t, 0.0, 0.5 * (plinth + h)), (0.5 * t, 0.5 * d, 0.5 * (h - plinth))),
+        Box("back", (0.0, -0.5 * d + 0.5 * t, 0.5 * (plinth + h)), (0.5 * w - t, 0.5 * t, 0.5 * (h - plinth))),
+    ]
+    if plinth > 0:
+        boxes.append(Box("plinth", (0.0, -0.02, 0.5 * plinth), (0.5 * w - 0.02, 0.5 * d - 0.02, 0.5 * plinth), DARK))
+
+    rocker = None
+    if control == "top":
+        boxes.append(Box("control_strip", (0.0, 0.5 * d - 0.5 * t, 0.5 * (z1 + t + h - t)), (0.5 * w - t, 0.5 * t, 0.5 * (h - z1 - 2 * t)), DARK))
+        boxes.append(Box("strip_floor", (0.0, 0.0, z1 + 0.5 * t), (0.5 * w - t, 0.5 * d - t, 0.5 * t)))
+        rocker = Rocker((0.5 * w - 0.08, 0.5 * d + 0.012, 0.5 * (z1 + h)))
+    elif control == "right":
+        xs = 0.5 * (x1 + 0.5 * w)
+        boxes.append(Box("divider", (x1 + 0.5 * t, 0.0, 0.5 * (z0 + z1)), (0.5 * t, 0.5 * d - t, 0.5 * (z1 - z0))))
+        boxes.append(Box("control_strip", (xs, 0.5 * d - 0.5 * t, 0.5 * (z0 + z1)), (0.5 * (0.5 * w - x1) - t, 0.5 * t, 0.5 * (z1 - z0)), DARK))
+        rocker = Rocker((xs, 0.5 * d + 0.012, 0.5 * (z0 + z1)))
+
+    inner_x0 = x0 + t + GAP
+    inner_x1 = (x1 - GAP) if control == "right" else (x1 - t - GAP)
+    inner_y0 = -0.5 * d + t + GAP
+    inner_y1 = 0.5 * d - GAP
+
+    interiors: list[Interior] = []
+    articulations: list[Articulation] = []
+
+    if closure == "drawer":
+        dz = params.get("drawer_height", 0.18)
+        za = z1 - dz  # divider between the drawer section and the closed base below it
+        boxes.append(Box("divider", (0.0, 0.0, za - 0.5 * t), (0.5 * w - t, 0.5 * d - t, 0.5 * t)))
+        boxes.append(Box("front_panel", (0.0, 0.5 * d - 0.5 * t, 0.5 * (z0 + za - t)), (0.5 * w - t, 0.5 * t, 0.5 * (za - t - z0))))
+        articulations.append(_drawer(w, d, za, z1, params))
+    else:
+        span = (z1 - z0) / levels
+        for k in range(levels):
+            floor = z0 + k * span
+            if k > 0:
+                boxes.append(Box(f"shelf{k}", (0.5 * (inner_x0 + inner_x1), -0.01, floor - 0.5 * t), (0.5 * (inner_x1 - inner_x0) + GAP, 0.5 * d - t - 0.01, 0.5 * t)))
+            ceiling = z0 + (k + 1) * span - (t if k < levels - 1 else 0.0)
+            interiors.append(
+                Interior(
+                    f"interior{k}" if levels > 1 else "interior",
+                    (0.5 * (inner_x0 + inner_x1), 0.5 * (inner_y0 + inner_y1), 0.5 * (floor + ceiling)),
+                    (0.5 * (inner_x1 - inner_x0), 0.5 * (inner_y1 - inner_y0), 0.5 * (ceiling - floor)),
+                )
+            )
+        if closure == "door":
+            door_top = z1 if control == "top" else h
+            articulations.append(_door(x0, x1, plinth, door_top, d, params))
+
+    surfaces: tuple[Surface, ...] = ()
+    if params.get("top_surface", True):
+        surfaces = (Surface("top", (0.0, 0.0, h), (0.5 * w - 0.02, 0.5 * d - 0.02)),)
+    decorations = tuple(
+        Cylinder(f"burner{i}", (sx * 0.18 * w, sy * 0.2 * d, h + 0.002), 0.075, 0.002, DARK)
+        for i, (sx, sy) in enumerate(((-1, -1), (1, -1), (-1, 1), (1, 1)))
+    ) if params.get("burners") else ()
+    return FixtureGeometry(size, tuple(boxes), surfaces, tuple(interiors), tuple(articulations), rocker, decorations)
+
+
+def _door(x0: float, x1: float, zb: float, zt: float, d: float, params: dict[str, Any]) -> Articulation:
+    """A door panel hinged on the left edge of the opening; it swings outwards (towards +y)."""
+    dw = x1 - x0
+    zc = 0.5 * (zb + zt)
+    panel = Box("panel", (0.5 * dw, 0.0, zc), (0.5 * dw - GAP, 0.01, 0.5 * (zt - zb) - GAP))
+    handle_z = min(zc, params.get("handle_z", 1.05)) if (zt - zb) > 0.5 else zc
+    handle_len = min(0.22, 0.6 * (zt - zb))
+    bar, mounts = _handle_bar((dw - 0.05, HANDLE_STANDOFF, handle_z), True, handle_len)
+    return Articulation(
+        name="door",
+        joint="hinge",
+        anchor=(x0, 0.5 * d + 0.012, 0.0),
+        axis=(0.0, 0.0, 1.0),
+        range=(0.0, params.get("door_range", 1.75)),
+        boxes=(panel, *mounts),
+        handle=bar,
+        handle_orientation="vertical",
+    )
+
+
+def _drawer(w: float, d: float, za: float, z1: float, params: dict[str, Any]) -> Articulation:
+    """A drawer in the section za..z1 of the carcass front; it slides out along +y."""
+    t = WALL
+    ix = 0.5 * w - t - 2 * GAP  # drawer box outer half width
+    y_back = -0.5 * d + t + 0.01
+    y_front = 0.5 * d
+    zb, zt = za + GAP, z1 - GAP
+    depth = y_front - y_back
+    yc = 0.5 * (y_back + y_front)
+    front = Box("front", (0.0, y_front + 0.01, 0.5 * (zb + zt)), (0.5 * w - GAP, 0.01, 0.5 * (zt - zb)))
+    boxes = (
+        front,
+        Box("drawer_bottom", (0.0, yc, zb + 0.006), (ix, 0.5 * depth, 0.006)),
+        Box("drawer_left", (-ix + 0.006, yc, 0.5 * (zb + zt) - 0.01), (0.006, 0.5 * depth, 0.5 * (zt - zb) - 0.01)),
+        Box("drawer_right", (ix - 0.006, yc, 0.5 * (zb + zt) - 0.01), (0.006, 0.5 * depth, 0.5 * (zt - zb) - 0.01)),
+        Box("drawer_back", (0.0, y_back + 0.006, 0.5 * (zb + zt) - 0.01), (ix - 0.012, 0.006, 0.5 * (zt - zb) - 0.01)),
+    )
+    interior = Interior(
+        "drawer",
+        (0.0, yc + 0.003, 0.5 * (zb + 0.012 + zt - 0.02)),
+        (ix - 0.014, 0.5 * depth - 0.015, 0.5 * (zt - 0.02 - zb - 0.012)),
+    )
+    bar, mounts = _handle_bar((0.0, y_front + 0.02 + HANDLE_STANDOFF, 0.5 * (zb + zt)), False, min(0.2, 0.6 * w))
+    return Articulation(
+        name="drawer",
+        joint="slide",
+        anchor=(0.0, 0.0, 0.0),
+        axis=(0.0, 1.0, 0.0),
+        range=(0.0, params.get("drawer_travel", 0.7) * depth),
+        boxes=(*boxes, *(Box(m.name, (m.center[0], m.center[1] + 0.02, m.center[2]), m.half, m.rgba) for m in mounts)),
+        handle=Box(bar.name, bar.center, bar.half, bar.rgba),
+        handle_orientation="horizontal",
+        interiors=(interior,),
+    )
+
+
+def sink(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
+    """A counter with a rectangular basin; interior 'basin'."""
+    w, d, h = size
+    bw, bd, bh = params.get("basin", (0.42, 0.34, 0.16))
+    t = 0.03
+    floor = h - bh
+    by = 0.02  # basin centre offset towards the front
+    boxes = [
+        Box("base", (0.0, 0.0, 0.5 * (floor - t)), (0.5 * w, 0.5 * d, 0.5 * (floor - t))),
+        Box("basin_floor", (0.0, by, floor - 0.5 * t), (0.5 * bw, 0.5 * bd, 0.5 * t), (0.75, 0.77, 0.8, 1.0)),
+        Box("rim_left", (-0.25 * (w + bw), 0.0, floor + 0.5 * (bh - t)), (0.25 * (w - bw), 0.5 * d, 0.5 * (bh + t))),
+        Box("rim_right", (0.25 * (w + bw), 0.0, floor + 0.5 * (bh - t)), (0.25 * (w - bw), 0.5 * d, 0.5 * (bh + t))),
+        Box("rim_front", (0.0, 0.5 * (by + 0.5 * bd + 0.5 * d), floor + 0.5 * (bh - t)), (0.5 * bw, 0.5 * (0.5 * d - by - 0.5 * bd), 0.5 * (bh + t))),
+        Box("rim_back", (0.0, 0.5 * (by - 0.5 * bd - 0.5 * d), floor + 0.5 * (bh - t)), (0.5 * bw, 0.5 * (0.5 * d + by - 0.5 * bd), 0.5 * (bh + t))),
+        Box("faucet", (0.0, -0.5 * d + 0.06, h + 0.12), (0.015, 0.015, 0.12), (0.7, 0.72, 0.75, 1.0)),
+        Box("spout", (0.0, -0.5 * d + 0.12, h + 0.23), (0.012, 0.06, 0.012), (0.7, 0.72, 0.75, 1.0)),
+    ]
+    interior = Interior("basin", (0.0, by, floor + 0.5 * bh), (0.5 * bw - 0.01, 0.5 * bd - 0.01, 0.5 * bh))
+    return FixtureGeometry(size, tuple(boxes), interiors=(interior,))
+
+
+def block(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
+    """Solid furniture made of named boxes given as fractions of the size.
+
+    `params['boxes']`: list of (name, center_frac, half_frac[, rgba]) where fractions multiply
+    (w, d, h). `params['surface']`: (name, box name) whose top face becomes a support surface.
+    """
+    w, d, h = size
+    boxes = []
+    for spec in params["boxes"]:
+        name, c, hf = spec[0], spec[1], spec[2]
+        rgba = spec[3] if len(spec) > 3 else None
+        boxes.append(Box(name, (c[0] * w, c[1] * d, c[2] * h), (hf[0] * w, hf[1] * d, hf[2] * h), rgba))
+    surfaces = []
+    if "surface" in params:
+        sname, bname = params["surface"]
+        b = next(b for b in boxes if b.name == bname)
+        surfaces.append(Surface(sname, (b.center[0], b.center[1], b.center[2] + b.half[2]), (b.half[0] - 0.03, b.half[1] - 0.03)))
+    rocker = None
+    if "rocker" in params:
+        fx, fz = params["rocker"]
+        rocker = Rocker((fx * w, 0.5 * d + 0.012, fz * h))
+    return FixtureGeometry(size, tuple(boxes), tuple(surfaces), rocker=rocker)
+
+
+def door_leaf(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
+    """A room door: an empty carcass with one hinged leaf (used by doorways, not by the catalog)."""
+    w, d, h = size
+    leaf = _door(-0.5 * w, 0.5 * w, 0.01, h, 0.0, {"handle_z": 1.0, "door_range": params.get("door_range", 1.6)})
+    return FixtureGeometry(size, (), articulations=(leaf,))
+
+
+Template = Callable[[Vec3, dict[str, Any]], FixtureGeometry]
+TEMPLATES: dict[str, Template] = {
+    "table": table,
+    "cabinet": cabinet,
+    "sink": sink,
+    "block": block,
+    "door": door_leaf,
+}

@@ -1,0 +1,131 @@
+"""Symbolic state in VirtualHome's graph vocabulary: nodes with states, and typed edges.
+
+Relations: ON(a, b), INSIDE(a, b) (b a container or a room), HOLDS(robot, a), CLOSE(robot, a).
+Node states: OPEN / CLOSED, ON / OFF, CLEAN / DIRTY. `to_graph()` writes VirtualHome's JSON form
+(`nodes`, `edges` with `from_id`, `to_id`, `relation_type`); `describe()` writes the text a planner
+reads. Nothing here knows about MuJoCo.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+RELATIONS: tuple[str, ...] = ("ON", "INSIDE", "HOLDS", "CLOSE")
+NODE_STATES: tuple[str, ...] = ("OPEN", "CLOSED", "ON", "OFF", "CLEAN", "DIRTY")
+PHYSICAL_STATES: frozenset[str] = frozenset({"OPEN", "CLOSED", "ON", "OFF"})
+
+
+@dataclass(frozen=True, order=True)
+class Edge:
+    src: int
+    relation: str
+    dst: int
+
+
+@dataclass(frozen=True)
+class NodeState:
+    id: int
+    class_name: str
+    category: str
+    properties: frozenset[str]
+    states: frozenset[str] = frozenset()
+    kind: str = "object"
+
+    def label(self) -> str:
+        """Script-style name, e.g. `<fridge> (5)`."""
+        return f"<{self.class_name}> ({self.id})"
+
+
+@dataclass(frozen=True)
+class SymbolicState:
+    """One snapshot of the world as a planner sees it."""
+
+    nodes: dict[int, NodeState]
+    edges: frozenset[Edge]
+    robot_id: int
+    _by_src: dict[int, list[Edge]] = field(default_factory=dict, compare=False, repr=False)
+
+    def __post_init__(self) -> None:
+        for e in self.edges:
+            self._by_src.setdefault(e.src, []).append(e)
+
+    # ---- queries -------------------------------------------------------------------------------
+    def has(self, src: int, relation: str, dst: int) -> bool:
+        return Edge(src, relation, dst) in self.edges
+
+    def targets(self, src: int, relation: str) -> list[int]:
+        return sorted(e.dst for e in self._by_src.get(src, ()) if e.relation == relation)
+
+    def room_of(self, node_id: int) -> int | None:
+        rooms = [d for d in self.targets(node_id, "INSIDE") if self.nodes[d].kind == "room"]
+        return rooms[0] if rooms else None
+
+    def held(self) -> list[int]:
+        return self.targets(self.robot_id, "HOLDS")
+
+    def states_of(self, node_id: int) -> frozenset[str]:
+        return self.nodes[node_id].states
+
+    def facts(self, relations: Iterable[str] = ("ON", "INSIDE", "HOLDS"), states: Iterable[str] = NODE_STATES) -> frozenset[tuple]:
+        """Comparable facts: ('ON', a, b)-style edges and ('STATE', a, 'OPEN')-style states."""
+        rel, st = set(relations), set(states)
+        out = {(e.relation, e.src, e.dst) for e in self.edges if e.relation in rel}
+        out |= {("STATE", n.id, s) for n in self.nodes.values() for s in n.states if s in st}
+        return frozenset(out)
+
+    # ---- serialisation -----------------------------------------------------------------------
+    def to_graph(self) -> dict:
+        """VirtualHome environment-graph JSON (ids, class names, properties, states, edges)."""
+        nodes = [
+            {"id": n.id, "class_name": n.class_name, "category": n.category,
+             "properties": sorted(n.properties), "states": sorted(n.states)}
+            for n in sorted(self.nodes.values(), key=lambda n: n.id)
+        ]
+        edges = [{"from_id": e.src, "to_id": e.dst, "relation_type": e.relation} for e in sorted(self.edges)]
+        return {"nodes": nodes, "edges": edges}
+
+    def describe(self) -> str:
+        """Plain-text state for a planner: where the robot is, and each room's objects."""
+        label = lambda i: self.nodes[i].label()  # noqa: E731
+        lines = []
+        room = self.room_of(self.robot_id)
+        held = ", ".join(label(i) for i in self.held()) or "nothing"
+        lines.append(f"The robot is in {label(room) if room else 'no room'} and holds {held}.")
+        close = [i for i in self.targets(self.robot_id, "CLOSE")]
+        if close:
+            lines.append("Close to the robot: " + ", ".join(label(i) for i in close) + ".")
+        for rid in sorted(i for i, n in self.nodes.items() if n.kind == "room"):
+            members = sorted(e.src for e in self.edges if e.relation == "INSIDE" and e.dst == rid and e.src != self.robot_id)
+            lines.append(f"{label(rid)}:")
+            for m in members:
+                n = self.nodes[m]
+                if n.kind == "prop":
+                    continue
+                st = f" [{', '.join(sorted(n.states))}]" if n.states else ""
+                lines.append(f"  {label(m)}{st}")
+                for e in sorted(e for e in self.edges if e.dst == m and e.relation in ("ON", "INSIDE")):
+                    p = self.nodes[e.src]
+                    pst = f" [{', '.join(sorted(p.states))}]" if p.states else ""
+                    lines.append(f"    {label(e.src)}{pst} {e.relation} {label(m)}")
+            for m in members:
+                n = self.nodes[m]
+                if n.kind == "prop" and not any(t in self.nodes and self.nodes[t].kind == "fixture" for t in self.targets(m, "ON") + self.targets(m, "INSIDE")):
+                    where = ", ".join(f"{r} {label(t)}" for r in ("ON", "INSIDE") for t in self.targets(m, r) if self.nodes[t].kind != "room")
+                    lines.append(f"  {label(m)}" + (f" {where}" if where else ""))
+        return "\n".join(lines)
+
+
+def agreement(declared: SymbolicState, observed: SymbolicState, relations: Iterable[str] = ("ON", "INSIDE", "HOLDS"),
+              states: Iterable[str] = NODE_STATES) -> float:
+    """Jaccard agreement (0..1) between the facts of two states; 1.0 when both are empty."""
+    a = declared.facts(relations, states)
+    b = observed.facts(relations, states)
+    union = a | b
+    return 1.0 if not union else len(a & b) / len(union)
+
+
+def disagreements(declared: SymbolicState, observed: SymbolicState) -> dict[str, list[tuple]]:
+    """Facts only in `declared` ('missing') or only in `observed` ('extra'), for error messages."""
+    a, b = declared.facts(), observed.facts()
+    return {"missing": sorted(a - b, key=str), "extra": sorted(b - a, key=str)}
