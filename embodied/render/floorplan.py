@@ -17,8 +17,7 @@ from embodied.scene.builder import CompiledScene  # noqa: E402
 PIXELS_PER_METRE = 90
 
 
-def render_floor_plan(scene: CompiledScene, data: mujoco.MjData, out: Path, preset: str = "fast",
-                      label_props: bool = True) -> Path:
+def render_floor_plan(scene: CompiledScene, data: mujoco.MjData, out: Path, preset: str = "fast", label_props: bool = True) -> Path:
     """Write a PNG floor plan of the current state to `out` and return the path."""
     ext = scene.spec.extent()
     model = scene.model
@@ -40,8 +39,7 @@ def render_floor_plan(scene: CompiledScene, data: mujoco.MjData, out: Path, pres
     ax.set_axis_off()
     for room in scene.spec.rooms:
         u, v = to_px(*room.rect.center)
-        ax.text(u, v, f"{room.class_name} ({room.id})", ha="center", va="center", fontsize=15, weight="bold",
-                color="black", alpha=0.35)
+        ax.text(u, v, f"{room.class_name} ({room.id})", ha="center", va="center", fontsize=15, weight="bold", color="black", alpha=0.35)
     box = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75}
     for fx in scene.spec.fixtures:
         xy = data.xpos[scene.index.nodes[fx.id].body_id][:2]
@@ -56,13 +54,20 @@ def render_floor_plan(scene: CompiledScene, data: mujoco.MjData, out: Path, pres
             x, y = data.xpos[prop.body_id][:2]
             u, v = to_px(x, y)
             ax.plot(u, v, "o", ms=3, color="crimson")
-            ax.annotate(f"{scene.index.nodes[pid].class_name} ({pid})", (u, v), xytext=(3, 3), textcoords="offset points",
-                        fontsize=5.5, color="crimson")
+            ax.annotate(
+                f"{scene.index.nodes[pid].class_name} ({pid})",
+                (u, v),
+                xytext=(3, 3),
+                textcoords="offset points",
+                fontsize=5.5,
+                color="crimson",
+            )
     bx, by = data.xpos[scene.index.robot.base_body_id][:2]
     yaw = data.qpos[scene.index.robot.joint_qpos_adr["base_yaw"]]
     u, v = to_px(bx, by)
-    ax.annotate("", xy=(u + 25 * np.cos(yaw), v - 25 * np.sin(yaw)), xytext=(u, v),
-                arrowprops={"arrowstyle": "-|>", "color": "tab:blue", "lw": 2})
+    ax.annotate(
+        "", xy=(u + 25 * np.cos(yaw), v - 25 * np.sin(yaw)), xytext=(u, v), arrowprops={"arrowstyle": "-|>", "color": "tab:blue", "lw": 2}
+    )
     ax.text(u, v + 14, f"robot ({scene.index.robot.node_id})", color="tab:blue", fontsize=8, ha="center")
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -1,8 +1,9 @@
 """Offscreen RGB rendering of named cameras with a fast (default) or quality preset.
 
 Set `MUJOCO_GL=egl` for headless machines (`embodied.render` does so unless it is already set).
-The fast preset turns off shadows and multisampling: on a CPU-only machine (Mesa llvmpipe) that is
-the difference between ~5 and ~250 frames per second at 640x480.
+The fast preset turns off shadows and multisampling and draws coarser primitives: on a CPU-only
+machine (Mesa llvmpipe) that is the difference between a few and over a hundred frames per second
+at 640x480 (see BENCHMARKS.md). The preset changes only the model's visual options.
 """
 
 from __future__ import annotations
@@ -28,14 +29,19 @@ class RenderConfig:
 
 @dataclass(frozen=True)
 class PresetSettings:
+    """Render quality knobs. `numquads` subdivides box faces, slices/stacks round shapes."""
+
     shadows: bool
     offsamples: int
     shadowsize: int
+    numquads: int
+    numslices: int
+    numstacks: int
 
 
 PRESETS: dict[str, PresetSettings] = {
-    "fast": PresetSettings(shadows=False, offsamples=0, shadowsize=0),
-    "quality": PresetSettings(shadows=True, offsamples=4, shadowsize=4096),
+    "fast": PresetSettings(shadows=False, offsamples=0, shadowsize=0, numquads=1, numslices=12, numstacks=8),
+    "quality": PresetSettings(shadows=True, offsamples=4, shadowsize=4096, numquads=4, numslices=28, numstacks=16),
 }
 
 
@@ -46,6 +52,9 @@ def apply_preset(model: mujoco.MjModel, preset: Preset) -> None:
     s = PRESETS[preset]
     model.vis.quality.offsamples = s.offsamples
     model.vis.quality.shadowsize = s.shadowsize
+    model.vis.quality.numquads = s.numquads
+    model.vis.quality.numslices = s.numslices
+    model.vis.quality.numstacks = s.numstacks
     model.light_castshadow[:] = s.shadows
 
 

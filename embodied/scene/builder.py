@@ -27,8 +27,8 @@ from embodied.scene.bindings import (
 from embodied.scene.catalog import DOOR_CLASS, fixture_class, prop_class
 from embodied.scene.geometry import Articulation, Box, FixtureGeometry
 from embodied.scene.meshes import mesh_path
-from embodied.scene.spec import DoorwaySpec, FixtureSpec, PropSpec, SceneSpec, yaw_to_quat
 from embodied.scene.regions import OPEN_FRACTION_INITIAL, fixture_geometry, fixture_world_z
+from embodied.scene.spec import DoorwaySpec, FixtureSpec, PropSpec, SceneSpec, yaw_to_quat
 from embodied.scene.validate import validate_scene
 
 ROOM_FLOOR_RGBA = {
@@ -143,23 +143,48 @@ class _Builder:
         cx, cy = ext.center
         wb = self.spec.worldbody
         floor = wb.add_geom(
-            name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, pos=[cx, cy, 0.0],
-            size=[ext.width / 2 + 2.0, ext.depth / 2 + 2.0, 0.1], rgba=[0.45, 0.45, 0.45, 1.0],
+            name="floor",
+            type=mujoco.mjtGeom.mjGEOM_PLANE,
+            pos=[cx, cy, 0.0],
+            size=[ext.width / 2 + 2.0, ext.depth / 2 + 2.0, 2.0],
+            rgba=[0.45, 0.45, 0.45, 1.0],
         )
         _set_collision(floor, cg.FLOOR)
+        floor.group = cg.HIDDEN_GROUP  # the room tiles below are what is drawn
         for room in self.scene.rooms:
             r = room.rect
             tile = wb.add_geom(
-                name=f"{room.class_name}_{room.id}/floor", type=mujoco.mjtGeom.mjGEOM_BOX,
-                pos=[*r.center, 0.001], size=[r.width / 2, r.depth / 2, 0.001],
+                name=f"{room.class_name}_{room.id}/floor",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                pos=[*r.center, 0.001],
+                size=[r.width / 2, r.depth / 2, 0.001],
                 rgba=list(ROOM_FLOOR_RGBA.get(room.class_name, (0.7, 0.7, 0.7, 1.0))),
             )
             _set_collision(tile, cg.VISUAL)
             tile.group = cg.VISUAL_GROUP
             self.nodes[room.id] = NodeInfo(room.id, room.class_name, "room", "Rooms", frozenset())
             self.nodes[room.floor_id] = NodeInfo(room.floor_id, "floor", "floor", "Floor", frozenset({"SURFACES"}), room_id=room.id)
-        wb.add_light(name="sun", type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, pos=[cx, cy, 6.0], dir=[0.3, 0.2, -1.0],
-                     diffuse=[0.45, 0.45, 0.45], specular=[0.05, 0.05, 0.05], castshadow=True)
+        for k, d in enumerate(self.scene.doorways):
+            half = 0.5 * d.width, 0.06
+            hx, hy = half if d.axis == "x" else half[::-1]
+            tile = wb.add_geom(
+                name=f"doorway_{k}/floor",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                pos=[*d.center, 0.001],
+                size=[hx, hy, 0.001],
+                rgba=[0.6, 0.6, 0.58, 1.0],
+            )
+            _set_collision(tile, cg.VISUAL)
+            tile.group = cg.VISUAL_GROUP
+        wb.add_light(
+            name="sun",
+            type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+            pos=[cx, cy, 6.0],
+            dir=[0.3, 0.2, -1.0],
+            diffuse=[0.45, 0.45, 0.45],
+            specular=[0.05, 0.05, 0.05],
+            castshadow=True,
+        )
         top = wb.add_camera(name="floorplan", pos=[cx, cy, 10.0], quat=[1, 0, 0, 0])
         top.proj = mujoco.mjtProjection.mjPROJ_ORTHOGRAPHIC
         top.fovy = ext.depth + 0.4
@@ -176,9 +201,11 @@ class _Builder:
                 hx = half_len if wall.axis == "x" else 0.5 * wall.thickness
                 hy = 0.5 * wall.thickness if wall.axis == "x" else half_len
                 g = self.spec.worldbody.add_geom(
-                    name=f"wall_{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                    name=f"wall_{k}",
+                    type=mujoco.mjtGeom.mjGEOM_BOX,
                     pos=[0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * wall.height],
-                    size=[hx, hy, 0.5 * wall.height], rgba=list(WALL_RGBA),
+                    size=[hx, hy, 0.5 * wall.height],
+                    rgba=list(WALL_RGBA),
                 )
                 _set_collision(g, cg.STATIC)
                 k += 1
@@ -210,8 +237,13 @@ class _Builder:
         for box in geom.boxes:
             _add_box(body, f"{name}/{box.name}", box, cls.rgba)
         for cyl in geom.decorations:
-            g = body.add_geom(name=f"{name}/{cyl.name}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                              size=[cyl.radius, cyl.half_height, 0], pos=list(cyl.center), rgba=list(cyl.rgba or cls.rgba))
+            g = body.add_geom(
+                name=f"{name}/{cyl.name}",
+                type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                size=[cyl.radius, cyl.half_height, 0],
+                pos=list(cyl.center),
+                rgba=list(cyl.rgba or cls.rgba),
+            )
             _set_collision(g, cg.VISUAL)
             g.group = cg.VISUAL_GROUP
         for s in geom.surfaces:
@@ -222,10 +254,23 @@ class _Builder:
         if geom.rocker is not None:
             r = geom.rocker
             sw = body.add_body(name=f"{name}/switch", pos=list(r.anchor))
-            sw.add_joint(name=f"{name}/switch", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1, 0, 0],
-                         range=list(r.range), frictionloss=0.03, damping=0.002, armature=1e-4)
-            g = sw.add_geom(name=f"{name}/switch", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(r.paddle_half),
-                            pos=[0.0, r.paddle_half[1] - 0.002, 0.0], rgba=[0.85, 0.15, 0.1, 1.0], mass=0.01)
+            sw.add_joint(
+                name=f"{name}/switch",
+                type=mujoco.mjtJoint.mjJNT_HINGE,
+                axis=[1, 0, 0],
+                range=list(r.range),
+                frictionloss=0.03,
+                damping=0.002,
+                armature=1e-4,
+            )
+            g = sw.add_geom(
+                name=f"{name}/switch",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=list(r.paddle_half),
+                pos=[0.0, r.paddle_half[1] - 0.002, 0.0],
+                rgba=[0.85, 0.15, 0.1, 1.0],
+                mass=0.01,
+            )
             _set_collision(g, cg.STATIC)
             self.excludes.append((name, f"{name}/switch"))
             self.switches.append((fx.id, name))
@@ -236,15 +281,21 @@ class _Builder:
             part = body.add_body(name=f"{name}/{art.name}", pos=list(art.anchor))
             jtype = mujoco.mjtJoint.mjJNT_HINGE if art.joint == "hinge" else mujoco.mjtJoint.mjJNT_SLIDE
             friction = 0.6 if art.joint == "hinge" else 3.0
-            part.add_joint(name=f"{name}/{art.name}", type=jtype, axis=list(art.axis), range=list(art.range),
-                           damping=1.5 if art.joint == "hinge" else 8.0, frictionloss=friction, armature=0.05)
+            part.add_joint(
+                name=f"{name}/{art.name}",
+                type=jtype,
+                axis=list(art.axis),
+                range=list(art.range),
+                damping=1.5 if art.joint == "hinge" else 8.0,
+                frictionloss=friction,
+                armature=0.05,
+            )
             for box in art.boxes:
                 g = _add_box(part, f"{name}/{art.name}/{box.name}", box, rgba)
                 g.density = 300.0
             h = _add_box(part, f"{name}/{art.name}/handle", art.handle, rgba)
             h.density = 300.0
-            part.add_site(name=f"{name}/{art.name}/handle", pos=list(art.handle.center), size=[0.01, 0, 0],
-                          group=cg.REGION_SITE_GROUP)
+            part.add_site(name=f"{name}/{art.name}/handle", pos=list(art.handle.center), size=[0.01, 0, 0], group=cg.REGION_SITE_GROUP)
             for i in art.interiors:
                 self.regions.append((node_id, i.name, "interior", f"{name}/{art.name}", np.array(i.center), np.array(i.half)))
             self.excludes.append((name, f"{name}/{art.name}"))
@@ -269,16 +320,23 @@ class _Builder:
         else:
             mesh_name = f"{cls.mesh}_{p.class_name}"
             if self.spec.mesh(mesh_name) is None:
-                self.spec.add_mesh(name=mesh_name, file=str(mesh_path(cls.mesh)), scale=[sx, sy, sz],
-                                   inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_CONVEX)
+                self.spec.add_mesh(
+                    name=mesh_name, file=str(mesh_path(cls.mesh)), scale=[sx, sy, sz], inertia=mujoco.mjtMeshInertia.mjMESH_INERTIA_CONVEX
+                )
             g = body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh_name)
         g.name = f"{name}/collision"
         g.mass, g.rgba = cls.mass, rgba
         g.friction = [1.0, 0.005, 0.0001]
         _set_collision(g, cg.PROP)
         if p.class_name == "mug":
-            handle = body.add_geom(name=f"{name}/handle", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.008, 0.012, 0.03],
-                                   pos=[sx + 0.008, 0, sy], rgba=rgba, mass=0.0)
+            handle = body.add_geom(
+                name=f"{name}/handle",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=[0.008, 0.012, 0.03],
+                pos=[sx + 0.008, 0, sy],
+                rgba=rgba,
+                mass=0.0,
+            )
             _set_collision(handle, cg.VISUAL)
             handle.group = cg.VISUAL_GROUP
         props = frozenset(p.properties) if p.properties is not None else cls.properties
@@ -326,16 +384,28 @@ class _Builder:
         arts: dict[int, list[ArticulationBinding]] = {}
         for node_id, _owner, art, body_name in self.articulations:
             j = model.joint(body_name)
-            arts.setdefault(node_id, []).append(ArticulationBinding(
-                node_id, art.name, art.joint, j.id, int(j.qposadr[0]), int(j.dofadr[0]), bid(body_name),
-                float(art.range[0]), float(art.range[1]), model.geom(f"{body_name}/handle").id,
-                model.site(f"{body_name}/handle").id, art.handle_orientation,
-            ))
+            arts.setdefault(node_id, []).append(
+                ArticulationBinding(
+                    node_id,
+                    art.name,
+                    art.joint,
+                    j.id,
+                    int(j.qposadr[0]),
+                    int(j.dofadr[0]),
+                    bid(body_name),
+                    float(art.range[0]),
+                    float(art.range[1]),
+                    model.geom(f"{body_name}/handle").id,
+                    model.site(f"{body_name}/handle").id,
+                    art.handle_orientation,
+                )
+            )
         switches = {}
         for node_id, owner in self.switches:
             j = model.joint(f"{owner}/switch")
-            switches[node_id] = SwitchBinding(node_id, j.id, int(j.qposadr[0]), bid(f"{owner}/switch"),
-                                              model.geom(f"{owner}/switch").id, ROCKER_ON_Q, -ROCKER_ON_Q)
+            switches[node_id] = SwitchBinding(
+                node_id, j.id, int(j.qposadr[0]), bid(f"{owner}/switch"), model.geom(f"{owner}/switch").id, ROCKER_ON_Q, -ROCKER_ON_Q
+            )
         props = {}
         for p in self.scene.props:
             name = f"{p.class_name}_{p.id}"
@@ -356,26 +426,38 @@ class _Builder:
         robot = self._robot_binding(model)
         owner.update({b: self.scene.robot.id for b in robot.body_ids})
         return SceneIndex(
-            nodes=nodes, regions=regions, articulations=arts, switches=switches, props=props, robot=robot,
+            nodes=nodes,
+            regions=regions,
+            articulations=arts,
+            switches=switches,
+            props=props,
+            robot=robot,
             rooms={r.id: r.rect for r in self.scene.rooms},
-            floor_of_room={r.id: r.floor_id for r in self.scene.rooms}, body_owner=owner,
+            floor_of_room={r.id: r.floor_id for r in self.scene.rooms},
+            body_owner=owner,
         )
 
     def _robot_binding(self, model: mujoco.MjModel) -> RobotBinding:
         n = len(ROBOT_PREFIX)
-        joints = {model.joint(j).name[n:]: int(model.jnt_qposadr[j]) for j in range(model.njnt)
-                  if model.joint(j).name.startswith(ROBOT_PREFIX)}
+        joints = {
+            model.joint(j).name[n:]: int(model.jnt_qposadr[j]) for j in range(model.njnt) if model.joint(j).name.startswith(ROBOT_PREFIX)
+        }
         acts = {model.actuator(a).name[n:]: a for a in range(model.nu) if model.actuator(a).name.startswith(ROBOT_PREFIX)}
         bodies = frozenset(b for b in range(model.nbody) if model.body(b).name.startswith(ROBOT_PREFIX))
         geoms = frozenset(g for g in range(model.ngeom) if model.geom_bodyid[g] in bodies)
         left = model.body(f"{ROBOT_PREFIX}left_finger").id
         right = model.body(f"{ROBOT_PREFIX}right_finger").id
         return RobotBinding(
-            node_id=self.scene.robot.id, base_body_id=model.body(f"{ROBOT_PREFIX}base").id,
-            joint_qpos_adr=joints, actuator_ids=acts, body_ids=bodies, geom_ids=geoms,
+            node_id=self.scene.robot.id,
+            base_body_id=model.body(f"{ROBOT_PREFIX}base").id,
+            joint_qpos_adr=joints,
+            actuator_ids=acts,
+            body_ids=bodies,
+            geom_ids=geoms,
             left_finger_geom_ids=frozenset(g for g in geoms if model.geom_bodyid[g] == left),
             right_finger_geom_ids=frozenset(g for g in geoms if model.geom_bodyid[g] == right),
-            grasp_site_id=model.site(f"{ROBOT_PREFIX}grasp").id, base_site_id=model.site(f"{ROBOT_PREFIX}base_center").id,
+            grasp_site_id=model.site(f"{ROBOT_PREFIX}grasp").id,
+            base_site_id=model.site(f"{ROBOT_PREFIX}base_center").id,
         )
 
     def _keyframe(self, model: mujoco.MjModel, index: SceneIndex) -> None:
@@ -396,8 +478,14 @@ class _Builder:
 
 # Arm folded over the base, gripper pointing forward and down, fingers half open.
 STOW_POSTURE: dict[str, float] = {
-    "shoulder_pan": 0.0, "shoulder_lift": -1.1, "elbow": 2.4, "forearm_roll": 0.0,
-    "wrist_pitch": 0.3, "wrist_roll": 0.0, "left_finger": 0.04, "right_finger": 0.04,
+    "shoulder_pan": 0.0,
+    "shoulder_lift": -1.1,
+    "elbow": 2.4,
+    "forearm_roll": 0.0,
+    "wrist_pitch": 0.3,
+    "wrist_roll": 0.0,
+    "left_finger": 0.04,
+    "right_finger": 0.04,
 }
 
 

@@ -21,4 +21,5 @@ VISUAL = (0, 0)
 
 VISUAL_GROUP = 2  # geom group of visual-only geoms
 COLLISION_GROUP = 0
+HIDDEN_GROUP = 3  # geoms that collide but are not drawn by default (the floor plane)
 REGION_SITE_GROUP = 4  # sites marking surfaces and interiors (hidden by default)

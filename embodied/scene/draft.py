@@ -32,8 +32,7 @@ WALL_THICKNESS = 0.1
 class SceneDraft:
     """Incrementally assembled `SceneSpec`. Ids are assigned in creation order starting at 1."""
 
-    def __init__(self, name: str, rooms: list[tuple[str, float, float]], door_between: bool = False,
-                 door_states: set[str] | None = None):
+    def __init__(self, name: str, rooms: list[tuple[str, float, float]], door_between: bool = False, door_states: set[str] | None = None):
         self._next = 2  # id 1 is the robot
         self.rooms: list[RoomSpec] = []
         self.walls: list[WallSpec] = []
@@ -51,12 +50,15 @@ class SceneDraft:
             if i > 0:
                 prev = self.rooms[i - 1]
                 door_id = self._id() if door_between else None
-                self.doorways.append(DoorwaySpec((room.id, prev.id), (x, 0.5 * min(depth, d)), 1.0, "y", door_id,
-                                                 set(door_states or {"OPEN"})))
+                self.doorways.append(
+                    DoorwaySpec((room.id, prev.id), (x, 0.5 * min(depth, d)), 1.0, "y", door_id, set(door_states or {"OPEN"}))
+                )
             x += w
         self.walls = [
-            WallSpec((0.0, 0.0), (x, 0.0), t), WallSpec((0.0, depth), (x, depth), t),
-            WallSpec((0.0, 0.0), (0.0, depth), t), WallSpec((x, 0.0), (x, depth), t),
+            WallSpec((0.0, 0.0), (x, 0.0), t),
+            WallSpec((0.0, depth), (x, depth), t),
+            WallSpec((0.0, 0.0), (0.0, depth), t),
+            WallSpec((x, 0.0), (x, depth), t),
         ]
         acc = 0.0
         for _, w, _ in rooms[:-1]:
@@ -72,15 +74,32 @@ class SceneDraft:
     def room_id(self, index: int = 0) -> int:
         return self.rooms[index].id
 
-    def add_fixture(self, class_name: str, x: float, y: float, yaw: float = 0.0, states: set[str] | None = None,
-                    room: int = 0, mounted_on: int | None = None, size: tuple[float, float, float] | None = None) -> int:
+    def add_fixture(
+        self,
+        class_name: str,
+        x: float,
+        y: float,
+        yaw: float = 0.0,
+        states: set[str] | None = None,
+        room: int = 0,
+        mounted_on: int | None = None,
+        size: tuple[float, float, float] | None = None,
+    ) -> int:
         """Add a fixture; `yaw` turns its front (local +y) and `room` is the room's index."""
         fx = FixtureSpec(self._id(), class_name, self.rooms[room].id, x, y, yaw, size, mounted_on, "top", set(states or ()))
         self.fixtures.append(fx)
         return fx.id
 
-    def add_prop(self, class_name: str, on: int | None = None, inside: int | None = None, region: str | None = None,
-                 at: tuple[float, float] = (0.0, 0.0), yaw: float = 0.0, states: set[str] | None = None) -> int:
+    def add_prop(
+        self,
+        class_name: str,
+        on: int | None = None,
+        inside: int | None = None,
+        region: str | None = None,
+        at: tuple[float, float] = (0.0, 0.0),
+        yaw: float = 0.0,
+        states: set[str] | None = None,
+    ) -> int:
         """Add a prop ON a surface or INSIDE a container of node `on` / `inside`.
 
         `at` is the offset (m) from the region centre along the region's own axes.
@@ -109,8 +128,7 @@ class SceneDraft:
         self.robot = RobotSpec(1, room.id, x, y, yaw, torso_lift)
 
     def _spec(self) -> SceneSpec:
-        return SceneSpec(self.name, self.rooms, self.walls, self.doorways, self.fixtures, self.props, self.robot,
-                         source="manual")
+        return SceneSpec(self.name, self.rooms, self.walls, self.doorways, self.fixtures, self.props, self.robot, source="manual")
 
     def finish(self) -> SceneSpec:
         return self._spec()

@@ -54,9 +54,7 @@ def banana() -> trimesh.Trimesh:
 
 def wineglass() -> trimesh.Trimesh:
     """Revolved goblet profile (foot, stem, bowl); MuJoCo collides with its convex hull."""
-    profile = np.array(
-        [[0.0, 0.0], [1.0, 0.0], [1.0, 0.05], [0.15, 0.15], [0.12, 0.9], [0.6, 1.1], [0.95, 1.5], [1.0, 2.0], [0.0, 2.0]]
-    )
+    profile = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.05], [0.15, 0.15], [0.12, 0.9], [0.6, 1.1], [0.95, 1.5], [1.0, 2.0], [0.0, 2.0]])
     mesh = trimesh.creation.revolve(profile, sections=24)
     return _normalise(mesh)
 

@@ -80,7 +80,10 @@ def fixture_footprint(fx: FixtureSpec) -> Polygon:
 def front_zone(fx: FixtureSpec, depth: float) -> Polygon:
     """Rectangle of `depth` metres in front of the fixture (where the robot stands to use it)."""
     w, d, _ = fixture_size(fx)
-    corners = [rotate_xy(u, v, fx.yaw) for u, v in ((-0.5 * w, 0.5 * d), (0.5 * w, 0.5 * d), (0.5 * w, 0.5 * d + depth), (-0.5 * w, 0.5 * d + depth))]
+    corners = [
+        rotate_xy(u, v, fx.yaw)
+        for u, v in ((-0.5 * w, 0.5 * d), (0.5 * w, 0.5 * d), (0.5 * w, 0.5 * d + depth), (-0.5 * w, 0.5 * d + depth))
+    ]
     return Polygon([(fx.x + cx, fx.y + cy) for cx, cy in corners])
 
 

@@ -41,10 +41,7 @@ class Rect:
 
     def contains(self, x: float, y: float, margin: float = 0.0) -> bool:
         """True when (x, y) lies inside the rectangle shrunk by `margin`."""
-        return (
-            self.xmin + margin <= x <= self.xmax - margin
-            and self.ymin + margin <= y <= self.ymax - margin
-        )
+        return self.xmin + margin <= x <= self.xmax - margin and self.ymin + margin <= y <= self.ymax - margin
 
     def contains_rect(self, other: Rect, margin: float = 0.0) -> bool:
         return (

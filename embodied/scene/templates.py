@@ -109,13 +109,17 @@ def cabinet(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
 
     rocker = None
     if control == "top":
-        boxes.append(Box("control_strip", (0.0, 0.5 * d - 0.5 * t, 0.5 * (z1 + t + h - t)), (0.5 * w - t, 0.5 * t, 0.5 * (h - z1 - 2 * t)), DARK))
+        boxes.append(
+            Box("control_strip", (0.0, 0.5 * d - 0.5 * t, 0.5 * (z1 + t + h - t)), (0.5 * w - t, 0.5 * t, 0.5 * (h - z1 - 2 * t)), DARK)
+        )
         boxes.append(Box("strip_floor", (0.0, 0.0, z1 + 0.5 * t), (0.5 * w - t, 0.5 * d - t, 0.5 * t)))
         rocker = Rocker((0.5 * w - 0.08, 0.5 * d + 0.012, 0.5 * (z1 + h)))
     elif control == "right":
         xs = 0.5 * (x1 + 0.5 * w)
         boxes.append(Box("divider", (x1 + 0.5 * t, 0.0, 0.5 * (z0 + z1)), (0.5 * t, 0.5 * d - t, 0.5 * (z1 - z0))))
-        boxes.append(Box("control_strip", (xs, 0.5 * d - 0.5 * t, 0.5 * (z0 + z1)), (0.5 * (0.5 * w - x1) - t, 0.5 * t, 0.5 * (z1 - z0)), DARK))
+        boxes.append(
+            Box("control_strip", (xs, 0.5 * d - 0.5 * t, 0.5 * (z0 + z1)), (0.5 * (0.5 * w - x1) - t, 0.5 * t, 0.5 * (z1 - z0)), DARK)
+        )
         rocker = Rocker((xs, 0.5 * d + 0.012, 0.5 * (z0 + z1)))
 
     inner_x0 = x0 + t + GAP
@@ -137,7 +141,13 @@ def cabinet(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
         for k in range(levels):
             floor = z0 + k * span
             if k > 0:
-                boxes.append(Box(f"shelf{k}", (0.5 * (inner_x0 + inner_x1), -0.01, floor - 0.5 * t), (0.5 * (inner_x1 - inner_x0) + GAP, 0.5 * d - t - 0.01, 0.5 * t)))
+                boxes.append(
+                    Box(
+                        f"shelf{k}",
+                        (0.5 * (inner_x0 + inner_x1), -0.01, floor - 0.5 * t),
+                        (0.5 * (inner_x1 - inner_x0) + GAP, 0.5 * d - t - 0.01, 0.5 * t),
+                    )
+                )
             ceiling = z0 + (k + 1) * span - (t if k < levels - 1 else 0.0)
             interiors.append(
                 Interior(
@@ -153,10 +163,14 @@ def cabinet(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
     surfaces: tuple[Surface, ...] = ()
     if params.get("top_surface", True):
         surfaces = (Surface("top", (0.0, 0.0, h), (0.5 * w - 0.02, 0.5 * d - 0.02)),)
-    decorations = tuple(
-        Cylinder(f"burner{i}", (sx * 0.18 * w, sy * 0.2 * d, h + 0.002), 0.075, 0.002, DARK)
-        for i, (sx, sy) in enumerate(((-1, -1), (1, -1), (-1, 1), (1, 1)))
-    ) if params.get("burners") else ()
+    decorations = (
+        tuple(
+            Cylinder(f"burner{i}", (sx * 0.18 * w, sy * 0.2 * d, h + 0.002), 0.075, 0.002, DARK)
+            for i, (sx, sy) in enumerate(((-1, -1), (1, -1), (-1, 1), (1, 1)))
+        )
+        if params.get("burners")
+        else ()
+    )
     return FixtureGeometry(size, tuple(boxes), surfaces, tuple(interiors), tuple(articulations), rocker, decorations)
 
 
@@ -228,8 +242,16 @@ def sink(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
         Box("basin_floor", (0.0, by, floor - 0.5 * t), (0.5 * bw, 0.5 * bd, 0.5 * t), (0.75, 0.77, 0.8, 1.0)),
         Box("rim_left", (-0.25 * (w + bw), 0.0, floor + 0.5 * (bh - t)), (0.25 * (w - bw), 0.5 * d, 0.5 * (bh + t))),
         Box("rim_right", (0.25 * (w + bw), 0.0, floor + 0.5 * (bh - t)), (0.25 * (w - bw), 0.5 * d, 0.5 * (bh + t))),
-        Box("rim_front", (0.0, 0.5 * (by + 0.5 * bd + 0.5 * d), floor + 0.5 * (bh - t)), (0.5 * bw, 0.5 * (0.5 * d - by - 0.5 * bd), 0.5 * (bh + t))),
-        Box("rim_back", (0.0, 0.5 * (by - 0.5 * bd - 0.5 * d), floor + 0.5 * (bh - t)), (0.5 * bw, 0.5 * (0.5 * d + by - 0.5 * bd), 0.5 * (bh + t))),
+        Box(
+            "rim_front",
+            (0.0, 0.5 * (by + 0.5 * bd + 0.5 * d), floor + 0.5 * (bh - t)),
+            (0.5 * bw, 0.5 * (0.5 * d - by - 0.5 * bd), 0.5 * (bh + t)),
+        ),
+        Box(
+            "rim_back",
+            (0.0, 0.5 * (by - 0.5 * bd - 0.5 * d), floor + 0.5 * (bh - t)),
+            (0.5 * bw, 0.5 * (0.5 * d + by - 0.5 * bd), 0.5 * (bh + t)),
+        ),
         Box("faucet", (0.0, -0.5 * d + 0.06, h + 0.12), (0.015, 0.015, 0.12), (0.7, 0.72, 0.75, 1.0)),
         Box("spout", (0.0, -0.5 * d + 0.12, h + 0.23), (0.012, 0.06, 0.012), (0.7, 0.72, 0.75, 1.0)),
     ]

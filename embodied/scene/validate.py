@@ -76,7 +76,9 @@ def _check_fixtures(scene: SceneSpec, room_ids: set[int], problems: list[str]) -
         known.add(fx.id)
         bad_states = [s for s in fx.states if s not in cls.states]
         if bad_states:
-            problems.append(f"{fx.class_name} {fx.id} cannot be {bad_states}; valid states for {fx.class_name}: {list(cls.states) or 'none'}")
+            problems.append(
+                f"{fx.class_name} {fx.id} cannot be {bad_states}; valid states for {fx.class_name}: {list(cls.states) or 'none'}"
+            )
         if fx.room_id not in room_ids:
             problems.append(f"{fx.class_name} {fx.id} is in unknown room {fx.room_id}; rooms are {sorted(room_ids)}")
             continue
@@ -87,7 +89,10 @@ def _check_fixtures(scene: SceneSpec, room_ids: set[int], problems: list[str]) -
         pa = fixture_footprint(a)
         for b in floor[i + 1 :]:
             if pa.intersection(fixture_footprint(b)).area > OVERLAP_TOLERANCE:
-                problems.append(f"furniture overlaps: {a.class_name} {a.id} and {b.class_name} {b.id} share floor space; move one so their footprints are disjoint")
+                problems.append(
+                    f"furniture overlaps: {a.class_name} {a.id} and {b.class_name} {b.id} share floor space;"
+                    f" move one so their footprints are disjoint"
+                )
     for fx in scene.fixtures:
         if fx.id not in known or fx.mounted_on is None:
             continue
@@ -97,7 +102,10 @@ def _check_fixtures(scene: SceneSpec, room_ids: set[int], problems: list[str]) -
             continue
         surfaces = [n for n, k in region_names(scene, host.id) if k == "surface"]
         if fx.surface not in surfaces:
-            problems.append(f"{fx.class_name} {fx.id} is mounted on '{fx.surface}' of {host.class_name} {host.id}, which is not a surface; valid surfaces: {surfaces or 'none'}")
+            problems.append(
+                f"{fx.class_name} {fx.id} is mounted on '{fx.surface}' of {host.class_name} {host.id}, which is not a surface;"
+                f" valid surfaces: {surfaces or 'none'}"
+            )
             continue
         frame = region_frame(scene, host.id, fx.surface)
         w, d, _ = fixture_size(fx)
@@ -131,18 +139,30 @@ def _check_props(scene: SceneSpec, room_ids: set[int], known_fixtures: set[int],
         if not valid:
             kind = "surface" if p.relation == "ON" else "container"
             classes = _classes_with(wanted)
-            problems.append(f"{p.class_name} {p.id} is {p.relation} {host_class} {p.host_id}, which is not a {kind}; valid {kind} classes: {', '.join(classes)}")
+            problems.append(
+                f"{p.class_name} {p.id} is {p.relation} {host_class} {p.host_id}, which is not a {kind};"
+                f" valid {kind} classes: {', '.join(classes)}"
+            )
             continue
         if p.region not in valid:
             problems.append(f"{p.class_name} {p.id} names region '{p.region}' of {host_class} {p.host_id}; valid {wanted} regions: {valid}")
             continue
         frame = region_frame(scene, p.host_id, p.region)
         if not frame.footprint_inside(p.position[0], p.position[1], cls.half_xy, p.yaw):
-            problems.append(f"{p.class_name} {p.id} at ({p.position[0]:.2f}, {p.position[1]:.2f}) lies outside the {p.region} of {host_class} {p.host_id}")
+            problems.append(
+                f"{p.class_name} {p.id} at ({p.position[0]:.2f}, "
+                f"{p.position[1]:.2f}) lies outside the {p.region} of {host_class} {p.host_id}"
+            )
         if abs(p.position[2] - frame.support_z) > PLACEMENT_TOLERANCE:
-            problems.append(f"{p.class_name} {p.id} bottom is at z={p.position[2]:.3f} m but the {p.region} of {host_class} {p.host_id} supports it at z={frame.support_z:.3f} m")
+            problems.append(
+                f"{p.class_name} {p.id} bottom is at z={p.position[2]:.3f} m "
+                f"but the {p.region} of {host_class} {p.host_id} supports it at z={frame.support_z:.3f} m"
+            )
         if frame.kind == "interior" and cls.height > 2 * frame.half[2]:
-            problems.append(f"{p.class_name} {p.id} is {cls.height:.2f} m tall; the {p.region} of {host_class} {p.host_id} is {2 * frame.half[2]:.2f} m high")
+            problems.append(
+                f"{p.class_name} {p.id} is {cls.height:.2f} m tall;"
+                f" the {p.region} of {host_class} {p.host_id} is {2 * frame.half[2]:.2f} m high"
+            )
 
 
 def _class_of(scene: SceneSpec, node_id: int) -> str:

@@ -34,8 +34,9 @@ def declared_state(scene: SceneSpec) -> SymbolicState:
     for d in scene.doorways:
         if d.door_id is None:
             continue
-        nodes[d.door_id] = NodeState(d.door_id, "door", DOOR_CLASS.category, DOOR_CLASS.properties,
-                                     _with_defaults(d.door_states, DOOR_CLASS.properties), kind="door")
+        nodes[d.door_id] = NodeState(
+            d.door_id, "door", DOOR_CLASS.category, DOOR_CLASS.properties, _with_defaults(d.door_states, DOOR_CLASS.properties), kind="door"
+        )
         edges |= {Edge(d.door_id, "INSIDE", rid) for rid in d.rooms}
     for fx in scene.fixtures:
         cls = fixture_class(fx.class_name)

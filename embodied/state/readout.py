@@ -177,8 +177,5 @@ class StateReader:
             states[node_id].add("OPEN" if frac > cfg.closed_fraction else "CLOSED")
         for node_id, sw in idx.switches.items():
             states[node_id].add("ON" if data.qpos[sw.qpos_adr] > 0.0 else "OFF")
-        nodes = {
-            n: NodeState(n, i.class_name, i.category, i.properties, frozenset(states[n]), i.kind)
-            for n, i in idx.nodes.items()
-        }
+        nodes = {n: NodeState(n, i.class_name, i.category, i.properties, frozenset(states[n]), i.kind) for n, i in idx.nodes.items()}
         return SymbolicState(nodes, frozenset(edges), robot)

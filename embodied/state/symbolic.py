@@ -78,8 +78,7 @@ class SymbolicState:
     def to_graph(self) -> dict:
         """VirtualHome environment-graph JSON (ids, class names, properties, states, edges)."""
         nodes = [
-            {"id": n.id, "class_name": n.class_name, "category": n.category,
-             "properties": sorted(n.properties), "states": sorted(n.states)}
+            {"id": n.id, "class_name": n.class_name, "category": n.category, "properties": sorted(n.properties), "states": sorted(n.states)}
             for n in sorted(self.nodes.values(), key=lambda n: n.id)
         ]
         edges = [{"from_id": e.src, "to_id": e.dst, "relation_type": e.relation} for e in sorted(self.edges)]
@@ -110,14 +109,22 @@ class SymbolicState:
                     lines.append(f"    {label(e.src)}{pst} {e.relation} {label(m)}")
             for m in members:
                 n = self.nodes[m]
-                if n.kind == "prop" and not any(t in self.nodes and self.nodes[t].kind == "fixture" for t in self.targets(m, "ON") + self.targets(m, "INSIDE")):
-                    where = ", ".join(f"{r} {label(t)}" for r in ("ON", "INSIDE") for t in self.targets(m, r) if self.nodes[t].kind != "room")
+                if n.kind == "prop" and not any(
+                    t in self.nodes and self.nodes[t].kind == "fixture" for t in self.targets(m, "ON") + self.targets(m, "INSIDE")
+                ):
+                    where = ", ".join(
+                        f"{r} {label(t)}" for r in ("ON", "INSIDE") for t in self.targets(m, r) if self.nodes[t].kind != "room"
+                    )
                     lines.append(f"  {label(m)}" + (f" {where}" if where else ""))
         return "\n".join(lines)
 
 
-def agreement(declared: SymbolicState, observed: SymbolicState, relations: Iterable[str] = ("ON", "INSIDE", "HOLDS"),
-              states: Iterable[str] = NODE_STATES) -> float:
+def agreement(
+    declared: SymbolicState,
+    observed: SymbolicState,
+    relations: Iterable[str] = ("ON", "INSIDE", "HOLDS"),
+    states: Iterable[str] = NODE_STATES,
+) -> float:
     """Jaccard agreement (0..1) between the facts of two states; 1.0 when both are empty."""
     a = declared.facts(relations, states)
     b = observed.facts(relations, states)

@@ -1,0 +1,1 @@
+"""Benchmark commands (`embodied bench ...`): speed and correctness figures as JSON."""

@@ -1,0 +1,1 @@
+"""Simulation helpers: the `World` (model + data + readout) and physics health checks."""

@@ -1,0 +1,348 @@
+"""Procedural households, deterministic per seed: the benchmark's embedded default scenes.
+
+`generate_house(seed)` lays out 3 to 6 rooms (`layout.py`), furnishes each from a recipe of
+catalog classes without overlaps, keeping a free approach zone in front of every fixture and the
+doorways clear, checks that every approach zone is reachable by the robot, mounts appliances on
+counters and stands, places props ON surfaces and INSIDE containers (some of them closed), and
+draws varied initial states. The result passes `validate_scene`.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from shapely.geometry import Point, Polygon
+from shapely.ops import unary_union
+
+from embodied.scene.catalog import PROP_CLASSES, fixture_class, prop_class
+from embodied.scene.layout import LayoutConfig, make_layout
+from embodied.scene.regions import (
+    RegionFrame,
+    fixture_footprint,
+    fixture_size,
+    front_zone,
+    region_frame,
+    region_names,
+)
+from embodied.scene.spec import FixtureSpec, PropSpec, RobotSpec, SceneSpec
+from embodied.scene.validate import validate_scene
+
+# (class, min count, max count) per room category; required classes come first.
+ROOM_RECIPES: dict[str, list[tuple[str, int, int]]] = {
+    "kitchen": [
+        ("fridge", 1, 1),
+        ("kitchencounter", 1, 1),
+        ("sink", 1, 1),
+        ("stove", 1, 1),
+        ("kitchencabinet", 1, 2),
+        ("dishwasher", 0, 1),
+        ("kitchentable", 0, 1),
+    ],
+    "livingroom": [("sofa", 1, 1), ("tvstand", 1, 1), ("coffeetable", 1, 1), ("bookshelf", 0, 1), ("desk", 0, 1)],
+    "bedroom": [("bed", 1, 1), ("nightstand", 1, 2), ("bookshelf", 0, 1), ("desk", 0, 1)],
+    "bathroom": [("toilet", 1, 1), ("bathroomcounter", 1, 1), ("bathroomcabinet", 1, 1), ("washingmachine", 0, 1)],
+}
+# Appliances mounted on host fixtures: host class -> [(appliance class, probability)].
+MOUNTS: dict[str, list[tuple[str, float]]] = {
+    "kitchencounter": [("microwave", 0.8), ("coffeemaker", 0.5), ("toaster", 0.4)],
+    "kitchencabinet": [("toaster", 0.2), ("coffeemaker", 0.2)],
+    "tvstand": [("tv", 1.0)],
+    "nightstand": [("tablelamp", 0.7)],
+    "desk": [("computer", 0.6), ("tablelamp", 0.4)],
+}
+EXTRA_ROOMS = ("bedroom", "bathroom", "bedroom", "livingroom")
+
+
+@dataclass(frozen=True)
+class GeneratorConfig:
+    min_rooms: int = 3
+    max_rooms: int = 6
+    layout: LayoutConfig = field(default_factory=LayoutConfig)
+    approach_depth: float = 0.9  # m of free floor kept in front of every fixture
+    robot_radius: float = 0.32  # m, footprint radius used for the reachability check
+    props_per_room: tuple[int, int] = (3, 6)
+    props_in_closed_containers: int = 2
+    surface_reach: float = 0.5  # m from the front edge of a wall fixture within which props go
+    door_probability: float = 0.5  # doorway carries a hinged door
+    door_open_probability: float = 0.8
+    container_open_probability: float = 0.3
+    switch_on_probability: float = 0.3
+    dirty_probability: float = 0.3
+    attempts: int = 40
+
+
+class GenerationError(RuntimeError):
+    """The generator could not satisfy its constraints (widen the config ranges)."""
+
+
+def generate_house(seed: int, config: GeneratorConfig | None = None) -> SceneSpec:
+    """A furnished, validated household for `seed` (same seed, same house)."""
+    cfg = config or GeneratorConfig()
+    rng = np.random.default_rng(seed)
+    for _ in range(cfg.attempts):
+        try:
+            scene = _House(rng, cfg, seed).build()
+        except _Retry:
+            continue
+        validate_scene(scene)
+        return scene
+    raise GenerationError(f"no valid house for seed {seed} after {cfg.attempts} attempts")
+
+
+class _Retry(Exception):
+    pass
+
+
+class _House:
+    def __init__(self, rng: np.random.Generator, cfg: GeneratorConfig, seed: int):
+        self.rng, self.cfg, self.seed = rng, cfg, seed
+        self._ids = itertools.count(2)  # id 1 is the robot
+        self.fixtures: list[FixtureSpec] = []
+        self.props: list[PropSpec] = []
+        self.footprints: list[Polygon] = []
+        self.zones: list[Polygon] = []
+
+    def new_id(self) -> int:
+        return next(self._ids)
+
+    def build(self) -> SceneSpec:
+        n = int(self.rng.integers(self.cfg.min_rooms, self.cfg.max_rooms + 1))
+        cats = ["kitchen", "livingroom", "bedroom", "bathroom"][: min(n, 4)]
+        if n == 3 and self.rng.random() < 0.5:
+            cats[2] = "bathroom"
+        cats += [EXTRA_ROOMS[i] for i in range(n - len(cats))]
+        self.layout = make_layout(self.rng, cats, self.new_id, self.cfg.layout)
+        for d in self.layout.doorways:
+            if self.rng.random() < self.cfg.door_probability:
+                d.door_id = self.new_id()
+                d.door_states = {"OPEN" if self.rng.random() < self.cfg.door_open_probability else "CLOSED"}
+        self.clearances = self.layout.doorway_clearances()
+        for room in self.layout.rooms:
+            self.furnish(room)
+        self.check_reachable()
+        self.mount_appliances()
+        self.draw_states()
+        self.scene = self._spec(self._placeholder_robot())
+        self.place_props()
+        return self._spec(self.place_robot())
+
+    def _placeholder_robot(self) -> RobotSpec:
+        return RobotSpec(1, self.layout.rooms[0].id, *self.layout.rooms[0].rect.center)
+
+    def _spec(self, robot: RobotSpec) -> SceneSpec:
+        return SceneSpec(
+            f"house_{self.seed}",
+            self.layout.rooms,
+            self.layout.walls,
+            self.layout.doorways,
+            self.fixtures,
+            self.props,
+            robot,
+            seed=self.seed,
+            source="procedural",
+        )
+
+    # ---- furniture -----------------------------------------------------------------------------
+    def furnish(self, room) -> None:
+        for cls_name, lo, hi in ROOM_RECIPES[room.class_name]:
+            for k in range(int(self.rng.integers(lo, hi + 1))):
+                if not self.place_fixture(room, cls_name) and k < lo:
+                    raise _Retry
+
+    def place_fixture(self, room, cls_name: str) -> bool:
+        cls = fixture_class(cls_name)
+        w, d, _ = cls.size
+        r = room.rect
+        room_poly = _rect_poly(r)
+        for _ in range(60):
+            if cls.placement == "center":
+                yaw = float(self.rng.choice([0.0, math.pi / 2]))
+                hx, hy = (w / 2, d / 2) if yaw == 0.0 else (d / 2, w / 2)
+                m = self.cfg.approach_depth
+                if r.width < 2 * (hx + m) or r.depth < 2 * (hy + m):
+                    return False
+                x = float(self.rng.uniform(r.xmin + hx + m, r.xmax - hx - m))
+                y = float(self.rng.uniform(r.ymin + hy + m, r.ymax - hy - m))
+            else:
+                side = int(self.rng.integers(4))
+                yaw = (0.0, math.pi, -math.pi / 2, math.pi / 2)[side]  # front faces +y, -y, +x, -x
+                along = r.width if side < 2 else r.depth
+                if along < w + 0.1:
+                    continue
+                s = float(self.rng.uniform(0.05 + w / 2, along - 0.05 - w / 2))
+                gap = 0.01 + d / 2
+                x, y = [(r.xmin + s, r.ymin + gap), (r.xmin + s, r.ymax - gap), (r.xmin + gap, r.ymin + s), (r.xmax - gap, r.ymin + s)][
+                    side
+                ]
+            fx = FixtureSpec(self.new_id(), cls_name, room.id, x, y, yaw, states=set())
+            foot = fixture_footprint(fx)
+            zones = [front_zone(fx, self.cfg.approach_depth)]
+            if cls.placement == "center":
+                zones = [foot.buffer(self.cfg.approach_depth, join_style=2).difference(foot)]
+            if self._fits(foot, zones, room_poly):
+                self.fixtures.append(fx)
+                self.footprints.append(foot)
+                self.zones.extend(zones)
+                return True
+        return False
+
+    def _fits(self, foot: Polygon, zones: list[Polygon], room_poly: Polygon) -> bool:
+        inside = room_poly.buffer(1e-6)
+        if not inside.contains(foot) or not all(inside.contains(z) for z in zones):
+            return False
+        padded = foot.buffer(0.03)
+        for other in self.footprints:
+            if padded.intersects(other):
+                return False
+        for z in self.zones:
+            if foot.intersection(z).area > 1e-6:
+                return False
+        for z in zones:
+            if any(z.intersection(o).area > 1e-6 for o in self.footprints):
+                return False
+        return not any(foot.intersects(c) for c in self.clearances)
+
+    def check_reachable(self) -> None:
+        """Every approach zone must be reachable from every other through the doorways."""
+        r = self.cfg.robot_radius
+        floor = unary_union([_rect_poly(room.rect) for room in self.layout.rooms] + self.layout.passages())
+        free = floor.buffer(-r).difference(unary_union(self.footprints).buffer(r))
+        parts = list(free.geoms) if free.geom_type == "MultiPolygon" else [free]
+        stands = [self.stand_point(fx) for fx in self.fixtures]
+        homes = set()
+        for p in stands:
+            home = next((i for i, part in enumerate(parts) if part.buffer(0.02).contains(p)), None)
+            if home is None:
+                raise _Retry
+            homes.add(home)
+        if len(homes) != 1:
+            raise _Retry
+        self.free = parts[homes.pop()]
+
+    def stand_point(self, fx: FixtureSpec) -> Point:
+        """Where the robot's base centre stands to use a fixture: in front, clear of its face."""
+        _, d, _ = fixture_size(fx)
+        off = d / 2 + self.cfg.robot_radius + 0.08
+        return Point(fx.x - math.sin(fx.yaw) * off, fx.y + math.cos(fx.yaw) * off)
+
+    def mount_appliances(self) -> None:
+        for host in list(self.fixtures):
+            taken: list[tuple[float, float]] = []
+            for app, p in MOUNTS.get(host.class_name, []):
+                if self.rng.random() >= p:
+                    continue
+                frame = region_frame(self._spec(self._placeholder_robot()), host.id, "top")
+                w, d, _ = fixture_class(app).size
+                if 2 * frame.half[0] < w + 0.04 or 2 * frame.half[1] < d + 0.02:
+                    continue
+                for _ in range(20):
+                    u = float(self.rng.uniform(-frame.half[0] + w / 2 + 0.02, frame.half[0] - w / 2 - 0.02))
+                    if all(u + w / 2 + 0.1 < a or u - w / 2 - 0.1 > b for a, b in taken):
+                        break
+                else:
+                    continue
+                v = -frame.half[1] + d / 2 + 0.01
+                x, y = frame.to_world(u, v)
+                self.fixtures.append(FixtureSpec(self.new_id(), app, host.room_id, x, y, host.yaw, mounted_on=host.id, states=set()))
+                taken.append((u - w / 2, u + w / 2))
+
+    def draw_states(self) -> None:
+        for fx in self.fixtures:
+            cls = fixture_class(fx.class_name)
+            if "CAN_OPEN" in cls.properties:
+                fx.states.add("OPEN" if self.rng.random() < self.cfg.container_open_probability else "CLOSED")
+            if "HAS_SWITCH" in cls.properties:
+                fx.states.add("ON" if self.rng.random() < self.cfg.switch_on_probability else "OFF")
+
+    # ---- props ---------------------------------------------------------------------------------
+    def place_props(self) -> None:
+        closed = [f for f in self.fixtures if "CLOSED" in f.states and any(k == "interior" for _, k in region_names(self.scene, f.id))]
+        self.rng.shuffle(closed)
+        for fx in closed[: self.cfg.props_in_closed_containers]:
+            self.place_prop_in(fx, kinds=("interior",))
+        for room in self.layout.rooms:
+            hosts = [f for f in self.fixtures if f.room_id == room.id and region_names(self.scene, f.id)]
+            for _ in range(int(self.rng.integers(*self.cfg.props_per_room, endpoint=True))):
+                if hosts:
+                    self.place_prop_in(hosts[int(self.rng.integers(len(hosts)))], kinds=("surface", "interior"))
+
+    def place_prop_in(self, host: FixtureSpec, kinds: tuple[str, ...]) -> bool:
+        classes = [p for p in PROP_CLASSES.values() if host.class_name in p.hosts]
+        regions = [n for n, k in region_names(self.scene, host.id) if k in kinds]
+        if not classes or not regions:
+            return False
+        for _ in range(15):
+            cls = classes[int(self.rng.integers(len(classes)))]
+            frame = region_frame(self.scene, host.id, regions[int(self.rng.integers(len(regions)))])
+            spot = self._free_spot(frame, cls, host)
+            if spot is None:
+                continue
+            x, y, yaw = spot
+            states = set()
+            if cls.dirtiable:
+                states.add("DIRTY" if self.rng.random() < self.cfg.dirty_probability else "CLEAN")
+            relation = "ON" if frame.kind == "surface" else "INSIDE"
+            self.props.append(
+                PropSpec(self.new_id(), cls.name, host.room_id, relation, host.id, frame.name, (x, y, frame.support_z), yaw, states)
+            )
+            return True
+        return False
+
+    def _free_spot(self, frame: RegionFrame, cls, host: FixtureSpec) -> tuple[float, float, float] | None:
+        if frame.kind == "interior" and cls.height > 2 * frame.half[2] - 0.02:
+            return None
+        quarter = float(self.rng.choice([0.0, math.pi / 2]))
+        hx, hy = cls.half_xy if quarter == 0.0 else cls.half_xy[::-1]
+        m = 0.025
+        lo_v = -frame.half[1] + hy + m
+        if frame.kind == "surface" and fixture_class(host.class_name).placement == "wall":
+            lo_v = max(lo_v, frame.half[1] - self.cfg.surface_reach)
+        if frame.half[0] - hx - m < 0 or frame.half[1] - hy - m < lo_v:
+            return None
+        occupied = self._occupied(frame)
+        for _ in range(10):
+            u = float(self.rng.uniform(-frame.half[0] + hx + m, frame.half[0] - hx - m))
+            v = float(self.rng.uniform(lo_v, frame.half[1] - hy - m))
+            if all(abs(u - a) > hx + ax + 0.03 or abs(v - b) > hy + ay + 0.03 for a, b, ax, ay in occupied):
+                x, y = frame.to_world(u, v)
+                return x, y, frame.yaw + quarter
+        return None
+
+    def _occupied(self, frame: RegionFrame) -> list[tuple[float, float, float, float]]:
+        """(u, v, half_u, half_v) of props and mounted appliances already in a region."""
+        out = []
+        for p in self.props:
+            if p.host_id == frame.node_id and p.region == frame.name:
+                u, v = frame.to_local(p.position[0], p.position[1])
+                hx, hy = prop_class(p.class_name).half_xy
+                if abs(math.remainder(p.yaw - frame.yaw, math.pi)) > 0.1:
+                    hx, hy = hy, hx
+                out.append((u, v, hx, hy))
+        for f in self.fixtures:
+            if f.mounted_on == frame.node_id and f.surface == frame.name:
+                u, v = frame.to_local(f.x, f.y)
+                w, d, _ = fixture_size(f)
+                out.append((u, v, w / 2 + 0.06, d / 2 + 0.02))
+        return out
+
+    def place_robot(self) -> RobotSpec:
+        room = next(r for r in self.layout.rooms if r.class_name == "livingroom")
+        region = self.free.intersection(_rect_poly(room.rect)).buffer(-0.15)
+        if region.is_empty:
+            raise _Retry
+        minx, miny, maxx, maxy = region.bounds
+        for _ in range(200):
+            p = Point(self.rng.uniform(minx, maxx), self.rng.uniform(miny, maxy))
+            if region.contains(p):
+                return RobotSpec(1, room.id, float(p.x), float(p.y), float(self.rng.uniform(-math.pi, math.pi)))
+        raise _Retry
+
+
+def _rect_poly(r) -> Polygon:
+    return Polygon([(r.xmin, r.ymin), (r.xmax, r.ymin), (r.xmax, r.ymax), (r.xmin, r.ymax)])
+
+
+__all__ = ["GeneratorConfig", "GenerationError", "generate_house", "ROOM_RECIPES", "MOUNTS"]

@@ -1,0 +1,157 @@
+"""Physics -> symbols on hand-built configurations, each settled under physics first."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from embodied.physics.world import World
+from embodied.scene.draft import FACING, SceneDraft
+
+
+def _settled(draft: SceneDraft, seconds: float = 1.0) -> World:
+    world = World.from_spec(draft.finish())
+    world.settle(seconds)
+    return world
+
+
+def test_cup_on_table(kitchen_draft):
+    cup = kitchen_draft.add_prop("cup", on=kitchen_draft.table)
+    s = _settled(kitchen_draft).state()
+    assert s.has(cup, "ON", kitchen_draft.table)
+    assert s.has(cup, "INSIDE", kitchen_draft.room_id(0))
+    assert s.targets(cup, "INSIDE") == [kitchen_draft.room_id(0)]
+
+
+@pytest.mark.parametrize("state", ["OPEN", "CLOSED"])
+def test_cup_in_cabinet(state):
+    draft = SceneDraft("cab", rooms=[("kitchen", 4.0, 4.0)])
+    cab = draft.add_fixture("kitchencabinet", 2.0, 0.38, FACING["+y"], states={state})
+    cup = draft.add_prop("cup", inside=cab, region="interior0")
+    draft.place_robot(2.0, 2.5)
+    s = _settled(draft).state()
+    assert s.has(cup, "INSIDE", cab)
+    assert not s.targets(cup, "ON")
+    assert state in s.states_of(cab)
+    assert ({"OPEN", "CLOSED"} - {state}).isdisjoint(s.states_of(cab))
+
+
+def test_cup_on_the_floor(kitchen_draft):
+    cup = kitchen_draft.add_prop("cup", on=kitchen_draft.table)
+    world = World.from_spec(kitchen_draft.finish())
+    adr = world.scene.index.props[cup].qpos_adr
+    world.data.qpos[adr : adr + 3] = [1.5, 2.5, 0.002]
+    mujoco.mj_forward(world.model, world.data)
+    world.settle(1.0)
+    s = world.state()
+    floor = world.scene.spec.rooms[0].floor_id
+    assert s.targets(cup, "ON") == [floor]
+
+
+def test_apple_on_plate_on_table(kitchen_draft):
+    plate = kitchen_draft.add_prop("plate", on=kitchen_draft.table)
+    apple = kitchen_draft.add_prop("apple", on=plate)
+    s = _settled(kitchen_draft).state()
+    assert s.has(plate, "ON", kitchen_draft.table)
+    assert s.targets(apple, "ON") == [plate]
+
+
+def test_door_half_open_and_closed():
+    draft = SceneDraft("doors", rooms=[("kitchen", 4.0, 4.0), ("livingroom", 4.0, 4.0)], door_between=True, door_states={"CLOSED"})
+    world = _settled(draft, 0.2)
+    door = world.scene.spec.doorways[0].door_id
+    assert "CLOSED" in world.state().states_of(door)
+    art = world.scene.index.articulations[door][0]
+    world.data.qpos[art.qpos_adr] = 0.5 * (art.closed_q + art.open_q)
+    mujoco.mj_forward(world.model, world.data)
+    world.settle(0.5)
+    assert art.open_fraction(world.data.qpos) == pytest.approx(0.5, abs=0.02)  # friction holds it
+    s = world.state()
+    assert "OPEN" in s.states_of(door)
+    assert {r.id for r in world.scene.spec.rooms} == set(s.targets(door, "INSIDE"))
+
+
+def test_drawer_interior_moves_with_the_drawer():
+    draft = SceneDraft("drawer", rooms=[("bedroom", 4.0, 4.0)])
+    ns = draft.add_fixture("nightstand", 2.0, 0.3, FACING["+y"], states={"OPEN"})
+    phone = draft.add_prop("cellphone", inside=ns)
+    draft.place_robot(2.0, 2.5)
+    world = _settled(draft)
+    s = world.state()
+    assert s.has(phone, "INSIDE", ns) and "OPEN" in s.states_of(ns)
+    art = world.scene.index.articulations[ns][0]
+    world.data.qpos[art.qpos_adr] = art.closed_q  # shut the drawer (teleport): the phone stays inside
+    body = world.scene.index.props[phone]
+    world.data.qpos[body.qpos_adr + 1] -= art.open_q - art.closed_q
+    mujoco.mj_forward(world.model, world.data)
+    world.settle(0.5)
+    s = world.state()
+    assert s.has(phone, "INSIDE", ns) and "CLOSED" in s.states_of(ns)
+
+
+@pytest.mark.parametrize("state", ["ON", "OFF"])
+def test_switch_state_from_rocker_angle(state):
+    draft = SceneDraft("tv", rooms=[("livingroom", 4.0, 4.0)])
+    stand = draft.add_fixture("tvstand", 2.0, 0.3, FACING["+y"])
+    tv = draft.add_fixture("tv", 2.0, 0.3, FACING["+y"], mounted_on=stand, states={state})
+    draft.place_robot(2.0, 2.5)
+    world = _settled(draft)
+    s = world.state()
+    assert state in s.states_of(tv)
+    assert s.has(tv, "ON", stand)
+    sw = world.scene.index.switches[tv]
+    world.data.qpos[sw.qpos_adr] *= -1  # flip the rocker
+    mujoco.mj_forward(world.model, world.data)
+    world.settle(0.3)
+    assert ({"ON", "OFF"} - {state}) <= world.state().states_of(tv)
+
+
+def test_close_depends_on_distance(kitchen_draft):
+    cup = kitchen_draft.add_prop("cup", on=kitchen_draft.table)
+    world = _settled(kitchen_draft, 0.2)
+    s = world.state()
+    assert s.has(s.robot_id, "CLOSE", cup) and s.has(s.robot_id, "CLOSE", kitchen_draft.table)
+    kitchen_draft.place_robot(4.5, 3.5)
+    far = _settled(kitchen_draft, 0.2).state()
+    assert not far.has(far.robot_id, "CLOSE", cup)
+    assert far.room_of(far.robot_id) == kitchen_draft.room_id(0)
+
+
+def test_cup_held_between_the_fingers(kitchen_draft):
+    """Pinch a cup in the air: HOLDS from finger contacts, and no support relation."""
+    cup = kitchen_draft.add_prop("cup", on=kitchen_draft.table)
+    kitchen_draft.place_robot(1.0, 1.0, 0.0, torso_lift=0.4)
+    world = World.from_spec(kitchen_draft.finish())
+    m, d, idx = world.model, world.data, world.scene.index
+    q = idx.robot.joint_qpos_adr
+    pose = {
+        "shoulder_pan": 0.0,
+        "shoulder_lift": 0.0,
+        "elbow": 0.0,
+        "forearm_roll": 0.0,
+        "wrist_pitch": 0.0,
+        "wrist_roll": 0.0,
+        "left_finger": 0.038,
+        "right_finger": 0.038,
+    }
+    for j, v in pose.items():
+        d.qpos[q[j]] = v
+        d.ctrl[idx.robot.actuator_ids[j]] = v
+    mujoco.mj_forward(m, d)
+    site = d.site_xpos[idx.robot.grasp_site_id].copy()
+    adr = idx.props[cup].qpos_adr
+    d.qpos[adr : adr + 3] = site - [0, 0, 0.05]  # cup frame is at its bottom centre
+    d.qpos[adr + 3 : adr + 7] = [1, 0, 0, 0]
+    d.ctrl[idx.robot.actuator_ids["left_finger"]] = 0.0
+    d.ctrl[idx.robot.actuator_ids["right_finger"]] = 0.0
+    mujoco.mj_forward(m, d)
+    world.step(500)
+    s = world.state()
+    assert s.held() == [cup]
+    assert not s.targets(cup, "ON")
+    assert abs(d.xpos[idx.props[cup].body_id][2] - (site[2] - 0.05)) < 0.02
+    # Opening the hand drops it: no longer held.
+    d.ctrl[idx.robot.actuator_ids["left_finger"]] = 0.06
+    d.ctrl[idx.robot.actuator_ids["right_finger"]] = 0.06
+    world.step(400)
+    assert world.state().held() == []
+    assert np.isfinite(d.qpos).all()
