@@ -70,3 +70,20 @@ def test_fixtures_face_into_their_room():
             continue
         front = (f.x - math.sin(f.yaw) * 0.6, f.y + math.cos(f.yaw) * 0.6)
         assert spec.room(f.room_id).rect.contains(*front)
+
+
+def test_spec_exports_a_virtualhome_graph():
+    from embodied.state.declared import scene_graph
+
+    spec = generate_house(0)
+    g = scene_graph(spec)
+    ids = {n["id"] for n in g["nodes"]}
+    assert ids == set(spec.node_ids())
+    by_id = {n["id"]: n for n in g["nodes"]}
+    for p in spec.props:
+        box = by_id[p.id]["bounding_box"]
+        assert abs(box["center"][2] - box["size"][2] / 2 - p.position[2]) < 1e-9
+        assert {"from_id": p.id, "to_id": p.host_id, "relation_type": p.relation} in g["edges"]
+    fridge = next(f for f in spec.fixtures if f.class_name == "fridge")
+    assert set(by_id[fridge.id]["properties"]) >= {"CAN_OPEN", "CONTAINERS"}
+    assert set(by_id[fridge.id]["states"]) & {"OPEN", "CLOSED"}

@@ -6,6 +6,8 @@ builder, the physics and the readout agree with what the generator or importer i
 
 from __future__ import annotations
 
+import math
+
 from embodied.scene.catalog import DOOR_CLASS, fixture_class, prop_class
 from embodied.scene.spec import SceneSpec
 from embodied.state.symbolic import Edge, NodeState, SymbolicState
@@ -52,3 +54,42 @@ def declared_state(scene: SceneSpec) -> SymbolicState:
         edges.add(Edge(p.id, p.relation, p.host_id))
         edges.add(Edge(p.id, "INSIDE", p.room_id))
     return SymbolicState(nodes, frozenset(edges), r.id)
+
+
+def bounding_boxes(scene: SceneSpec) -> dict[int, dict[str, list[float]]]:
+    """Axis-aligned boxes {'center': [x, y, z], 'size': [sx, sy, sz]} (world, z up, metres) per node.
+
+    Fixtures and props are given with their articulations closed; rooms span the wall height.
+    """
+    from embodied.scene.regions import fixture_footprint, fixture_size, fixture_world_z
+
+    out: dict[int, dict[str, list[float]]] = {}
+    height = max((w.height for w in scene.walls), default=2.4)
+    for room in scene.rooms:
+        r = room.rect
+        out[room.id] = {"center": [*r.center, height / 2], "size": [r.width, r.depth, height]}
+    for fx in scene.fixtures:
+        x0, y0, x1, y1 = fixture_footprint(fx).bounds
+        z0, h = fixture_world_z(scene, fx), fixture_size(fx)[2]
+        out[fx.id] = {"center": [(x0 + x1) / 2, (y0 + y1) / 2, z0 + h / 2], "size": [x1 - x0, y1 - y0, h]}
+    for p in scene.props:
+        cls = prop_class(p.class_name)
+        hx, hy = cls.half_xy
+        c, s = abs(math.cos(p.yaw)), abs(math.sin(p.yaw))
+        sx, sy = 2 * (c * hx + s * hy), 2 * (s * hx + c * hy)
+        out[p.id] = {"center": [p.position[0], p.position[1], p.position[2] + cls.height / 2], "size": [sx, sy, cls.height]}
+    return out
+
+
+def scene_graph(scene: SceneSpec) -> dict:
+    """The spec as a VirtualHome environment graph: nodes (with bounding boxes and prefab names)
+    and the declared edges. Axes are the simulator's (z up); VirtualHome's own files use y up."""
+    graph = declared_state(scene).to_graph()
+    boxes = bounding_boxes(scene)
+    prefabs = {f.id: f.prefab_name for f in scene.fixtures} | {p.id: p.prefab_name for p in scene.props}
+    for node in graph["nodes"]:
+        if node["id"] in boxes:
+            node["bounding_box"] = boxes[node["id"]]
+        if prefabs.get(node["id"]):
+            node["prefab_name"] = prefabs[node["id"]]
+    return graph
