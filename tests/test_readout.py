@@ -26,7 +26,7 @@ def test_cup_on_table(kitchen_draft):
 def test_cup_in_cabinet(state):
     draft = SceneDraft("cab", rooms=[("kitchen", 4.0, 4.0)])
     cab = draft.add_fixture("kitchencabinet", 2.0, 0.38, FACING["+y"], states={state})
-    cup = draft.add_prop("cup", inside=cab, region="interior0")
+    cup = draft.add_prop("cup", inside=cab)
     draft.place_robot(2.0, 2.5)
     s = _settled(draft).state()
     assert s.has(cup, "INSIDE", cab)

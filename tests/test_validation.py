@@ -62,7 +62,7 @@ def test_unknown_region_and_floating_prop(kitchen_draft):
     wrong_region = PropSpec(50, "cup", spec.rooms[0].id, "INSIDE", kitchen_draft.cabinet, "attic", (1.0, 0.38, 0.1))
     floating = PropSpec(51, "cup", spec.rooms[0].id, "ON", kitchen_draft.table, "top", (2.5, 2.2, 1.2))
     msg = _problems(dataclasses.replace(spec, props=[wrong_region, floating]))
-    assert "region 'attic'" in msg and "interior0" in msg
+    assert "region 'attic'" in msg and "interior" in msg
     assert "supports it at z=0.750" in msg
 
 

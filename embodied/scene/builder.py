@@ -39,6 +39,7 @@ ROOM_FLOOR_RGBA = {
 }
 WALL_RGBA = (0.93, 0.92, 0.88, 1.0)
 ROBOT_PREFIX = "robot/"
+GRASP_WELD_PREFIX = "grasp/"
 ROCKER_ON_Q = 0.25  # rad
 
 
@@ -357,6 +358,20 @@ class _Builder:
         r = self.scene.robot
         self.nodes[r.id] = NodeInfo(r.id, "character", "robot", "Characters", frozenset(), room_id=r.room_id)
 
+    def grasp_welds(self) -> None:
+        """One inactive weld per graspable body (props, door and drawer parts) to the gripper.
+
+        Skills activate it only while both fingers touch the body (an assisted grasp); the readout
+        treats an active weld as HOLDS.
+        """
+        targets = [f"{p.class_name}_{p.id}" for p in self.scene.props]
+        targets += [body for _, _, _, body in self.articulations]
+        for body in targets:
+            eq = self.spec.add_equality(name=f"{GRASP_WELD_PREFIX}{body}", type=mujoco.mjtEq.mjEQ_WELD,
+                                        objtype=mujoco.mjtObj.mjOBJ_BODY, name1=f"{ROBOT_PREFIX}gripper", name2=body)
+            eq.active = False
+            eq.solref = [0.02, 1.0]
+
     # ---- compile ---------------------------------------------------------------------------
     def build(self) -> CompiledScene:
         self.options()
@@ -372,6 +387,7 @@ class _Builder:
         self.robot()
         for a, b in self.excludes:
             self.spec.add_exclude(bodyname1=a, bodyname2=b)
+        self.grasp_welds()
         self.spec.add_key(name="initial")
         model = self.spec.compile()
         index = self._index(model)

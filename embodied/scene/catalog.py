@@ -176,7 +176,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.8, 0.55, 0.86),
             "wall",
             LIGHT_WOOD,
-            {"closure": "door", "levels": 2, "top_rgba": COUNTER_TOP},
+            {"closure": "door", "levels": 1, "plinth": 0.1, "top_rgba": COUNTER_TOP},
             aliases=("kitchencabinets", "kitchen_cabinet", "cupboard"),
         ),
         FixtureClass(
@@ -210,7 +210,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.6, 0.6, 0.86),
             "wall",
             WHITE,
-            {"closure": "door", "levels": 2, "control": "top", "top_surface": False},
+            {"closure": "door", "levels": 1, "plinth": 0.1, "control": "top", "top_surface": False},
         ),
         FixtureClass(
             "washingmachine",
@@ -324,7 +324,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.48, 0.42, 0.56),
             "wall",
             WOOD,
-            {"closure": "drawer", "drawer_height": 0.17},
+            {"closure": "drawer", "drawer_height": 0.13},
         ),
         FixtureClass(
             "tablelamp",
@@ -356,7 +356,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.6, 0.4, 0.8),
             "wall",
             WHITE,
-            {"closure": "door", "levels": 2},
+            {"closure": "door", "levels": 1, "plinth": 0.1},
             aliases=("bathroom_cabinet",),
         ),
         FixtureClass(

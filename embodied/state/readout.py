@@ -19,10 +19,8 @@ import mujoco
 import numpy as np
 
 from embodied.scene.bindings import RegionBinding, SceneIndex
-from embodied.scene.builder import CompiledScene
+from embodied.scene.builder import GRASP_WELD_PREFIX, CompiledScene
 from embodied.state.symbolic import Edge, NodeState, SymbolicState
-
-GRASP_WELD_PREFIX = "grasp/"
 
 
 @dataclass(frozen=True)
@@ -76,14 +74,16 @@ class StateReader:
         rot = data.xmat[region.body_id].reshape(3, 3)
         return float((data.xpos[region.body_id] + rot @ region.center)[2])
 
-    def container_of(self, data: mujoco.MjData, node_id: int, point: np.ndarray) -> int | None:
+    def container_of(self, data: mujoco.MjData, node_id: int, point: np.ndarray) -> RegionBinding | None:
+        """The interior (of another node) that contains `point`, or None."""
         m = self.config.inside_margin
         for r in self._interiors:
             if r.node_id != node_id and np.all(np.abs(self._local(data, r, point)) <= r.half + m):
-                return r.node_id
+                return r
         return None
 
-    def support_of(self, data: mujoco.MjData, node_id: int, center: np.ndarray, bottom: float) -> int | None:
+    def support_of(self, data: mujoco.MjData, node_id: int, center: np.ndarray, bottom: float) -> RegionBinding | None:
+        """The surface (of another node) that `node_id` rests on, or None."""
         best, best_gap = None, self.config.support_tolerance
         for r in self._surfaces:
             if r.node_id == node_id:
@@ -93,8 +93,14 @@ class StateReader:
                 continue
             gap = abs(bottom - self._plane_z(data, r))
             if gap <= best_gap:
-                best, best_gap = r.node_id, gap
+                best, best_gap = r, gap
         return best
+
+    def placement_of(self, data: mujoco.MjData, node_id: int) -> RegionBinding | None:
+        """The region a prop is INSIDE or ON (floors excluded), as the readout decides it."""
+        lo, hi = world_aabb(self.scene.model, data, self._node_geoms[node_id])
+        center = 0.5 * (lo + hi)
+        return self.container_of(data, node_id, center) or self.support_of(data, node_id, center, float(lo[2]))
 
     def room_at(self, x: float, y: float) -> int | None:
         for rid, rect in self.index.rooms.items():
@@ -108,7 +114,7 @@ class StateReader:
         for e in self._weld_ids:
             if data.eq_active[e]:
                 node = idx.body_owner.get(int(m.eq_obj2id[e]))
-                if node is not None:
+                if node in idx.props:  # a welded door handle is not held
                     held.add(node)
         left, right = idx.robot.left_finger_geom_ids, idx.robot.right_finger_geom_ids
         touching: dict[int, set[str]] = {}
@@ -157,16 +163,16 @@ class StateReader:
                 pos = data.xpos[info.body_id]
                 support = self.support_of(data, node_id, pos + [0, 0, 0.01], float(pos[2]))
                 if support is not None:
-                    edges.add(Edge(node_id, "ON", support))
+                    edges.add(Edge(node_id, "ON", support.node_id))
             if info.kind != "prop" or node_id in held:
                 continue
             container = self.container_of(data, node_id, center)
             if container is not None:
-                edges.add(Edge(node_id, "INSIDE", container))
+                edges.add(Edge(node_id, "INSIDE", container.node_id))
                 continue
             support = self.support_of(data, node_id, center, float(lo[2]))
             if support is not None:
-                edges.add(Edge(node_id, "ON", support))
+                edges.add(Edge(node_id, "ON", support.node_id))
             elif lo[2] <= cfg.support_tolerance:
                 room = self.room_at(*center[:2])
                 if room is not None:

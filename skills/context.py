@@ -1,0 +1,116 @@
+"""`SkillContext`: what every skill works with (world, controller, IK, grids) and what persists
+between skills (the held object and where it came from), plus the assisted-grasp welds."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from embodied.physics.world import World
+from embodied.scene.builder import GRASP_WELD_PREFIX
+from embodied.state.symbolic import SymbolicState
+from skills.control import ControlConfig, Controller
+from skills.ik import IKConfig, WholeBodyIK
+from skills.navigation import BasePose, NavConfig
+from skills.occupancy import GridConfig, OccupancyGrid
+
+
+@dataclass(frozen=True)
+class SkillConfig:
+    """Parameters shared by all skills (metres, seconds, radians)."""
+
+    control: ControlConfig = field(default_factory=ControlConfig)
+    ik: IKConfig = field(default_factory=IKConfig)
+    nav: NavConfig = field(default_factory=NavConfig)
+    grid: GridConfig = field(default_factory=GridConfig)
+    reach_speed: float = 0.35  # m/s of the gripper in free space
+    fine_speed: float = 0.12  # m/s for the last centimetres of an approach, a lift or a release
+    pregrasp_offset: float = 0.12  # m
+    lift_height: float = 0.12  # m
+    assisted_grasp: bool = True
+    open_success_fraction: float = 0.7
+    budgets: tuple[tuple[str, float], ...] = (
+        ("navigate", 60.0), ("grab", 40.0), ("place", 45.0), ("articulate", 45.0), ("switch", 30.0), ("default", 30.0),
+    )  # fmt: skip
+
+    def budget(self, kind: str) -> float:
+        table = dict(self.budgets)
+        return table.get(kind, table["default"])
+
+
+@dataclass
+class HeldObject:
+    node_id: int
+    weld_id: int
+    mode: str  # 'top' or 'front'
+    source: tuple[int, str] | None  # (host node, region) it was taken from, for PUTOBJBACK
+
+
+class SkillContext:
+    def __init__(self, world: World, config: SkillConfig | None = None):
+        self.world = world
+        self.config = config or SkillConfig()
+        self.controller = Controller(world, self.config.control)
+        self.ik = WholeBodyIK(world, self.config.ik)
+        self.held: HeldObject | None = None
+        self.robot_attributes: set[str] = set()  # SITTING, LYING, SLEEPING (symbolic verbs)
+        m = world.model
+        self._welds = {m.eq(e).name[len(GRASP_WELD_PREFIX) :]: e for e in range(m.neq) if (m.eq(e).name or "").startswith(GRASP_WELD_PREFIX)}
+        self.gripper_body = m.body("robot/gripper").id
+
+    # ---- queries ------------------------------------------------------------------------------
+    def state(self) -> SymbolicState:
+        return self.world.state()
+
+    def grid(self) -> OccupancyGrid:
+        ignore = frozenset({self.world.scene.index.props[self.held.node_id].body_id}) if self.held else frozenset()
+        return OccupancyGrid(self.world, self.config.grid, ignore_bodies=ignore)
+
+    def base_pose(self) -> BasePose:
+        q = self.controller.q()
+        return BasePose(float(q[0]), float(q[1]), float(q[2]))
+
+    def class_names(self) -> dict[int, str]:
+        return {n: i.class_name for n, i in self.world.scene.index.nodes.items()}
+
+    def body_pose(self, body: int) -> tuple[np.ndarray, np.ndarray]:
+        d = self.world.data
+        return d.xpos[body].copy(), d.xmat[body].reshape(3, 3).copy()
+
+    # ---- assisted grasp -----------------------------------------------------------------------
+    def weld_id(self, body: int) -> int:
+        return self._welds[self.world.model.body(body).name]
+
+    def attach(self, body: int) -> int:
+        """Activate the gripper weld to `body` at the current relative pose; returns the weld id."""
+        m, d = self.world.model, self.world.data
+        e = self.weld_id(body)
+        qg_inv = np.zeros(4)
+        mujoco.mju_negQuat(qg_inv, d.xquat[self.gripper_body])
+        rel_p = np.zeros(3)
+        mujoco.mju_rotVecQuat(rel_p, d.xpos[body] - d.xpos[self.gripper_body], qg_inv)
+        rel_q = np.zeros(4)
+        mujoco.mju_mulQuat(rel_q, qg_inv, d.xquat[body])
+        m.eq_data[e, 0:3] = 0.0
+        m.eq_data[e, 3:6] = rel_p
+        m.eq_data[e, 6:10] = rel_q
+        m.eq_data[e, 10] = 1.0
+        d.eq_active[e] = 1
+        return e
+
+    def detach(self, weld_id: int) -> None:
+        self.world.data.eq_active[weld_id] = 0
+
+    def finger_contacts(self, body: int) -> tuple[bool, bool]:
+        """Whether the left and the right finger touch `body`."""
+        m, d = self.world.model, self.world.data
+        rb = self.world.scene.index.robot
+        left = right = False
+        for c in d.contact[: d.ncon]:
+            for mine, other in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                if m.geom_bodyid[other] == body:
+                    left |= mine in rb.left_finger_geom_ids
+                    right |= mine in rb.right_finger_geom_ids
+        return left, right

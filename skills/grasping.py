@@ -1,0 +1,237 @@
+"""GRAB: approach, close the fingers physically, assist with a weld only once both fingers touch
+the object and it lies between them, lift, and verify the hold.
+
+Two grasp modes. `top`: the gripper points down and closes across the prop's narrow horizontal
+axis (props on surfaces and in drawers). `front`: the gripper points horizontally into a cabinet,
+fridge or microwave and closes across the prop from the side.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mink
+import numpy as np
+
+from embodied.scene.catalog import prop_class
+from embodied.state.readout import world_aabb
+from skills.context import HeldObject, SkillContext
+from skills.control import FINGER_OPEN
+from skills.ik import se3
+from skills.motion import fold_arm, move_to, position_for, reach
+from skills.results import FailureKind, SkillFailure
+
+TIP_BEYOND_SITE = 0.039  # m from the grasp site to the fingertips, along the gripper's x axis
+FINGER_HALF_HEIGHT = 0.014  # m, finger thickness / 2 across the gripper's z axis
+PALM_BEHIND_SITE = 0.065  # m from the grasp site back to the palm's face
+TOP_GRASP_HEADROOM = 0.28  # m above a prop needed to grasp it from above (gripper and wrist)
+
+
+@dataclass(frozen=True)
+class GraspPlan:
+    mode: str
+    entry: mink.SE3  # outside the furniture, level with `pre`
+    pre: mink.SE3
+    pinch: mink.SE3
+    lift: mink.SE3
+    exit: mink.SE3  # back outside the furniture after the lift
+    opening: float  # per finger, m
+    closing_axis: np.ndarray  # (3,) world direction the fingers close along
+    avoid: frozenset[int]  # scene geoms excluded from IK collision avoidance (the support)
+
+
+def top_rotation(closing_axis: np.ndarray) -> np.ndarray:
+    """Gripper frame pointing down (x = -z) with the fingers closing along `closing_axis`."""
+    x = np.array([0.0, 0.0, -1.0])
+    y = np.array([closing_axis[0], closing_axis[1], 0.0])
+    y /= np.linalg.norm(y)
+    return np.column_stack([x, y, np.cross(x, y)])
+
+
+def front_rotation(direction: np.ndarray) -> np.ndarray:
+    """Gripper frame pointing horizontally along `direction`, fingers closing horizontally."""
+    x = np.array([direction[0], direction[1], 0.0])
+    x /= np.linalg.norm(x)
+    y = np.array([-x[1], x[0], 0.0])
+    return np.column_stack([x, y, np.cross(x, y)])
+
+
+def support_geoms(ctx: SkillContext, host: int | None, height: float, tol: float = 0.03) -> frozenset[int]:
+    """Geoms of `host` whose top face is at `height` (the shelf or table top under a prop)."""
+    if host is None:
+        return frozenset()
+    m, d = ctx.world.model, ctx.world.data
+    owner = ctx.world.scene.index.body_owner
+    out = set()
+    for g in range(m.ngeom):
+        if owner.get(int(m.geom_bodyid[g])) == host and m.geom_contype[g]:
+            lo, hi = world_aabb(m, d, [g])
+            if abs(hi[2] - height) < tol:
+                out.add(g)
+    return frozenset(out)
+
+
+def outside(point: np.ndarray, toward: np.ndarray, lo: np.ndarray, hi: np.ndarray, margin: float = 0.12) -> np.ndarray:
+    """`point` moved horizontally towards `toward` until it leaves the xy box lo..hi (plus margin)."""
+    d = np.asarray(toward[:2], float) - point[:2]
+    n = float(np.linalg.norm(d))
+    if n < 1e-9:
+        return point.copy()
+    d /= n
+    out = point.copy()
+    for _ in range(60):
+        if not (lo[0] - margin < out[0] < hi[0] + margin and lo[1] - margin < out[1] < hi[1] + margin):
+            break
+        out[:2] += d * 0.02
+    return out
+
+
+def host_bounds(ctx: SkillContext, host: int | None, fallback: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """World bounding box of a fixture's static geoms (articulated parts excluded)."""
+    m, idx = ctx.world.model, ctx.world.scene.index
+    geoms = fallback
+    if host is not None and idx.nodes[host].kind == "fixture":
+        geoms = [g for g in range(m.ngeom) if idx.body_owner.get(int(m.geom_bodyid[g])) == host and m.geom_contype[g]
+                 and m.body_weldid[m.geom_bodyid[g]] == 0]  # fmt: skip
+    return world_aabb(m, ctx.world.data, geoms)
+
+
+def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str) -> GraspPlan:
+    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
+    binding = idx.props[prop]
+    cls = prop_class(idx.nodes[prop].class_name)
+    lo, hi = world_aabb(m, d, binding.geom_ids)
+    center = 0.5 * (lo + hi)
+    bottom, height = float(lo[2]), float(hi[2] - lo[2])
+    rot = d.xmat[binding.body_id].reshape(3, 3)
+    hx, hy = cls.half_xy
+    narrow = rot[:, 0] if hx <= hy else rot[:, 1]
+    base = ctx.base_pose()
+    to_prop = center[:2] - base.xy
+    to_prop /= max(np.linalg.norm(to_prop), 1e-9)
+    width = 2 * min(hx, hy)
+    if cls.shape == "cylinder":
+        narrow = np.array([-to_prop[1], to_prop[0], 0.0])
+    if mode == "top":
+        if float(np.dot(narrow[:2], [-to_prop[1], to_prop[0]])) < 0:
+            narrow = -narrow
+        rotation = top_rotation(narrow)
+        z = bottom + max(TIP_BEYOND_SITE + 0.004, 0.5 * height, height - PALM_BEHIND_SITE + 0.015)
+        pinch = np.array([center[0], center[1], z])
+        clear_top = float(hi[2]) - z + TIP_BEYOND_SITE + 0.03  # fingertips above the prop's top
+        pre = pinch + [0, 0, max(ctx.config.pregrasp_offset, clear_top)]
+        lift = pinch + [0, 0, ctx.config.lift_height]
+    else:
+        direction = to_prop
+        if cls.shape != "cylinder":  # approach along the prop axis whose perpendicular extent fits
+            axes = [rot[:2, 0], -rot[:2, 0], rot[:2, 1], -rot[:2, 1]]
+            widths = [2 * hy, 2 * hy, 2 * hx, 2 * hx]
+            ok = [(float(np.dot(a, to_prop)), a) for a, w in zip(axes, widths, strict=True) if w <= 0.13]
+            direction = max(ok, key=lambda t: t[0])[1]
+            width = 2 * hy if abs(np.dot(direction, rot[:2, 0])) > 0.7 else 2 * hx
+        rotation = front_rotation(direction)
+        x = rotation[:, 0]
+        depth = float(np.abs(hi[:2] - lo[:2]) @ np.abs(x[:2]))  # extent along the approach
+        z = bottom + max(FINGER_HALF_HEIGHT + 0.004, min(0.5 * height, 0.06))
+        pinch = np.array([center[0], center[1], z]) - x * max(0.0, 0.5 * depth - PALM_BEHIND_SITE + 0.015)
+        pre = pinch - x * ctx.config.pregrasp_offset
+        lift = pinch + [0, 0, 0.03]
+    opening = min(FINGER_OPEN, 0.5 * width + 0.025)
+    avoid = support_geoms(ctx, host, bottom)
+    hlo, hhi = host_bounds(ctx, host, list(binding.geom_ids))
+    entry = outside(pre, base.xy, hlo, hhi)
+    exit_ = outside(lift, base.xy, hlo, hhi)
+    pose = lambda p: se3(p, rotation)  # noqa: E731
+    return GraspPlan(mode, pose(entry), pose(pre), pose(pinch), pose(lift), pose(exit_), opening, rotation[:, 1], avoid)
+
+
+def close_on(ctx: SkillContext, prop: int, plan: GraspPlan) -> None:
+    """Close both fingers; require both to touch the prop with the prop between them."""
+    c = ctx.controller
+    body = ctx.world.scene.index.props[prop].body_id
+    c.command_fingers(0.0)
+    for _ in range(int(1.2 / c.config.control_dt)):
+        c.step("grasp")
+        left, right = ctx.finger_contacts(body)
+        if left and right and np.abs(ctx.world.data.qvel[_finger_dofs(ctx)]).max() < 0.01:
+            break
+    left, right = ctx.finger_contacts(body)
+    site = ctx.world.data.site_xpos[ctx.world.scene.index.robot.grasp_site_id]
+    offset = abs(float(np.dot(ctx.world.data.xpos[body] - site, plan.closing_axis)))
+    if not (left and right) or offset > 0.5 * prop_class(ctx.world.scene.index.nodes[prop].class_name).grasp_width + 0.02:
+        c.command_fingers(plan.opening)
+        c.hold(0.3, "grasp")
+        touched = "one finger" if left != right else "neither finger"
+        raise SkillFailure(FailureKind.GRASP_FAILED, "grasp", f"the gripper closed but {touched} touched {{0}}")
+
+
+def _finger_dofs(ctx: SkillContext) -> list[int]:
+    m = ctx.world.model
+    return [int(m.jnt_dofadr[m.joint(f"robot/{f}_finger").id]) for f in ("left", "right")]
+
+
+def headroom(ctx: SkillContext, region, top_z: float) -> float:
+    """Free height (m) between `top_z` and the ceiling of an interior region (inf for surfaces)."""
+    if region is None or region.kind != "interior":
+        return float("inf")
+    d = ctx.world.data
+    rot = d.xmat[region.body_id].reshape(3, 3)
+    ceiling = float((d.xpos[region.body_id] + rot @ region.center)[2] + region.half[2])
+    return ceiling - top_z
+
+
+def grasp_mode(ctx: SkillContext, prop: int, region) -> str:
+    """'top' unless the prop sits in an interior too low for the gripper to come from above."""
+    lo, hi = world_aabb(ctx.world.model, ctx.world.data, ctx.world.scene.index.props[prop].geom_ids)
+    return "top" if headroom(ctx, region, float(hi[2])) >= TOP_GRASP_HEADROOM else "front"
+
+
+def grab(ctx: SkillContext, prop: int) -> None:
+    state = ctx.state()
+    placement = ctx.world.reader.placement_of(ctx.world.data, prop)
+    host = placement.node_id if placement is not None else None
+    mode = grasp_mode(ctx, prop, placement)
+    plan = plan_grasp(ctx, prop, host, mode)
+    d = ctx.world.data
+    idx = ctx.world.scene.index
+    lo, hi = host_bounds(ctx, host, list(idx.props[prop].geom_ids))
+    near = plan.pinch.translation()
+    solutions = position_for(ctx, [plan.entry, plan.pre, plan.pinch], lo[:2], hi[:2], near=near, avoid=plan.avoid, host=host)
+    plan = plan_grasp(ctx, prop, host, mode)  # the base may have moved: entry and exit face the robot
+    move_to(ctx, solutions[0], "approach", fingers=plan.opening)
+    reach(ctx, plan.entry, "approach", near=near, avoid=plan.avoid)
+    reach(ctx, plan.pre, "approach", near=near, avoid=plan.avoid)
+    reach(ctx, plan.pinch, "approach", speed=ctx.config.fine_speed, near=near, avoid=plan.avoid)
+    close_on(ctx, prop, plan)
+    body = idx.props[prop].body_id
+    weld = ctx.attach(body) if ctx.config.assisted_grasp else -1
+    z0 = float(d.xpos[body][2])
+    source = (host, placement.name) if placement is not None else None
+    ctx.held = HeldObject(prop, weld, mode, source)
+    reach(ctx, plan.lift, "lift", speed=ctx.config.fine_speed, near=near, avoid=plan.avoid)
+    reach(ctx, plan.exit, "lift", speed=ctx.config.fine_speed, near=near, avoid=plan.avoid)
+    left, right = ctx.finger_contacts(body)
+    if float(d.xpos[body][2]) - z0 < 0.02 or not (left or right):
+        drop_held(ctx)
+        raise SkillFailure(FailureKind.GRASP_FAILED, "verify", "{0} slipped out of the gripper during the lift")
+    fold_arm(ctx, "carry")
+    if prop not in ctx.state().held():
+        drop_held(ctx)
+        raise SkillFailure(FailureKind.GRASP_FAILED, "verify", "{0} slipped out of the gripper")
+    del state
+
+
+def drop_held(ctx: SkillContext, settle: float = 0.4) -> None:
+    """Release the weld and open the fingers; the object falls where it is."""
+    if ctx.held is None:
+        return
+    if ctx.held.weld_id >= 0:
+        ctx.detach(ctx.held.weld_id)
+    ctx.held = None
+    ctx.controller.command_fingers(FINGER_OPEN * 0.85)
+    ctx.controller.hold(settle, "release")
+
+
+def angle_between(a: np.ndarray, b: np.ndarray) -> float:
+    return math.acos(float(np.clip(np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b)), -1.0, 1.0)))

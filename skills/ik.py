@@ -1,0 +1,181 @@
+"""Whole-body IK with mink over the base, the torso lift and the arm.
+
+The IK model is the robot plus the scene's static collision geometry (walls, fixture carcasses),
+so `CollisionAvoidanceLimit` keeps the arm and gripper off the furniture. The base's planar
+joints are confined to a window around its pose when the manipulation began, so IK adjusts the
+base slightly but never drives it across the room. `solve` integrates the reference configuration;
+`plan` runs IK offline to decide reachability before anything moves.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mink
+import mujoco
+import numpy as np
+
+from embodied.paths import ROBOT_XML
+from embodied.physics.world import World
+from embodied.scene import contact_groups as cg
+from embodied.state.readout import world_aabb
+from skills.control import ROBOT_JOINTS
+
+ARM_JOINTS = ROBOT_JOINTS[:10]  # IK moves these; the fingers are commanded directly
+COLLIDING_LINKS = ("forearm_link", "forearm_roll_geom", "wrist_link", "palm", "left_finger_link", "right_finger_link",
+                   "left_pad", "right_pad", "upper_arm_link", "base_body", "base_bumper", "mast", "carriage")  # fmt: skip
+NEUTRAL_ARM = {"shoulder_pan": 0.0, "shoulder_lift": 0.3, "elbow": 0.6, "forearm_roll": 0.0, "wrist_pitch": 0.6, "wrist_roll": 0.0}
+
+
+@dataclass(frozen=True)
+class IKConfig:
+    position_tolerance: float = 0.01  # m
+    orientation_tolerance: float = 0.08  # rad
+    base_window: float = 0.3  # m the base may move during one manipulation
+    base_yaw_window: float = 0.6  # rad
+    posture_cost: float = 0.005
+    base_cost: float = 0.02  # posture cost on base dofs, so IK prefers moving the arm
+    damping: float = 1e-3
+    collision_distance: float = 0.01  # m kept between arm links and furniture
+    collision_radius: float = 1.0  # m: furniture geoms closer than this to the target are avoided
+    max_pairs: int = 40
+    velocity_limits: tuple[tuple[str, float], ...] = (
+        ("base_x", 0.4), ("base_y", 0.4), ("base_yaw", 0.8), ("torso_lift", 0.35),
+        ("shoulder_pan", 1.5), ("shoulder_lift", 1.5), ("elbow", 1.5), ("forearm_roll", 2.5),
+        ("wrist_pitch", 2.5), ("wrist_roll", 3.0),
+    )  # fmt: skip
+
+
+def pose_error(a: mink.SE3, b: mink.SE3) -> tuple[float, float]:
+    """(position m, rotation rad) distance between two poses."""
+    delta = a.inverse() @ b
+    return float(np.linalg.norm(a.translation() - b.translation())), float(np.linalg.norm(delta.rotation().log()))
+
+
+class WholeBodyIK:
+    """mink IK for the gripper's `grasp` site, on a copy of the robot amid static furniture."""
+
+    def __init__(self, world: World, config: IKConfig | None = None):
+        self.config = cfg = config or IKConfig()
+        self.world = world
+        spec = mujoco.MjSpec()
+        spec.compiler.degree = False
+        frame = spec.worldbody.add_frame()
+        spec.attach(mujoco.MjSpec.from_file(str(ROBOT_XML)), prefix="robot/", frame=frame)
+        m, d = world.model, world.data
+        self.static_names: dict[str, int] = {}  # IK geom name -> scene geom id
+        for g in range(m.ngeom):
+            body = int(m.geom_bodyid[g])
+            if m.body_weldid[body] != 0 or not m.geom_contype[g] or m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+                continue
+            name = f"static/{g}"
+            spec.worldbody.add_geom(name=name, type=m.geom_type[g], size=list(m.geom_size[g]), pos=list(d.geom_xpos[g]),
+                                    quat=list(_mat_to_quat(d.geom_xmat[g])), contype=cg.STATIC[0], conaffinity=cg.STATIC[1])
+            self.static_names[name] = g
+        self.model = spec.compile()
+        self.configuration = mink.Configuration(self.model)
+        self.qadr = np.array([self.model.jnt_qposadr[self.model.joint(f"robot/{j}").id] for j in ROBOT_JOINTS])
+        self.task = mink.FrameTask("robot/grasp", "site", position_cost=1.0, orientation_cost=0.5, lm_damping=1e-3)
+        nv = self.model.nv
+        cost = np.full(nv, cfg.posture_cost)
+        for j in ("base_x", "base_y", "base_yaw"):
+            cost[self.model.jnt_dofadr[self.model.joint(f"robot/{j}").id]] = cfg.base_cost
+        self.posture = mink.PostureTask(self.model, cost=cost)
+        self.velocity_limit = mink.VelocityLimit(self.model, {f"robot/{j}": v for j, v in cfg.velocity_limits})
+        self._limits: list = []
+        self._arm_geoms = [self.model.geom(f"robot/{n}").id for n in COLLIDING_LINKS]
+
+    # ---- setup per manipulation ----------------------------------------------------------------
+    def begin(self, q_robot: np.ndarray, near: np.ndarray | None = None, avoid: frozenset[int] = frozenset()) -> None:
+        """Start from measured joints `q_robot`; confine the base around it; avoid furniture near `near`.
+
+        `avoid` holds scene geom ids that must not be avoided (the handle being grasped).
+        """
+        cfg = self.config
+        q = self.configuration.q.copy()
+        q[self.qadr] = q_robot
+        m = self.model
+        for j, w in (("base_x", cfg.base_window), ("base_y", cfg.base_window), ("base_yaw", cfg.base_yaw_window)):
+            jid = m.joint(f"robot/{j}").id
+            center = q_robot[ROBOT_JOINTS.index(j)]
+            m.jnt_limited[jid] = 1
+            m.jnt_range[jid] = (center - w, center + w)
+        self.configuration.update(q)
+        posture = q.copy()
+        for j, v in NEUTRAL_ARM.items():
+            posture[self.qadr[ROBOT_JOINTS.index(j)]] = v
+        self.posture.set_target(posture)
+        self._limits = [mink.ConfigurationLimit(m), self.velocity_limit]
+        if near is not None:
+            pairs = self._nearby_static(near, avoid)
+            if pairs:
+                self._limits.append(mink.CollisionAvoidanceLimit(
+                    m, [(self._arm_geoms, pairs)], minimum_distance_from_collisions=cfg.collision_distance,
+                    collision_detection_distance=cfg.collision_distance + 0.04,
+                ))  # fmt: skip
+
+    def _nearby_static(self, near: np.ndarray, avoid: frozenset[int]) -> list[int]:
+        wm, wd = self.world.model, self.world.data
+        scored = []
+        for name, g in self.static_names.items():
+            if g in avoid:
+                continue
+            lo, hi = world_aabb(wm, wd, [g])
+            dist = float(np.linalg.norm(np.clip(near, lo, hi) - near))
+            if dist < self.config.collision_radius:
+                scored.append((dist, self.model.geom(name).id))
+        scored.sort()
+        return [gid for _, gid in scored[: self.config.max_pairs]]
+
+    # ---- solving -----------------------------------------------------------------------------
+    def q_robot(self) -> np.ndarray:
+        return self.configuration.q[self.qadr].copy()
+
+    def site_pose(self) -> mink.SE3:
+        return self.configuration.get_transform_frame_to_world("robot/grasp", "site")
+
+    def solve(self, target: mink.SE3, dt: float, iterations: int = 1, orientation: bool = True) -> tuple[float, float]:
+        """Advance the reference configuration towards `target`; returns the remaining error."""
+        self.task.set_orientation_cost(0.5 if orientation else 0.0)
+        self.task.set_target(target)
+        for _ in range(iterations):
+            try:
+                v = mink.solve_ik(self.configuration, [self.task, self.posture], dt, solver="daqp",
+                                  damping=self.config.damping, limits=self._limits)
+            except mink.NoSolutionFound:
+                break
+            self.configuration.integrate_inplace(v, dt)
+        pos, rot = pose_error(self.site_pose(), target)
+        return pos, (rot if orientation else 0.0)
+
+    def plan(self, q_robot: np.ndarray, targets: list[mink.SE3], near: np.ndarray | None = None,
+             avoid: frozenset[int] = frozenset(), iterations: int = 200, orientation: bool = True) -> list[np.ndarray] | None:
+        """Kinematic check: IK solutions (robot joint vectors) reaching each target in turn from
+        `q_robot`, or None when one of them cannot be reached within tolerance."""
+        self.begin(q_robot, near, avoid)
+        cfg = self.config
+        solutions = []
+        for target in targets:
+            for _ in range(iterations // 10):
+                pos, rot = self.solve(target, dt=0.05, iterations=10, orientation=orientation)
+                if pos < cfg.position_tolerance and rot < cfg.orientation_tolerance:
+                    break
+            else:
+                return None
+            solutions.append(self.q_robot())
+        return solutions
+
+    def converged(self, target: mink.SE3, orientation: bool = True) -> bool:
+        pos, rot = pose_error(self.site_pose(), target)
+        return pos < self.config.position_tolerance and (not orientation or rot < self.config.orientation_tolerance)
+
+
+def _mat_to_quat(mat: np.ndarray) -> np.ndarray:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.asarray(mat, float).reshape(9))
+    return q
+
+
+def se3(position, rotation: np.ndarray) -> mink.SE3:
+    """mink pose from a position (3,) and a rotation matrix (3, 3)."""
+    return mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(np.asarray(rotation, float)), np.asarray(position, float))

@@ -1,0 +1,179 @@
+"""Motion primitives every skill is built from: joint moves, base driving, Cartesian reaching,
+and choosing a base pose from which IK can reach a set of gripper poses."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import mink
+import numpy as np
+
+from embodied.scene.builder import STOW_POSTURE
+from skills.context import SkillContext
+from skills.control import ROBOT_JOINTS
+from skills.ik import pose_error
+from skills.navigation import BasePose, approach_poses, plan_path, staging_point, time_parameterize, wrap
+from skills.results import FailureKind, SkillFailure
+
+# Arm folded with the gripper pointing down just ahead of the base: a held object stays above
+# the base's front edge and inside its footprint while driving.
+CARRY_POSTURE: dict[str, float] = {
+    "torso_lift": 0.55, "shoulder_pan": 0.0, "shoulder_lift": -0.9, "elbow": 2.5, "forearm_roll": 0.0,
+    "wrist_pitch": 0.0, "wrist_roll": 0.0,
+}  # fmt: skip
+STOW_ARM = {k: v for k, v in STOW_POSTURE.items() if not k.endswith("finger")}
+JOINT_SPEED = {"torso_lift": 0.3, "default": 1.2}  # m/s, rad/s for joint-space moves
+
+
+def move_joints(ctx: SkillContext, targets: dict[str, float], phase: str, settle: float = 0.2) -> None:
+    """Interpolate the named joint targets linearly at bounded speed, then hold `settle` s."""
+    c = ctx.controller
+    q0 = c.targets()
+    q1 = q0.copy()
+    for name, value in targets.items():
+        i = ROBOT_JOINTS.index(name)
+        q1[i] = q0[i] + wrap(value - q0[i]) if name == "base_yaw" else value
+    speeds = np.array([JOINT_SPEED.get(j, JOINT_SPEED["default"]) if not j.startswith("base") else 0.5 for j in ROBOT_JOINTS])
+    duration = float(np.max(np.abs(q1 - q0) / speeds))
+    n = max(1, int(math.ceil(duration / c.config.control_dt)))
+    for k in range(1, n + 1):
+        c.command(q0 + (q1 - q0) * (k / n))
+        c.step(phase)
+    c.hold(settle, phase)
+
+
+def move_to(ctx: SkillContext, q_robot: np.ndarray, phase: str, fingers: float | None = None) -> None:
+    """Joint-space move of base, lift and arm to an IK solution (free-space transfer)."""
+    targets = {j: float(q_robot[i]) for i, j in enumerate(ROBOT_JOINTS[:10])}
+    if fingers is not None:
+        targets |= {"left_finger": fingers, "right_finger": fingers}
+    move_joints(ctx, targets, phase, settle=0.2)
+
+
+def arm_folded(ctx: SkillContext, posture: dict[str, float], tol: float = 0.05) -> bool:
+    q = ctx.controller.q()
+    return all(abs(q[ROBOT_JOINTS.index(j)] - v) < tol for j, v in posture.items())
+
+
+def fold_arm(ctx: SkillContext, phase: str = "stow") -> None:
+    """Stow the arm, or take the carry posture when holding something."""
+    posture = CARRY_POSTURE if ctx.held else STOW_ARM
+    if not arm_folded(ctx, posture):
+        move_joints(ctx, posture, phase, settle=0.1)
+
+
+def drive_base(ctx: SkillContext, goal: BasePose, phase: str = "navigate", face_goal: bool = True) -> None:
+    """Plan a base path to `goal` and track it; COLLISION on hard contact, PATH_BLOCKED if none."""
+    c, cfg = ctx.controller, ctx.config
+    fold_arm(ctx)
+    start = ctx.base_pose()
+    grid = ctx.grid()
+    dock = None
+    if not grid.is_free(goal.xy):  # close to furniture: drive to a staging point, then dock straight in
+        dock = staging_point(grid, goal)
+        if dock is None:
+            raise SkillFailure(FailureKind.PATH_BLOCKED, phase, "there is no room for the robot's base there")
+    waypoints = plan_path(grid, start.xy, goal.xy if dock is None else dock, cfg.nav)
+    c.monitor_collisions = True
+    try:
+        for x, y, yaw in time_parameterize(waypoints, start.yaw, goal.yaw if face_goal else None, cfg.nav, c.config.control_dt):
+            q = c.targets()
+            q[0:3] = (x, y, yaw)
+            c.command(q)
+            c.step(phase)
+        if dock is not None:
+            slow = dataclasses.replace(cfg.nav, speed=cfg.nav.dock_speed)
+            for x, y, yaw in time_parameterize([dock, goal.xy], c.targets()[2], goal.yaw, slow, c.config.control_dt):
+                q = c.targets()
+                q[0:3] = (x, y, yaw)
+                c.command(q)
+                c.step(phase)
+        for _ in range(100):  # let the base settle on the goal
+            here = ctx.base_pose()
+            target = c.targets()
+            if np.linalg.norm(here.xy - target[:2]) < cfg.nav.goal_tolerance and abs(wrap(here.yaw - target[2])) < cfg.nav.yaw_tolerance:
+                break
+            c.step(phase)
+        else:
+            raise SkillFailure(FailureKind.COLLISION, phase, "the base was pushed off its path and could not reach the goal")
+    finally:
+        c.monitor_collisions = False
+
+
+def reach(ctx: SkillContext, target: mink.SE3, phase: str, speed: float | None = None, orientation: bool = True,
+          near: np.ndarray | None = None, avoid: frozenset[int] = frozenset(), track_tolerance: float = 0.025,
+          fingers: float | None = None) -> None:
+    """Move the grasp site along a straight line to `target` with whole-body IK under physics.
+
+    Raises UNREACHABLE when IK cannot converge within tolerance or the arm cannot follow it.
+    """
+    c, ik, cfg = ctx.controller, ctx.ik, ctx.config
+    speed = speed or cfg.reach_speed
+    dt = c.config.control_dt
+    c.timed_ik(ik.begin, c.q(), near, avoid)
+    start = ik.site_pose()
+    dist, rot = pose_error(start, target)
+    n = max(1, int(math.ceil(max(dist / speed, rot / 1.2) / dt)))
+    if fingers is not None:
+        c.command_fingers(fingers)
+    for k in range(1, n + 1):
+        waypoint = start.interpolate(target, k / n)
+        c.timed_ik(ik.solve, waypoint, dt, 1, orientation)
+        _command_arm(ctx)
+        c.step(phase)
+    for _ in range(int(1.5 / dt)):  # converge and let the arm catch up
+        c.timed_ik(ik.solve, target, dt, 2, orientation)
+        _command_arm(ctx)
+        c.step(phase)
+        if ik.converged(target, orientation) and site_error(ctx, target) < track_tolerance:
+            return
+    if not ik.converged(target, orientation):
+        pos, ang = pose_error(ik.site_pose(), target)
+        raise SkillFailure(FailureKind.UNREACHABLE, phase, "the arm cannot reach the required pose", ik_error_m=pos, ik_error_rad=ang)
+    raise SkillFailure(FailureKind.UNREACHABLE, phase, "the arm was stopped before it reached the required pose",
+                       tracking_error_m=site_error(ctx, target))
+
+
+def _command_arm(ctx: SkillContext) -> None:
+    q = ctx.controller.targets()
+    q[:10] = ctx.ik.q_robot()[:10]
+    ctx.controller.command(q)
+
+
+def site_error(ctx: SkillContext, target: mink.SE3) -> float:
+    site = ctx.world.data.site_xpos[ctx.world.scene.index.robot.grasp_site_id]
+    return float(np.linalg.norm(site - target.translation()))
+
+
+def position_for(ctx: SkillContext, targets: list[mink.SE3], lo: np.ndarray, hi: np.ndarray, *, near: np.ndarray,
+                 avoid: frozenset[int] = frozenset(), orientation: bool = True, what: str = "{0}",
+                 host: int | None = None, max_candidates: int = 10) -> list[np.ndarray]:
+    """Make sure IK can reach every target: from here, or after driving to a better base pose.
+
+    `lo`, `hi` bound (world xy) the furniture the robot works at; candidate base poses face it.
+    Returns the IK joint solutions for the targets from the final base pose.
+    """
+    c, ik = ctx.controller, ctx.ik
+    q = c.q()
+    solutions = c.timed_ik(ik.plan, q, targets, near, avoid, orientation=orientation)
+    if solutions:
+        return solutions
+    grid = ctx.grid()
+    posture = CARRY_POSTURE if ctx.held else STOW_ARM
+    for pose in approach_poses(grid, lo, hi, ctx.config.nav, ctx.base_pose(), target=near)[:max_candidates]:
+        trial = q.copy()
+        trial[0:3] = (pose.x, pose.y, q[2] + wrap(pose.yaw - q[2]))
+        for j, v in posture.items():
+            trial[ROBOT_JOINTS.index(j)] = v
+        if c.timed_ik(ik.plan, trial, targets, near, avoid, orientation=orientation):
+            try:
+                plan_path(grid, ctx.base_pose().xy, staging_point(grid, pose), ctx.config.nav)
+            except SkillFailure:
+                continue
+            drive_base(ctx, pose, phase="reposition")
+            solutions = c.timed_ik(ik.plan, c.q(), targets, near, avoid, orientation=orientation)
+            if solutions:
+                return solutions
+    where = f" from any base pose near {{node:{host}}}" if host is not None else ""
+    raise SkillFailure(FailureKind.UNREACHABLE, "plan", f"the arm cannot reach {what}{where}")

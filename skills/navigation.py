@@ -1,0 +1,155 @@
+"""Base navigation: goal poses, grid path planning (scikit-image MCP) and trajectory tracking.
+
+The path planner is scikit-image's minimum-cost-path search over the inflated occupancy grid;
+the grid path is shortened by line-of-sight checks and tracked with the base's position
+actuators at a bounded speed while the controller watches for hard contacts.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from skimage.graph import route_through_array
+
+from skills.occupancy import OccupancyGrid
+from skills.results import FailureKind, SkillFailure
+
+
+@dataclass(frozen=True)
+class NavConfig:
+    speed: float = 0.7  # m/s along the path
+    yaw_rate: float = 1.5  # rad/s
+    goal_tolerance: float = 0.05  # m, base position error accepted at the goal
+    yaw_tolerance: float = 0.08  # rad
+    escape_radius: float = 0.4  # m searched for a free start cell when the robot stands close to furniture
+    approach_radii: tuple[float, ...] = (0.3, 0.4, 0.55, 0.75)  # m, base centre to the furniture's nearest face
+    dock_speed: float = 0.25  # m/s for the last straight move into a pose close to furniture
+    approach_angles: int = 24
+
+
+@dataclass(frozen=True)
+class BasePose:
+    x: float
+    y: float
+    yaw: float
+
+    @property
+    def xy(self) -> np.ndarray:
+        return np.array([self.x, self.y])
+
+
+def wrap(angle: float) -> float:
+    return math.remainder(angle, 2 * math.pi)
+
+
+def nearest_free(grid: OccupancyGrid, xy, radius: float) -> np.ndarray | None:
+    """The free cell closest to `xy` within `radius` (m), or None."""
+    ij = np.array(grid.to_cell(xy))
+    r = int(np.ceil(radius / grid.config.resolution))
+    lo = np.maximum(ij - r, 0)
+    hi = np.minimum(ij + r + 1, grid.shape)
+    window = grid.free[lo[0] : hi[0], lo[1] : hi[1]]
+    cells = np.argwhere(window)
+    if len(cells) == 0:
+        return None
+    cells = cells + lo
+    best = cells[np.argmin(np.linalg.norm(cells - ij, axis=1))]
+    if np.linalg.norm(best - ij) * grid.config.resolution > radius:
+        return None
+    return grid.to_world(best)
+
+
+def plan_path(grid: OccupancyGrid, start, goal, config: NavConfig) -> list[np.ndarray]:
+    """Waypoints (world xy) from start to goal; raises PATH_BLOCKED when the goal is unreachable."""
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    s = start if grid.is_free(start) else nearest_free(grid, start, config.escape_radius)
+    if s is None:
+        raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "the robot is boxed in and cannot move its base")
+    if not grid.is_free(goal):
+        raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "no free floor at the goal")
+    if grid.segment_free(s, goal):
+        pts = [s, goal]
+    else:
+        path, cost = route_through_array(grid.cost_map(), grid.to_cell(s), grid.to_cell(goal), fully_connected=True, geometric=True)
+        if not np.isfinite(cost):
+            raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "no collision-free path leads there")
+        pts = _shortcut(grid, [s, *(grid.to_world(p) for p in path[1:-1]), goal])
+    return pts if np.allclose(s, start) else [start, *pts]
+
+
+def _shortcut(grid: OccupancyGrid, pts: list[np.ndarray]) -> list[np.ndarray]:
+    """Greedy line-of-sight shortening of a grid path."""
+    out = [pts[0]]
+    i = 0
+    while i < len(pts) - 1:
+        j = len(pts) - 1
+        while j > i + 1 and not grid.segment_free(pts[i], pts[j]):
+            j -= 1
+        out.append(pts[j])
+        i = j
+    return out
+
+
+def approach_poses(grid: OccupancyGrid, lo: np.ndarray, hi: np.ndarray, config: NavConfig, current: BasePose,
+                   target: np.ndarray | None = None) -> list[BasePose]:
+    """Base poses around a box (world xy bounds lo..hi) facing it, whose footprint is clear and
+    which can be docked into from free space; nearest to `target` (or the robot) first."""
+    center = 0.5 * (lo + hi)
+    half = 0.5 * (hi - lo)
+    poses = []
+    for r in config.approach_radii:
+        for k in range(config.approach_angles):
+            a = 2 * math.pi * k / config.approach_angles
+            direction = np.array([math.cos(a), math.sin(a)])
+            t = min(half[0] / max(abs(direction[0]), 1e-9), half[1] / max(abs(direction[1]), 1e-9))
+            p = center + direction * (t + r)
+            yaw = math.atan2(-direction[1], -direction[0])
+            if grid.footprint_free(p[0], p[1], yaw, grid.config.base_half) and staging_point(grid, BasePose(p[0], p[1], yaw)) is not None:
+                poses.append(BasePose(float(p[0]), float(p[1]), yaw))
+    ref = current.xy if target is None else np.asarray(target[:2], float)
+    poses.sort(key=lambda q: float(np.linalg.norm(q.xy - ref)) + 0.3 * float(np.linalg.norm(q.xy - current.xy)))
+    return poses
+
+
+def staging_point(grid: OccupancyGrid, pose: BasePose, max_back: float = 0.6) -> np.ndarray | None:
+    """A free point behind `pose` (opposite its heading) from which it can be docked in a straight line."""
+    back = -np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
+    for d in np.arange(0.0, max_back + 1e-9, grid.config.resolution):
+        p = pose.xy + back * d
+        if grid.is_free(p):
+            return p
+        if not grid.footprint_free(p[0], p[1], pose.yaw, grid.config.base_half):
+            return None
+    return None
+
+
+def time_parameterize(waypoints: list[np.ndarray], yaw0: float, yaw_goal: float | None, config: NavConfig, dt: float):
+    """Yield (x, y, yaw) references every `dt` s: turn towards each leg, drive it, turn to the goal yaw."""
+    yaw = yaw0
+    pos = np.asarray(waypoints[0], float)
+    for nxt in waypoints[1:]:
+        nxt = np.asarray(nxt, float)
+        leg = nxt - pos
+        dist = float(np.linalg.norm(leg))
+        if dist < 1e-6:
+            continue
+        heading = math.atan2(leg[1], leg[0])
+        if dist > 0.6:  # turn to face long legs; strafe short ones
+            yield from _turn(pos, yaw, heading, config, dt)
+            yaw = yaw + wrap(heading - yaw)
+        n = max(1, int(math.ceil(dist / (config.speed * dt))))
+        for k in range(1, n + 1):
+            p = pos + leg * (k / n)
+            yield (float(p[0]), float(p[1]), yaw)
+        pos = nxt
+    if yaw_goal is not None:
+        yield from _turn(pos, yaw, yaw_goal, config, dt)
+
+
+def _turn(pos, yaw: float, target: float, config: NavConfig, dt: float):
+    delta = wrap(target - yaw)
+    n = max(1, int(math.ceil(abs(delta) / (config.yaw_rate * dt))))
+    for k in range(1, n + 1):
+        yield (float(pos[0]), float(pos[1]), yaw + delta * k / n)

@@ -1,0 +1,115 @@
+"""A 2-D occupancy grid from the compiled model's geometry, inflated by the robot's footprint.
+
+Every collision geom that the base could hit (walls, fixtures, door leaves and drawers at their
+current joint values, props lying on the floor) is rasterised by its world bounding box. The grid
+is inflated with a Euclidean distance transform: a cell is free when the robot's circumscribed
+circle centred there touches nothing. Path costs grow near obstacles so paths keep clear.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from scipy import ndimage
+
+from embodied.physics.world import World
+from embodied.state.readout import world_aabb
+
+
+@dataclass(frozen=True)
+class GridConfig:
+    resolution: float = 0.05  # m per cell
+    robot_radius: float = 0.31  # m, circumscribed radius of the base (0.45 x 0.39 m)
+    base_half: tuple[float, float] = (0.25, 0.22)  # m, base half extents plus a margin, for docking
+    clearance_weight: float = 4.0  # extra cost near obstacles
+    clearance_scale: float = 0.25  # m, decay length of that extra cost
+    max_height: float = 1.9  # m, geoms entirely above this do not block the base
+    prop_height: float = 0.3  # m, props lower than this (on the floor) block the base
+
+
+class OccupancyGrid:
+    """Boolean obstacle grid over the house; index [i, j] is (x, y) = origin + (i, j) * resolution."""
+
+    def __init__(self, world: World, config: GridConfig | None = None, ignore_bodies: frozenset[int] = frozenset()):
+        self.config = cfg = config or GridConfig()
+        ext = world.scene.spec.extent()
+        self.origin = np.array([ext.xmin - 0.2, ext.ymin - 0.2])
+        self.shape = (int(np.ceil((ext.width + 0.4) / cfg.resolution)), int(np.ceil((ext.depth + 0.4) / cfg.resolution)))
+        occupied = np.zeros(self.shape, dtype=bool)
+        m, d, idx = world.model, world.data, world.scene.index
+        robot_bodies = idx.robot.body_ids
+        prop_bodies = {p.body_id for p in idx.props.values()}
+        for g in range(m.ngeom):
+            body = int(m.geom_bodyid[g])
+            if not (m.geom_contype[g] or m.geom_conaffinity[g]) or body in robot_bodies or body in ignore_bodies:
+                continue
+            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+                continue
+            lo, hi = world_aabb(m, d, [g])
+            if lo[2] > cfg.max_height or (body in prop_bodies and lo[2] > cfg.prop_height):
+                continue
+            i0, j0 = self.to_cell(lo[:2], np.floor)
+            i1, j1 = self.to_cell(hi[:2], np.ceil)
+            occupied[max(i0, 0) : max(i1, 0), max(j0, 0) : max(j1, 0)] = True
+        # Outside the house counts as occupied.
+        inside = np.zeros(self.shape, dtype=bool)
+        for rect in idx.rooms.values():
+            i0, j0 = self.to_cell((rect.xmin, rect.ymin), np.floor)
+            i1, j1 = self.to_cell((rect.xmax, rect.ymax), np.ceil)
+            inside[i0:i1, j0:j1] = True
+        for door in world.scene.spec.doorways:
+            half = 0.5 * door.width
+            dx, dy = (half, 0.15) if door.axis == "x" else (0.15, half)
+            i0, j0 = self.to_cell((door.center[0] - dx, door.center[1] - dy), np.floor)
+            i1, j1 = self.to_cell((door.center[0] + dx, door.center[1] + dy), np.ceil)
+            inside[i0:i1, j0:j1] = True
+        self.occupied = occupied | ~inside
+        self.clearance = ndimage.distance_transform_edt(~self.occupied) * cfg.resolution  # m to the nearest obstacle
+        self.free = self.clearance > cfg.robot_radius
+
+    def to_cell(self, xy, rounding=np.round) -> tuple[int, int]:
+        ij = rounding((np.asarray(xy, float) - self.origin) / self.config.resolution).astype(int)
+        return int(ij[0]), int(ij[1])
+
+    def to_world(self, ij) -> np.ndarray:
+        return self.origin + np.asarray(ij, float) * self.config.resolution
+
+    def in_bounds(self, ij) -> bool:
+        return 0 <= ij[0] < self.shape[0] and 0 <= ij[1] < self.shape[1]
+
+    def is_free(self, xy) -> bool:
+        ij = self.to_cell(xy)
+        return self.in_bounds(ij) and bool(self.free[ij])
+
+    def clearance_at(self, xy) -> float:
+        ij = self.to_cell(xy)
+        return float(self.clearance[ij]) if self.in_bounds(ij) else 0.0
+
+    def cost_map(self) -> np.ndarray:
+        """Per-cell traversal cost: infinite where blocked, higher near obstacles."""
+        cfg = self.config
+        margin = np.maximum(self.clearance - cfg.robot_radius, 0.0)
+        cost = 1.0 + cfg.clearance_weight * np.exp(-margin / cfg.clearance_scale)
+        cost[~self.free] = np.inf
+        return cost
+
+    def footprint_free(self, x: float, y: float, yaw: float, half: tuple[float, float]) -> bool:
+        """True when the base rectangle (half extents along its x, y) at (x, y, yaw) covers no obstacle."""
+        c, s = np.cos(yaw), np.sin(yaw)
+        step = 0.5 * self.config.resolution
+        us = np.arange(-half[0], half[0] + 1e-9, step)
+        vs = np.arange(-half[1], half[1] + 1e-9, step)
+        uu, vv = np.meshgrid(us, vs)
+        pts = np.stack([x + c * uu - s * vv, y + s * uu + c * vv], axis=-1).reshape(-1, 2)
+        ij = np.round((pts - self.origin) / self.config.resolution).astype(int)
+        if (ij < 0).any() or (ij[:, 0] >= self.shape[0]).any() or (ij[:, 1] >= self.shape[1]).any():
+            return False
+        return not self.occupied[ij[:, 0], ij[:, 1]].any()
+
+    def segment_free(self, a, b) -> bool:
+        """True when the straight segment a -> b (world xy) stays in free cells."""
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        n = int(np.ceil(np.linalg.norm(b - a) / (0.5 * self.config.resolution))) + 1
+        return all(self.is_free(a + (b - a) * t) for t in np.linspace(0.0, 1.0, n))
