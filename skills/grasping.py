@@ -19,7 +19,7 @@ from embodied.state.readout import world_aabb
 from skills.context import HeldObject, SkillContext
 from skills.control import FINGER_OPEN
 from skills.ik import se3
-from skills.motion import fold_arm, move_to, position_for, reach
+from skills.motion import fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
 TIP_BEYOND_SITE = 0.039  # m from the grasp site to the fingertips, along the gripper's x axis
@@ -87,17 +87,18 @@ def outside(point: np.ndarray, toward: np.ndarray, lo: np.ndarray, hi: np.ndarra
     return out
 
 
-def host_bounds(ctx: SkillContext, host: int | None, fallback: list[int]) -> tuple[np.ndarray, np.ndarray]:
-    """World bounding box of a fixture's static geoms (articulated parts excluded)."""
+def host_bounds(ctx: SkillContext, host: int | None, fallback: list[int], part: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """World bounding box of a fixture's static geoms plus those of body `part` (an open drawer);
+    other articulated parts (swung-open doors) are left out."""
     m, idx = ctx.world.model, ctx.world.scene.index
     geoms = fallback
     if host is not None and idx.nodes[host].kind == "fixture":
         geoms = [g for g in range(m.ngeom) if idx.body_owner.get(int(m.geom_bodyid[g])) == host and m.geom_contype[g]
-                 and m.body_weldid[m.geom_bodyid[g]] == 0]  # fmt: skip
+                 and (m.body_weldid[m.geom_bodyid[g]] == 0 or int(m.geom_bodyid[g]) == part)]  # fmt: skip
     return world_aabb(m, ctx.world.data, geoms)
 
 
-def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str) -> GraspPlan:
+def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str, part: int | None = None) -> GraspPlan:
     m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
     binding = idx.props[prop]
     cls = prop_class(idx.nodes[prop].class_name)
@@ -139,7 +140,7 @@ def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str) -> Gra
         lift = pinch + [0, 0, 0.03]
     opening = min(FINGER_OPEN, 0.5 * width + 0.025)
     avoid = support_geoms(ctx, host, bottom)
-    hlo, hhi = host_bounds(ctx, host, list(binding.geom_ids))
+    hlo, hhi = host_bounds(ctx, host, list(binding.geom_ids), part)
     entry = outside(pre, base.xy, hlo, hhi)
     exit_ = outside(lift, base.xy, hlo, hhi)
     pose = lambda p: se3(p, rotation)  # noqa: E731
@@ -173,8 +174,8 @@ def _finger_dofs(ctx: SkillContext) -> list[int]:
 
 def headroom(ctx: SkillContext, region, top_z: float) -> float:
     """Free height (m) between `top_z` and the ceiling of an interior region (inf for surfaces)."""
-    if region is None or region.kind != "interior":
-        return float("inf")
+    if region is None or region.kind != "interior" or ctx.world.model.body_weldid[region.body_id] != 0:
+        return float("inf")  # surfaces and drawers are open at the top
     d = ctx.world.data
     rot = d.xmat[region.body_id].reshape(3, 3)
     ceiling = float((d.xpos[region.body_id] + rot @ region.center)[2] + region.half[2])
@@ -192,15 +193,16 @@ def grab(ctx: SkillContext, prop: int) -> None:
     placement = ctx.world.reader.placement_of(ctx.world.data, prop)
     host = placement.node_id if placement is not None else None
     mode = grasp_mode(ctx, prop, placement)
-    plan = plan_grasp(ctx, prop, host, mode)
+    part = placement.body_id if placement is not None else None
+    plan = plan_grasp(ctx, prop, host, mode, part)
     d = ctx.world.data
     idx = ctx.world.scene.index
-    lo, hi = host_bounds(ctx, host, list(idx.props[prop].geom_ids))
+    lo, hi = host_bounds(ctx, host, list(idx.props[prop].geom_ids), part)
     near = plan.pinch.translation()
     solutions = position_for(ctx, [plan.entry, plan.pre, plan.pinch], lo[:2], hi[:2], near=near, avoid=plan.avoid, host=host)
-    plan = plan_grasp(ctx, prop, host, mode)  # the base may have moved: entry and exit face the robot
-    move_to(ctx, solutions[0], "approach", fingers=plan.opening)
-    reach(ctx, plan.entry, "approach", near=near, avoid=plan.avoid)
+    plan = plan_grasp(ctx, prop, host, mode, part)  # the base may have moved: entry and exit face the robot
+    del solutions
+    transfer(ctx, plan.entry, "approach", near=near, avoid=plan.avoid, fingers=plan.opening)
     reach(ctx, plan.pre, "approach", near=near, avoid=plan.avoid)
     reach(ctx, plan.pinch, "approach", speed=ctx.config.fine_speed, near=near, avoid=plan.avoid)
     close_on(ctx, prop, plan)

@@ -64,15 +64,25 @@ class WholeBodyIK:
         spec.attach(mujoco.MjSpec.from_file(str(ROBOT_XML)), prefix="robot/", frame=frame)
         m, d = world.model, world.data
         self.static_names: dict[str, int] = {}  # IK geom name -> scene geom id
+        idx = world.scene.index
+        movable = idx.robot.body_ids | {p.body_id for p in idx.props.values()}
+        parts: dict[int, mujoco.MjsBody] = {}  # scene body id -> IK mocap body (doors, drawers, switches)
         for g in range(m.ngeom):
             body = int(m.geom_bodyid[g])
-            if m.body_weldid[body] != 0 or not m.geom_contype[g] or m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
+            if body in movable or not m.geom_contype[g] or m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
                 continue
             name = f"static/{g}"
-            spec.worldbody.add_geom(name=name, type=m.geom_type[g], size=list(m.geom_size[g]), pos=list(d.geom_xpos[g]),
-                                    quat=list(_mat_to_quat(d.geom_xmat[g])), contype=cg.STATIC[0], conaffinity=cg.STATIC[1])
+            kwargs = {"name": name, "type": m.geom_type[g], "size": list(m.geom_size[g]), "contype": cg.STATIC[0],
+                      "conaffinity": cg.STATIC[1]}  # fmt: skip
+            if m.body_weldid[body] == 0:
+                spec.worldbody.add_geom(pos=list(d.geom_xpos[g]), quat=list(_mat_to_quat(d.geom_xmat[g])), **kwargs)
+            else:  # articulated: a mocap copy whose pose is refreshed from the simulation in `begin`
+                if body not in parts:
+                    parts[body] = spec.worldbody.add_body(name=f"part/{body}", mocap=True)
+                parts[body].add_geom(pos=list(m.geom_pos[g]), quat=list(m.geom_quat[g]), **kwargs)
             self.static_names[name] = g
         self.model = spec.compile()
+        self._parts = [(self.model.body(f"part/{b}").mocapid[0], b) for b in parts]
         self.configuration = mink.Configuration(self.model)
         self.qadr = np.array([self.model.jnt_qposadr[self.model.joint(f"robot/{j}").id] for j in ROBOT_JOINTS])
         self.task = mink.FrameTask("robot/grasp", "site", position_cost=1.0, orientation_cost=0.5, lm_damping=1e-3)
@@ -95,11 +105,17 @@ class WholeBodyIK:
         q = self.configuration.q.copy()
         q[self.qadr] = q_robot
         m = self.model
-        for j, w in (("base_x", cfg.base_window), ("base_y", cfg.base_window), ("base_yaw", cfg.base_yaw_window)):
+        windows = (("base_x", cfg.base_window), ("base_y", cfg.base_window), ("base_yaw", cfg.base_yaw_window),
+                   ("left_finger", 1e-4), ("right_finger", 1e-4))  # fingers are frozen: commanded directly
+        for j, w in windows:
             jid = m.joint(f"robot/{j}").id
             center = q_robot[ROBOT_JOINTS.index(j)]
             m.jnt_limited[jid] = 1
             m.jnt_range[jid] = (center - w, center + w)
+        wd = self.world.data
+        for mocap, body in self._parts:
+            self.configuration.data.mocap_pos[mocap] = wd.xpos[body]
+            self.configuration.data.mocap_quat[mocap] = wd.xquat[body]
         self.configuration.update(q)
         posture = q.copy()
         for j, v in NEUTRAL_ARM.items():

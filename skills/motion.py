@@ -26,6 +26,14 @@ STOW_ARM = {k: v for k, v in STOW_POSTURE.items() if not k.endswith("finger")}
 JOINT_SPEED = {"torso_lift": 0.3, "default": 1.2}  # m/s, rad/s for joint-space moves
 
 
+COMFORT_REACH = (0.3, 0.75)  # m, horizontal base-centre-to-target distances the arm works well at
+
+
+def _comfortable(base_xy: np.ndarray, target: np.ndarray) -> bool:
+    dist = float(np.linalg.norm(np.asarray(target[:2]) - base_xy))
+    return COMFORT_REACH[0] <= dist <= COMFORT_REACH[1]
+
+
 def move_joints(ctx: SkillContext, targets: dict[str, float], phase: str, settle: float = 0.2) -> None:
     """Interpolate the named joint targets linearly at bounded speed, then hold `settle` s."""
     c = ctx.controller
@@ -43,12 +51,17 @@ def move_joints(ctx: SkillContext, targets: dict[str, float], phase: str, settle
     c.hold(settle, phase)
 
 
-def move_to(ctx: SkillContext, q_robot: np.ndarray, phase: str, fingers: float | None = None) -> None:
-    """Joint-space move of base, lift and arm to an IK solution (free-space transfer)."""
-    targets = {j: float(q_robot[i]) for i, j in enumerate(ROBOT_JOINTS[:10])}
+def transfer(ctx: SkillContext, target: mink.SE3, phase: str, near: np.ndarray, avoid: frozenset[int] = frozenset(),
+             fingers: float | None = None, orientation: bool = True) -> None:
+    """Free-space move of the gripper to `target`: straight up (or down) to the target's height
+    where the gripper is, then straight across, so the arm never sweeps through furniture below."""
+    here = ctx.world.data.site_xpos[ctx.world.scene.index.robot.grasp_site_id].copy()
+    goal = target.translation()
+    via = np.array([here[0], here[1], max(goal[2], here[2]) + 0.03])
     if fingers is not None:
-        targets |= {"left_finger": fingers, "right_finger": fingers}
-    move_joints(ctx, targets, phase, settle=0.2)
+        ctx.controller.command_fingers(fingers)
+    reach(ctx, mink.SE3.from_rotation_and_translation(target.rotation(), via), phase, near=near, avoid=avoid, orientation=orientation)
+    reach(ctx, target, phase, near=near, avoid=avoid, orientation=orientation)
 
 
 def arm_folded(ctx: SkillContext, posture: dict[str, float], tol: float = 0.05) -> bool:
@@ -156,12 +169,14 @@ def position_for(ctx: SkillContext, targets: list[mink.SE3], lo: np.ndarray, hi:
     """
     c, ik = ctx.controller, ctx.ik
     q = c.q()
-    solutions = c.timed_ik(ik.plan, q, targets, near, avoid, orientation=orientation)
-    if solutions:
-        return solutions
+    if _comfortable(ctx.base_pose().xy, near):
+        solutions = c.timed_ik(ik.plan, q, targets, near, avoid, orientation=orientation)
+        if solutions:
+            return solutions
     grid = ctx.grid()
     posture = CARRY_POSTURE if ctx.held else STOW_ARM
-    for pose in approach_poses(grid, lo, hi, ctx.config.nav, ctx.base_pose(), target=near)[:max_candidates]:
+    poses = [p for p in approach_poses(grid, lo, hi, ctx.config.nav, ctx.base_pose(), target=near) if _comfortable(p.xy, near)]
+    for pose in poses[:max_candidates]:
         trial = q.copy()
         trial[0:3] = (pose.x, pose.y, q[2] + wrap(pose.yaw - q[2]))
         for j, v in posture.items():

@@ -65,7 +65,8 @@ class GeneratorConfig:
     robot_radius: float = 0.32  # m, footprint radius used for the reachability check
     props_per_room: tuple[int, int] = (3, 6)
     props_in_closed_containers: int = 2
-    surface_reach: float = 0.5  # m from the front edge of a wall fixture within which props go
+    surface_reach: float = 0.35  # m from the front edge of a wall fixture within which props go
+    interior_reach: float = 0.3  # m from the opening of a container within which props go
     door_probability: float = 0.5  # doorway carries a hinged door
     door_open_probability: float = 0.8
     container_open_probability: float = 0.3
@@ -300,6 +301,8 @@ class _House:
         lo_v = -frame.half[1] + hy + m
         if frame.kind == "surface" and fixture_class(host.class_name).placement == "wall":
             lo_v = max(lo_v, frame.half[1] - self.cfg.surface_reach)
+        if frame.kind == "interior":  # keep props near the opening, where the arm can reach
+            lo_v = max(lo_v, frame.half[1] - self.cfg.interior_reach)
         if frame.half[0] - hx - m < 0 or frame.half[1] - hy - m < lo_v:
             return None
         occupied = self._occupied(frame)

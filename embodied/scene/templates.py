@@ -222,7 +222,7 @@ def _drawer(w: float, d: float, za: float, z1: float, params: dict[str, Any]) ->
         joint="slide",
         anchor=(0.0, 0.0, 0.0),
         axis=(0.0, 1.0, 0.0),
-        range=(0.0, params.get("drawer_travel", 0.7) * depth),
+        range=(0.0, params.get("drawer_travel", 0.9) * depth),
         boxes=(*boxes, *(Box(m.name, (m.center[0], m.center[1] + 0.02, m.center[2]), m.half, m.rgba) for m in mounts)),
         handle=Box(bar.name, bar.center, bar.half, bar.rgba),
         handle_orientation="horizontal",
