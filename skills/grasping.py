@@ -98,7 +98,22 @@ def host_bounds(ctx: SkillContext, host: int | None, fallback: list[int], part: 
     return world_aabb(m, ctx.world.data, geoms)
 
 
-def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str, part: int | None = None) -> GraspPlan:
+def host_top_near(ctx: SkillContext, host: int | None, xy: np.ndarray, radius: float = 0.25) -> float:
+    """Highest point of the host's geometry within `radius` (m, horizontally) of `xy`; -inf if none."""
+    if host is None:
+        return -float("inf")
+    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
+    top = -float("inf")
+    for g in range(m.ngeom):
+        if idx.body_owner.get(int(m.geom_bodyid[g])) != host or not m.geom_contype[g]:
+            continue
+        lo, hi = world_aabb(m, d, [g])
+        if float(np.linalg.norm(np.clip(xy, lo[:2], hi[:2]) - xy)) < radius:
+            top = max(top, float(hi[2]))
+    return top
+
+
+def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str, part: int | None = None, region=None) -> GraspPlan:
     m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
     binding = idx.props[prop]
     cls = prop_class(idx.nodes[prop].class_name)
@@ -121,6 +136,8 @@ def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str, part: 
         z = bottom + max(TIP_BEYOND_SITE + 0.004, 0.5 * height, height - PALM_BEHIND_SITE + 0.015)
         pinch = np.array([center[0], center[1], z])
         clear_top = float(hi[2]) - z + TIP_BEYOND_SITE + 0.03  # fingertips above the prop's top
+        if headroom(ctx, region, float(hi[2])) == float("inf"):  # open above: also clear the host's rim
+            clear_top = max(clear_top, host_top_near(ctx, host, center[:2]) - z + TIP_BEYOND_SITE + 0.02)
         pre = pinch + [0, 0, max(ctx.config.pregrasp_offset, clear_top)]
         lift = pinch + [0, 0, ctx.config.lift_height]
     else:
@@ -172,14 +189,28 @@ def _finger_dofs(ctx: SkillContext) -> list[int]:
     return [int(m.jnt_dofadr[m.joint(f"robot/{f}_finger").id]) for f in ("left", "right")]
 
 
-def headroom(ctx: SkillContext, region, top_z: float) -> float:
-    """Free height (m) between `top_z` and the ceiling of an interior region (inf for surfaces)."""
-    if region is None or region.kind != "interior" or ctx.world.model.body_weldid[region.body_id] != 0:
-        return float("inf")  # surfaces and drawers are open at the top
-    d = ctx.world.data
+def ceiling_of(ctx: SkillContext, region) -> float | None:
+    """Height of the panel closing an interior from above, or None when it is open above
+    (surfaces, drawers, sink basins)."""
+    if region is None or region.kind != "interior":
+        return None
+    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
     rot = d.xmat[region.body_id].reshape(3, 3)
-    ceiling = float((d.xpos[region.body_id] + rot @ region.center)[2] + region.half[2])
-    return ceiling - top_z
+    center = d.xpos[region.body_id] + rot @ region.center
+    ceiling = float(center[2] + region.half[2])
+    probe = np.array([center[0], center[1], ceiling + 0.015])
+    for g in range(m.ngeom):
+        if idx.body_owner.get(int(m.geom_bodyid[g])) == region.node_id and m.geom_contype[g]:
+            lo, hi = world_aabb(m, d, [g])
+            if np.all(lo <= probe) and np.all(probe <= hi):
+                return ceiling
+    return None
+
+
+def headroom(ctx: SkillContext, region, top_z: float) -> float:
+    """Free height (m) between `top_z` and the ceiling of an interior (inf when open above)."""
+    ceiling = ceiling_of(ctx, region)
+    return float("inf") if ceiling is None else ceiling - top_z
 
 
 def grasp_mode(ctx: SkillContext, prop: int, region) -> str:
@@ -194,13 +225,13 @@ def grab(ctx: SkillContext, prop: int) -> None:
     host = placement.node_id if placement is not None else None
     mode = grasp_mode(ctx, prop, placement)
     part = placement.body_id if placement is not None else None
-    plan = plan_grasp(ctx, prop, host, mode, part)
+    plan = plan_grasp(ctx, prop, host, mode, part, placement)
     d = ctx.world.data
     idx = ctx.world.scene.index
     lo, hi = host_bounds(ctx, host, list(idx.props[prop].geom_ids), part)
     near = plan.pinch.translation()
     solutions = position_for(ctx, [plan.entry, plan.pre, plan.pinch], lo[:2], hi[:2], near=near, avoid=plan.avoid, host=host)
-    plan = plan_grasp(ctx, prop, host, mode, part)  # the base may have moved: entry and exit face the robot
+    plan = plan_grasp(ctx, prop, host, mode, part, placement)  # the base may have moved: entry and exit face the robot
     del solutions
     transfer(ctx, plan.entry, "approach", near=near, avoid=plan.avoid, fingers=plan.opening)
     reach(ctx, plan.pre, "approach", near=near, avoid=plan.avoid)

@@ -181,9 +181,9 @@ class WholeBodyIK:
             solutions.append(self.q_robot())
         return solutions
 
-    def converged(self, target: mink.SE3, orientation: bool = True) -> bool:
+    def converged(self, target: mink.SE3, orientation: bool = True, tolerance: float | None = None) -> bool:
         pos, rot = pose_error(self.site_pose(), target)
-        return pos < self.config.position_tolerance and (not orientation or rot < self.config.orientation_tolerance)
+        return pos < (tolerance or self.config.position_tolerance) and (not orientation or rot < self.config.orientation_tolerance)
 
 
 def _mat_to_quat(mat: np.ndarray) -> np.ndarray:

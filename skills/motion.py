@@ -116,7 +116,7 @@ def drive_base(ctx: SkillContext, goal: BasePose, phase: str = "navigate", face_
 
 def reach(ctx: SkillContext, target: mink.SE3, phase: str, speed: float | None = None, orientation: bool = True,
           near: np.ndarray | None = None, avoid: frozenset[int] = frozenset(), track_tolerance: float = 0.025,
-          fingers: float | None = None) -> None:
+          fingers: float | None = None, tolerance: float | None = None) -> None:
     """Move the grasp site along a straight line to `target` with whole-body IK under physics.
 
     Raises UNREACHABLE when IK cannot converge within tolerance or the arm cannot follow it.
@@ -139,9 +139,9 @@ def reach(ctx: SkillContext, target: mink.SE3, phase: str, speed: float | None =
         c.timed_ik(ik.solve, target, dt, 2, orientation)
         _command_arm(ctx)
         c.step(phase)
-        if ik.converged(target, orientation) and site_error(ctx, target) < track_tolerance:
+        if ik.converged(target, orientation, tolerance) and site_error(ctx, target) < track_tolerance:
             return
-    if not ik.converged(target, orientation):
+    if not ik.converged(target, orientation, tolerance):
         pos, ang = pose_error(ik.site_pose(), target)
         raise SkillFailure(FailureKind.UNREACHABLE, phase, "the arm cannot reach the required pose", ik_error_m=pos, ik_error_rad=ang)
     raise SkillFailure(FailureKind.UNREACHABLE, phase, "the arm was stopped before it reached the required pose",

@@ -11,7 +11,7 @@ import numpy as np
 @dataclass(frozen=True)
 class HealthLimits:
     max_penetration: float = 0.02  # m
-    max_speed: float = 20.0  # m/s or rad/s, any degree of freedom
+    max_speed: float = 60.0  # m/s or rad/s, any degree of freedom (a blow-up runs far past this)
 
 
 @dataclass(frozen=True)

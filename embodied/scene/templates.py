@@ -144,8 +144,8 @@ def cabinet(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
                 boxes.append(
                     Box(
                         f"shelf{k}",
-                        (0.5 * (inner_x0 + inner_x1), -0.01, floor - 0.5 * t),
-                        (0.5 * (inner_x1 - inner_x0) + GAP, 0.5 * d - t - 0.01, 0.5 * t),
+                        (0.5 * (inner_x0 + inner_x1), 0.5 * (inner_y0 - GAP + inner_y1), floor - 0.5 * t),
+                        (0.5 * (inner_x1 - inner_x0) + GAP, 0.5 * (inner_y1 - inner_y0 + GAP), 0.5 * t),
                     )
                 )
             ceiling = z0 + (k + 1) * span - (t if k < levels - 1 else 0.0)

@@ -1,0 +1,189 @@
+"""PUTBACK / PUTIN / PUTOBJBACK / DROP: sample a collision-free spot, lower, release, retreat,
+wait for rest, and verify ON / INSIDE from physics."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mink
+import numpy as np
+
+from embodied.scene.bindings import RegionBinding
+from embodied.scene.catalog import prop_class
+from embodied.state.readout import world_aabb
+from skills.context import SkillContext
+from skills.control import FINGER_OPEN
+from skills.grasping import ceiling_of, drop_held, front_rotation, host_bounds, host_top_near, outside, support_geoms, top_rotation
+from skills.ik import se3
+from skills.motion import fold_arm, position_for, reach, transfer
+from skills.results import FailureKind, SkillFailure
+
+PLACE_CLEARANCE = 0.02  # m between a placed object and its neighbours
+DROP_HEIGHT = 0.008  # m above the support at which the object is released
+WRIST_ABOVE_SITE = 0.25  # m of gripper and wrist above the grasp site in a top grasp
+COMFORT_HEIGHT = (0.45, 1.25)  # m: support heights the arm places at most reliably (others rank last)
+
+
+@dataclass(frozen=True)
+class Spot:
+    region: RegionBinding
+    position: np.ndarray  # (3,) object bottom centre, world
+    score: float
+
+
+def region_world(ctx: SkillContext, region: RegionBinding) -> tuple[np.ndarray, np.ndarray]:
+    """(centre (3,), rotation (3, 3)) of a region in the world."""
+    d = ctx.world.data
+    rot = d.xmat[region.body_id].reshape(3, 3)
+    return d.xpos[region.body_id] + rot @ region.center, rot
+
+
+def held_geometry(ctx: SkillContext) -> tuple[float, float, np.ndarray]:
+    """(footprint radius, height, bottom centre in the grasp-site frame) of the held object."""
+    held = ctx.held
+    assert held is not None
+    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
+    cls = prop_class(idx.nodes[held.node_id].class_name)
+    radius = cls.size[0] if cls.shape == "cylinder" else math.hypot(*cls.half_xy)
+    lo, hi = world_aabb(m, d, idx.props[held.node_id].geom_ids)
+    bottom = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]])
+    site = d.site_xpos[idx.robot.grasp_site_id]
+    rot = d.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
+    return radius, cls.height, rot.T @ (bottom - site)
+
+
+def free_spots(ctx: SkillContext, regions: list[RegionBinding], radius: float, height: float) -> list[Spot]:
+    """Collision-free object positions in the regions, the most reachable first.
+
+    Obstacles are the other props and the appliances mounted on surfaces (a microwave on a
+    counter), except the node that owns the regions."""
+    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
+    held = ctx.held.node_id if ctx.held else None
+    obstacles = []
+    for pid, p in idx.props.items():
+        if pid != held:
+            lo, hi = world_aabb(m, d, p.geom_ids)
+            obstacles.append((lo, hi))
+    for node, info in idx.nodes.items():  # mounted appliances occupy their host's surface
+        owners = {r.node_id for r in regions}
+        if info.kind == "fixture" and node not in owners and info.body_id is not None and d.xpos[info.body_id][2] > 0.05:
+            geoms = [g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == info.body_id and m.geom_contype[g]]
+            if geoms:
+                obstacles.append(world_aabb(m, d, geoms))
+    base = ctx.base_pose()
+    spots = []
+    for region in regions:
+        center, rot = region_world(ctx, region)
+        hx, hy = region.half[0] - radius - 0.005, region.half[1] - radius - 0.005
+        if hx < 0 or hy < 0:
+            continue
+        if region.kind == "interior" and height > 2 * region.half[2] - 0.01:
+            continue
+        support_z = center[2] - region.half[2] if region.kind == "interior" else center[2]
+        for u in np.linspace(-hx, hx, max(2, int(2 * hx / 0.04) + 1)):
+            for v in np.linspace(-hy, hy, max(2, int(2 * hy / 0.04) + 1)):
+                p = center + rot[:, 0] * u + rot[:, 1] * v
+                p[2] = support_z
+                lo = p - [radius + PLACE_CLEARANCE, radius + PLACE_CLEARANCE, 0]
+                hi = p + [radius + PLACE_CLEARANCE, radius + PLACE_CLEARANCE, height]
+                if any(np.all(lo < ohi) and np.all(olo < hi) for olo, ohi in obstacles):
+                    continue
+                # Prefer the middle of the region's width, its front half, comfortable heights, then nearness.
+                score = (abs(u) + 0.5 * (hy - v) + 2.0 * max(0.0, COMFORT_HEIGHT[0] - support_z)
+                         + 2.0 * max(0.0, support_z - COMFORT_HEIGHT[1]) + 0.2 * float(np.linalg.norm(p[:2] - base.xy)))
+                spots.append(Spot(region, p, score))
+    spots.sort(key=lambda s: s.score)
+    return spots
+
+
+def place(ctx: SkillContext, target: int, relation: str, region_name: str | None = None) -> None:
+    """Put the held object ON a surface or INSIDE a container of node `target`."""
+    assert ctx.held is not None
+    idx = ctx.world.scene.index
+    kind = "surface" if relation == "ON" else "interior"
+    regions = [r for r in idx.regions_of(target) if r.kind == kind and (region_name is None or r.name == region_name)]
+    radius, height, bottom_in_site = held_geometry(ctx)
+    spots = free_spots(ctx, regions, radius, height)
+    if not spots:
+        raise SkillFailure(FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} {{node:{target}}} for {{0}}")
+    site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
+    last: SkillFailure | None = None
+    for spot in spots[:4]:
+        poses = _place_poses(ctx, spot, site, bottom_in_site, height)
+        part = spot.region.body_id if ctx.world.model.body_weldid[spot.region.body_id] != 0 else None
+        lo, hi = host_bounds(ctx, target, [], part) if idx.nodes[target].kind == "fixture" else world_aabb(
+            ctx.world.model, ctx.world.data, idx.props[target].geom_ids)
+        avoid = support_geoms(ctx, target, spot.position[2])
+        near = poses["place"].translation()
+        try:
+            position_for(ctx, [poses["entry"], poses["pre"], poses["place"]], lo[:2], hi[:2], near=near, avoid=avoid,
+                         what="{1}", host=target if idx.nodes[target].kind == "fixture" else None)
+        except SkillFailure as failure:
+            last = failure
+            continue
+        poses = _place_poses(ctx, spot, site, bottom_in_site, height)  # re-aim from the new base pose
+        held = ctx.held.node_id
+        transfer(ctx, poses["entry"], "transport", near=near, avoid=avoid)
+        reach(ctx, poses["pre"], "transport", near=near, avoid=avoid)
+        reach(ctx, poses["place"], "lower", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02)
+        opening = min(FINGER_OPEN, ctx.world.data.qpos[idx.robot.joint_qpos_adr["left_finger"]] + 0.025)
+        drop_held(ctx, settle=0.3)
+        ctx.controller.command_fingers(opening)
+        reach(ctx, poses["retreat"], "retreat", speed=ctx.config.fine_speed, near=near, avoid=avoid)
+        reach(ctx, poses["exit"], "retreat", near=near, avoid=avoid)
+        fold_arm(ctx)
+        wait_for_rest(ctx, held)
+        state = ctx.state()
+        if not state.has(held, relation, target):
+            where = ", ".join(f"{r} {{node:{n}}}" for r in ("ON", "INSIDE") for n in state.targets(held, r)
+                              if state.nodes[n].kind != "room") or "nowhere stable"  # fmt: skip
+            raise SkillFailure(FailureKind.PLACEMENT_UNSTABLE, "verify", f"{{0}} did not stay {relation.lower()} {{node:{target}}} (it is {where})")
+        return
+    assert last is not None
+    raise last
+
+
+def _place_poses(ctx: SkillContext, spot: Spot, site_rot: np.ndarray, bottom_in_site: np.ndarray, height: float) -> dict[str, mink.SE3]:
+    """Gripper poses that put the held object's bottom centre at `spot` (plus a small drop)."""
+    mode = ctx.held.mode
+    base = ctx.base_pose()
+    if mode == "top":  # fingers close across the reach direction, as when the object was grasped
+        reach_dir = spot.position[:2] - base.xy
+        lateral = np.array([-reach_dir[1], reach_dir[0], 0.0]) / max(float(np.linalg.norm(reach_dir)), 1e-9)
+        rotation = top_rotation(lateral if float(np.dot(lateral, site_rot[:, 1])) >= 0 else -lateral)
+    else:
+        _, rot = region_world(ctx, spot.region)
+        inward = -rot[:, 1] if spot.region.kind == "interior" else (spot.position[:2] - base.xy)
+        rotation = front_rotation(np.asarray(inward[:2], float))
+    target_bottom = spot.position + [0, 0, DROP_HEIGHT]
+    place_site = target_bottom - rotation @ bottom_in_site
+    up = ctx.config.pregrasp_offset
+    ceiling = ceiling_of(ctx, spot.region)
+    if ceiling is not None:
+        need = (WRIST_ABOVE_SITE if mode == "top" else 0.06) + max(0.0, float(place_site[2] - target_bottom[2]))
+        up = float(np.clip(ceiling - place_site[2] - need, 0.02, up))
+    elif mode == "top":  # open above: the held object's bottom clears the host's rim
+        rim = host_top_near(ctx, spot.region.node_id, spot.position[:2])
+        up = max(up, rim - float(target_bottom[2]) + 0.03)
+    pre = place_site + [0, 0, up]
+    lo, hi = host_bounds(ctx, spot.region.node_id, [], spot.region.body_id if ctx.world.model.body_weldid[spot.region.body_id] else None) \
+        if ctx.world.scene.index.nodes[spot.region.node_id].kind == "fixture" else (spot.position - 0.1, spot.position + 0.1)
+    entry = outside(pre, base.xy, lo, hi)
+    retreat = place_site + [0, 0, up] if mode == "top" else place_site - rotation[:, 0] * 0.12 + [0, 0, 0.01]
+    exit_ = outside(retreat, base.xy, lo, hi)
+    del height
+    return {k: se3(p, rotation) for k, p in {"entry": entry, "pre": pre, "place": place_site, "retreat": retreat, "exit": exit_}.items()}
+
+
+def wait_for_rest(ctx: SkillContext, prop: int, speed: float = 0.02, seconds: float = 0.3, budget: float = 2.0) -> None:
+    """Step until the prop has moved slower than `speed` m/s for `seconds` (at most `budget` s)."""
+    c = ctx.controller
+    adr = ctx.world.scene.index.props[prop].dof_adr
+    still = 0.0
+    for _ in range(int(budget / c.config.control_dt)):
+        c.step("settle")
+        v = float(np.linalg.norm(ctx.world.data.qvel[adr : adr + 3]))
+        still = still + c.config.control_dt if v < speed else 0.0
+        if still >= seconds:
+            return
