@@ -24,6 +24,7 @@ from skills.control import ROBOT_JOINTS
 ARM_JOINTS = ROBOT_JOINTS[:10]  # IK moves these; the fingers are commanded directly
 COLLIDING_LINKS = ("forearm_link", "forearm_roll_geom", "wrist_link", "palm", "left_finger_link", "right_finger_link",
                    "left_pad", "right_pad", "upper_arm_link", "base_body", "base_bumper", "mast", "carriage")  # fmt: skip
+BASE_LINKS = ("base_body", "base_bumper", "mast", "carriage")
 NEUTRAL_ARM = {"shoulder_pan": 0.0, "shoulder_lift": 0.3, "elbow": 0.6, "forearm_roll": 0.0, "wrist_pitch": 0.6, "wrist_roll": 0.0}
 
 
@@ -94,12 +95,15 @@ class WholeBodyIK:
         self.velocity_limit = mink.VelocityLimit(self.model, {f"robot/{j}": v for j, v in cfg.velocity_limits})
         self._limits: list = []
         self._arm_geoms = [self.model.geom(f"robot/{n}").id for n in COLLIDING_LINKS]
+        self._base_geoms = [self.model.geom(f"robot/{n}").id for n in BASE_LINKS]
 
     # ---- setup per manipulation ----------------------------------------------------------------
-    def begin(self, q_robot: np.ndarray, near: np.ndarray | None = None, avoid: frozenset[int] = frozenset()) -> None:
+    def begin(self, q_robot: np.ndarray, near: np.ndarray | None = None, avoid: frozenset[int] = frozenset(),
+              base_only: frozenset[int] = frozenset()) -> None:
         """Start from measured joints `q_robot`; confine the base around it; avoid furniture near `near`.
 
-        `avoid` holds scene geom ids that must not be avoided (the handle being grasped).
+        `avoid` holds scene geom ids the arm may touch (the support under a prop, a grasped handle);
+        `base_only` holds geoms only the base must keep clear of (the door leaf being pulled).
         """
         cfg = self.config
         q = self.configuration.q.copy()
@@ -112,23 +116,47 @@ class WholeBodyIK:
             center = q_robot[ROBOT_JOINTS.index(j)]
             m.jnt_limited[jid] = 1
             m.jnt_range[jid] = (center - w, center + w)
-        wd = self.world.data
-        for mocap, body in self._parts:
-            self.configuration.data.mocap_pos[mocap] = wd.xpos[body]
-            self.configuration.data.mocap_quat[mocap] = wd.xquat[body]
+        self._sync_parts()
         self.configuration.update(q)
         posture = q.copy()
         for j, v in NEUTRAL_ARM.items():
             posture[self.qadr[ROBOT_JOINTS.index(j)]] = v
         self.posture.set_target(posture)
         self._limits = [mink.ConfigurationLimit(m), self.velocity_limit]
+        groups = []
         if near is not None:
-            pairs = self._nearby_static(near, avoid)
+            pairs = self._nearby_static(near, avoid | base_only)
             if pairs:
-                self._limits.append(mink.CollisionAvoidanceLimit(
-                    m, [(self._arm_geoms, pairs)], minimum_distance_from_collisions=cfg.collision_distance,
-                    collision_detection_distance=cfg.collision_distance + 0.04,
-                ))  # fmt: skip
+                groups.append((self._arm_geoms, pairs))
+        if base_only:
+            groups.append((self._base_geoms, [m.geom(f"static/{g}").id for g in base_only if f"static/{g}" in self.static_names]))
+        if groups:
+            self._limits.append(mink.CollisionAvoidanceLimit(
+                m, groups, minimum_distance_from_collisions=cfg.collision_distance,
+                collision_detection_distance=cfg.collision_distance + 0.04,
+            ))  # fmt: skip
+
+    def _sync_parts(self) -> None:
+        wd = self.world.data
+        for mocap, body in self._parts:
+            self.configuration.data.mocap_pos[mocap] = wd.xpos[body]
+            self.configuration.data.mocap_quat[mocap] = wd.xquat[body]
+
+    def follow_parts(self) -> None:
+        """Refresh moving furniture (a door being opened) from the simulation."""
+        self._sync_parts()
+        self.configuration.update()
+
+    def recenter_base(self, q_robot: np.ndarray | None = None) -> None:
+        """Move the base window to the reference base pose (long motions such as a door's arc)."""
+        del q_robot
+        cfg, m = self.config, self.model
+        q = self.configuration.q
+        for j, w in (("base_x", cfg.base_window), ("base_y", cfg.base_window), ("base_yaw", cfg.base_yaw_window)):
+            jid = m.joint(f"robot/{j}").id
+            center = q[m.jnt_qposadr[jid]]
+            m.jnt_range[jid] = (center - w, center + w)
+        self._limits[0] = mink.ConfigurationLimit(m)
 
     def _nearby_static(self, near: np.ndarray, avoid: frozenset[int]) -> list[int]:
         wm, wd = self.world.model, self.world.data

@@ -161,21 +161,27 @@ def site_error(ctx: SkillContext, target: mink.SE3) -> float:
 
 def position_for(ctx: SkillContext, targets: list[mink.SE3], lo: np.ndarray, hi: np.ndarray, *, near: np.ndarray,
                  avoid: frozenset[int] = frozenset(), orientation: bool = True, what: str = "{0}",
-                 host: int | None = None, max_candidates: int = 10) -> list[np.ndarray]:
+                 host: int | None = None, max_candidates: int = 10, facing: np.ndarray | None = None) -> list[np.ndarray]:
     """Make sure IK can reach every target: from here, or after driving to a better base pose.
 
     `lo`, `hi` bound (world xy) the furniture the robot works at; candidate base poses face it.
+    `facing` (world direction) keeps the base on that side of `near` (in front of a handle's face).
     Returns the IK joint solutions for the targets from the final base pose.
     """
     c, ik = ctx.controller, ctx.ik
     q = c.q()
-    if _comfortable(ctx.base_pose().xy, near):
+
+    def good(xy: np.ndarray) -> bool:
+        side = facing is None or float(np.dot(xy - near[:2], np.asarray(facing[:2]))) > 0.15
+        return side and _comfortable(xy, near)
+
+    if good(ctx.base_pose().xy):
         solutions = c.timed_ik(ik.plan, q, targets, near, avoid, orientation=orientation)
         if solutions:
             return solutions
     grid = ctx.grid()
     posture = CARRY_POSTURE if ctx.held else STOW_ARM
-    poses = [p for p in approach_poses(grid, lo, hi, ctx.config.nav, ctx.base_pose(), target=near) if _comfortable(p.xy, near)]
+    poses = [p for p in approach_poses(grid, lo, hi, ctx.config.nav, ctx.base_pose(), target=near) if good(p.xy)]
     for pose in poses[:max_candidates]:
         trial = q.copy()
         trial[0:3] = (pose.x, pose.y, q[2] + wrap(pose.yaw - q[2]))

@@ -57,10 +57,13 @@ class ArticulationBinding:
     handle_geom_id: int
     handle_site_id: int
     handle_orientation: Literal["vertical", "horizontal"]
+    back_handle_site_id: int = -1  # a handle on the far face (room doors), or -1
+    double_acting: bool = False  # swings both ways from `closed_q`; opening either way counts
 
     def open_fraction(self, qpos: np.ndarray) -> float:
         """0 when shut, 1 when fully open."""
-        return float((qpos[self.qpos_adr] - self.closed_q) / (self.open_q - self.closed_q))
+        frac = float((qpos[self.qpos_adr] - self.closed_q) / (self.open_q - self.closed_q))
+        return abs(frac) if self.double_acting else frac
 
 
 @dataclass(frozen=True)

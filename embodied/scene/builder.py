@@ -297,12 +297,17 @@ class _Builder:
             h = _add_box(part, f"{name}/{art.name}/handle", art.handle, rgba)
             h.density = 300.0
             part.add_site(name=f"{name}/{art.name}/handle", pos=list(art.handle.center), size=[0.01, 0, 0], group=cg.REGION_SITE_GROUP)
+            if art.back_handle is not None:
+                b = _add_box(part, f"{name}/{art.name}/handle_back", art.back_handle, rgba)
+                b.density = 300.0
+                part.add_site(name=f"{name}/{art.name}/handle_back", pos=list(art.back_handle.center), size=[0.01, 0, 0],
+                              group=cg.REGION_SITE_GROUP)
             for i in art.interiors:
                 self.regions.append((node_id, i.name, "interior", f"{name}/{art.name}", np.array(i.center), np.array(i.half)))
             self.excludes.append((name, f"{name}/{art.name}"))
             self.articulations.append((node_id, name, art, f"{name}/{art.name}"))
-            lo, hi = art.range
-            self.initial_joint_q[f"{name}/{art.name}"] = lo + OPEN_FRACTION_INITIAL * (hi - lo) if is_open else lo
+            closed, opened = art.closed, art.open
+            self.initial_joint_q[f"{name}/{art.name}"] = closed + OPEN_FRACTION_INITIAL * (opened - closed) if is_open else closed
 
     # ---- props and robot -----------------------------------------------------------------
     def prop(self, p: PropSpec) -> None:
@@ -409,11 +414,13 @@ class _Builder:
                     int(j.qposadr[0]),
                     int(j.dofadr[0]),
                     bid(body_name),
-                    float(art.range[0]),
-                    float(art.range[1]),
+                    float(art.closed),
+                    float(art.open),
                     model.geom(f"{body_name}/handle").id,
                     model.site(f"{body_name}/handle").id,
                     art.handle_orientation,
+                    model.site(f"{body_name}/handle_back").id if art.back_handle is not None else -1,
+                    art.double_acting,
                 )
             )
         switches = {}

@@ -74,6 +74,16 @@ class Articulation:
     handle: Box
     handle_orientation: Literal["vertical", "horizontal"]
     interiors: tuple[Interior, ...] = ()
+    back_handle: Box | None = None  # a handle on the far face (room doors)
+    double_acting: bool = False  # swings both ways; closed at 0, open at either end of `range`
+
+    @property
+    def closed(self) -> float:
+        return 0.0 if self.double_acting else self.range[0]
+
+    @property
+    def open(self) -> float:
+        return self.range[1]
 
 
 @dataclass(frozen=True)

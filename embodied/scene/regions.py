@@ -118,8 +118,7 @@ def region_frame(scene: SceneSpec, node_id: int, name: str) -> RegionFrame:
             for i in art.interiors:
                 if i.name != name:
                     continue
-                lo, hi = art.range
-                q = lo + OPEN_FRACTION_INITIAL * (hi - lo) if "OPEN" in fx.states else lo
+                q = art.closed + OPEN_FRACTION_INITIAL * (art.open - art.closed) if "OPEN" in fx.states else art.closed
                 offset = np.array(art.anchor) + (np.array(art.axis) * q if art.joint == "slide" else 0.0)
                 return _frame(node_id, name, "interior", base, fx.yaw, offset + np.array(i.center), np.array(i.half))
     p = next((p for p in scene.props if p.id == node_id), None)

@@ -6,6 +6,7 @@ parameters per fixture class. Frames and units are described in `geometry.py`.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -181,7 +182,7 @@ def _door(x0: float, x1: float, zb: float, zt: float, d: float, params: dict[str
     panel = Box("panel", (0.5 * dw, 0.0, zc), (0.5 * dw - GAP, 0.01, 0.5 * (zt - zb) - GAP))
     handle_z = min(zc, params.get("handle_z", 1.05)) if (zt - zb) > 0.5 else zc
     handle_len = min(0.22, 0.6 * (zt - zb))
-    bar, mounts = _handle_bar((dw - 0.05, HANDLE_STANDOFF, handle_z), True, handle_len)
+    bar, mounts = _handle_bar((dw - params.get("handle_inset", 0.05), HANDLE_STANDOFF, handle_z), True, handle_len)
     return Articulation(
         name="door",
         joint="hinge",
@@ -286,7 +287,14 @@ def block(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
 def door_leaf(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
     """A room door: an empty carcass with one hinged leaf (used by doorways, not by the catalog)."""
     w, d, h = size
-    leaf = _door(-0.5 * w, 0.5 * w, 0.01, h, 0.0, {"handle_z": 1.0, "door_range": params.get("door_range", 1.6)})
+    leaf = _door(-0.5 * w, 0.5 * w, 0.01, h, 0.0, {"handle_z": 1.0, "door_range": params.get("door_range", 1.6), "handle_inset": 0.16})
+    # A second handle on the far face, so the door can be worked from either room.
+    hc = leaf.handle.center
+    back, mounts = _handle_bar((hc[0], -HANDLE_STANDOFF, hc[2]), True, 2 * leaf.handle.half[2])
+    mounts = tuple(Box(f"back_{m.name}", (m.center[0], -m.center[1], m.center[2]), m.half, m.rgba) for m in mounts)
+    swing = params.get("door_range", 1.6)
+    leaf = dataclasses.replace(leaf, boxes=(*leaf.boxes, *mounts), back_handle=Box("handle_back", back.center, back.half, back.rgba),
+                               range=(-swing, swing), double_acting=True)
     return FixtureGeometry(size, (), articulations=(leaf,))
 
 

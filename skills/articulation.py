@@ -1,0 +1,123 @@
+"""OPEN / CLOSE: grasp the handle, follow the hinge arc or the slide axis with whole-body IK,
+release and retreat. Success once the joint passes `open_success_fraction` of its range (OPEN)
+or is back within the CLOSED threshold (CLOSE); BLOCKED when the joint stops following."""
+
+from __future__ import annotations
+
+import math
+
+import mink
+import numpy as np
+
+from embodied.scene.bindings import ArticulationBinding
+from skills.context import SkillContext
+from skills.ik import se3
+from skills.motion import fold_arm, position_for, reach, transfer
+from skills.results import FailureKind, SkillFailure
+
+HANDLE_SPEED = 0.15  # m/s of the handle along its path
+LAG_LIMIT = 0.12  # rad (hinge) or m/4 (slide) the joint may trail its reference before it counts as BLOCKED
+
+
+def handle_frame(ctx: SkillContext, art: ArticulationBinding, site: int) -> tuple[np.ndarray, np.ndarray]:
+    """(handle position (3,), gripper rotation (3, 3)) for grasping the handle at `site`."""
+    d = ctx.world.data
+    pos = d.site_xpos[site].copy()
+    part = d.xmat[art.body_id].reshape(3, 3)
+    normal = part[:, 1] if site == art.handle_site_id else -part[:, 1]  # out of the face the handle is on
+    x = -np.array([normal[0], normal[1], 0.0])
+    x /= np.linalg.norm(x)
+    if art.handle_orientation == "vertical":
+        y = np.cross([0.0, 0.0, 1.0], x)
+    else:
+        y = np.array([0.0, 0.0, 1.0])
+    return pos, np.column_stack([x, y, np.cross(x, y)])
+
+
+def _handle_velocity(ctx: SkillContext, art: ArticulationBinding, site: int, sign: float) -> np.ndarray:
+    """Direction the handle moves in when the joint turns in direction `sign`."""
+    d = ctx.world.data
+    if art.kind == "slide":
+        return sign * d.xaxis[art.joint_id]
+    return sign * np.cross(d.xaxis[art.joint_id], d.site_xpos[site] - d.xanchor[art.joint_id])
+
+
+def _joint_path(ctx: SkillContext, art: ArticulationBinding, q_from: float, q_to: float, pos0: np.ndarray, rot0: np.ndarray):
+    """Handle poses for joint values from q_from to q_to, spaced for HANDLE_SPEED."""
+    d = ctx.world.data
+    anchor, axis = d.xanchor[art.joint_id].copy(), d.xaxis[art.joint_id].copy()
+    radius = float(np.linalg.norm(np.cross(pos0 - anchor, axis))) if art.kind == "hinge" else 1.0
+    length = abs(q_to - q_from) * radius
+    n = max(2, int(math.ceil(length / (HANDLE_SPEED * ctx.controller.config.control_dt))))
+    for k in range(1, n + 1):
+        q = q_from + (q_to - q_from) * k / n
+        if art.kind == "hinge":
+            rot = mink.SO3.exp(axis * (q - q_from)).as_matrix()
+            yield q, anchor + rot @ (pos0 - anchor), rot @ rot0
+        else:
+            yield q, pos0 + axis * (q - q_from), rot0
+
+
+def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) -> None:
+    """Move the door or drawer of `node` to `target_fraction` of its range by its handle."""
+    idx = ctx.world.scene.index
+    art = idx.articulations[node][0]
+    c, d = ctx.controller, ctx.world.data
+    base = ctx.base_pose()
+    sites = [art.handle_site_id] + ([art.back_handle_site_id] if art.back_handle_site_id >= 0 else [])
+    closing = target_fraction < art.open_fraction(d.qpos)
+    if closing and art.double_acting:  # push it shut from the face that leads the motion
+        q0 = float(d.qpos[art.qpos_adr]) - art.closed_q
+        site = max(sites, key=lambda s: float(np.dot(_handle_velocity(ctx, art, s, -np.sign(q0)), handle_frame(ctx, art, s)[1][:, 0])))
+    else:  # the handle whose face looks at the robot
+        site = max(sites, key=lambda s: float(np.dot(base.xy - d.site_xpos[s][:2], -handle_frame(ctx, art, s)[1][:2, 0])))
+    pos, rot = handle_frame(ctx, art, site)
+    pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
+    m = ctx.world.model
+    part_geoms = frozenset(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == art.body_id)
+    handle_geoms = frozenset(g for g in part_geoms if "handle" in (m.geom(g).name or ""))
+    lo, hi = pos - 0.15, pos + 0.15  # base poses are sampled around the handle
+    position_for(ctx, [se3(pre, rot), se3(pos, rot)], lo[:2], hi[:2], near=pos, avoid=handle_geoms, what="the handle of {0}",
+                 host=node, facing=-rot[:, 0])
+    transfer(ctx, se3(pre, rot), "approach", near=pos, avoid=handle_geoms, fingers=0.04)
+    reach(ctx, se3(pos, rot), "approach", speed=ctx.config.fine_speed, near=pos, avoid=handle_geoms, tolerance=0.015)
+    c.command_fingers(0.0)
+    c.hold(0.4, "grasp")
+    left, right = ctx.finger_contacts(art.body_id)
+    if not (left and right):
+        c.command_fingers(0.04)
+        reach(ctx, se3(pre, rot), "retreat", near=pos, avoid=handle_geoms)
+        raise SkillFailure(FailureKind.GRASP_FAILED, "grasp", "the gripper could not close on the handle of {0}")
+    weld = ctx.attach(art.body_id) if ctx.config.assisted_grasp else -1
+    q_now = float(d.qpos[art.qpos_adr])
+    direction = 1.0
+    if art.double_acting:  # open towards the robot (pull); close from whichever side it is open
+        direction = float(np.sign(q_now - art.closed_q)) if abs(q_now - art.closed_q) > 0.05 else (1.0 if site == art.handle_site_id else -1.0)
+    q_goal = art.closed_q + direction * target_fraction * (art.open_q - art.closed_q)
+    lag_limit = LAG_LIMIT if art.kind == "hinge" else LAG_LIMIT / 4
+    blocked = 0
+    try:
+        leaf = part_geoms - handle_geoms
+        c.timed_ik(ctx.ik.begin, c.q(), pos, part_geoms, leaf)
+        for k, (q_ref, p, r) in enumerate(_joint_path(ctx, art, q_now, q_goal, pos, rot)):
+            if k % 25 == 0:
+                ctx.ik.recenter_base(c.q())
+            ctx.ik.follow_parts()
+            target = se3(p, r)
+            c.timed_ik(ctx.ik.solve, target, c.config.control_dt, 2)
+            q = c.targets()
+            q[:10] = ctx.ik.q_robot()[:10]
+            c.command(q)
+            c.step(verb.lower())
+            blocked = blocked + 1 if abs(float(d.qpos[art.qpos_adr]) - q_ref) > lag_limit else 0
+            if blocked > int(0.6 / c.config.control_dt):
+                raise SkillFailure(FailureKind.BLOCKED, verb.lower(), f"{{0}} is stuck at {100 * art.open_fraction(d.qpos):.0f}% open")
+        c.hold(0.3, verb.lower())
+    finally:
+        if weld >= 0:
+            ctx.detach(weld)
+        c.command_fingers(0.04)
+        c.hold(0.25, "release")
+    pos_after, rot_after = d.site_xpos[idx.robot.grasp_site_id].copy(), d.site_xmat[idx.robot.grasp_site_id].reshape(3, 3).copy()
+    reach(ctx, se3(pos_after - rot_after[:, 0] * 0.15, rot_after), "retreat", near=pos_after, avoid=handle_geoms, tolerance=0.03)
+    fold_arm(ctx)
