@@ -132,12 +132,12 @@ _CHAIR = [
     ("backrest", (0, -0.45, 0.75), (0.5, 0.05, 0.25)),
 ]
 _TV = [
-    ("foot", (0, 0, 0.04), (0.2, 0.5, 0.04), BLACK),
-    ("neck", (0, -0.1, 0.12), (0.04, 0.15, 0.06), BLACK),
+    ("foot", (0, 0, 0.1), (0.2, 0.5, 0.1), BLACK),
+    ("neck", (0, -0.1, 0.25), (0.04, 0.15, 0.05), BLACK),
     ("screen", (0, -0.1, 0.6), (0.5, 0.18, 0.4), BLACK),
 ]
 _LAMP = [
-    ("lamp_base", (0, 0, 0.06), (0.35, 0.35, 0.06), (0.75, 0.7, 0.55, 1.0)),
+    ("lamp_base", (0, 0, 0.1), (0.35, 0.35, 0.1), (0.75, 0.7, 0.55, 1.0)),
     ("stem", (0, 0, 0.45), (0.05, 0.05, 0.35), STEEL),
     ("shade", (0, 0, 0.85), (0.5, 0.5, 0.15), (0.97, 0.93, 0.8, 1.0)),
 ]
@@ -302,7 +302,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.9, 0.15, 0.6),
             "mounted",
             BLACK,
-            {"boxes": _TV, "rocker": (0.35, 0.04)},
+            {"boxes": _TV, "rocker": (0.1, 0.1)},
             mount_hosts=("tvstand",),
             aliases=("television",),
         ),
@@ -334,7 +334,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.22, 0.22, 0.45),
             "mounted",
             (0.75, 0.7, 0.55, 1.0),
-            {"boxes": _LAMP, "rocker": (0.0, 0.07)},
+            {"boxes": _LAMP, "rocker": (0.0, 0.12)},
             mount_hosts=("nightstand", "desk"),
         ),
         FixtureClass(
@@ -345,7 +345,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.45, 0.18, 0.38),
             "mounted",
             BLACK,
-            {"boxes": _COMPUTER, "rocker": (0.3, 0.12)},
+            {"boxes": _COMPUTER, "rocker": (0.3, 0.3)},
             mount_hosts=("desk",),
         ),
         FixtureClass(

@@ -278,9 +278,12 @@ def block(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
         b = next(b for b in boxes if b.name == bname)
         surfaces.append(Surface(sname, (b.center[0], b.center[1], b.center[2] + b.half[2]), (b.half[0] - 0.03, b.half[1] - 0.03)))
     rocker = None
-    if "rocker" in params:
+    if "rocker" in params:  # on the front face of the frontmost box behind that spot
         fx, fz = params["rocker"]
-        rocker = Rocker((fx * w, 0.5 * d + 0.012, fz * h))
+        x, z = fx * w, fz * h
+        behind = [b for b in boxes if abs(x - b.center[0]) <= b.half[0] and abs(z - b.center[2]) <= b.half[2]]
+        front = max((b.center[1] + b.half[1] for b in behind), default=0.5 * d)
+        rocker = Rocker((x, front + 0.012, z))
     return FixtureGeometry(size, tuple(boxes), tuple(surfaces), rocker=rocker)
 
 
