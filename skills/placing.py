@@ -187,3 +187,70 @@ def wait_for_rest(ctx: SkillContext, prop: int, speed: float = 0.02, seconds: fl
         still = still + c.config.control_dt if v < speed else 0.0
         if still >= seconds:
             return
+
+
+def drop(ctx: SkillContext) -> int:
+    """Open the hand where it is and let the held object fall; returns its id."""
+    assert ctx.held is not None
+    held = ctx.held.node_id
+    drop_held(ctx, settle=0.3)
+    fold_arm(ctx)
+    wait_for_rest(ctx, held)
+    return held
+
+
+def put_back(ctx: SkillContext) -> None:
+    """PUTOBJBACK: return the held object to the region it was taken from."""
+    assert ctx.held is not None
+    if ctx.held.source is None:
+        raise SkillFailure(FailureKind.PRECONDITION, "plan", "the robot does not know where {0} came from")
+    host, region = ctx.held.source
+    kind = next(r.kind for r in ctx.world.scene.index.regions_of(host) if r.name == region)
+    place(ctx, host, "ON" if kind == "surface" else "INSIDE", region)
+
+
+def wipe(ctx: SkillContext, target: int, strokes: int = 2, stroke: float = 0.12) -> None:
+    """Lower the held object onto a surface of `target` and rub it back and forth in contact."""
+    assert ctx.held is not None
+    idx, c = ctx.world.scene.index, ctx.controller
+    regions = [r for r in idx.regions_of(target) if r.kind == "surface"]
+    radius, height, bottom_in_site = held_geometry(ctx)
+    spots = free_spots(ctx, regions, radius + stroke, height)
+    if not spots:
+        raise SkillFailure(FailureKind.NO_SPACE, "plan", "there is no clear patch of {0} to wipe")
+    spot = spots[0]
+    site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
+    poses = _place_poses(ctx, spot, site, bottom_in_site, height)
+    lo, hi = host_bounds(ctx, target, [])
+    avoid = support_geoms(ctx, target, spot.position[2])
+    near = poses["place"].translation()
+    position_for(ctx, [poses["entry"], poses["pre"], poses["place"]], lo[:2], hi[:2], near=near, avoid=avoid, host=target)
+    poses = _place_poses(ctx, spot, site, bottom_in_site, height)
+    transfer(ctx, poses["entry"], "approach", near=near, avoid=avoid)
+    reach(ctx, poses["pre"], "approach", near=near, avoid=avoid)
+    contact = poses["place"].translation() - [0, 0, DROP_HEIGHT + 0.004]
+    rot = poses["place"].rotation().as_matrix()
+    reach(ctx, se3(contact, rot), "wipe", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02, track_tolerance=0.04)
+    _, region_rot = region_world(ctx, spot.region)
+    lateral = region_rot[:, 0]
+    touched = False
+    held_body = idx.props[ctx.held.node_id].body_id
+    for k in range(2 * strokes):
+        end = contact + lateral * (stroke if k % 2 == 0 else -stroke)
+        reach(ctx, se3(end, rot), "wipe", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02, track_tolerance=0.04)
+        touched |= _touches(ctx, held_body, target)
+    reach(ctx, poses["pre"], "retreat", near=near, avoid=avoid, tolerance=0.03)
+    reach(ctx, poses["exit"], "retreat", near=near, avoid=avoid, tolerance=0.03)
+    fold_arm(ctx)
+    if not touched:
+        raise SkillFailure(FailureKind.UNREACHABLE, "wipe", "{node:%d} never touched {0}" % ctx.held.node_id)
+    c.hold(0.1, "wipe")
+
+
+def _touches(ctx: SkillContext, body: int, node: int) -> bool:
+    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
+    for con in d.contact[: d.ncon]:
+        for mine, other in ((con.geom1, con.geom2), (con.geom2, con.geom1)):
+            if int(m.geom_bodyid[mine]) == body and idx.body_owner.get(int(m.geom_bodyid[other])) == node:
+                return True
+    return False

@@ -23,6 +23,7 @@ class FailureKind(str, Enum):
     BLOCKED = "BLOCKED"  # door or drawer would not move through 70% of its range
     PHYSICS_UNSTABLE = "PHYSICS_UNSTABLE"  # NaN, runaway velocity or deep penetration
     TIMEOUT = "TIMEOUT"  # the skill's time budget ran out
+    INTERNAL_ERROR = "INTERNAL_ERROR"  # a bug in a skill (reported, never raised)
 
 
 @dataclass(frozen=True)
