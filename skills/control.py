@@ -82,6 +82,10 @@ class Controller:
         self.sim_steps += self.substeps
         problem = w.health().problem(self.config.health)
         if problem is not None:
+            node = self._robot_in_deepest_contact()
+            if node is not None:  # the position-controlled arm or base forced into furniture
+                what = f"{{node:{node}}}" if node >= 0 else "a wall"
+                raise SkillFailure(FailureKind.COLLISION, phase, f"the robot pressed into {what}", node=node)
             raise SkillFailure(FailureKind.PHYSICS_UNSTABLE, phase, f"the physics became unstable ({problem})")
         if self.monitor_collisions:
             self._check_collisions(phase)
@@ -93,6 +97,19 @@ class Controller:
     def hold(self, seconds: float, phase: str) -> None:
         for _ in range(max(1, int(round(seconds / self.config.control_dt)))):
             self.step(phase)
+
+    def _robot_in_deepest_contact(self) -> int | None:
+        """Node (-1 for walls) the robot touches in the deepest contact, or None if that contact is not the robot's."""
+        d = self.world.data
+        if d.ncon == 0:
+            return None
+        c = d.contact[int(np.argmin(d.contact.dist[: d.ncon]))]
+        mine = c.geom1 in self.robot_geoms
+        if mine == (c.geom2 in self.robot_geoms):
+            return None
+        other = c.geom2 if mine else c.geom1
+        node = self.world.scene.index.body_owner.get(int(self.world.model.geom_bodyid[other]))
+        return -1 if node is None else node
 
     def _check_collisions(self, phase: str) -> None:
         m, d = self.world.model, self.world.data

@@ -113,7 +113,9 @@ def host_top_near(ctx: SkillContext, host: int | None, xy: np.ndarray, radius: f
     return top
 
 
-def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str, part: int | None = None, region=None) -> GraspPlan:
+def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str, part: int | None = None, region=None,
+               base_xy: np.ndarray | None = None) -> GraspPlan:
+    """Gripper poses for grasping `prop` in `mode`, for a robot standing at `base_xy` (default: now)."""
     m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
     binding = idx.props[prop]
     cls = prop_class(idx.nodes[prop].class_name)
@@ -123,8 +125,8 @@ def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str, part: 
     rot = d.xmat[binding.body_id].reshape(3, 3)
     hx, hy = cls.half_xy
     narrow = rot[:, 0] if hx <= hy else rot[:, 1]
-    base = ctx.base_pose()
-    to_prop = center[:2] - base.xy
+    robot_xy = ctx.base_pose().xy if base_xy is None else np.asarray(base_xy, float)
+    to_prop = center[:2] - robot_xy
     to_prop /= max(np.linalg.norm(to_prop), 1e-9)
     width = 2 * min(hx, hy)
     if cls.shape == "cylinder":
@@ -138,8 +140,9 @@ def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str, part: 
         clear_top = float(hi[2]) - z + TIP_BEYOND_SITE + 0.03  # fingertips above the prop's top
         if headroom(ctx, region, float(hi[2])) == float("inf"):  # open above: also clear the host's rim
             clear_top = max(clear_top, host_top_near(ctx, host, center[:2]) - z + TIP_BEYOND_SITE + 0.02)
-        pre = pinch + [0, 0, max(ctx.config.pregrasp_offset, clear_top)]
-        lift = pinch + [0, 0, ctx.config.lift_height]
+        rise = max(ctx.config.pregrasp_offset, clear_top)
+        pre = pinch + [0, 0, rise]
+        lift = pinch + [0, 0, max(ctx.config.lift_height, rise)]  # back out over the rim it came in over
     else:
         direction = to_prop
         if cls.shape != "cylinder":  # approach along the prop axis whose perpendicular extent fits
@@ -158,8 +161,8 @@ def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str, part: 
     opening = min(FINGER_OPEN, 0.5 * width + 0.025)
     avoid = support_geoms(ctx, host, bottom)
     hlo, hhi = host_bounds(ctx, host, list(binding.geom_ids), part)
-    entry = outside(pre, base.xy, hlo, hhi)
-    exit_ = outside(lift, base.xy, hlo, hhi)
+    entry = outside(pre, robot_xy, hlo, hhi)
+    exit_ = outside(lift, robot_xy, hlo, hhi)
     pose = lambda p: se3(p, rotation)  # noqa: E731
     return GraspPlan(mode, pose(entry), pose(pre), pose(pinch), pose(lift), pose(exit_), opening, rotation[:, 1], avoid)
 
@@ -230,7 +233,11 @@ def grab(ctx: SkillContext, prop: int) -> None:
     idx = ctx.world.scene.index
     lo, hi = host_bounds(ctx, host, list(idx.props[prop].geom_ids), part)
     near = plan.pinch.translation()
-    solutions = position_for(ctx, [plan.entry, plan.pre, plan.pinch], lo[:2], hi[:2], near=near, avoid=plan.avoid, host=host)
+    def targets(xy: np.ndarray) -> list[mink.SE3]:
+        p = plan_grasp(ctx, prop, host, mode, part, placement, base_xy=xy)
+        return [p.entry, p.pre, p.pinch]
+
+    solutions = position_for(ctx, targets, lo[:2], hi[:2], near=near, avoid=plan.avoid, host=host)
     plan = plan_grasp(ctx, prop, host, mode, part, placement)  # the base may have moved: entry and exit face the robot
     del solutions
     transfer(ctx, plan.entry, "approach", near=near, avoid=plan.avoid, fingers=plan.opening)

@@ -29,6 +29,14 @@ JOINT_SPEED = {"torso_lift": 0.3, "default": 1.2}  # m/s, rad/s for joint-space 
 COMFORT_REACH = (0.3, 0.75)  # m, horizontal base-centre-to-target distances the arm works well at
 
 
+def front_of(ctx: SkillContext, node: int | None) -> np.ndarray | None:
+    """World xy direction a fixture's front faces (None for other nodes)."""
+    if node is None or ctx.world.scene.index.nodes[node].kind != "fixture":
+        return None
+    body = ctx.world.scene.index.nodes[node].body_id
+    return ctx.world.data.xmat[body].reshape(3, 3)[:2, 1].copy()
+
+
 def _comfortable(base_xy: np.ndarray, target: np.ndarray) -> bool:
     dist = float(np.linalg.norm(np.asarray(target[:2]) - base_xy))
     return COMFORT_REACH[0] <= dist <= COMFORT_REACH[1]
@@ -70,10 +78,27 @@ def arm_folded(ctx: SkillContext, posture: dict[str, float], tol: float = 0.05) 
 
 
 def fold_arm(ctx: SkillContext, phase: str = "stow") -> None:
-    """Stow the arm, or take the carry posture when holding something."""
+    """Stow the arm, or take the carry posture when holding something.
+
+    A gripper far out is first pulled back in a straight line above the base's front edge (with
+    collision avoidance), so the joint-space fold does not sweep through furniture."""
     posture = CARRY_POSTURE if ctx.held else STOW_ARM
-    if not arm_folded(ctx, posture):
-        move_joints(ctx, posture, phase, settle=0.1)
+    if arm_folded(ctx, posture):
+        return
+    d = ctx.world.data
+    site = d.site_xpos[ctx.world.scene.index.robot.grasp_site_id].copy()
+    base = ctx.base_pose()
+    heading = np.array([math.cos(base.yaw), math.sin(base.yaw)])
+    if float(np.linalg.norm(site[:2] - base.xy)) > 0.45:
+        rot = d.site_xmat[ctx.world.scene.index.robot.grasp_site_id].reshape(3, 3).copy()
+        home = np.array([*(base.xy + heading * 0.3), float(np.clip(site[2] + 0.05, 0.7, 1.3))])
+        try:
+            reach(ctx, mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(rot), home), phase, near=site,
+                  orientation=False, tolerance=0.05, track_tolerance=0.08)  # fmt: skip
+        except SkillFailure as failure:
+            if failure.kind is not FailureKind.UNREACHABLE:
+                raise
+    move_joints(ctx, posture, phase, settle=0.1)
 
 
 def drive_base(ctx: SkillContext, goal: BasePose, phase: str = "navigate", face_goal: bool = True) -> None:
@@ -159,13 +184,15 @@ def site_error(ctx: SkillContext, target: mink.SE3) -> float:
     return float(np.linalg.norm(site - target.translation()))
 
 
-def position_for(ctx: SkillContext, targets: list[mink.SE3], lo: np.ndarray, hi: np.ndarray, *, near: np.ndarray,
+def position_for(ctx: SkillContext, targets, lo: np.ndarray, hi: np.ndarray, *, near: np.ndarray,
                  avoid: frozenset[int] = frozenset(), orientation: bool = True, what: str = "{0}",
-                 host: int | None = None, max_candidates: int = 10, facing: np.ndarray | None = None) -> list[np.ndarray]:
+                 host: int | None = None, max_candidates: int = 12, facing: np.ndarray | None = None) -> list[np.ndarray]:
     """Make sure IK can reach every target: from here, or after driving to a better base pose.
 
     `lo`, `hi` bound (world xy) the furniture the robot works at; candidate base poses face it.
-    `facing` (world direction) keeps the base on that side of `near` (in front of a handle's face).
+    `targets` is a list of gripper poses, or a function of the base's xy position returning one
+    (approach poses that depend on where the robot stands). `facing` (world direction) keeps the
+    base on that side of `near` (in front of a handle's face).
     Returns the IK joint solutions for the targets from the final base pose.
     """
     c, ik = ctx.controller, ctx.ik
@@ -175,25 +202,30 @@ def position_for(ctx: SkillContext, targets: list[mink.SE3], lo: np.ndarray, hi:
         side = facing is None or float(np.dot(xy - near[:2], np.asarray(facing[:2]))) > 0.15
         return side and _comfortable(xy, near)
 
+    targets_at = targets if callable(targets) else (lambda _xy: targets)
     if good(ctx.base_pose().xy):
-        solutions = c.timed_ik(ik.plan, q, targets, near, avoid, orientation=orientation)
+        solutions = c.timed_ik(ik.plan, q, targets_at(ctx.base_pose().xy), near, avoid, orientation=orientation)
         if solutions:
             return solutions
     grid = ctx.grid()
     posture = CARRY_POSTURE if ctx.held else STOW_ARM
     poses = [p for p in approach_poses(grid, lo, hi, ctx.config.nav, ctx.base_pose(), target=near) if good(p.xy)]
+    front = front_of(ctx, host)
+    if front is not None:  # furniture is used from its front: try those poses first
+        center, half = 0.5 * (lo + hi), 0.5 * float(np.abs(hi - lo) @ np.abs(front))
+        poses.sort(key=lambda p: float(np.dot(p.xy - center, front)) <= half)
     for pose in poses[:max_candidates]:
         trial = q.copy()
         trial[0:3] = (pose.x, pose.y, q[2] + wrap(pose.yaw - q[2]))
         for j, v in posture.items():
             trial[ROBOT_JOINTS.index(j)] = v
-        if c.timed_ik(ik.plan, trial, targets, near, avoid, orientation=orientation):
+        if c.timed_ik(ik.plan, trial, targets_at(pose.xy), near, avoid, orientation=orientation):
             try:
                 plan_path(grid, ctx.base_pose().xy, staging_point(grid, pose), ctx.config.nav)
             except SkillFailure:
                 continue
             drive_base(ctx, pose, phase="reposition")
-            solutions = c.timed_ik(ik.plan, c.q(), targets, near, avoid, orientation=orientation)
+            solutions = c.timed_ik(ik.plan, c.q(), targets_at(ctx.base_pose().xy), near, avoid, orientation=orientation)
             if solutions:
                 return solutions
     where = f" from any base pose near {{node:{host}}}" if host is not None else ""

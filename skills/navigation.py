@@ -26,7 +26,7 @@ class NavConfig:
     escape_radius: float = 0.4  # m searched for a free start cell when the robot stands close to furniture
     approach_radii: tuple[float, ...] = (0.3, 0.4, 0.55, 0.75)  # m, base centre to the furniture's nearest face
     dock_speed: float = 0.25  # m/s for the last straight move into a pose close to furniture
-    approach_angles: int = 24
+    lateral_step: float = 0.15  # m between candidate base poses along a face of the furniture
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,10 @@ def plan_path(grid: OccupancyGrid, start, goal, config: NavConfig) -> list[np.nd
     if grid.segment_free(s, goal):
         pts = [s, goal]
     else:
-        path, cost = route_through_array(grid.cost_map(), grid.to_cell(s), grid.to_cell(goal), fully_connected=True, geometric=True)
+        try:
+            path, cost = route_through_array(grid.cost_map(), grid.to_cell(s), grid.to_cell(goal), fully_connected=True, geometric=True)
+        except ValueError:  # scikit-image found no path at all
+            path, cost = [], np.inf
         if not np.isfinite(cost):
             raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "no collision-free path leads there")
         pts = _shortcut(grid, [s, *(grid.to_world(p) for p in path[1:-1]), goal])
@@ -94,20 +97,27 @@ def _shortcut(grid: OccupancyGrid, pts: list[np.ndarray]) -> list[np.ndarray]:
 
 def approach_poses(grid: OccupancyGrid, lo: np.ndarray, hi: np.ndarray, config: NavConfig, current: BasePose,
                    target: np.ndarray | None = None) -> list[BasePose]:
-    """Base poses around a box (world xy bounds lo..hi) facing it, whose footprint is clear and
-    which can be docked into from free space; nearest to `target` (or the robot) first."""
-    center = 0.5 * (lo + hi)
-    half = 0.5 * (hi - lo)
+    """Base poses facing each side of a box (world xy bounds lo..hi), at several distances and
+    lateral offsets, whose footprint is clear and which can be docked into from free space.
+
+    Sorted so those nearest to `target` (default: the robot) come first."""
     poses = []
-    for r in config.approach_radii:
-        for k in range(config.approach_angles):
-            a = 2 * math.pi * k / config.approach_angles
-            direction = np.array([math.cos(a), math.sin(a)])
-            t = min(half[0] / max(abs(direction[0]), 1e-9), half[1] / max(abs(direction[1]), 1e-9))
-            p = center + direction * (t + r)
-            yaw = math.atan2(-direction[1], -direction[0])
-            if grid.footprint_free(p[0], p[1], yaw, grid.config.base_half) and staging_point(grid, BasePose(p[0], p[1], yaw)) is not None:
-                poses.append(BasePose(float(p[0]), float(p[1]), yaw))
+    for axis in (0, 1):
+        other = 1 - axis
+        span = np.arange(lo[other], hi[other] + 1e-9, config.lateral_step) if hi[other] - lo[other] > config.lateral_step else [0.5 * (lo[other] + hi[other])]
+        for sign in (-1.0, 1.0):
+            face = hi[axis] if sign > 0 else lo[axis]
+            normal = np.zeros(2)
+            normal[axis] = sign
+            yaw = math.atan2(-normal[1], -normal[0])
+            for r in config.approach_radii:
+                for t in span:
+                    p = np.zeros(2)
+                    p[axis] = face + sign * r
+                    p[other] = t
+                    pose = BasePose(float(p[0]), float(p[1]), yaw)
+                    if grid.footprint_free(p[0], p[1], yaw, grid.config.base_half) and staging_point(grid, pose) is not None:
+                        poses.append(pose)
     ref = current.xy if target is None else np.asarray(target[:2], float)
     poses.sort(key=lambda q: float(np.linalg.norm(q.xy - ref)) + 0.3 * float(np.linalg.norm(q.xy - current.xy)))
     return poses

@@ -117,7 +117,8 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         avoid = support_geoms(ctx, target, spot.position[2])
         near = poses["place"].translation()
         try:
-            position_for(ctx, [poses["entry"], poses["pre"], poses["place"]], lo[:2], hi[:2], near=near, avoid=avoid,
+            position_for(ctx, lambda xy, spot=spot: _listed(_place_poses(ctx, spot, site, bottom_in_site, height, xy)), lo[:2], hi[:2],
+                         near=near, avoid=avoid,
                          what="{1}", host=target if idx.nodes[target].kind == "fixture" else None)
         except SkillFailure as failure:
             last = failure
@@ -144,17 +145,19 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
     raise last
 
 
-def _place_poses(ctx: SkillContext, spot: Spot, site_rot: np.ndarray, bottom_in_site: np.ndarray, height: float) -> dict[str, mink.SE3]:
-    """Gripper poses that put the held object's bottom centre at `spot` (plus a small drop)."""
+def _place_poses(ctx: SkillContext, spot: Spot, site_rot: np.ndarray, bottom_in_site: np.ndarray, height: float,
+                 base_xy: np.ndarray | None = None) -> dict[str, mink.SE3]:
+    """Gripper poses that put the held object's bottom centre at `spot` (plus a small drop), for a
+    robot standing at `base_xy` (default: where it stands now)."""
     mode = ctx.held.mode
-    base = ctx.base_pose()
+    base_xy = ctx.base_pose().xy if base_xy is None else np.asarray(base_xy, float)
     if mode == "top":  # fingers close across the reach direction, as when the object was grasped
-        reach_dir = spot.position[:2] - base.xy
+        reach_dir = spot.position[:2] - base_xy
         lateral = np.array([-reach_dir[1], reach_dir[0], 0.0]) / max(float(np.linalg.norm(reach_dir)), 1e-9)
         rotation = top_rotation(lateral if float(np.dot(lateral, site_rot[:, 1])) >= 0 else -lateral)
     else:
         _, rot = region_world(ctx, spot.region)
-        inward = -rot[:, 1] if spot.region.kind == "interior" else (spot.position[:2] - base.xy)
+        inward = -rot[:, 1] if spot.region.kind == "interior" else (spot.position[:2] - base_xy)
         rotation = front_rotation(np.asarray(inward[:2], float))
     target_bottom = spot.position + [0, 0, DROP_HEIGHT]
     place_site = target_bottom - rotation @ bottom_in_site
@@ -169,11 +172,15 @@ def _place_poses(ctx: SkillContext, spot: Spot, site_rot: np.ndarray, bottom_in_
     pre = place_site + [0, 0, up]
     lo, hi = host_bounds(ctx, spot.region.node_id, [], spot.region.body_id if ctx.world.model.body_weldid[spot.region.body_id] else None) \
         if ctx.world.scene.index.nodes[spot.region.node_id].kind == "fixture" else (spot.position - 0.1, spot.position + 0.1)
-    entry = outside(pre, base.xy, lo, hi)
+    entry = outside(pre, base_xy, lo, hi)
     retreat = place_site + [0, 0, up] if mode == "top" else place_site - rotation[:, 0] * 0.12 + [0, 0, 0.01]
-    exit_ = outside(retreat, base.xy, lo, hi)
+    exit_ = outside(retreat, base_xy, lo, hi)
     del height
     return {k: se3(p, rotation) for k, p in {"entry": entry, "pre": pre, "place": place_site, "retreat": retreat, "exit": exit_}.items()}
+
+
+def _listed(poses: dict[str, mink.SE3]) -> list[mink.SE3]:
+    return [poses["entry"], poses["pre"], poses["place"]]
 
 
 def wait_for_rest(ctx: SkillContext, prop: int, speed: float = 0.02, seconds: float = 0.3, budget: float = 2.0) -> None:
@@ -190,12 +197,29 @@ def wait_for_rest(ctx: SkillContext, prop: int, speed: float = 0.02, seconds: fl
 
 
 def drop(ctx: SkillContext) -> int:
-    """Open the hand where it is and let the held object fall; returns its id."""
+    """Hold the object out in front of the base, low, and let it fall to the floor; returns its id."""
     assert ctx.held is not None
     held = ctx.held.node_id
+    base = ctx.base_pose()
+    d = ctx.world.data
+    rot = d.site_xmat[ctx.world.scene.index.robot.grasp_site_id].reshape(3, 3).copy()
+    grid = ctx.grid()
+    for turn in (0.0, 0.8, -0.8, 1.5, -1.5):  # in front of the base, else to a side, where the floor is clear
+        heading = np.array([math.cos(base.yaw + turn), math.sin(base.yaw + turn)])
+        spot = base.xy + heading * 0.6
+        if grid.footprint_free(spot[0], spot[1], base.yaw, (0.15, 0.15)):
+            out = np.array([spot[0], spot[1], 0.25])
+            try:
+                reach(ctx, se3(out, rot), "lower", near=out, orientation=False, tolerance=0.05, track_tolerance=0.08)
+                break
+            except SkillFailure as failure:
+                if failure.kind is not FailureKind.UNREACHABLE:
+                    raise
     drop_held(ctx, settle=0.3)
-    fold_arm(ctx)
+    here = d.site_xpos[ctx.world.scene.index.robot.grasp_site_id].copy()
+    reach(ctx, se3(here + [0, 0, 0.15], rot), "retreat", near=here, orientation=False, tolerance=0.05, track_tolerance=0.1)
     wait_for_rest(ctx, held)
+    fold_arm(ctx)
     return held
 
 
@@ -224,7 +248,8 @@ def wipe(ctx: SkillContext, target: int, strokes: int = 2, stroke: float = 0.12)
     lo, hi = host_bounds(ctx, target, [])
     avoid = support_geoms(ctx, target, spot.position[2])
     near = poses["place"].translation()
-    position_for(ctx, [poses["entry"], poses["pre"], poses["place"]], lo[:2], hi[:2], near=near, avoid=avoid, host=target)
+    position_for(ctx, lambda xy: _listed(_place_poses(ctx, spot, site, bottom_in_site, height, xy)), lo[:2], hi[:2], near=near,
+                 avoid=avoid, host=target)
     poses = _place_poses(ctx, spot, site, bottom_in_site, height)
     transfer(ctx, poses["entry"], "approach", near=near, avoid=avoid)
     reach(ctx, poses["pre"], "approach", near=near, avoid=avoid)

@@ -7,13 +7,14 @@ import numpy as np
 
 from embodied.state.readout import world_aabb
 from skills.context import SkillContext
-from skills.grasping import TIP_BEYOND_SITE, front_rotation, top_rotation
+from skills.grasping import TIP_BEYOND_SITE, front_rotation, grasp_mode, host_bounds, outside, support_geoms, top_rotation
 from skills.ik import se3
 from skills.motion import fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
 PRESS_DEPTH = 0.012  # m the fingertips go past the paddle's face
 PRESS_OFFSET = 0.022  # m above / below the rocker axis where the paddle is pressed
+FINGER_CLEARANCE = 0.03  # m between a prop's face and the fingers' centre line before a shove
 
 
 def press_switch(ctx: SkillContext, node: int, on: bool) -> None:
@@ -43,50 +44,77 @@ def press_switch(ctx: SkillContext, node: int, on: bool) -> None:
 
 
 def touch(ctx: SkillContext, node: int, shove: float = 0.0) -> None:
-    """Touch `node` with the closed fingertips; with `shove` != 0, push it that far (m) away from
-    the robot (negative: pull towards it). Props are touched from above and shoved from the side."""
+    """Touch `node` with the closed fingertips; `shove` > 0 pushes it that far (m) away from the
+    robot, `shove` < 0 drags it that far towards the robot by pressing on its top face.
+
+    Props open above are touched and dragged from above; props inside cabinets, fixtures and
+    pushes are approached from the side facing the robot."""
     idx, d, m, c = ctx.world.scene.index, ctx.world.data, ctx.world.model, ctx.controller
     info = idx.nodes[node]
-    geoms = [g for g in range(m.ngeom) if idx.body_owner.get(int(m.geom_bodyid[g])) == node and m.geom_contype[g]]
-    lo, hi = world_aabb(m, d, geoms)
+    geoms = frozenset(g for g in range(m.ngeom) if idx.body_owner.get(int(m.geom_bodyid[g])) == node and m.geom_contype[g])
+    lo, hi = world_aabb(m, d, list(geoms))
     center = 0.5 * (lo + hi)
-    base = ctx.base_pose()
-    toward = center[:2] - base.xy
-    toward /= max(float(np.linalg.norm(toward)), 1e-9)
+    from_above = False
+    host_lo, host_hi, host, avoid = lo, hi, node if info.kind == "fixture" else None, geoms
+    if info.kind == "prop":
+        region = ctx.world.reader.placement_of(d, node)
+        from_above = grasp_mode(ctx, node, region) == "top"
+        if region is not None:
+            host = region.node_id
+            host_lo, host_hi = host_bounds(ctx, host, list(geoms), region.body_id if m.body_weldid[region.body_id] else None)
+            avoid = geoms | support_geoms(ctx, host, float(lo[2]))
+        if shove < 0.0 and not from_above:
+            raise SkillFailure(FailureKind.UNREACHABLE, "plan", "the fingers cannot get behind {0} to pull it")
     c.command_fingers(0.0)
-    if info.kind == "prop" and shove == 0.0:  # fingertips onto the top face
-        rot = top_rotation(np.array([-toward[1], toward[0], 0.0]))
-        point = np.array([center[0], center[1], hi[2]])
-        pre, contact = point + [0, 0, TIP_BEYOND_SITE + 0.08], point + [0, 0, TIP_BEYOND_SITE - 0.004]
-    else:  # from the side facing the robot, at mid height (fixtures: their front at reach height)
-        rot = front_rotation(toward if shove >= 0 else toward)
-        z = float(np.clip(center[2], lo[2] + 0.02, hi[2] - 0.01))
-        if info.kind != "prop":
-            z = float(np.clip(z, 0.3, 1.4))
-        t = (center[:2] - base.xy) @ toward
-        half = float(np.abs(hi[:2] - lo[:2]) @ np.abs(toward)) / 2
-        near_face = base.xy + toward * (t - half)
-        if shove < 0:  # reach behind the object to pull it
-            near_face = base.xy + toward * (t + half + 0.02)
-            rot = front_rotation(-toward)
-        point = np.array([near_face[0], near_face[1], z])
-        x = rot[:, 0]
-        pre = point - x * (TIP_BEYOND_SITE + 0.08) + ([0, 0, 0.1] if shove < 0 else 0)
-        contact = point + x * (0.004 - TIP_BEYOND_SITE)
-    position_for(ctx, [se3(pre, rot), se3(contact, rot)], lo[:2], hi[:2], near=center, avoid=frozenset(geoms),
-                 what="{0}", host=node if info.kind == "fixture" else None)  # fmt: skip
-    transfer(ctx, se3(pre, rot), "approach", near=center, avoid=frozenset(geoms), fingers=0.0)
-    if shove < 0:
-        reach(ctx, se3(pre - [0, 0, 0.1], rot), "approach", near=center, avoid=frozenset(geoms), tolerance=0.02)
-    reach(ctx, se3(contact, rot), "touch", speed=ctx.config.fine_speed, near=center, avoid=frozenset(geoms), tolerance=0.02,
+
+    def poses(xy: np.ndarray):
+        toward = center[:2] - xy
+        toward /= max(float(np.linalg.norm(toward)), 1e-9)
+        if from_above:  # fingertips down: onto the top face, or beside the prop to shove it with the fingers
+            rot = top_rotation(np.array([-toward[1], toward[0], 0.0]))
+            if shove == 0.0:
+                point = np.array([center[0], center[1], hi[2]])
+            else:
+                half = float(np.abs(hi[:2] - lo[:2]) @ np.abs(toward)) / 2 + FINGER_CLEARANCE
+                side = center[:2] - toward * half if shove > 0 else center[:2] + toward * half
+                point = np.array([side[0], side[1], lo[2] + 0.015])
+            contact = point + [0, 0, TIP_BEYOND_SITE - (0.003 if shove == 0.0 else 0.0)]
+            pre = contact + [0, 0, max(0.08, float(hi[2] - point[2]) + 0.04)]
+        else:
+            rot = front_rotation(toward)
+            x = rot[:, 0]
+            z = float(np.clip(center[2], lo[2] + 0.025, hi[2] - 0.005))
+            if info.kind != "prop":
+                z = float(np.clip(z, 0.3, 1.4))
+            half = float(np.abs(hi[:2] - lo[:2]) @ np.abs(toward)) / 2
+            face = center[:2] - toward * half
+            point = np.array([face[0], face[1], z])
+            pre = point - x * (TIP_BEYOND_SITE + 0.08)
+            contact = point + x * (0.004 - TIP_BEYOND_SITE)
+        entry = outside(pre, xy, host_lo, host_hi) if host is not None and host != node else pre
+        return toward, rot, point, se3(entry, rot), se3(pre, rot), se3(contact, rot)
+
+    position_for(ctx, lambda xy: list(poses(xy)[3:]), host_lo[:2], host_hi[:2], near=center, avoid=avoid, what="{0}", host=host)
+    toward, rot, plan_near, entry, pre, contact_pose = poses(ctx.base_pose().xy)
+    contact = contact_pose.translation()
+    transfer(ctx, entry, "approach", near=plan_near, avoid=avoid, fingers=0.0)
+    reach(ctx, pre, "approach", near=plan_near, avoid=avoid, tolerance=0.02)
+    reach(ctx, contact_pose, "touch", speed=ctx.config.fine_speed, near=plan_near, avoid=avoid, tolerance=0.02,
           track_tolerance=0.04)
-    touched = _robot_touches(ctx, node)
+    touched = False
+    for _ in range(5):
+        c.step("touch")
+        touched |= _robot_touches(ctx, node)
     start = d.xpos[idx.props[node].body_id].copy() if info.kind == "prop" else None
     if shove != 0.0:
-        end = contact + np.array([toward[0], toward[1], 0.0]) * shove
-        reach(ctx, se3(end, rot), "push" if shove > 0 else "pull", speed=ctx.config.fine_speed, near=center,
-              avoid=frozenset(geoms), tolerance=0.03, track_tolerance=0.05)  # fmt: skip
-    reach(ctx, se3(pre, rot), "retreat", near=center, avoid=frozenset(geoms), tolerance=0.03)
+        end = contact + np.array([toward[0], toward[1], 0.0]) * (shove + (0.02 if shove > 0 else -0.02))
+        reach(ctx, se3(end, rot), "push" if shove > 0 else "pull", speed=0.08, near=plan_near, avoid=avoid, tolerance=0.03,
+              track_tolerance=0.05)  # fmt: skip
+        here = d.site_xpos[idx.robot.grasp_site_id].copy()
+        back = here + [0, 0, 0.08] if from_above else here - rot[:, 0] * 0.1
+        reach(ctx, se3(back, rot), "retreat", near=plan_near, avoid=avoid, tolerance=0.03, track_tolerance=0.06)
+    else:
+        reach(ctx, pre, "retreat", near=plan_near, avoid=avoid, tolerance=0.03, track_tolerance=0.06)
     fold_arm(ctx)
     if shove != 0.0 and start is not None:
         moved = float(np.linalg.norm(d.xpos[idx.props[node].body_id][:2] - start[:2]))

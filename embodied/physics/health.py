@@ -10,7 +10,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class HealthLimits:
-    max_penetration: float = 0.02  # m
+    max_penetration: float = 0.05  # m (brief impacts of falling props reach ~2 cm; blow-ups go far deeper)
     max_speed: float = 60.0  # m/s or rad/s, any degree of freedom (a blow-up runs far past this)
 
 
