@@ -103,6 +103,22 @@ class SkillContext:
     def detach(self, weld_id: int) -> None:
         self.world.data.eq_active[weld_id] = 0
 
+    def track_held(self, prop: int) -> None:
+        """Tell IK about the object now in the hand (its collision box in the gripper frame)."""
+        from embodied.scene.catalog import prop_class
+
+        m, d = self.world.model, self.world.data
+        cls = prop_class(self.world.scene.index.nodes[prop].class_name)
+        body = self.world.scene.index.props[prop].body_id
+        half = np.array([cls.size[0], cls.size[0], cls.size[1]]) if cls.shape == "cylinder" else np.array(cls.size)
+        g_rot = d.xmat[self.gripper_body].reshape(3, 3)
+        b_rot = d.xmat[body].reshape(3, 3)
+        center_world = d.xpos[body] + b_rot @ np.array([0.0, 0.0, half[2]])
+        center = g_rot.T @ (center_world - d.xpos[self.gripper_body])
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, (g_rot.T @ b_rot).reshape(9))
+        self.ik.hold(center, half * 1.05, quat)
+
     def finger_contacts(self, body: int) -> tuple[bool, bool]:
         """Whether the left and the right finger touch `body`."""
         m, d = self.world.model, self.world.data

@@ -246,6 +246,7 @@ def grab(ctx: SkillContext, prop: int) -> None:
     close_on(ctx, prop, plan)
     body = idx.props[prop].body_id
     weld = ctx.attach(body) if ctx.config.assisted_grasp else -1
+    ctx.track_held(prop)
     z0 = float(d.xpos[body][2])
     source = (host, placement.name) if placement is not None else None
     ctx.held = HeldObject(prop, weld, mode, source)
@@ -269,6 +270,7 @@ def drop_held(ctx: SkillContext, settle: float = 0.4) -> None:
     if ctx.held.weld_id >= 0:
         ctx.detach(ctx.held.weld_id)
     ctx.held = None
+    ctx.ik.release()
     ctx.controller.command_fingers(FINGER_OPEN * 0.85)
     ctx.controller.hold(settle, "release")
 

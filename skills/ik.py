@@ -25,6 +25,8 @@ ARM_JOINTS = ROBOT_JOINTS[:10]  # IK moves these; the fingers are commanded dire
 COLLIDING_LINKS = ("forearm_link", "forearm_roll_geom", "wrist_link", "palm", "left_finger_link", "right_finger_link",
                    "left_pad", "right_pad", "upper_arm_link", "base_body", "base_bumper", "mast", "carriage")  # fmt: skip
 BASE_LINKS = ("base_body", "base_bumper", "mast", "carriage")
+PLAN_STEP = 0.06  # m between waypoints when `plan` checks a straight gripper path
+PLAN_WAYPOINT_TOLERANCE = 0.03  # m allowed at intermediate waypoints
 NEUTRAL_ARM = {"shoulder_pan": 0.0, "shoulder_lift": 0.3, "elbow": 0.6, "forearm_roll": 0.0, "wrist_pitch": 0.6, "wrist_roll": 0.0}
 
 
@@ -82,7 +84,12 @@ class WholeBodyIK:
                     parts[body] = spec.worldbody.add_body(name=f"part/{body}", mocap=True)
                 parts[body].add_geom(pos=list(m.geom_pos[g]), quat=list(m.geom_quat[g]), **kwargs)
             self.static_names[name] = g
+        held = spec.body("robot/gripper").add_geom(name="robot/held", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.01, 0.01, 0.01],
+                                                   contype=0, conaffinity=0)  # stands in for a held object
+        del held
         self.model = spec.compile()
+        self._held_geom = self.model.geom("robot/held").id
+        self._holding = False
         self._parts = [(self.model.body(f"part/{b}").mocapid[0], b) for b in parts]
         self.configuration = mink.Configuration(self.model)
         self.qadr = np.array([self.model.jnt_qposadr[self.model.joint(f"robot/{j}").id] for j in ROBOT_JOINTS])
@@ -96,6 +103,18 @@ class WholeBodyIK:
         self._limits: list = []
         self._arm_geoms = [self.model.geom(f"robot/{n}").id for n in COLLIDING_LINKS]
         self._base_geoms = [self.model.geom(f"robot/{n}").id for n in BASE_LINKS]
+
+    # ---- the held object ----------------------------------------------------------------------
+    def hold(self, center: np.ndarray, half: np.ndarray, quat: np.ndarray) -> None:
+        """Carry a box (in the gripper body's frame) so IK keeps the held object off furniture too."""
+        g, m = self._held_geom, self.model
+        m.geom_pos[g], m.geom_size[g], m.geom_quat[g] = center, half, quat
+        m.geom_rbound[g] = float(np.linalg.norm(half))
+        m.geom_aabb[g] = np.concatenate([np.zeros(3), half])
+        self._holding = True
+
+    def release(self) -> None:
+        self._holding = False
 
     # ---- setup per manipulation ----------------------------------------------------------------
     def begin(self, q_robot: np.ndarray, near: np.ndarray | None = None, avoid: frozenset[int] = frozenset(),
@@ -127,7 +146,7 @@ class WholeBodyIK:
         if near is not None:
             pairs = self._nearby_static(near, avoid | base_only)
             if pairs:
-                groups.append((self._arm_geoms, pairs))
+                groups.append((self._arm_geoms + ([self._held_geom] if self._holding else []), pairs))
         if base_only:
             groups.append((self._base_geoms, [m.geom(f"static/{g}").id for g in base_only if f"static/{g}" in self.static_names]))
         if groups:
@@ -199,14 +218,26 @@ class WholeBodyIK:
         self.begin(q_robot, near, avoid)
         cfg = self.config
         solutions = []
-        for target in targets:
-            for _ in range(iterations // 10):
-                pos, rot = self.solve(target, dt=0.05, iterations=10, orientation=orientation)
-                if pos < cfg.position_tolerance and rot < cfg.orientation_tolerance:
-                    break
-            else:
-                return None
-            solutions.append(self.q_robot())
+        here = self.site_pose()
+        if targets:  # the transfer rises (or sinks) to the first target's height before crossing over
+            first = targets[0].translation()
+            via = np.array([*here.translation()[:2], max(first[2], here.translation()[2]) + 0.03])
+            path = [mink.SE3.from_rotation_and_translation(targets[0].rotation(), via), *targets]
+        for k, target in enumerate(path):
+            # Follow the straight segment in steps, as the arm will under physics.
+            steps = max(1, int(np.ceil(pose_error(here, target)[0] / PLAN_STEP)))
+            for i in range(1, steps + 1):
+                waypoint = here.interpolate(target, i / steps)
+                tol = cfg.position_tolerance if i == steps else PLAN_WAYPOINT_TOLERANCE
+                for _ in range(iterations // 10):
+                    pos, rot = self.solve(waypoint, dt=0.05, iterations=10, orientation=orientation)
+                    if pos < tol and rot < (cfg.orientation_tolerance if i == steps else 0.3):
+                        break
+                else:
+                    return None
+            here = target
+            if k > 0:
+                solutions.append(self.q_robot())
         return solutions
 
     def converged(self, target: mink.SE3, orientation: bool = True, tolerance: float | None = None) -> bool:

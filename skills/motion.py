@@ -203,7 +203,9 @@ def position_for(ctx: SkillContext, targets, lo: np.ndarray, hi: np.ndarray, *, 
         return side and _comfortable(xy, near)
 
     targets_at = targets if callable(targets) else (lambda _xy: targets)
-    if good(ctx.base_pose().xy):
+    here = ctx.base_pose()
+    ahead = float(np.dot([math.cos(here.yaw), math.sin(here.yaw)], (near[:2] - here.xy) / max(float(np.linalg.norm(near[:2] - here.xy)), 1e-9)))
+    if good(here.xy) and ahead > math.cos(math.radians(60)):  # work from here only if the target is ahead
         solutions = c.timed_ik(ik.plan, q, targets_at(ctx.base_pose().xy), near, avoid, orientation=orientation)
         if solutions:
             return solutions

@@ -22,6 +22,7 @@ from skills.results import FailureKind, SkillFailure
 PLACE_CLEARANCE = 0.02  # m between a placed object and its neighbours
 DROP_HEIGHT = 0.008  # m above the support at which the object is released
 WRIST_ABOVE_SITE = 0.25  # m of gripper and wrist above the grasp site in a top grasp
+PALM_MARGIN = 0.09  # m kept between an object and the side walls of a cabinet (the palm is 0.17 m wide)
 COMFORT_HEIGHT = (0.45, 1.25)  # m: support heights the arm places at most reliably (others rank last)
 
 
@@ -39,34 +40,49 @@ def region_world(ctx: SkillContext, region: RegionBinding) -> tuple[np.ndarray, 
     return d.xpos[region.body_id] + rot @ region.center, rot
 
 
-def held_geometry(ctx: SkillContext) -> tuple[float, float, np.ndarray]:
-    """(footprint radius, height, bottom centre in the grasp-site frame) of the held object."""
+@dataclass(frozen=True)
+class HeldGeometry:
+    """The held object seen from the grasp site: what placement needs to know about it."""
+
+    half_xy: tuple[float, float]  # footprint half extents in the object's own frame (m)
+    height: float  # m
+    bottom_in_site: np.ndarray  # (3,) bottom centre in the grasp-site frame
+    rotation_in_site: np.ndarray  # (3, 3) object orientation in the grasp-site frame
+
+
+def held_geometry(ctx: SkillContext) -> HeldGeometry:
     held = ctx.held
     assert held is not None
     m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
     cls = prop_class(idx.nodes[held.node_id].class_name)
-    radius = cls.size[0] if cls.shape == "cylinder" else math.hypot(*cls.half_xy)
     lo, hi = world_aabb(m, d, idx.props[held.node_id].geom_ids)
     bottom = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]])
     site = d.site_xpos[idx.robot.grasp_site_id]
     rot = d.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
-    return radius, cls.height, rot.T @ (bottom - site)
+    body_rot = d.xmat[idx.props[held.node_id].body_id].reshape(3, 3)
+    return HeldGeometry(cls.half_xy, cls.height, rot.T @ (bottom - site), rot.T @ body_rot)
 
 
-def free_spots(ctx: SkillContext, regions: list[RegionBinding], radius: float, height: float) -> list[Spot]:
+def footprint(held: HeldGeometry, gripper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(corners (4, 2) relative to the bottom centre, world half extents (2,)) of the held object's
+    footprint when the gripper has rotation `gripper`."""
+    r = gripper @ held.rotation_in_site
+    hx, hy = held.half_xy
+    corners = np.array([r[:2, 0] * sx * hx + r[:2, 1] * sy * hy for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+    return corners, np.abs(corners).max(axis=0)
+
+
+def free_spots(ctx: SkillContext, regions: list[RegionBinding], held: HeldGeometry, gripper_at) -> list[Spot]:
     """Collision-free object positions in the regions, the most reachable first.
 
-    Obstacles are the other props and the appliances mounted on surfaces (a microwave on a
-    counter), except the node that owns the regions."""
+    `gripper_at(region, position)` gives the gripper rotation the object would be placed with, so
+    the object's real (rotated) footprint is checked. Obstacles are the other props and appliances
+    mounted on surfaces (a microwave on a counter), except the node that owns the regions."""
     m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
-    held = ctx.held.node_id if ctx.held else None
-    obstacles = []
-    for pid, p in idx.props.items():
-        if pid != held:
-            lo, hi = world_aabb(m, d, p.geom_ids)
-            obstacles.append((lo, hi))
-    for node, info in idx.nodes.items():  # mounted appliances occupy their host's surface
-        owners = {r.node_id for r in regions}
+    holding = ctx.held.node_id if ctx.held else None
+    owners = {r.node_id for r in regions}
+    obstacles = [world_aabb(m, d, p.geom_ids) for pid, p in idx.props.items() if pid != holding]
+    for node, info in idx.nodes.items():
         if info.kind == "fixture" and node not in owners and info.body_id is not None and d.xpos[info.body_id][2] > 0.05:
             geoms = [g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == info.body_id and m.geom_contype[g]]
             if geoms:
@@ -75,18 +91,21 @@ def free_spots(ctx: SkillContext, regions: list[RegionBinding], radius: float, h
     spots = []
     for region in regions:
         center, rot = region_world(ctx, region)
-        hx, hy = region.half[0] - radius - 0.005, region.half[1] - radius - 0.005
-        if hx < 0 or hy < 0:
-            continue
-        if region.kind == "interior" and height > 2 * region.half[2] - 0.01:
+        if region.kind == "interior" and held.height > 2 * region.half[2] - 0.01:
             continue
         support_z = center[2] - region.half[2] if region.kind == "interior" else center[2]
-        for u in np.linspace(-hx, hx, max(2, int(2 * hx / 0.04) + 1)):
-            for v in np.linspace(-hy, hy, max(2, int(2 * hy / 0.04) + 1)):
+        hx, hy = float(region.half[0]), float(region.half[1])
+        side = PALM_MARGIN if ceiling_of(ctx, region) is not None else 0.005  # room for the palm between side walls
+        for u in np.arange(-hx, hx + 1e-9, 0.03):
+            for v in np.arange(-hy, hy + 1e-9, 0.03):
                 p = center + rot[:, 0] * u + rot[:, 1] * v
                 p[2] = support_z
-                lo = p - [radius + PLACE_CLEARANCE, radius + PLACE_CLEARANCE, 0]
-                hi = p + [radius + PLACE_CLEARANCE, radius + PLACE_CLEARANCE, height]
+                corners, half = footprint(held, gripper_at(region, p))
+                local = (corners + p[:2] - center[:2]) @ rot[:2, :2]
+                if np.any(np.abs(local[:, 0]) > hx - side) or np.any(np.abs(local[:, 1]) > hy - 0.005):
+                    continue
+                lo = np.array([*(p[:2] - half - PLACE_CLEARANCE), p[2] + 0.002])
+                hi = np.array([*(p[:2] + half + PLACE_CLEARANCE), p[2] + held.height])
                 if any(np.all(lo < ohi) and np.all(olo < hi) for olo, ohi in obstacles):
                     continue
                 # Prefer the middle of the region's width, its front half, comfortable heights, then nearness.
@@ -103,28 +122,28 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
     idx = ctx.world.scene.index
     kind = "surface" if relation == "ON" else "interior"
     regions = [r for r in idx.regions_of(target) if r.kind == kind and (region_name is None or r.name == region_name)]
-    radius, height, bottom_in_site = held_geometry(ctx)
-    spots = free_spots(ctx, regions, radius, height)
+    held = held_geometry(ctx)
+    site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
+    spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, ctx.base_pose().xy))
     if not spots:
         raise SkillFailure(FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} {{node:{target}}} for {{0}}")
-    site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
     last: SkillFailure | None = None
     for spot in spots[:4]:
-        poses = _place_poses(ctx, spot, site, bottom_in_site, height)
+        poses = _place_poses(ctx, spot, site, held)
         part = spot.region.body_id if ctx.world.model.body_weldid[spot.region.body_id] != 0 else None
         lo, hi = host_bounds(ctx, target, [], part) if idx.nodes[target].kind == "fixture" else world_aabb(
             ctx.world.model, ctx.world.data, idx.props[target].geom_ids)
         avoid = support_geoms(ctx, target, spot.position[2])
         near = poses["place"].translation()
         try:
-            position_for(ctx, lambda xy, spot=spot: _listed(_place_poses(ctx, spot, site, bottom_in_site, height, xy)), lo[:2], hi[:2],
+            position_for(ctx, lambda xy, spot=spot: _listed(_place_poses(ctx, spot, site, held, xy)), lo[:2], hi[:2],
                          near=near, avoid=avoid,
                          what="{1}", host=target if idx.nodes[target].kind == "fixture" else None)
         except SkillFailure as failure:
             last = failure
             continue
-        poses = _place_poses(ctx, spot, site, bottom_in_site, height)  # re-aim from the new base pose
-        held = ctx.held.node_id
+        poses = _place_poses(ctx, spot, site, held)  # re-aim from the new base pose
+        prop = ctx.held.node_id
         transfer(ctx, poses["entry"], "transport", near=near, avoid=avoid)
         reach(ctx, poses["pre"], "transport", near=near, avoid=avoid)
         reach(ctx, poses["place"], "lower", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02)
@@ -134,10 +153,10 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         reach(ctx, poses["retreat"], "retreat", speed=ctx.config.fine_speed, near=near, avoid=avoid)
         reach(ctx, poses["exit"], "retreat", near=near, avoid=avoid)
         fold_arm(ctx)
-        wait_for_rest(ctx, held)
+        wait_for_rest(ctx, prop)
         state = ctx.state()
-        if not state.has(held, relation, target):
-            where = ", ".join(f"{r} {{node:{n}}}" for r in ("ON", "INSIDE") for n in state.targets(held, r)
+        if not state.has(prop, relation, target):
+            where = ", ".join(f"{r} {{node:{n}}}" for r in ("ON", "INSIDE") for n in state.targets(prop, r)
                               if state.nodes[n].kind != "room") or "nowhere stable"  # fmt: skip
             raise SkillFailure(FailureKind.PLACEMENT_UNSTABLE, "verify", f"{{0}} did not stay {relation.lower()} {{node:{target}}} (it is {where})")
         return
@@ -145,20 +164,26 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
     raise last
 
 
-def _place_poses(ctx: SkillContext, spot: Spot, site_rot: np.ndarray, bottom_in_site: np.ndarray, height: float,
+def _gripper_rotation(ctx: SkillContext, region: RegionBinding, position: np.ndarray, site_rot: np.ndarray, base_xy: np.ndarray) -> np.ndarray:
+    """Gripper rotation for placing at `position` from a robot at `base_xy`: top grasps close
+    across the reach direction (as when the object was grasped); front grasps point into the region."""
+    if ctx.held.mode == "top":
+        reach_dir = position[:2] - base_xy
+        lateral = np.array([-reach_dir[1], reach_dir[0], 0.0]) / max(float(np.linalg.norm(reach_dir)), 1e-9)
+        return top_rotation(lateral if float(np.dot(lateral, site_rot[:, 1])) >= 0 else -lateral)
+    _, rot = region_world(ctx, region)
+    inward = -rot[:, 1] if region.kind == "interior" else (position[:2] - base_xy)
+    return front_rotation(np.asarray(inward[:2], float))
+
+
+def _place_poses(ctx: SkillContext, spot: Spot, site_rot: np.ndarray, held: HeldGeometry,
                  base_xy: np.ndarray | None = None) -> dict[str, mink.SE3]:
     """Gripper poses that put the held object's bottom centre at `spot` (plus a small drop), for a
     robot standing at `base_xy` (default: where it stands now)."""
     mode = ctx.held.mode
     base_xy = ctx.base_pose().xy if base_xy is None else np.asarray(base_xy, float)
-    if mode == "top":  # fingers close across the reach direction, as when the object was grasped
-        reach_dir = spot.position[:2] - base_xy
-        lateral = np.array([-reach_dir[1], reach_dir[0], 0.0]) / max(float(np.linalg.norm(reach_dir)), 1e-9)
-        rotation = top_rotation(lateral if float(np.dot(lateral, site_rot[:, 1])) >= 0 else -lateral)
-    else:
-        _, rot = region_world(ctx, spot.region)
-        inward = -rot[:, 1] if spot.region.kind == "interior" else (spot.position[:2] - base_xy)
-        rotation = front_rotation(np.asarray(inward[:2], float))
+    rotation = _gripper_rotation(ctx, spot.region, spot.position, site_rot, base_xy)
+    bottom_in_site = held.bottom_in_site
     target_bottom = spot.position + [0, 0, DROP_HEIGHT]
     place_site = target_bottom - rotation @ bottom_in_site
     up = ctx.config.pregrasp_offset
@@ -175,7 +200,6 @@ def _place_poses(ctx: SkillContext, spot: Spot, site_rot: np.ndarray, bottom_in_
     entry = outside(pre, base_xy, lo, hi)
     retreat = place_site + [0, 0, up] if mode == "top" else place_site - rotation[:, 0] * 0.12 + [0, 0, 0.01]
     exit_ = outside(retreat, base_xy, lo, hi)
-    del height
     return {k: se3(p, rotation) for k, p in {"entry": entry, "pre": pre, "place": place_site, "retreat": retreat, "exit": exit_}.items()}
 
 
@@ -238,25 +262,26 @@ def wipe(ctx: SkillContext, target: int, strokes: int = 2, stroke: float = 0.12)
     assert ctx.held is not None
     idx, c = ctx.world.scene.index, ctx.controller
     regions = [r for r in idx.regions_of(target) if r.kind == "surface"]
-    radius, height, bottom_in_site = held_geometry(ctx)
-    spots = free_spots(ctx, regions, radius + stroke, height)
+    held = held_geometry(ctx)
+    site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
+    spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, ctx.base_pose().xy))
     if not spots:
         raise SkillFailure(FailureKind.NO_SPACE, "plan", "there is no clear patch of {0} to wipe")
     spot = spots[0]
-    site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
-    poses = _place_poses(ctx, spot, site, bottom_in_site, height)
+    _, region_rot = region_world(ctx, spot.region)
+    stroke = min(stroke, _free_run(ctx, spots, spot, region_rot[:, 0]))
+    poses = _place_poses(ctx, spot, site, held)
     lo, hi = host_bounds(ctx, target, [])
     avoid = support_geoms(ctx, target, spot.position[2])
     near = poses["place"].translation()
-    position_for(ctx, lambda xy: _listed(_place_poses(ctx, spot, site, bottom_in_site, height, xy)), lo[:2], hi[:2], near=near,
+    position_for(ctx, lambda xy: _listed(_place_poses(ctx, spot, site, held, xy)), lo[:2], hi[:2], near=near,
                  avoid=avoid, host=target)
-    poses = _place_poses(ctx, spot, site, bottom_in_site, height)
+    poses = _place_poses(ctx, spot, site, held)
     transfer(ctx, poses["entry"], "approach", near=near, avoid=avoid)
     reach(ctx, poses["pre"], "approach", near=near, avoid=avoid)
     contact = poses["place"].translation() - [0, 0, DROP_HEIGHT + 0.004]
     rot = poses["place"].rotation().as_matrix()
     reach(ctx, se3(contact, rot), "wipe", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02, track_tolerance=0.04)
-    _, region_rot = region_world(ctx, spot.region)
     lateral = region_rot[:, 0]
     touched = False
     held_body = idx.props[ctx.held.node_id].body_id
@@ -270,6 +295,18 @@ def wipe(ctx: SkillContext, target: int, strokes: int = 2, stroke: float = 0.12)
     if not touched:
         raise SkillFailure(FailureKind.UNREACHABLE, "wipe", "{node:%d} never touched {0}" % ctx.held.node_id)
     c.hold(0.1, "wipe")
+
+
+def _free_run(ctx: SkillContext, spots: list[Spot], spot: Spot, axis: np.ndarray) -> float:
+    """How far (m, up to 0.12) the object can slide along `axis` either way over free spots."""
+    free = [s.position for s in spots if s.region is spot.region]
+    run = 0.0
+    for step in np.arange(0.03, 0.121, 0.03):
+        if all(any(np.linalg.norm(f - (spot.position + sign * axis * step)) < 0.016 for f in free) for sign in (-1, 1)):
+            run = float(step)
+        else:
+            break
+    return max(run, 0.03)
 
 
 def _touches(ctx: SkillContext, body: int, node: int) -> bool:

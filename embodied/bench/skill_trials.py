@@ -135,6 +135,22 @@ def _reachable(world: World, grid: OccupancyGrid, pose) -> bool:
         return False
 
 
+def _room_reachable(world: World, grid: OccupancyGrid, room: int) -> bool:
+    """Can the robot drive from its start into `room` (closed doors block the way)?"""
+    rect = world.scene.index.rooms[room]
+    i0, j0 = grid.to_cell((rect.xmin, rect.ymin))
+    i1, j1 = grid.to_cell((rect.xmax, rect.ymax))
+    cells = np.argwhere(grid.free[i0:i1, j0:j1])
+    if len(cells) == 0:
+        return False
+    goal = grid.to_world(cells[len(cells) // 2] + [i0, j0])
+    try:
+        plan_path(grid, _start(world).xy, goal, NavConfig())
+        return True
+    except SkillFailure:
+        return False
+
+
 def _accessible_props(world: World) -> list[int]:
     s = world.state()
     out = []
@@ -199,8 +215,12 @@ def feasible_trials(seed: int, count: int, rng: np.random.Generator) -> list[Tri
     def navigate():
         if rng.random() < 0.5:
             room = int(rng.choice([r for r in rooms if r != spec.robot.room_id] or rooms))
+            if not _room_reachable(world, grid, room):
+                return None
             return Trial("navigate", seed, Action("WALK", (room,)), check=("ROOM", room))
         node = int(rng.choice(fixtures + props))
+        if _pose_near(world, grid, node, rng) is None or not _room_reachable(world, grid, s.room_of(node)):
+            return None
         return Trial("navigate", seed, Action("WALK", (node,)), check=("CLOSE", node))
 
     def grab():
@@ -390,7 +410,8 @@ def infeasible_trials(seed: int, rng: np.random.Generator) -> list[Trial]:
     props = _accessible_props(world)
     out: list[Trial] = []
     containers = [f for f in idx.articulations if "CONTAINERS" in idx.nodes[f].properties]
-    inside = [(p, c) for p in idx.props for c in s.targets(p, "INSIDE") if c in containers]
+    hinged = [f for f in containers if idx.articulations[f][0].kind == "hinge"]  # closing a drawer would leave its contents behind
+    inside = [(p, c) for p in idx.props for c in s.targets(p, "INSIDE") if c in hinged]
     if inside:
         p, c = inside[int(rng.integers(len(inside)))]
         pose = _pose_near(world, grid, p, rng)

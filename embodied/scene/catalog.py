@@ -273,7 +273,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
         FixtureClass(
             "bookshelf",
             "Furniture",
-            _p("SURFACES", "CONTAINERS"),
+            _p("CONTAINERS"),  # shelves are modelled as interiors: things go INSIDE a bookshelf
             "cabinet",
             (0.9, 0.35, 1.6),
             "wall",

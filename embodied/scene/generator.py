@@ -301,13 +301,16 @@ class _House:
         lo_v = -frame.half[1] + hy + m
         if frame.kind == "surface" and fixture_class(host.class_name).placement == "wall":
             lo_v = max(lo_v, frame.half[1] - self.cfg.surface_reach)
+        lo_u = -frame.half[0] + hx + m
         if frame.kind == "interior":  # keep props near the opening, where the arm can reach
             lo_v = max(lo_v, frame.half[1] - self.cfg.interior_reach)
-        if frame.half[0] - hx - m < 0 or frame.half[1] - hy - m < lo_v:
+            if frame.name != "drawer":
+                lo_u = max(lo_u, -frame.half[0] + hx + 0.09)  # leave room for the palm beside the prop
+        if -lo_u < lo_u or frame.half[1] - hy - m < lo_v:
             return None
         occupied = self._occupied(frame)
         for _ in range(10):
-            u = float(self.rng.uniform(-frame.half[0] + hx + m, frame.half[0] - hx - m))
+            u = float(self.rng.uniform(lo_u, -lo_u))
             v = float(self.rng.uniform(lo_v, frame.half[1] - hy - m))
             if all(abs(u - a) > hx + ax + 0.03 or abs(v - b) > hy + ay + 0.03 for a, b, ax, ay in occupied):
                 x, y = frame.to_world(u, v)
