@@ -77,8 +77,17 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
     part_geoms = frozenset(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == art.body_id)
     handle_geoms = frozenset(g for g in part_geoms if "handle" in (m.geom(g).name or ""))
     lo, hi = pos - 0.15, pos + 0.15  # base poses are sampled around the handle
-    position_for(ctx, [se3(pre, rot), se3(pos, rot)], lo[:2], hi[:2], near=pos, avoid=handle_geoms, what="the handle of {0}",
-                 host=node, facing=-rot[:, 0])
+    position_for(
+        ctx,
+        [se3(pre, rot), se3(pos, rot)],
+        lo[:2],
+        hi[:2],
+        near=pos,
+        avoid=handle_geoms,
+        what="the handle of {0}",
+        host=node,
+        facing=-rot[:, 0],
+    )
     transfer(ctx, se3(pre, rot), "approach", near=pos, avoid=handle_geoms, fingers=0.04)
     reach(ctx, se3(pos, rot), "approach", speed=ctx.config.fine_speed, near=pos, avoid=handle_geoms, tolerance=0.015)
     c.command_fingers(0.0)
@@ -92,7 +101,9 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
     q_now = float(d.qpos[art.qpos_adr])
     direction = 1.0
     if art.double_acting:  # open towards the robot (pull); close from whichever side it is open
-        direction = float(np.sign(q_now - art.closed_q)) if abs(q_now - art.closed_q) > 0.05 else (1.0 if site == art.handle_site_id else -1.0)
+        direction = (
+            float(np.sign(q_now - art.closed_q)) if abs(q_now - art.closed_q) > 0.05 else (1.0 if site == art.handle_site_id else -1.0)
+        )
     q_goal = art.closed_q + direction * target_fraction * (art.open_q - art.closed_q)
     lag_limit = LAG_LIMIT if art.kind == "hinge" else LAG_LIMIT / 4
     blocked = 0

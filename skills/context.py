@@ -57,7 +57,9 @@ class SkillContext:
         self.held: HeldObject | None = None
         self.robot_attributes: set[str] = set()  # SITTING, LYING, SLEEPING (symbolic verbs)
         m = world.model
-        self._welds = {m.eq(e).name[len(GRASP_WELD_PREFIX) :]: e for e in range(m.neq) if (m.eq(e).name or "").startswith(GRASP_WELD_PREFIX)}
+        self._welds = {
+            m.eq(e).name[len(GRASP_WELD_PREFIX) :]: e for e in range(m.neq) if (m.eq(e).name or "").startswith(GRASP_WELD_PREFIX)
+        }
         self.gripper_body = m.body("robot/gripper").id
 
     # ---- queries ------------------------------------------------------------------------------

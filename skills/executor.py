@@ -69,7 +69,9 @@ class SkillExecutor:
     def _check_arguments(self, action: Action) -> None:
         verb = action.verb.upper()
         if verb not in SKILLS:
-            raise SkillFailure(FailureKind.INVALID_ARGUMENT, "parse", f"[{action.verb}] is not a known action; valid actions: {', '.join(sorted(SKILLS))}")
+            raise SkillFailure(
+                FailureKind.INVALID_ARGUMENT, "parse", f"[{action.verb}] is not a known action; valid actions: {', '.join(sorted(SKILLS))}"
+            )
         spec = SKILLS[verb]
         if len(action.args) != spec.arity:
             raise SkillFailure(FailureKind.INVALID_ARGUMENT, "parse", f"[{verb}] takes {spec.arity} object(s), not {len(action.args)}")

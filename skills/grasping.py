@@ -113,8 +113,9 @@ def host_top_near(ctx: SkillContext, host: int | None, xy: np.ndarray, radius: f
     return top
 
 
-def plan_grasp(ctx: SkillContext, prop: int, host: int | None, mode: str, part: int | None = None, region=None,
-               base_xy: np.ndarray | None = None) -> GraspPlan:
+def plan_grasp(
+    ctx: SkillContext, prop: int, host: int | None, mode: str, part: int | None = None, region=None, base_xy: np.ndarray | None = None
+) -> GraspPlan:
     """Gripper poses for grasping `prop` in `mode`, for a robot standing at `base_xy` (default: now)."""
     m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
     binding = idx.props[prop]
@@ -233,6 +234,7 @@ def grab(ctx: SkillContext, prop: int) -> None:
     idx = ctx.world.scene.index
     lo, hi = host_bounds(ctx, host, list(idx.props[prop].geom_ids), part)
     near = plan.pinch.translation()
+
     def targets(xy: np.ndarray) -> list[mink.SE3]:
         p = plan_grasp(ctx, prop, host, mode, part, placement, base_xy=xy)
         return [p.entry, p.pre, p.pinch]

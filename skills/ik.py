@@ -27,7 +27,6 @@ COLLIDING_LINKS = ("forearm_link", "forearm_roll_geom", "wrist_link", "palm", "l
 BASE_LINKS = ("base_body", "base_bumper", "mast", "carriage")
 PLAN_STEP = 0.06  # m between waypoints when `plan` checks a straight gripper path
 PLAN_WAYPOINT_TOLERANCE = 0.03  # m allowed at intermediate waypoints
-NEUTRAL_ARM = {"shoulder_pan": 0.0, "shoulder_lift": 0.3, "elbow": 0.6, "forearm_roll": 0.0, "wrist_pitch": 0.6, "wrist_roll": 0.0}
 
 
 @dataclass(frozen=True)
@@ -41,7 +40,7 @@ class IKConfig:
     damping: float = 1e-3
     collision_distance: float = 0.01  # m kept between arm links and furniture
     collision_radius: float = 1.0  # m: furniture geoms closer than this to the target are avoided
-    max_pairs: int = 40
+    max_pairs: int = 60
     velocity_limits: tuple[tuple[str, float], ...] = (
         ("base_x", 0.4), ("base_y", 0.4), ("base_yaw", 0.8), ("torso_lift", 0.35),
         ("shoulder_pan", 1.5), ("shoulder_lift", 1.5), ("elbow", 1.5), ("forearm_roll", 2.5),
@@ -63,8 +62,14 @@ class WholeBodyIK:
         self.world = world
         spec = mujoco.MjSpec()
         spec.compiler.degree = False
-        frame = spec.worldbody.add_frame()
-        spec.attach(mujoco.MjSpec.from_file(str(ROBOT_XML)), prefix="robot/", frame=frame)
+        # The robot hangs from a mount with a locked joint: mink drops collision pairs between a body
+        # and its parent, and a base attached straight to the world would count every piece of
+        # static furniture as its parent, so base-furniture avoidance would silently vanish.
+        mount = spec.worldbody.add_body(name="robot_mount")
+        # (range [0, 0] would mean "unlimited" to MuJoCo, so the lock is a hair wide)
+        mount.add_joint(name="robot_mount_lock", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0, 0, 1], range=[-1e-6, 1e-6])
+        mount.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.01, 0, 0], contype=0, conaffinity=0, mass=1.0)
+        spec.attach(mujoco.MjSpec.from_file(str(ROBOT_XML)), prefix="robot/", frame=mount.add_frame())
         m, d = world.model, world.data
         self.static_names: dict[str, int] = {}  # IK geom name -> scene geom id
         idx = world.scene.index
@@ -84,8 +89,9 @@ class WholeBodyIK:
                     parts[body] = spec.worldbody.add_body(name=f"part/{body}", mocap=True)
                 parts[body].add_geom(pos=list(m.geom_pos[g]), quat=list(m.geom_quat[g]), **kwargs)
             self.static_names[name] = g
-        held = spec.body("robot/gripper").add_geom(name="robot/held", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.01, 0.01, 0.01],
-                                                   contype=0, conaffinity=0)  # stands in for a held object
+        held = spec.body("robot/gripper").add_geom(
+            name="robot/held", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.01, 0.01, 0.01], contype=0, conaffinity=0
+        )  # stands in for a held object
         del held
         self.model = spec.compile()
         self._held_geom = self.model.geom("robot/held").id
@@ -99,7 +105,7 @@ class WholeBodyIK:
         for j in ("base_x", "base_y", "base_yaw"):
             cost[self.model.jnt_dofadr[self.model.joint(f"robot/{j}").id]] = cfg.base_cost
         self.posture = mink.PostureTask(self.model, cost=cost)
-        self.velocity_limit = mink.VelocityLimit(self.model, {f"robot/{j}": v for j, v in cfg.velocity_limits})
+        self.velocity_limit = mink.VelocityLimit(self.model, {"robot_mount_lock": 1e-6, **{f"robot/{j}": v for j, v in cfg.velocity_limits}})
         self._limits: list = []
         self._arm_geoms = [self.model.geom(f"robot/{n}").id for n in COLLIDING_LINKS]
         self._base_geoms = [self.model.geom(f"robot/{n}").id for n in BASE_LINKS]
@@ -117,8 +123,13 @@ class WholeBodyIK:
         self._holding = False
 
     # ---- setup per manipulation ----------------------------------------------------------------
-    def begin(self, q_robot: np.ndarray, near: np.ndarray | None = None, avoid: frozenset[int] = frozenset(),
-              base_only: frozenset[int] = frozenset()) -> None:
+    def begin(
+        self,
+        q_robot: np.ndarray,
+        near: np.ndarray | None = None,
+        avoid: frozenset[int] = frozenset(),
+        base_only: frozenset[int] = frozenset(),
+    ) -> None:
         """Start from measured joints `q_robot`; confine the base around it; avoid furniture near `near`.
 
         `avoid` holds scene geom ids the arm may touch (the support under a prop, a grasped handle);
@@ -128,8 +139,13 @@ class WholeBodyIK:
         q = self.configuration.q.copy()
         q[self.qadr] = q_robot
         m = self.model
-        windows = (("base_x", cfg.base_window), ("base_y", cfg.base_window), ("base_yaw", cfg.base_yaw_window),
-                   ("left_finger", 1e-4), ("right_finger", 1e-4))  # fingers are frozen: commanded directly
+        windows = (
+            ("base_x", cfg.base_window),
+            ("base_y", cfg.base_window),
+            ("base_yaw", cfg.base_yaw_window),
+            ("left_finger", 1e-4),
+            ("right_finger", 1e-4),
+        )  # fingers are frozen: commanded directly
         for j, w in windows:
             jid = m.joint(f"robot/{j}").id
             center = q_robot[ROBOT_JOINTS.index(j)]
@@ -137,14 +153,12 @@ class WholeBodyIK:
             m.jnt_range[jid] = (center - w, center + w)
         self._sync_parts()
         self.configuration.update(q)
-        posture = q.copy()
-        for j, v in NEUTRAL_ARM.items():
-            posture[self.qadr[ROBOT_JOINTS.index(j)]] = v
-        self.posture.set_target(posture)
+        self.posture.set_target(q.copy())  # regularise towards where the robot is: no null-space drift
         self._limits = [mink.ConfigurationLimit(m), self.velocity_limit]
         groups = []
-        if near is not None:
-            pairs = self._nearby_static(near, avoid | base_only)
+        if near is not None:  # furniture near the target, and near the base (which IK may move too)
+            base_xyz = np.array([q_robot[0], q_robot[1], 0.3])
+            pairs = self._nearby_static(near, avoid | base_only, also=base_xyz)
             if pairs:
                 groups.append((self._arm_geoms + ([self._held_geom] if self._holding else []), pairs))
         if base_only:
@@ -177,7 +191,7 @@ class WholeBodyIK:
             m.jnt_range[jid] = (center - w, center + w)
         self._limits[0] = mink.ConfigurationLimit(m)
 
-    def _nearby_static(self, near: np.ndarray, avoid: frozenset[int]) -> list[int]:
+    def _nearby_static(self, near: np.ndarray, avoid: frozenset[int], also: np.ndarray | None = None) -> list[int]:
         wm, wd = self.world.model, self.world.data
         scored = []
         for name, g in self.static_names.items():
@@ -185,6 +199,8 @@ class WholeBodyIK:
                 continue
             lo, hi = world_aabb(wm, wd, [g])
             dist = float(np.linalg.norm(np.clip(near, lo, hi) - near))
+            if also is not None:
+                dist = min(dist, float(np.linalg.norm((np.clip(also, lo, hi) - also)[:2])) + 0.2)
             if dist < self.config.collision_radius:
                 scored.append((dist, self.model.geom(name).id))
         scored.sort()
@@ -203,16 +219,24 @@ class WholeBodyIK:
         self.task.set_target(target)
         for _ in range(iterations):
             try:
-                v = mink.solve_ik(self.configuration, [self.task, self.posture], dt, solver="daqp",
-                                  damping=self.config.damping, limits=self._limits)
+                v = mink.solve_ik(
+                    self.configuration, [self.task, self.posture], dt, solver="daqp", damping=self.config.damping, limits=self._limits
+                )
             except mink.NoSolutionFound:
                 break
             self.configuration.integrate_inplace(v, dt)
         pos, rot = pose_error(self.site_pose(), target)
         return pos, (rot if orientation else 0.0)
 
-    def plan(self, q_robot: np.ndarray, targets: list[mink.SE3], near: np.ndarray | None = None,
-             avoid: frozenset[int] = frozenset(), iterations: int = 200, orientation: bool = True) -> list[np.ndarray] | None:
+    def plan(
+        self,
+        q_robot: np.ndarray,
+        targets: list[mink.SE3],
+        near: np.ndarray | None = None,
+        avoid: frozenset[int] = frozenset(),
+        iterations: int = 200,
+        orientation: bool = True,
+    ) -> list[np.ndarray] | None:
         """Kinematic check: IK solutions (robot joint vectors) reaching each target in turn from
         `q_robot`, or None when one of them cannot be reached within tolerance."""
         self.begin(q_robot, near, avoid)

@@ -9,7 +9,7 @@ import math
 import mink
 import numpy as np
 
-from embodied.scene.builder import STOW_POSTURE
+from embodied.scene.builder import STOW_LIFT, STOW_POSTURE
 from skills.context import SkillContext
 from skills.control import ROBOT_JOINTS
 from skills.ik import pose_error
@@ -19,14 +19,31 @@ from skills.results import FailureKind, SkillFailure
 # Arm folded with the gripper pointing down just ahead of the base: a held object stays above
 # the base's front edge and inside its footprint while driving.
 CARRY_POSTURE: dict[str, float] = {
-    "torso_lift": 0.55, "shoulder_pan": 0.0, "shoulder_lift": -0.9, "elbow": 2.5, "forearm_roll": 0.0,
-    "wrist_pitch": 0.0, "wrist_roll": 0.0,
+    "torso_lift": 0.8, "shoulder_pan": 0.0, "shoulder_lift": -1.75, "elbow": 2.5, "forearm_roll": 0.0,
+    "wrist_pitch": 0.82, "wrist_roll": 0.0,
 }  # fmt: skip
-STOW_ARM = {k: v for k, v in STOW_POSTURE.items() if not k.endswith("finger")}
+STOW_ARM = {"torso_lift": STOW_LIFT, **{k: v for k, v in STOW_POSTURE.items() if not k.endswith("finger")}}
 JOINT_SPEED = {"torso_lift": 0.3, "default": 1.2}  # m/s, rad/s for joint-space moves
 
 
 COMFORT_REACH = (0.3, 0.75)  # m, horizontal base-centre-to-target distances the arm works well at
+
+
+def _settle_base(ctx: SkillContext, solutions: list[np.ndarray]) -> list[np.ndarray]:
+    """Put base and lift where the plan has them for the first target, arm still folded, so the
+    arm's approach starts from the right place instead of dragging the base along near furniture."""
+    q = solutions[0]
+    if not ctx.grid().footprint_free(float(q[0]), float(q[1]), float(q[2]), ctx.config.grid.base_half):
+        return solutions  # the plan tucks the base under furniture: leave that to the whole-body motion
+    fold_arm(ctx)
+    c = ctx.controller
+    c.monitor_collisions = True
+    try:
+        move_joints(ctx, {"base_x": float(q[0]), "base_y": float(q[1]), "base_yaw": float(q[2]), "torso_lift": float(q[3])},
+                    "position", settle=0.1)  # fmt: skip
+    finally:
+        c.monitor_collisions = False
+    return solutions
 
 
 def front_of(ctx: SkillContext, node: int | None) -> np.ndarray | None:
@@ -59,8 +76,15 @@ def move_joints(ctx: SkillContext, targets: dict[str, float], phase: str, settle
     c.hold(settle, phase)
 
 
-def transfer(ctx: SkillContext, target: mink.SE3, phase: str, near: np.ndarray, avoid: frozenset[int] = frozenset(),
-             fingers: float | None = None, orientation: bool = True) -> None:
+def transfer(
+    ctx: SkillContext,
+    target: mink.SE3,
+    phase: str,
+    near: np.ndarray,
+    avoid: frozenset[int] = frozenset(),
+    fingers: float | None = None,
+    orientation: bool = True,
+) -> None:
     """Free-space move of the gripper to `target`: straight up (or down) to the target's height
     where the gripper is, then straight across, so the arm never sweeps through furniture below."""
     here = ctx.world.data.site_xpos[ctx.world.scene.index.robot.grasp_site_id].copy()
@@ -139,9 +163,18 @@ def drive_base(ctx: SkillContext, goal: BasePose, phase: str = "navigate", face_
         c.monitor_collisions = False
 
 
-def reach(ctx: SkillContext, target: mink.SE3, phase: str, speed: float | None = None, orientation: bool = True,
-          near: np.ndarray | None = None, avoid: frozenset[int] = frozenset(), track_tolerance: float = 0.025,
-          fingers: float | None = None, tolerance: float | None = None) -> None:
+def reach(
+    ctx: SkillContext,
+    target: mink.SE3,
+    phase: str,
+    speed: float | None = None,
+    orientation: bool = True,
+    near: np.ndarray | None = None,
+    avoid: frozenset[int] = frozenset(),
+    track_tolerance: float = 0.025,
+    fingers: float | None = None,
+    tolerance: float | None = None,
+) -> None:
     """Move the grasp site along a straight line to `target` with whole-body IK under physics.
 
     Raises UNREACHABLE when IK cannot converge within tolerance or the arm cannot follow it.
@@ -169,8 +202,9 @@ def reach(ctx: SkillContext, target: mink.SE3, phase: str, speed: float | None =
     if not ik.converged(target, orientation, tolerance):
         pos, ang = pose_error(ik.site_pose(), target)
         raise SkillFailure(FailureKind.UNREACHABLE, phase, "the arm cannot reach the required pose", ik_error_m=pos, ik_error_rad=ang)
-    raise SkillFailure(FailureKind.UNREACHABLE, phase, "the arm was stopped before it reached the required pose",
-                       tracking_error_m=site_error(ctx, target))
+    raise SkillFailure(
+        FailureKind.UNREACHABLE, phase, "the arm was stopped before it reached the required pose", tracking_error_m=site_error(ctx, target)
+    )
 
 
 def _command_arm(ctx: SkillContext) -> None:
@@ -184,9 +218,20 @@ def site_error(ctx: SkillContext, target: mink.SE3) -> float:
     return float(np.linalg.norm(site - target.translation()))
 
 
-def position_for(ctx: SkillContext, targets, lo: np.ndarray, hi: np.ndarray, *, near: np.ndarray,
-                 avoid: frozenset[int] = frozenset(), orientation: bool = True, what: str = "{0}",
-                 host: int | None = None, max_candidates: int = 12, facing: np.ndarray | None = None) -> list[np.ndarray]:
+def position_for(
+    ctx: SkillContext,
+    targets,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    *,
+    near: np.ndarray,
+    avoid: frozenset[int] = frozenset(),
+    orientation: bool = True,
+    what: str = "{0}",
+    host: int | None = None,
+    max_candidates: int = 12,
+    facing: np.ndarray | None = None,
+) -> list[np.ndarray]:
     """Make sure IK can reach every target: from here, or after driving to a better base pose.
 
     `lo`, `hi` bound (world xy) the furniture the robot works at; candidate base poses face it.
@@ -204,11 +249,13 @@ def position_for(ctx: SkillContext, targets, lo: np.ndarray, hi: np.ndarray, *, 
 
     targets_at = targets if callable(targets) else (lambda _xy: targets)
     here = ctx.base_pose()
-    ahead = float(np.dot([math.cos(here.yaw), math.sin(here.yaw)], (near[:2] - here.xy) / max(float(np.linalg.norm(near[:2] - here.xy)), 1e-9)))
+    ahead = float(
+        np.dot([math.cos(here.yaw), math.sin(here.yaw)], (near[:2] - here.xy) / max(float(np.linalg.norm(near[:2] - here.xy)), 1e-9))
+    )
     if good(here.xy) and ahead > math.cos(math.radians(60)):  # work from here only if the target is ahead
         solutions = c.timed_ik(ik.plan, q, targets_at(ctx.base_pose().xy), near, avoid, orientation=orientation)
         if solutions:
-            return solutions
+            return _settle_base(ctx, solutions)
     grid = ctx.grid()
     posture = CARRY_POSTURE if ctx.held else STOW_ARM
     poses = [p for p in approach_poses(grid, lo, hi, ctx.config.nav, ctx.base_pose(), target=near) if good(p.xy)]
@@ -229,6 +276,6 @@ def position_for(ctx: SkillContext, targets, lo: np.ndarray, hi: np.ndarray, *, 
             drive_base(ctx, pose, phase="reposition")
             solutions = c.timed_ik(ik.plan, c.q(), targets_at(ctx.base_pose().xy), near, avoid, orientation=orientation)
             if solutions:
-                return solutions
+                return _settle_base(ctx, solutions)
     where = f" from any base pose near {{node:{host}}}" if host is not None else ""
     raise SkillFailure(FailureKind.UNREACHABLE, "plan", f"the arm cannot reach {what}{where}")

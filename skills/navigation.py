@@ -95,8 +95,9 @@ def _shortcut(grid: OccupancyGrid, pts: list[np.ndarray]) -> list[np.ndarray]:
     return out
 
 
-def approach_poses(grid: OccupancyGrid, lo: np.ndarray, hi: np.ndarray, config: NavConfig, current: BasePose,
-                   target: np.ndarray | None = None) -> list[BasePose]:
+def approach_poses(
+    grid: OccupancyGrid, lo: np.ndarray, hi: np.ndarray, config: NavConfig, current: BasePose, target: np.ndarray | None = None
+) -> list[BasePose]:
     """Base poses facing each side of a box (world xy bounds lo..hi), at several distances and
     lateral offsets, whose footprint is clear and which can be docked into from free space.
 
@@ -104,7 +105,11 @@ def approach_poses(grid: OccupancyGrid, lo: np.ndarray, hi: np.ndarray, config: 
     poses = []
     for axis in (0, 1):
         other = 1 - axis
-        span = np.arange(lo[other], hi[other] + 1e-9, config.lateral_step) if hi[other] - lo[other] > config.lateral_step else [0.5 * (lo[other] + hi[other])]
+        span = (
+            np.arange(lo[other], hi[other] + 1e-9, config.lateral_step)
+            if hi[other] - lo[other] > config.lateral_step
+            else [0.5 * (lo[other] + hi[other])]
+        )
         for sign in (-1.0, 1.0):
             face = hi[axis] if sign > 0 else lo[axis]
             normal = np.zeros(2)

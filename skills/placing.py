@@ -109,8 +109,13 @@ def free_spots(ctx: SkillContext, regions: list[RegionBinding], held: HeldGeomet
                 if any(np.all(lo < ohi) and np.all(olo < hi) for olo, ohi in obstacles):
                     continue
                 # Prefer the middle of the region's width, its front half, comfortable heights, then nearness.
-                score = (abs(u) + 0.5 * (hy - v) + 2.0 * max(0.0, COMFORT_HEIGHT[0] - support_z)
-                         + 2.0 * max(0.0, support_z - COMFORT_HEIGHT[1]) + 0.2 * float(np.linalg.norm(p[:2] - base.xy)))
+                score = (
+                    abs(u)
+                    + 0.5 * (hy - v)
+                    + 2.0 * max(0.0, COMFORT_HEIGHT[0] - support_z)
+                    + 2.0 * max(0.0, support_z - COMFORT_HEIGHT[1])
+                    + 0.2 * float(np.linalg.norm(p[:2] - base.xy))
+                )
                 spots.append(Spot(region, p, score))
     spots.sort(key=lambda s: s.score)
     return spots
@@ -126,19 +131,31 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
     site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
     spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, ctx.base_pose().xy))
     if not spots:
-        raise SkillFailure(FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} {{node:{target}}} for {{0}}")
+        raise SkillFailure(
+            FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} {{node:{target}}} for {{0}}"
+        )
     last: SkillFailure | None = None
     for spot in spots[:4]:
         poses = _place_poses(ctx, spot, site, held)
         part = spot.region.body_id if ctx.world.model.body_weldid[spot.region.body_id] != 0 else None
-        lo, hi = host_bounds(ctx, target, [], part) if idx.nodes[target].kind == "fixture" else world_aabb(
-            ctx.world.model, ctx.world.data, idx.props[target].geom_ids)
+        lo, hi = (
+            host_bounds(ctx, target, [], part)
+            if idx.nodes[target].kind == "fixture"
+            else world_aabb(ctx.world.model, ctx.world.data, idx.props[target].geom_ids)
+        )
         avoid = support_geoms(ctx, target, spot.position[2])
         near = poses["place"].translation()
         try:
-            position_for(ctx, lambda xy, spot=spot: _listed(_place_poses(ctx, spot, site, held, xy)), lo[:2], hi[:2],
-                         near=near, avoid=avoid,
-                         what="{1}", host=target if idx.nodes[target].kind == "fixture" else None)
+            position_for(
+                ctx,
+                lambda xy, spot=spot: _listed(_place_poses(ctx, spot, site, held, xy)),
+                lo[:2],
+                hi[:2],
+                near=near,
+                avoid=avoid,
+                what="{1}",
+                host=target if idx.nodes[target].kind == "fixture" else None,
+            )
         except SkillFailure as failure:
             last = failure
             continue
@@ -158,13 +175,17 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         if not state.has(prop, relation, target):
             where = ", ".join(f"{r} {{node:{n}}}" for r in ("ON", "INSIDE") for n in state.targets(prop, r)
                               if state.nodes[n].kind != "room") or "nowhere stable"  # fmt: skip
-            raise SkillFailure(FailureKind.PLACEMENT_UNSTABLE, "verify", f"{{0}} did not stay {relation.lower()} {{node:{target}}} (it is {where})")
+            raise SkillFailure(
+                FailureKind.PLACEMENT_UNSTABLE, "verify", f"{{0}} did not stay {relation.lower()} {{node:{target}}} (it is {where})"
+            )
         return
     assert last is not None
     raise last
 
 
-def _gripper_rotation(ctx: SkillContext, region: RegionBinding, position: np.ndarray, site_rot: np.ndarray, base_xy: np.ndarray) -> np.ndarray:
+def _gripper_rotation(
+    ctx: SkillContext, region: RegionBinding, position: np.ndarray, site_rot: np.ndarray, base_xy: np.ndarray
+) -> np.ndarray:
     """Gripper rotation for placing at `position` from a robot at `base_xy`: top grasps close
     across the reach direction (as when the object was grasped); front grasps point into the region."""
     if ctx.held.mode == "top":
@@ -176,8 +197,9 @@ def _gripper_rotation(ctx: SkillContext, region: RegionBinding, position: np.nda
     return front_rotation(np.asarray(inward[:2], float))
 
 
-def _place_poses(ctx: SkillContext, spot: Spot, site_rot: np.ndarray, held: HeldGeometry,
-                 base_xy: np.ndarray | None = None) -> dict[str, mink.SE3]:
+def _place_poses(
+    ctx: SkillContext, spot: Spot, site_rot: np.ndarray, held: HeldGeometry, base_xy: np.ndarray | None = None
+) -> dict[str, mink.SE3]:
     """Gripper poses that put the held object's bottom centre at `spot` (plus a small drop), for a
     robot standing at `base_xy` (default: where it stands now)."""
     mode = ctx.held.mode
@@ -195,8 +217,11 @@ def _place_poses(ctx: SkillContext, spot: Spot, site_rot: np.ndarray, held: Held
         rim = host_top_near(ctx, spot.region.node_id, spot.position[:2])
         up = max(up, rim - float(target_bottom[2]) + 0.03)
     pre = place_site + [0, 0, up]
-    lo, hi = host_bounds(ctx, spot.region.node_id, [], spot.region.body_id if ctx.world.model.body_weldid[spot.region.body_id] else None) \
-        if ctx.world.scene.index.nodes[spot.region.node_id].kind == "fixture" else (spot.position - 0.1, spot.position + 0.1)
+    lo, hi = (
+        host_bounds(ctx, spot.region.node_id, [], spot.region.body_id if ctx.world.model.body_weldid[spot.region.body_id] else None)
+        if ctx.world.scene.index.nodes[spot.region.node_id].kind == "fixture"
+        else (spot.position - 0.1, spot.position + 0.1)
+    )
     entry = outside(pre, base_xy, lo, hi)
     retreat = place_site + [0, 0, up] if mode == "top" else place_site - rotation[:, 0] * 0.12 + [0, 0, 0.01]
     exit_ = outside(retreat, base_xy, lo, hi)
@@ -274,8 +299,7 @@ def wipe(ctx: SkillContext, target: int, strokes: int = 2, stroke: float = 0.12)
     lo, hi = host_bounds(ctx, target, [])
     avoid = support_geoms(ctx, target, spot.position[2])
     near = poses["place"].translation()
-    position_for(ctx, lambda xy: _listed(_place_poses(ctx, spot, site, held, xy)), lo[:2], hi[:2], near=near,
-                 avoid=avoid, host=target)
+    position_for(ctx, lambda xy: _listed(_place_poses(ctx, spot, site, held, xy)), lo[:2], hi[:2], near=near, avoid=avoid, host=target)
     poses = _place_poses(ctx, spot, site, held)
     transfer(ctx, poses["entry"], "approach", near=near, avoid=avoid)
     reach(ctx, poses["pre"], "approach", near=near, avoid=avoid)

@@ -13,7 +13,7 @@ from skills.motion import fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
 PRESS_DEPTH = 0.012  # m the fingertips go past the paddle's face
-PRESS_OFFSET = 0.022  # m above / below the rocker axis where the paddle is pressed
+PRESS_OFFSET = 0.018  # m above / below the rocker axis where the paddle is pressed
 FINGER_CLEARANCE = 0.03  # m between a prop's face and the fingers' centre line before a shove
 
 
@@ -21,7 +21,7 @@ def press_switch(ctx: SkillContext, node: int, on: bool) -> None:
     """Press the upper (ON) or lower (OFF) half of the rocker; verify the joint changed sign."""
     idx, d, c = ctx.world.scene.index, ctx.world.data, ctx.controller
     sw = idx.switches[node]
-    body_rot = d.xmat[sw.body_id].reshape(3, 3)
+    body_rot = d.xmat[ctx.world.model.body_parentid[sw.body_id]].reshape(3, 3)  # the face the rocker sits on (not the tilted paddle)
     anchor = d.xpos[sw.body_id].copy()
     normal = body_rot[:, 1]  # out of the face the rocker sits on
     face = anchor + normal * 0.014
@@ -99,8 +99,7 @@ def touch(ctx: SkillContext, node: int, shove: float = 0.0) -> None:
     contact = contact_pose.translation()
     transfer(ctx, entry, "approach", near=plan_near, avoid=avoid, fingers=0.0)
     reach(ctx, pre, "approach", near=plan_near, avoid=avoid, tolerance=0.02)
-    reach(ctx, contact_pose, "touch", speed=ctx.config.fine_speed, near=plan_near, avoid=avoid, tolerance=0.02,
-          track_tolerance=0.04)
+    reach(ctx, contact_pose, "touch", speed=ctx.config.fine_speed, near=plan_near, avoid=avoid, tolerance=0.02, track_tolerance=0.04)
     touched = False
     for _ in range(5):
         c.step("touch")

@@ -79,14 +79,32 @@ _SPECS = [
     SkillSpec("POINTAT", 1, lambda c, a: point_at(c, a.args[0]), pre.anything, "default", doc="point the arm at an object"),
     SkillSpec("GRAB", 1, lambda c, a: grab(c, a.args[0]), pre.grab, "grab", doc="grasp and lift a prop"),
     SkillSpec("PUTBACK", 2, lambda c, a: place(c, a.args[1], "ON"), pre.put("ON"), "place", doc="place the held prop on a surface"),
-    SkillSpec("PUTIN", 2, lambda c, a: place(c, a.args[1], "INSIDE"), pre.put("INSIDE"), "place", doc="place the held prop inside a container"),
+    SkillSpec(
+        "PUTIN", 2, lambda c, a: place(c, a.args[1], "INSIDE"), pre.put("INSIDE"), "place", doc="place the held prop inside a container"
+    ),
     SkillSpec("PUTOBJBACK", 1, lambda c, a: put_back(c), pre.putobjback, "place", doc="put the held prop back where it was taken from"),
     SkillSpec("DROP", 1, lambda c, a: drop(c) and None, pre.drop, "default", doc="open the hand and let the prop fall"),
     SkillSpec("RELEASE", 1, lambda c, a: drop(c) and None, pre.drop, "default", doc="same as DROP"),
-    SkillSpec("OPEN", 1, lambda c, a: articulate(c, a.args[0], 0.9, "OPEN"), pre.open_, "articulate", doc="pull a door or drawer open by its handle"),
-    SkillSpec("CLOSE", 1, lambda c, a: articulate(c, a.args[0], 0.0, "CLOSE"), pre.close_, "articulate", doc="move a door or drawer shut by its handle"),
+    SkillSpec(
+        "OPEN",
+        1,
+        lambda c, a: articulate(c, a.args[0], 0.9, "OPEN"),
+        pre.open_,
+        "articulate",
+        doc="pull a door or drawer open by its handle",
+    ),
+    SkillSpec(
+        "CLOSE",
+        1,
+        lambda c, a: articulate(c, a.args[0], 0.0, "CLOSE"),
+        pre.close_,
+        "articulate",
+        doc="move a door or drawer shut by its handle",
+    ),
     SkillSpec("SWITCHON", 1, lambda c, a: press_switch(c, a.args[0], True), pre.switch(True), "switch", doc="press the rocker switch on"),
-    SkillSpec("SWITCHOFF", 1, lambda c, a: press_switch(c, a.args[0], False), pre.switch(False), "switch", doc="press the rocker switch off"),
+    SkillSpec(
+        "SWITCHOFF", 1, lambda c, a: press_switch(c, a.args[0], False), pre.switch(False), "switch", doc="press the rocker switch off"
+    ),
     SkillSpec("TOUCH", 1, lambda c, a: touch(c, a.args[0]), pre.free_and_close, "default", doc="touch an object with the fingertips"),
     SkillSpec("PUSH", 1, lambda c, a: touch(c, a.args[0], shove=0.08), pre.free_and_close, "default", doc="push an object 8 cm away"),
     SkillSpec("PULL", 1, lambda c, a: touch(c, a.args[0], shove=-0.08), pre.free_and_close, "default", doc="pull an object 8 cm closer"),

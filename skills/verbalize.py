@@ -1,6 +1,6 @@
 """Deterministic feedback sentences, naming objects as the script did.
 
-    [PUTIN] <apple> (12) <fridge> (5) failed: <fridge> (5) is closed.
+[PUTIN] <apple> (12) <fridge> (5) failed: <fridge> (5) is closed.
 """
 
 from __future__ import annotations
@@ -24,7 +24,9 @@ def label(action: Action, node_id: int, class_names: dict[int, str]) -> str:
 def fill(reason: str, action: Action, class_names: dict[int, str]) -> str:
     """Resolve `{0}`-style argument and `{node:ID}` placeholders into labels."""
     reason = _NODE.sub(lambda m: label(action, int(m.group(1)), class_names), reason)
-    return _ARG.sub(lambda m: label(action, action.args[int(m.group(1))], class_names) if int(m.group(1)) < len(action.args) else m.group(0), reason)
+    return _ARG.sub(
+        lambda m: label(action, action.args[int(m.group(1))], class_names) if int(m.group(1)) < len(action.args) else m.group(0), reason
+    )
 
 
 def success_sentence(action: Action, class_names: dict[int, str]) -> str:

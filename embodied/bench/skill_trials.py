@@ -92,8 +92,14 @@ def check(world: World, trial: Trial) -> bool:
 
 
 # ---- helpers -------------------------------------------------------------------------------------
-def _pose_near(world: World, grid: OccupancyGrid, node: int, rng: np.random.Generator, point: np.ndarray | None = None,
-               facing: np.ndarray | None = None) -> tuple[float, float, float] | None:
+def _pose_near(
+    world: World,
+    grid: OccupancyGrid,
+    node: int,
+    rng: np.random.Generator,
+    point: np.ndarray | None = None,
+    facing: np.ndarray | None = None,
+) -> tuple[float, float, float] | None:
     """A free, comfortable base pose next to `node` (optionally on the side `facing` of `point`)."""
     lo, hi = node_bounds(world_ctx(world), node)
     target = 0.5 * (lo + hi) if point is None else point

@@ -160,10 +160,14 @@ def summarize(records: list[dict]) -> dict:
         "per_skill": per_skill,
         "infeasible_trials": len(infeasible),
         "infeasible_correct_kind_rate": (sum(bool(r["ok"]) for r in infeasible) / len(infeasible)) if infeasible else 0.0,
-        "infeasible_by_expected": {k: {"trials": len(v), "correct": sum(bool(r["ok"]) for r in v)}
-                                   for k, v in _group(infeasible, "expected").items()},  # fmt: skip
-        "infeasible_mistakes": [{"action": r["action"], "expected": r["expected"], "kind": r["kind"], "message": r["message"], "note": r["note"]}
-                                for r in infeasible if not r["ok"]],  # fmt: skip
+        "infeasible_by_expected": {
+            k: {"trials": len(v), "correct": sum(bool(r["ok"]) for r in v)} for k, v in _group(infeasible, "expected").items()
+        },  # fmt: skip
+        "infeasible_mistakes": [
+            {"action": r["action"], "expected": r["expected"], "kind": r["kind"], "message": r["message"], "note": r["note"]}
+            for r in infeasible
+            if not r["ok"]
+        ],  # fmt: skip
         "setup_failures": sum(r["setup_failed"] for r in records),
         "realtime_factor": sim / wall if wall else 0.0,
         "ik_share": sum(r["ik_s"] for r in physical) / wall if wall else 0.0,

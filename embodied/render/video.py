@@ -21,8 +21,15 @@ from embodied.render.renderer import RenderConfig, SceneRenderer
 class VideoRecorder:
     """Collects frames from `camera` at `fps` of simulated time; `save()` writes the MP4."""
 
-    def __init__(self, model: mujoco.MjModel, camera: str = "follow", fps: int = 15, config: RenderConfig | None = None,
-                 control_dt: float = 0.02, max_frames: int = 5000):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        camera: str = "follow",
+        fps: int = 15,
+        config: RenderConfig | None = None,
+        control_dt: float = 0.02,
+        max_frames: int = 5000,
+    ):
         self.renderer = SceneRenderer(model, config or RenderConfig(640, 480))
         self.camera = camera
         self.fps = fps

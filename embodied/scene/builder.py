@@ -300,8 +300,9 @@ class _Builder:
             if art.back_handle is not None:
                 b = _add_box(part, f"{name}/{art.name}/handle_back", art.back_handle, rgba)
                 b.density = 300.0
-                part.add_site(name=f"{name}/{art.name}/handle_back", pos=list(art.back_handle.center), size=[0.01, 0, 0],
-                              group=cg.REGION_SITE_GROUP)
+                part.add_site(
+                    name=f"{name}/{art.name}/handle_back", pos=list(art.back_handle.center), size=[0.01, 0, 0], group=cg.REGION_SITE_GROUP
+                )
             for i in art.interiors:
                 self.regions.append((node_id, i.name, "interior", f"{name}/{art.name}", np.array(i.center), np.array(i.half)))
             self.excludes.append((name, f"{name}/{art.name}"))
@@ -372,8 +373,13 @@ class _Builder:
         targets = [f"{p.class_name}_{p.id}" for p in self.scene.props]
         targets += [body for _, _, _, body in self.articulations]
         for body in targets:
-            eq = self.spec.add_equality(name=f"{GRASP_WELD_PREFIX}{body}", type=mujoco.mjtEq.mjEQ_WELD,
-                                        objtype=mujoco.mjtObj.mjOBJ_BODY, name1=f"{ROBOT_PREFIX}gripper", name2=body)
+            eq = self.spec.add_equality(
+                name=f"{GRASP_WELD_PREFIX}{body}",
+                type=mujoco.mjtEq.mjEQ_WELD,
+                objtype=mujoco.mjtObj.mjOBJ_BODY,
+                name1=f"{ROBOT_PREFIX}gripper",
+                name2=body,
+            )
             eq.active = False
             eq.solref = [0.02, 1.0]
 
@@ -499,17 +505,13 @@ class _Builder:
         model.key_ctrl[0] = ctrl
 
 
-# Arm folded over the base, gripper pointing forward and down, fingers half open.
+# Arm folded up over the base: nothing sticks out past the base's front edge and nothing hangs
+# lower than 1.05 m, so the robot can dock against tables and counters. Fingers half open.
 STOW_POSTURE: dict[str, float] = {
-    "shoulder_pan": 0.0,
-    "shoulder_lift": -1.1,
-    "elbow": 2.4,
-    "forearm_roll": 0.0,
-    "wrist_pitch": 0.3,
-    "wrist_roll": 0.0,
-    "left_finger": 0.04,
-    "right_finger": 0.04,
-}
+    "shoulder_pan": 0.0, "shoulder_lift": -1.75, "elbow": 2.5, "forearm_roll": 0.0,
+    "wrist_pitch": 0.82, "wrist_roll": 0.0, "left_finger": 0.04, "right_finger": 0.04,
+}  # fmt: skip
+STOW_LIFT = 0.65  # m
 
 
 def _cut_doorways(start, end, axis, thickness: float, doorways: list[DoorwaySpec]):

@@ -152,7 +152,7 @@ class RobotSpec:
     x: float
     y: float
     yaw: float = 0.0
-    torso_lift: float = 0.3
+    torso_lift: float = 0.65
 
 
 @dataclass

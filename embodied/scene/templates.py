@@ -114,7 +114,7 @@ def cabinet(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
             Box("control_strip", (0.0, 0.5 * d - 0.5 * t, 0.5 * (z1 + t + h - t)), (0.5 * w - t, 0.5 * t, 0.5 * (h - z1 - 2 * t)), DARK)
         )
         boxes.append(Box("strip_floor", (0.0, 0.0, z1 + 0.5 * t), (0.5 * w - t, 0.5 * d - t, 0.5 * t)))
-        rocker = Rocker((0.5 * w - 0.08, 0.5 * d + 0.012, 0.5 * (z1 + h)))
+        rocker = Rocker((0.2 * w, 0.5 * d + 0.012, 0.5 * (z1 + h - t)))  # mid-strip, below the top slab
     elif control == "right":
         xs = 0.5 * (x1 + 0.5 * w)
         boxes.append(Box("divider", (x1 + 0.5 * t, 0.0, 0.5 * (z0 + z1)), (0.5 * t, 0.5 * d - t, 0.5 * (z1 - z0))))
@@ -296,8 +296,13 @@ def door_leaf(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
     back, mounts = _handle_bar((hc[0], -HANDLE_STANDOFF, hc[2]), True, 2 * leaf.handle.half[2])
     mounts = tuple(Box(f"back_{m.name}", (m.center[0], -m.center[1], m.center[2]), m.half, m.rgba) for m in mounts)
     swing = params.get("door_range", 1.6)
-    leaf = dataclasses.replace(leaf, boxes=(*leaf.boxes, *mounts), back_handle=Box("handle_back", back.center, back.half, back.rgba),
-                               range=(-swing, swing), double_acting=True)
+    leaf = dataclasses.replace(
+        leaf,
+        boxes=(*leaf.boxes, *mounts),
+        back_handle=Box("handle_back", back.center, back.half, back.rgba),
+        range=(-swing, swing),
+        double_acting=True,
+    )
     return FixtureGeometry(size, (), articulations=(leaf,))
 
 
