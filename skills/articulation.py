@@ -98,6 +98,7 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
         reach(ctx, se3(pre, rot), "retreat", near=pos, avoid=handle_geoms)
         raise SkillFailure(FailureKind.GRASP_FAILED, "grasp", "the gripper could not close on the handle of {0}")
     weld = ctx.attach(art.body_id) if ctx.config.assisted_grasp else -1
+    ctx.ik.base_free = None  # the door moves: its own constraints keep the base off the leaf
     q_now = float(d.qpos[art.qpos_adr])
     direction = 1.0
     if art.double_acting:  # open towards the robot (pull); close from whichever side it is open
@@ -125,6 +126,8 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
                 raise SkillFailure(FailureKind.BLOCKED, verb.lower(), f"{{0}} is stuck at {100 * art.open_fraction(d.qpos):.0f}% open")
         c.hold(0.3, verb.lower())
     finally:
+        ctx.forget_grid()
+        ctx.ik.base_free = ctx._base_free
         if weld >= 0:
             ctx.detach(weld)
         c.command_fingers(0.04)

@@ -61,14 +61,26 @@ class SkillContext:
             m.eq(e).name[len(GRASP_WELD_PREFIX) :]: e for e in range(m.neq) if (m.eq(e).name or "").startswith(GRASP_WELD_PREFIX)
         }
         self.gripper_body = m.body("robot/gripper").id
+        self._grid: OccupancyGrid | None = None
+        self.ik.base_free = self._base_free
 
     # ---- queries ------------------------------------------------------------------------------
     def state(self) -> SymbolicState:
         return self.world.state()
 
     def grid(self) -> OccupancyGrid:
+        """A fresh occupancy grid of the current state (the held object does not count)."""
         ignore = frozenset({self.world.scene.index.props[self.held.node_id].body_id}) if self.held else frozenset()
-        return OccupancyGrid(self.world, self.config.grid, ignore_bodies=ignore)
+        self._grid = OccupancyGrid(self.world, self.config.grid, ignore_bodies=ignore)
+        return self._grid
+
+    def forget_grid(self) -> None:
+        """Furniture moved (a door opened): the cached grid is stale."""
+        self._grid = None
+
+    def _base_free(self, x: float, y: float, yaw: float) -> bool:
+        grid = self._grid or self.grid()
+        return grid.footprint_free(x, y, yaw, self.config.grid.base_half)
 
     def base_pose(self) -> BasePose:
         q = self.controller.q()

@@ -40,6 +40,7 @@ class SkillExecutor:
         spec = SKILLS.get(action.verb.upper())
         symbolic = bool(spec and spec.symbolic)
         c.caption = action.script(names)
+        self.ctx.forget_grid()
         try:
             self._check_arguments(action)
             assert spec is not None

@@ -9,6 +9,7 @@ base slightly but never drives it across the room. `solve` integrates the refere
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mink
@@ -25,6 +26,7 @@ ARM_JOINTS = ROBOT_JOINTS[:10]  # IK moves these; the fingers are commanded dire
 COLLIDING_LINKS = ("forearm_link", "forearm_roll_geom", "wrist_link", "palm", "left_finger_link", "right_finger_link",
                    "left_pad", "right_pad", "upper_arm_link", "base_body", "base_bumper", "mast", "carriage")  # fmt: skip
 BASE_LINKS = ("base_body", "base_bumper", "mast", "carriage")
+BASE_STEP = 0.02  # m between footprint checks when fitting the base window
 PLAN_STEP = 0.06  # m between waypoints when `plan` checks a straight gripper path
 PLAN_WAYPOINT_TOLERANCE = 0.03  # m allowed at intermediate waypoints
 
@@ -42,7 +44,7 @@ class IKConfig:
     collision_radius: float = 1.0  # m: furniture geoms closer than this to the target are avoided
     max_pairs: int = 60
     velocity_limits: tuple[tuple[str, float], ...] = (
-        ("base_x", 0.4), ("base_y", 0.4), ("base_yaw", 0.8), ("torso_lift", 0.35),
+        ("base_x", 0.25), ("base_y", 0.25), ("base_yaw", 0.3), ("torso_lift", 0.35),
         ("shoulder_pan", 1.5), ("shoulder_lift", 1.5), ("elbow", 1.5), ("forearm_roll", 2.5),
         ("wrist_pitch", 2.5), ("wrist_roll", 3.0),
     )  # fmt: skip
@@ -95,6 +97,7 @@ class WholeBodyIK:
         del held
         self.model = spec.compile()
         self._held_geom = self.model.geom("robot/held").id
+        self.base_free: Callable[[float, float, float], bool] | None = None  # footprint check, set by the skill context
         self._holding = False
         self._parts = [(self.model.body(f"part/{b}").mocapid[0], b) for b in parts]
         self.configuration = mink.Configuration(self.model)
@@ -151,6 +154,8 @@ class WholeBodyIK:
             center = q_robot[ROBOT_JOINTS.index(j)]
             m.jnt_limited[jid] = 1
             m.jnt_range[jid] = (center - w, center + w)
+        if self.base_free is not None:
+            self._fit_base_window(q_robot)
         self._sync_parts()
         self.configuration.update(q)
         self.posture.set_target(q.copy())  # regularise towards where the robot is: no null-space drift
@@ -179,6 +184,36 @@ class WholeBodyIK:
         """Refresh moving furniture (a door being opened) from the simulation."""
         self._sync_parts()
         self.configuration.update()
+
+    def _fit_base_window(self, q_robot: np.ndarray) -> None:
+        """Shrink the base window to where the base's footprint stays clear of furniture.
+
+        A hard joint-range bound, because linearised collision constraints let a turning base's
+        corners creep into furniture a few millimetres per step."""
+        m, cfg = self.model, self.config
+        x, y, yaw = (float(v) for v in q_robot[:3])
+        for j, axis in (("base_x", 0), ("base_y", 1)):
+            jid = m.joint(f"robot/{j}").id
+            lo, hi = m.jnt_range[jid]
+            for sign in (-1.0, 1.0):
+                reach = 0.0
+                for step in np.arange(BASE_STEP, cfg.base_window + 1e-9, BASE_STEP):
+                    dx, dy = (sign * step, 0.0) if axis == 0 else (0.0, sign * step)
+                    if not self.base_free(x + dx, y + dy, yaw):
+                        break
+                    reach = float(step)
+                if sign < 0:
+                    lo = max(lo, (x if axis == 0 else y) - reach)
+                else:
+                    hi = min(hi, (x if axis == 0 else y) + reach)
+            m.jnt_range[jid] = (lo, hi)
+        jid = m.joint("robot/base_yaw").id
+        turn = 0.0
+        for step in np.arange(0.1, cfg.base_yaw_window + 1e-9, 0.1):
+            if not (self.base_free(x, y, yaw + step) and self.base_free(x, y, yaw - step)):
+                break
+            turn = float(step)
+        m.jnt_range[jid] = (yaw - turn, yaw + turn)
 
     def recenter_base(self, q_robot: np.ndarray | None = None) -> None:
         """Move the base window to the reference base pose (long motions such as a door's arc)."""

@@ -445,7 +445,7 @@ PROP_CLASSES: dict[str, PropClass] = {
             (0.065, 0.01, 0),
             0.3,
             (0.95, 0.95, 0.97, 1.0),
-            DISH_HOSTS,
+            (*KITCHEN_SURFACES, "sink", "dishwasher"),  # too flat to grasp from the side in a microwave
             dirtiable=True,
         ),
         PropClass(
