@@ -16,6 +16,7 @@ from skills.motion import fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
 HANDLE_SPEED = 0.15  # m/s of the handle along its path
+CLOSED_FRACTION = 0.1  # at or below this a door or drawer reads CLOSED (see ReadoutConfig)
 LAG_LIMIT = 0.12  # rad (hinge) or m/4 (slide) the joint may trail its reference before it counts as BLOCKED
 
 
@@ -66,6 +67,7 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
     base = ctx.base_pose()
     sites = [art.handle_site_id] + ([art.back_handle_site_id] if art.back_handle_site_id >= 0 else [])
     closing = target_fraction < art.open_fraction(d.qpos)
+    opening = not closing
     if closing and art.double_acting:  # push it shut from the face that leads the motion
         q0 = float(d.qpos[art.qpos_adr]) - art.closed_q
         site = max(sites, key=lambda s: float(np.dot(_handle_velocity(ctx, art, s, -np.sign(q0)), handle_frame(ctx, art, s)[1][:, 0])))
@@ -123,6 +125,8 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
             c.step(verb.lower())
             blocked = blocked + 1 if abs(float(d.qpos[art.qpos_adr]) - q_ref) > lag_limit else 0
             if blocked > int(0.6 / c.config.control_dt):
+                if opening and art.open_fraction(d.qpos) >= ctx.config.open_success_fraction:
+                    break  # stopped by something, but already open far enough
                 raise SkillFailure(FailureKind.BLOCKED, verb.lower(), f"{{0}} is stuck at {100 * art.open_fraction(d.qpos):.0f}% open")
         c.hold(0.3, verb.lower())
     finally:
@@ -133,5 +137,14 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
         c.command_fingers(0.04)
         c.hold(0.25, "release")
     pos_after, rot_after = d.site_xpos[idx.robot.grasp_site_id].copy(), d.site_xmat[idx.robot.grasp_site_id].reshape(3, 3).copy()
-    reach(ctx, se3(pos_after - rot_after[:, 0] * 0.15, rot_after), "retreat", near=pos_after, avoid=handle_geoms, tolerance=0.03)
+    try:  # back off the handle; where the door leaves no room, fold straight away
+        reach(ctx, se3(pos_after - rot_after[:, 0] * 0.15, rot_after), "retreat", near=pos_after, avoid=handle_geoms, tolerance=0.03)
+    except SkillFailure as failure:
+        if failure.kind is not FailureKind.UNREACHABLE:
+            raise
     fold_arm(ctx)
+    fraction = art.open_fraction(d.qpos)
+    if opening and fraction < ctx.config.open_success_fraction:
+        raise SkillFailure(FailureKind.BLOCKED, "verify", f"{{0}} swung back to {100 * fraction:.0f}% open")
+    if closing and fraction > CLOSED_FRACTION:
+        raise SkillFailure(FailureKind.BLOCKED, "verify", f"{{0}} is still {100 * fraction:.0f}% open")

@@ -522,12 +522,14 @@ def crowded_stand(rng: np.random.Generator) -> HandBuilt:
 
 
 def obstructed_cabinet(rng: np.random.Generator) -> HandBuilt:
-    """A cabinet whose door swings into a chair standing in front of its hinge side: BLOCKED."""
-    d = SceneDraft("obstructed_cabinet", rooms=[("kitchen", 4.0, 4.0)])
-    cls = str(rng.choice(["kitchencabinet", "bathroomcabinet"]))
+    """A cabinet whose door swings into a chair standing just in front of its hinge: BLOCKED
+    after some 35 degrees, while the handle side stays free for the robot."""
+    d = SceneDraft("obstructed_cabinet", rooms=[("bathroom", 4.0, 4.0)])
+    cls = "bathroomcabinet"
     w, dep, _ = fixture_class(cls).size
     cab = d.add_fixture(cls, 2.0, 0.06 + dep / 2, FACING["+y"], states={"CLOSED"})
-    d.add_fixture("chair", 2.0 - w / 2 + 0.26, 0.06 + dep + 0.45, FACING["+y"])
+    hinge = (2.0 - w / 2, 0.06 + dep + 0.012)
+    d.add_fixture("chair", hinge[0] - 0.025 + float(rng.uniform(-0.03, 0.03)), hinge[1] + 0.375, FACING["+y"])
     return HandBuilt(d.finish(), Action("OPEN", (cab,)), "BLOCKED", base=(2.0 + w / 2 + 0.15, 0.06 + dep + 0.55, -math.pi / 2))
 
 
