@@ -19,7 +19,7 @@ import numpy as np
 from embodied.paths import ROBOT_XML
 from embodied.physics.world import World
 from embodied.scene import contact_groups as cg
-from embodied.state.readout import world_aabb
+from embodied.state.readout import geom_aabbs
 from skills.control import ROBOT_JOINTS
 
 ARM_JOINTS = ROBOT_JOINTS[:10]  # IK moves these; the fingers are commanded directly
@@ -27,7 +27,7 @@ COLLIDING_LINKS = ("forearm_link", "forearm_roll_geom", "wrist_link", "palm", "l
                    "left_pad", "right_pad", "upper_arm_link", "base_body", "base_bumper", "mast", "carriage")  # fmt: skip
 BASE_LINKS = ("base_body", "base_bumper", "mast", "carriage")
 BASE_STEP = 0.02  # m between footprint checks when fitting the base window
-PLAN_STEP = 0.06  # m between waypoints when `plan` checks a straight gripper path
+PLAN_STEP = 0.1  # m between waypoints when `plan` checks a straight gripper path
 PLAN_WAYPOINT_TOLERANCE = 0.03  # m allowed at intermediate waypoints
 
 
@@ -42,7 +42,7 @@ class IKConfig:
     damping: float = 1e-3
     collision_distance: float = 0.01  # m kept between arm links and furniture
     collision_radius: float = 1.0  # m: furniture geoms closer than this to the target are avoided
-    max_pairs: int = 60
+    max_pairs: int = 36
     velocity_limits: tuple[tuple[str, float], ...] = (
         ("base_x", 0.25), ("base_y", 0.25), ("base_yaw", 0.3), ("torso_lift", 0.35),
         ("shoulder_pan", 1.5), ("shoulder_lift", 1.5), ("elbow", 1.5), ("forearm_roll", 2.5),
@@ -100,6 +100,8 @@ class WholeBodyIK:
         self.base_free: Callable[[float, float, float], bool] | None = None  # footprint check, set by the skill context
         self._holding = False
         self._parts = [(self.model.body(f"part/{b}").mocapid[0], b) for b in parts]
+        self._scene_ids = np.array(list(self.static_names.values()), dtype=int)
+        self._ik_ids = np.array([self.model.geom(n).id for n in self.static_names], dtype=int)
         self.configuration = mink.Configuration(self.model)
         self.qadr = np.array([self.model.jnt_qposadr[self.model.joint(f"robot/{j}").id] for j in ROBOT_JOINTS])
         self.task = mink.FrameTask("robot/grasp", "site", position_cost=1.0, orientation_cost=0.5, lm_damping=1e-3)
@@ -227,19 +229,15 @@ class WholeBodyIK:
         self._limits[0] = mink.ConfigurationLimit(m)
 
     def _nearby_static(self, near: np.ndarray, avoid: frozenset[int], also: np.ndarray | None = None) -> list[int]:
-        wm, wd = self.world.model, self.world.data
-        scored = []
-        for name, g in self.static_names.items():
-            if g in avoid:
-                continue
-            lo, hi = world_aabb(wm, wd, [g])
-            dist = float(np.linalg.norm(np.clip(near, lo, hi) - near))
-            if also is not None:
-                dist = min(dist, float(np.linalg.norm((np.clip(also, lo, hi) - also)[:2])) + 0.2)
-            if dist < self.config.collision_radius:
-                scored.append((dist, self.model.geom(name).id))
-        scored.sort()
-        return [gid for _, gid in scored[: self.config.max_pairs]]
+        """IK geom ids of the furniture geoms closest to `near` (or, horizontally, to `also`)."""
+        lo, hi = geom_aabbs(self.world.model, self.world.data, self._scene_ids)
+        dist = np.linalg.norm(np.clip(near, lo, hi) - near, axis=1)
+        if also is not None:
+            dist = np.minimum(dist, np.linalg.norm((np.clip(also, lo, hi) - also)[:, :2], axis=1) + 0.2)
+        if avoid:
+            dist[np.isin(self._scene_ids, list(avoid))] = np.inf
+        order = np.argsort(dist)[: self.config.max_pairs]
+        return [int(self._ik_ids[i]) for i in order if dist[i] < self.config.collision_radius]
 
     # ---- solving -----------------------------------------------------------------------------
     def q_robot(self) -> np.ndarray:

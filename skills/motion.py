@@ -26,6 +26,7 @@ STOW_ARM = {"torso_lift": STOW_LIFT, **{k: v for k, v in STOW_POSTURE.items() if
 JOINT_SPEED = {"torso_lift": 0.3, "default": 1.2}  # m/s, rad/s for joint-space moves
 
 
+IK_EVERY = 2  # control steps per IK update while following a straight gripper path
 COMFORT_REACH = (0.3, 0.75)  # m, horizontal base-centre-to-target distances the arm works well at
 
 
@@ -189,12 +190,13 @@ def reach(
     if fingers is not None:
         c.command_fingers(fingers)
     for k in range(1, n + 1):
-        waypoint = start.interpolate(target, k / n)
-        c.timed_ik(ik.solve, waypoint, dt, 1, orientation)
-        _command_arm(ctx)
+        if k % IK_EVERY == 0 or k == n:  # IK at half the control rate; the joint servos interpolate
+            waypoint = start.interpolate(target, k / n)
+            c.timed_ik(ik.solve, waypoint, IK_EVERY * dt, 1, orientation)
+            _command_arm(ctx)
         c.step(phase)
     for _ in range(int(1.5 / dt)):  # converge and let the arm catch up
-        c.timed_ik(ik.solve, target, dt, 2, orientation)
+        c.timed_ik(ik.solve, target, dt, 1, orientation)
         _command_arm(ctx)
         c.step(phase)
         if ik.converged(target, orientation, tolerance) and site_error(ctx, target) < track_tolerance:

@@ -34,6 +34,7 @@ class OccupancyGrid:
 
     def __init__(self, world: World, config: GridConfig | None = None, ignore_bodies: frozenset[int] = frozenset()):
         self.config = cfg = config or GridConfig()
+        self._rect_cache: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
         ext = world.scene.spec.extent()
         self.origin = np.array([ext.xmin - 0.2, ext.ymin - 0.2])
         self.shape = (int(np.ceil((ext.width + 0.4) / cfg.resolution)), int(np.ceil((ext.depth + 0.4) / cfg.resolution)))
@@ -95,14 +96,19 @@ class OccupancyGrid:
         cost[~self.free] = np.inf
         return cost
 
+    def _rectangle(self, half: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+        key = (round(half[0], 4), round(half[1], 4))
+        if key not in self._rect_cache:
+            step = 0.5 * self.config.resolution
+            uu, vv = np.meshgrid(np.arange(-half[0], half[0] + 1e-9, step), np.arange(-half[1], half[1] + 1e-9, step))
+            self._rect_cache[key] = (uu.ravel(), vv.ravel())
+        return self._rect_cache[key]
+
     def footprint_free(self, x: float, y: float, yaw: float, half: tuple[float, float]) -> bool:
         """True when the base rectangle (half extents along its x, y) at (x, y, yaw) covers no obstacle."""
         c, s = np.cos(yaw), np.sin(yaw)
-        step = 0.5 * self.config.resolution
-        us = np.arange(-half[0], half[0] + 1e-9, step)
-        vs = np.arange(-half[1], half[1] + 1e-9, step)
-        uu, vv = np.meshgrid(us, vs)
-        pts = np.stack([x + c * uu - s * vv, y + s * uu + c * vv], axis=-1).reshape(-1, 2)
+        uu, vv = self._rectangle(half)
+        pts = np.stack([x + c * uu - s * vv, y + s * uu + c * vv], axis=-1)
         ij = np.round((pts - self.origin) / self.config.resolution).astype(int)
         if (ij < 0).any() or (ij[:, 0] >= self.shape[0]).any() or (ij[:, 1] >= self.shape[1]).any():
             return False

@@ -34,18 +34,21 @@ class ReadoutConfig:
     closed_fraction: float = 0.1  # open fraction at or below which a door or drawer is CLOSED
 
 
+def geom_aabbs(model: mujoco.MjModel, data: mujoco.MjData, geom_ids) -> tuple[np.ndarray, np.ndarray]:
+    """World-axis bounding boxes (lo (n, 3), hi (n, 3)) of each geom in `geom_ids`."""
+    ids = np.asarray(geom_ids, dtype=int).reshape(-1)
+    rot = data.geom_xmat[ids].reshape(-1, 3, 3)
+    c = data.geom_xpos[ids] + np.einsum("nij,nj->ni", rot, model.geom_aabb[ids, :3])
+    h = np.einsum("nij,nj->ni", np.abs(rot), model.geom_aabb[ids, 3:])
+    return c - h, c + h
+
+
 def world_aabb(model: mujoco.MjModel, data: mujoco.MjData, geom_ids) -> tuple[np.ndarray, np.ndarray]:
     """World-axis bounding box (lo (3,), hi (3,)) of a set of geoms at the current state."""
-    lo = np.full(3, np.inf)
-    hi = np.full(3, -np.inf)
-    for g in geom_ids:
-        c_local, h_local = model.geom_aabb[g, :3], model.geom_aabb[g, 3:]
-        rot = data.geom_xmat[g].reshape(3, 3)
-        c = data.geom_xpos[g] + rot @ c_local
-        h = np.abs(rot) @ h_local
-        lo = np.minimum(lo, c - h)
-        hi = np.maximum(hi, c + h)
-    return lo, hi
+    if len(geom_ids) == 0:
+        return np.full(3, np.inf), np.full(3, -np.inf)
+    lo, hi = geom_aabbs(model, data, geom_ids)
+    return lo.min(axis=0), hi.max(axis=0)
 
 
 class StateReader:
@@ -64,37 +67,49 @@ class StateReader:
         self._interiors = [r for r in idx.regions if r.kind == "interior"]
         self._surfaces = [r for r in idx.regions if r.kind == "surface"]
         self._weld_ids = [e for e in range(m.neq) if (m.eq(e).name or "").startswith(GRASP_WELD_PREFIX)]
+        # Flat arrays for vectorised geometry: every node's geoms back to back, and region tables.
+        self._order = list(self._node_geoms)
+        self._flat = np.concatenate([np.asarray(self._node_geoms[n], dtype=int) for n in self._order]) if self._order else np.zeros(0, int)
+        self._starts = np.cumsum([0] + [len(self._node_geoms[n]) for n in self._order[:-1]])
+        self._tables = {kind: self._region_table(regions) for kind, regions in (("interior", self._interiors), ("surface", self._surfaces))}
+
+    @staticmethod
+    def _region_table(regions: list[RegionBinding]) -> dict[str, np.ndarray]:
+        return {
+            "node": np.array([r.node_id for r in regions], dtype=int),
+            "body": np.array([r.body_id for r in regions], dtype=int),
+            "center": np.array([r.center for r in regions]).reshape(-1, 3),
+            "half": np.array([r.half for r in regions]).reshape(-1, 3),
+        }
+
+    def _locals(self, data: mujoco.MjData, kind: str, point: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """`point` in the frame of every region of `kind` (n, 3), relative to each region's centre."""
+        t = self._tables[kind]
+        rot = data.xmat[t["body"]].reshape(-1, 3, 3)
+        rel = point - data.xpos[t["body"]]
+        return np.einsum("nji,nj->ni", rot, rel) - t["center"], t
 
     # ---- geometry helpers --------------------------------------------------------------------
-    def _local(self, data: mujoco.MjData, region: RegionBinding, point: np.ndarray) -> np.ndarray:
-        rot = data.xmat[region.body_id].reshape(3, 3)
-        return rot.T @ (point - data.xpos[region.body_id]) - region.center
-
-    def _plane_z(self, data: mujoco.MjData, region: RegionBinding) -> float:
-        rot = data.xmat[region.body_id].reshape(3, 3)
-        return float((data.xpos[region.body_id] + rot @ region.center)[2])
-
     def container_of(self, data: mujoco.MjData, node_id: int, point: np.ndarray) -> RegionBinding | None:
         """The interior (of another node) that contains `point`, or None."""
-        m = self.config.inside_margin
-        for r in self._interiors:
-            if r.node_id != node_id and np.all(np.abs(self._local(data, r, point)) <= r.half + m):
-                return r
-        return None
+        if not self._interiors:
+            return None
+        local, t = self._locals(data, "interior", point)
+        inside = np.all(np.abs(local) <= t["half"] + self.config.inside_margin, axis=1) & (t["node"] != node_id)
+        hits = np.flatnonzero(inside)
+        return self._interiors[int(hits[0])] if len(hits) else None
 
     def support_of(self, data: mujoco.MjData, node_id: int, center: np.ndarray, bottom: float) -> RegionBinding | None:
         """The surface (of another node) that `node_id` rests on, or None."""
-        best, best_gap = None, self.config.support_tolerance
-        for r in self._surfaces:
-            if r.node_id == node_id:
-                continue
-            local = self._local(data, r, center)
-            if np.any(np.abs(local[:2]) > r.half[:2] + self.config.surface_margin):
-                continue
-            gap = abs(bottom - self._plane_z(data, r))
-            if gap <= best_gap:
-                best, best_gap = r, gap
-        return best
+        if not self._surfaces:
+            return None
+        local, t = self._locals(data, "surface", center)
+        over = np.all(np.abs(local[:, :2]) <= t["half"][:, :2] + self.config.surface_margin, axis=1) & (t["node"] != node_id)
+        # Height of each support plane: the point's height minus its height above that plane.
+        gap = np.abs(bottom - (center[2] - local[:, 2]))
+        gap[~over] = np.inf
+        best = int(np.argmin(gap))
+        return self._surfaces[best] if gap[best] <= self.config.support_tolerance else None
 
     def placement_of(self, data: mujoco.MjData, node_id: int) -> RegionBinding | None:
         """The region a prop is INSIDE or ON (floors excluded), as the readout decides it."""
@@ -144,9 +159,12 @@ class StateReader:
         held = self.held_props(data)
         edges |= {Edge(robot, "HOLDS", p) for p in held}
 
-        for node_id, geoms in self._node_geoms.items():
+        all_lo, all_hi = geom_aabbs(m, data, self._flat)
+        node_lo = np.minimum.reduceat(all_lo, self._starts, axis=0)
+        node_hi = np.maximum.reduceat(all_hi, self._starts, axis=0)
+        for k, node_id in enumerate(self._order):
             info = idx.nodes[node_id]
-            lo, hi = world_aabb(m, data, geoms)
+            lo, hi = node_lo[k], node_hi[k]
             center = 0.5 * (lo + hi)
             if info.kind == "door":
                 hinge_xy = data.xpos[info.body_id][:2]  # the door frame sits at the doorway centre
