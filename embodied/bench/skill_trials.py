@@ -104,8 +104,10 @@ def _pose_near(
     lo, hi = node_bounds(world_ctx(world), node)
     target = 0.5 * (lo + hi) if point is None else point
     poses = approach_poses(grid, lo[:2], hi[:2], NavConfig(), _start(world), target=target)
+    room = world.scene.spec.room_at(*target[:2])
     good = [p for p in poses if 0.35 <= float(np.linalg.norm(p.xy - target[:2])) <= 0.7
-            and (facing is None or float(np.dot(p.xy - target[:2], facing[:2])) > 0.15)]  # fmt: skip
+            and (facing is None or float(np.dot(p.xy - target[:2], facing[:2])) > 0.15)
+            and (room is None or room.rect.contains(p.x, p.y))]  # fmt: skip
     if not good:
         return None
     p = good[int(rng.integers(min(3, len(good))))]

@@ -306,6 +306,8 @@ class _House:
             lo_v = max(lo_v, frame.half[1] - self.cfg.interior_reach)
             if frame.name != "drawer":
                 lo_u = max(lo_u, -frame.half[0] + hx + 0.09)  # leave room for the palm beside the prop
+            else:  # the back of an open drawer stays under the carcass: keep to its front part
+                lo_v = max(lo_v, -frame.half[1] + hy + 0.1)
         if -lo_u < lo_u or frame.half[1] - hy - m < lo_v:
             return None
         occupied = self._occupied(frame)

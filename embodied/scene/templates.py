@@ -188,7 +188,7 @@ def _door(x0: float, x1: float, zb: float, zt: float, d: float, params: dict[str
         joint="hinge",
         anchor=(x0, 0.5 * d + 0.012, 0.0),
         axis=(0.0, 0.0, 1.0),
-        range=(0.0, params.get("door_range", 1.75)),
+        range=(0.0, params.get("door_range", 1.6)),
         boxes=(panel, *mounts),
         handle=bar,
         handle_orientation="vertical",
