@@ -79,17 +79,8 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
     part_geoms = frozenset(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == art.body_id)
     handle_geoms = frozenset(g for g in part_geoms if "handle" in (m.geom(g).name or ""))
     lo, hi = pos - 0.15, pos + 0.15  # base poses are sampled around the handle
-    position_for(
-        ctx,
-        [se3(pre, rot), se3(pos, rot)],
-        lo[:2],
-        hi[:2],
-        near=pos,
-        avoid=handle_geoms,
-        what="the handle of {0}",
-        host=node,
-        facing=-rot[:, 0],
-    )
+    position_for(ctx, [se3(pre, rot), se3(pos, rot)], lo[:2], hi[:2], near=pos, avoid=handle_geoms,
+                 what="the handle of {0}", host=node, facing=-rot[:, 0])  # fmt: skip
     transfer(ctx, se3(pre, rot), "approach", near=pos, avoid=handle_geoms, fingers=0.04)
     reach(ctx, se3(pos, rot), "approach", speed=ctx.config.fine_speed, near=pos, avoid=handle_geoms, tolerance=0.015)
     c.command_fingers(0.0)
@@ -148,3 +139,4 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
         raise SkillFailure(FailureKind.BLOCKED, "verify", f"{{0}} swung back to {100 * fraction:.0f}% open")
     if closing and fraction > CLOSED_FRACTION:
         raise SkillFailure(FailureKind.BLOCKED, "verify", f"{{0}} is still {100 * fraction:.0f}% open")
+

@@ -279,9 +279,15 @@ def feasible_trials(seed: int, count: int, rng: np.random.Generator) -> list[Tri
             joints = (_open_joint(world, node, start),)
             if node in idx.switches:
                 joints += (_switch_joint(world, node, False),)
+            saved = world.data.qpos[art.qpos_adr]
+            world.data.qpos[art.qpos_adr] = joints[0][2]  # where the handle will be once the trial starts
+            mujoco.mj_forward(world.model, world.data)
             handle = world.data.site_xpos[art.handle_site_id].copy()
             normal = world.data.xmat[art.body_id].reshape(3, 3)[:, 1]
-            pose = _pose_near(world, grid, node, rng, point=handle, facing=normal if opening else None)
+            face = normal if opening or not art.double_acting else None
+            pose = _pose_near(world, grid, node, rng, point=handle, facing=face)
+            world.data.qpos[art.qpos_adr] = saved
+            mujoco.mj_forward(world.model, world.data)
             if pose is None or not _reachable(world, grid, pose):
                 return None
             verb = "OPEN" if opening else "CLOSE"
