@@ -77,7 +77,7 @@ def touch(ctx: SkillContext, node: int, shove: float = 0.0) -> None:
             else:
                 half = float(np.abs(hi[:2] - lo[:2]) @ np.abs(toward)) / 2 + FINGER_CLEARANCE
                 side = center[:2] - toward * half if shove > 0 else center[:2] + toward * half
-                point = np.array([side[0], side[1], lo[2] + 0.015])
+                point = np.array([side[0], side[1], lo[2] + float(np.clip(0.6 * (hi[2] - lo[2]), 0.005, 0.015))])
             contact = point + [0, 0, TIP_BEYOND_SITE - (0.003 if shove == 0.0 else 0.0)]
             pre = contact + [0, 0, max(0.08, float(hi[2] - point[2]) + 0.04)]
         else:
