@@ -68,6 +68,8 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
     sites = [art.handle_site_id] + ([art.back_handle_site_id] if art.back_handle_site_id >= 0 else [])
     closing = target_fraction < art.open_fraction(d.qpos)
     opening = not closing
+    if closing and art.kind == "slide":
+        return push_drawer(ctx, node, art)
     if closing and art.double_acting:  # push it shut from the face that leads the motion
         q0 = float(d.qpos[art.qpos_adr]) - art.closed_q
         site = max(sites, key=lambda s: float(np.dot(_handle_velocity(ctx, art, s, -np.sign(q0)), handle_frame(ctx, art, s)[1][:, 0])))
@@ -140,3 +142,47 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
     if closing and fraction > CLOSED_FRACTION:
         raise SkillFailure(FailureKind.BLOCKED, "verify", f"{{0}} is still {100 * fraction:.0f}% open")
 
+
+def push_drawer(ctx: SkillContext, node: int, art: ArticulationBinding) -> None:
+    """Close a drawer the way people do: fingertips on its front, push it home along its slide.
+
+    (Closing by the handle jams the palm against the carcass for the last few centimetres.)"""
+    c, d, m = ctx.controller, ctx.world.data, ctx.world.model
+    axis = d.xaxis[art.joint_id].copy()  # opening direction
+    handle = d.site_xpos[art.handle_site_id].copy()
+    # The drawer front lies HANDLE_STANDOFF + 0.02 behind the handle bar; press just below the bar.
+    contact = handle - axis * 0.055 - np.array([0.0, 0.0, 0.035])
+    x = -axis / np.linalg.norm(axis)
+    rot = np.column_stack([x, np.cross([0.0, 0.0, 1.0], x), np.cross(x, np.cross([0.0, 0.0, 1.0], x))])
+    site = contact - x * 0.035  # fingertips 4 mm into the front
+    pre = site - x * 0.1
+    front = frozenset(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == art.body_id)
+    c.command_fingers(0.0)
+    position_for(ctx, [se3(pre, rot), se3(site, rot)], contact[:2] - 0.15, contact[:2] + 0.15, near=contact, avoid=front,
+                 what="the front of {0}", host=node, facing=axis)  # fmt: skip
+    transfer(ctx, se3(pre, rot), "approach", near=contact, avoid=front, fingers=0.0)
+    reach(ctx, se3(site, rot), "push", speed=ctx.config.fine_speed, near=contact, avoid=front, tolerance=0.02, track_tolerance=0.04)
+    travel = float(d.qpos[art.qpos_adr] - art.closed_q) + 0.01  # a centimetre past shut: the stop holds it
+    ctx.ik.base_free = None
+    try:  # in short strokes, so the base window follows the arm in
+        for k in range(1, int(np.ceil(travel / 0.08)) + 1):
+            step = min(travel, 0.08 * k)
+            try:
+                reach(ctx, se3(site - axis * step, rot), "push", speed=0.1, near=contact, avoid=front, tolerance=0.03, track_tolerance=0.05)
+            except SkillFailure as failure:
+                if failure.kind is not FailureKind.UNREACHABLE:  # stopped by the drawer's end stop: expected
+                    raise
+                break
+    finally:
+        ctx.forget_grid()
+        ctx.ik.base_free = ctx._base_free
+    here = d.site_xpos[ctx.world.scene.index.robot.grasp_site_id].copy()
+    try:
+        reach(ctx, se3(here + axis * 0.12, rot), "retreat", near=here, avoid=front, tolerance=0.03, track_tolerance=0.06)
+    except SkillFailure as failure:
+        if failure.kind is not FailureKind.UNREACHABLE:
+            raise
+    fold_arm(ctx)
+    fraction = art.open_fraction(d.qpos)
+    if fraction > CLOSED_FRACTION:
+        raise SkillFailure(FailureKind.BLOCKED, "verify", f"{{0}} is still {100 * fraction:.0f}% open")

@@ -110,7 +110,9 @@ class WholeBodyIK:
         for j in ("base_x", "base_y", "base_yaw"):
             cost[self.model.jnt_dofadr[self.model.joint(f"robot/{j}").id]] = cfg.base_cost
         self.posture = mink.PostureTask(self.model, cost=cost)
-        self.velocity_limit = mink.VelocityLimit(self.model, {"robot_mount_lock": 1e-6, **{f"robot/{j}": v for j, v in cfg.velocity_limits}})
+        self.velocity_limit = mink.VelocityLimit(
+            self.model, {"robot_mount_lock": 1e-6, **{f"robot/{j}": v for j, v in cfg.velocity_limits}}
+        )
         self._limits: list = []
         self._arm_geoms = [self.model.geom(f"robot/{n}").id for n in COLLIDING_LINKS]
         self._base_geoms = [self.model.geom(f"robot/{n}").id for n in BASE_LINKS]

@@ -145,9 +145,14 @@ def drive_base(ctx: SkillContext, goal: BasePose, phase: str = "navigate", face_
             q[0:3] = (x, y, yaw)
             c.command(q)
             c.step(phase)
-        if dock is not None:
+        if dock is not None:  # turn to the final heading in free space, then slide straight in
             slow = dataclasses.replace(cfg.nav, speed=cfg.nav.dock_speed)
-            for x, y, yaw in time_parameterize([dock, goal.xy], c.targets()[2], goal.yaw, slow, c.config.control_dt):
+            for x, y, yaw in time_parameterize([dock, dock], c.targets()[2], goal.yaw, slow, c.config.control_dt):
+                q = c.targets()
+                q[0:3] = (x, y, yaw)
+                c.command(q)
+                c.step(phase)
+            for x, y, yaw in time_parameterize([dock, goal.xy], c.targets()[2], None, slow, c.config.control_dt):
                 q = c.targets()
                 q[0:3] = (x, y, yaw)
                 c.command(q)

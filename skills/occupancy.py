@@ -21,7 +21,7 @@ from embodied.state.readout import world_aabb
 @dataclass(frozen=True)
 class GridConfig:
     resolution: float = 0.05  # m per cell
-    robot_radius: float = 0.31  # m, circumscribed radius of the base (0.45 x 0.39 m)
+    robot_radius: float = 0.34  # m: the base's circumscribed radius (0.30) plus grid-rounding margin
     base_half: tuple[float, float] = (0.25, 0.22)  # m, base half extents plus a margin, for docking
     clearance_weight: float = 4.0  # extra cost near obstacles
     clearance_scale: float = 0.25  # m, decay length of that extra cost
