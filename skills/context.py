@@ -121,7 +121,7 @@ class SkillContext:
         """Tell IK about the object now in the hand (its collision box in the gripper frame)."""
         from embodied.scene.catalog import prop_class
 
-        m, d = self.world.model, self.world.data
+        d = self.world.data
         cls = prop_class(self.world.scene.index.nodes[prop].class_name)
         body = self.world.scene.index.props[prop].body_id
         half = np.array([cls.size[0], cls.size[0], cls.size[1]]) if cls.shape == "cylinder" else np.array(cls.size)

@@ -317,7 +317,7 @@ def wipe(ctx: SkillContext, target: int, strokes: int = 2, stroke: float = 0.12)
     reach(ctx, poses["exit"], "retreat", near=near, avoid=avoid, tolerance=0.03)
     fold_arm(ctx)
     if not touched:
-        raise SkillFailure(FailureKind.UNREACHABLE, "wipe", "{node:%d} never touched {0}" % ctx.held.node_id)
+        raise SkillFailure(FailureKind.UNREACHABLE, "wipe", f"{{node:{ctx.held.node_id}}} never touched {{0}}")
     c.hold(0.1, "wipe")
 
 

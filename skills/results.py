@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 
 from skills.actions import Action
 
 
-class FailureKind(str, Enum):
+class FailureKind(StrEnum):
     """Why a skill failed. `NONE` on success."""
 
     NONE = "NONE"

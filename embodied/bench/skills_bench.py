@@ -88,8 +88,10 @@ def trial_from_json(d: dict) -> Trial:
     from skills.actions import Action
 
     act = lambda a: Action(a["verb"], tuple(a["args"]))  # noqa: E731
-    return Trial(d["bucket"], d["seed"], act(d["action"]), d["scene"], tuple(act(a) for a in d["setup"]),
-                 tuple(d["base"]) if d["base"] else None, tuple(tuple(j) for j in d["joints"]), d["expected"], tuple(d["check"]), d["note"])  # fmt: skip
+    base = tuple(d["base"]) if d["base"] else None
+    joints = tuple(tuple(j) for j in d["joints"])
+    setup = tuple(act(a) for a in d["setup"])
+    return Trial(d["bucket"], d["seed"], act(d["action"]), d["scene"], setup, base, joints, d["expected"], tuple(d["check"]), d["note"])
 
 
 def _run_group(trials: list[Trial]) -> list[dict]:

@@ -1,0 +1,216 @@
+"""Skills: each registered verb succeeds on a canonical set-up, and fails with the right kind on
+infeasible ones. Parameterised over the registry, so a new skill must come with a canonical case."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from embodied.bench.skill_trials import HAND_BUILT
+from embodied.physics.world import World
+from embodied.scene.draft import FACING, SceneDraft
+from skills.actions import Action
+from skills.context import SkillConfig
+from skills.executor import SkillExecutor
+from skills.registry import SKILLS
+from skills.results import FailureKind
+
+
+def kitchen():
+    """One 6 x 5 m room with a representative piece of everything."""
+    d = SceneDraft("skills_kitchen", rooms=[("kitchen", 6.0, 5.0)])
+    ids = {"room": d.room_id(0)}
+    ids["table"] = d.add_fixture("kitchentable", 3.0, 2.6)
+    ids["counter"] = d.add_fixture("kitchencounter", 1.2, 0.36, FACING["+y"])
+    ids["microwave"] = d.add_fixture("microwave", 1.0, 0.32, FACING["+y"], mounted_on=ids["counter"], states={"CLOSED", "OFF"})
+    ids["fridge"] = d.add_fixture("fridge", 2.6, 0.41, FACING["+y"], states={"CLOSED"})
+    ids["cabinet"] = d.add_fixture("kitchencabinet", 4.0, 0.34, FACING["+y"], states={"OPEN"})
+    ids["nightstand"] = d.add_fixture("nightstand", 5.3, 0.27, FACING["+y"], states={"CLOSED"})
+    ids["sofa"] = d.add_fixture("sofa", 3.0, 4.5, FACING["-y"])
+    ids["tvstand"] = d.add_fixture("tvstand", 5.55, 2.6, FACING["-x"])
+    ids["tv"] = d.add_fixture("tv", 5.55, 2.6, FACING["-x"], mounted_on=ids["tvstand"], states={"OFF"})
+    ids["cup"] = d.add_prop("cup", on=ids["table"], at=(-0.2, -0.25))
+    ids["apple"] = d.add_prop("apple", on=ids["table"], at=(0.25, -0.25))
+    ids["book"] = d.add_prop("book", on=ids["table"], at=(0.0, -0.18))
+    ids["milk"] = d.add_prop("milk", inside=ids["fridge"], region="interior1")
+    ids["towel"] = d.add_prop("towel", on=ids["counter"], at=(0.35, 0.1))
+    d.place_robot(3.0, 1.4, math.pi / 2)
+    return d.finish(), ids
+
+
+SPEC, IDS = kitchen()
+ROBOT = 1
+
+
+def _run(actions, config=None):
+    world = World.from_spec(SPEC)
+    ex = SkillExecutor(world, config)
+    results = [ex.execute(a) for a in actions]
+    return world, results
+
+
+# verb -> (setup actions, action, check(world) -> bool)
+def _state(world, node, state):
+    return state in world.state().states_of(node)
+
+
+CANONICAL = {
+    "WALK": ([], Action("WALK", (IDS["fridge"],)), lambda w: w.state().has(ROBOT, "CLOSE", IDS["fridge"])),
+    "RUN": ([], Action("RUN", (IDS["sofa"],)), lambda w: w.state().has(ROBOT, "CLOSE", IDS["sofa"])),
+    "FIND": ([], Action("FIND", (IDS["towel"],)), lambda w: w.state().has(ROBOT, "CLOSE", IDS["towel"])),
+    "TURNTO": ([], Action("TURNTO", (IDS["tv"],)), lambda w: True),
+    "LOOKAT": ([], Action("LOOKAT", (IDS["fridge"],)), lambda w: True),
+    "POINTAT": ([], Action("POINTAT", (IDS["cup"],)), lambda w: True),
+    "GRAB": ([], Action("GRAB", (IDS["cup"],)), lambda w: w.state().held() == [IDS["cup"]]),
+    "PUTBACK": (
+        [Action("GRAB", (IDS["cup"],)), Action("WALK", (IDS["counter"],))],
+        Action("PUTBACK", (IDS["cup"], IDS["counter"])),
+        lambda w: w.state().has(IDS["cup"], "ON", IDS["counter"]),
+    ),
+    "PUTIN": (
+        [Action("GRAB", (IDS["apple"],)), Action("WALK", (IDS["cabinet"],))],
+        Action("PUTIN", (IDS["apple"], IDS["cabinet"])),
+        lambda w: w.state().has(IDS["apple"], "INSIDE", IDS["cabinet"]),
+    ),
+    "PUTOBJBACK": (
+        [Action("GRAB", (IDS["cup"],))],
+        Action("PUTOBJBACK", (IDS["cup"],)),
+        lambda w: w.state().has(IDS["cup"], "ON", IDS["table"]),
+    ),
+    "DROP": ([Action("GRAB", (IDS["cup"],))], Action("DROP", (IDS["cup"],)), lambda w: not w.state().held()),
+    "RELEASE": ([Action("GRAB", (IDS["apple"],))], Action("RELEASE", (IDS["apple"],)), lambda w: not w.state().held()),
+    "OPEN": ([Action("WALK", (IDS["fridge"],))], Action("OPEN", (IDS["fridge"],)), lambda w: _state(w, IDS["fridge"], "OPEN")),
+    "CLOSE": ([Action("WALK", (IDS["cabinet"],))], Action("CLOSE", (IDS["cabinet"],)), lambda w: _state(w, IDS["cabinet"], "CLOSED")),
+    "SWITCHON": ([Action("WALK", (IDS["tv"],))], Action("SWITCHON", (IDS["tv"],)), lambda w: _state(w, IDS["tv"], "ON")),
+    "SWITCHOFF": (
+        [Action("WALK", (IDS["tv"],)), Action("SWITCHON", (IDS["tv"],))],
+        Action("SWITCHOFF", (IDS["tv"],)),
+        lambda w: _state(w, IDS["tv"], "OFF"),
+    ),
+    "TOUCH": ([], Action("TOUCH", (IDS["apple"],)), lambda w: True),
+    "PUSH": ([], Action("PUSH", (IDS["book"],)), lambda w: True),
+    "PULL": ([], Action("PULL", (IDS["book"],)), lambda w: True),
+    "WIPE": ([Action("GRAB", (IDS["cup"],))], Action("WIPE", (IDS["table"],)), lambda w: _state(w, IDS["table"], "CLEAN")),
+    "SIT": ([Action("WALK", (IDS["sofa"],))], Action("SIT", (IDS["sofa"],)), lambda w: _state(w, ROBOT, "SITTING")),
+    "LIE": ([Action("WALK", (IDS["sofa"],))], Action("LIE", (IDS["sofa"],)), lambda w: _state(w, ROBOT, "LYING")),
+    "STANDUP": (
+        [Action("WALK", (IDS["sofa"],)), Action("SIT", (IDS["sofa"],))],
+        Action("STANDUP", ()),
+        lambda w: not _state(w, ROBOT, "SITTING"),
+    ),
+    "SLEEP": ([Action("WALK", (IDS["sofa"],)), Action("LIE", (IDS["sofa"],))], Action("SLEEP", ()), lambda w: _state(w, ROBOT, "SLEEPING")),
+    "WAKEUP": (
+        [Action("WALK", (IDS["sofa"],)), Action("LIE", (IDS["sofa"],)), Action("SLEEP", ())],
+        Action("WAKEUP", ()),
+        lambda w: not _state(w, ROBOT, "SLEEPING"),
+    ),
+    "WASH": ([Action("GRAB", (IDS["cup"],))], Action("WASH", (IDS["cup"],)), lambda w: _state(w, IDS["cup"], "CLEAN")),
+    "RINSE": ([Action("GRAB", (IDS["cup"],))], Action("RINSE", (IDS["cup"],)), lambda w: _state(w, IDS["cup"], "CLEAN")),
+    "SCRUB": ([], Action("SCRUB", (IDS["cup"],)), lambda w: _state(w, IDS["cup"], "CLEAN")),
+    "DRINK": ([Action("WALK", (IDS["fridge"],)), Action("OPEN", (IDS["fridge"],))], Action("DRINK", (IDS["milk"],)), lambda w: True),
+    "EAT": ([], Action("EAT", (IDS["apple"],)), lambda w: True),
+    "READ": ([Action("GRAB", (IDS["book"],))], Action("READ", (IDS["book"],)), lambda w: True),
+    "TYPE": ([], Action("TYPE", (IDS["table"],)), lambda w: True),
+    "WATCH": ([Action("WALK", (IDS["tv"],))], Action("WATCH", (IDS["tv"],)), lambda w: True),
+    "SQUEEZE": ([Action("GRAB", (IDS["apple"],))], Action("SQUEEZE", (IDS["apple"],)), lambda w: True),
+    "CUT": None,  # nothing in the catalog is CUTTABLE: see test_symbolic_verb_preconditions
+    "PLUGIN": ([Action("WALK", (IDS["tv"],))], Action("PLUGIN", (IDS["tv"],)), lambda w: _state(w, IDS["tv"], "PLUGGED_IN")),
+    "PLUGOUT": ([Action("WALK", (IDS["tv"],))], Action("PLUGOUT", (IDS["tv"],)), lambda w: _state(w, IDS["tv"], "PLUGGED_OUT")),
+    "POUR": ([Action("GRAB", (IDS["cup"],))], Action("POUR", (IDS["cup"], IDS["fridge"])), lambda w: True),
+    "GREET": None,  # no people in the scenes: see test_symbolic_verb_preconditions
+    "PUTON": None,  # no clothes in the catalog
+    "PUTOFF": None,
+}
+
+
+def test_every_registered_verb_has_a_canonical_case():
+    assert set(CANONICAL) == set(SKILLS)
+
+
+@pytest.mark.parametrize("verb", sorted(v for v, case in CANONICAL.items() if case is not None))
+def test_skill_succeeds_on_its_canonical_setup(verb):
+    setup, action, check = CANONICAL[verb]
+    world, results = _run([*setup, action])
+    for r in results[:-1]:
+        assert r.success, r.message
+    result = results[-1]
+    assert result.success, result.message
+    assert result.kind is FailureKind.NONE and result.message.endswith("succeeded.")
+    assert result.symbolic == SKILLS[verb].symbolic
+    assert check(world)
+    if not result.symbolic and verb not in ("TURNTO", "LOOKAT"):
+        assert result.sim_steps > 0 and result.sim_seconds > 0
+
+
+@pytest.mark.parametrize(
+    "actions,kind,words",
+    [
+        ([Action("GRAB", (IDS["milk"],))], FailureKind.PRECONDITION, "which is closed"),
+        ([Action("GRAB", (IDS["cup"],)), Action("GRAB", (IDS["apple"],))], FailureKind.PRECONDITION, "hand is full"),
+        ([Action("PUTBACK", (IDS["cup"], IDS["table"]))], FailureKind.PRECONDITION, "not holding"),
+        ([Action("GRAB", (IDS["towel"],))], FailureKind.PRECONDITION, "not close"),
+        ([Action("GRAB", (IDS["cup"],)), Action("PUTIN", (IDS["cup"], IDS["fridge"]))], FailureKind.PRECONDITION, "is closed"),
+        ([Action("GRAB", (IDS["cup"],)), Action("PUTIN", (IDS["cup"], IDS["table"]))], FailureKind.PRECONDITION, "not a container"),
+        ([Action("OPEN", (IDS["cabinet"],))], FailureKind.PRECONDITION, "already open"),
+        ([Action("SWITCHOFF", (IDS["tv"],))], FailureKind.PRECONDITION, "already off"),
+        ([Action("SWITCHON", (IDS["table"],))], FailureKind.PRECONDITION, "has no switch"),
+        ([Action("FLY", (IDS["cup"],))], FailureKind.INVALID_ARGUMENT, "valid actions"),
+        ([Action("GRAB", (4242,))], FailureKind.INVALID_ARGUMENT, "no object with id"),
+        ([Action("PUTIN", (IDS["cup"],))], FailureKind.INVALID_ARGUMENT, "takes 2"),
+        ([Action("GRAB", (IDS["cup"],), ("apple",))], FailureKind.INVALID_ARGUMENT, "is a <cup>"),
+    ],
+)
+def test_failure_kinds_in_the_kitchen(actions, kind, words):
+    world, results = _run(actions)
+    last = results[-1]
+    assert not last.success and last.kind is kind, last.message
+    assert words in last.message
+    assert last.message.startswith(last.action.script({n: i.class_name for n, i in world.scene.index.nodes.items()}))
+
+
+@pytest.mark.parametrize("name", sorted(HAND_BUILT))
+def test_infeasible_hand_built_scenes(name):
+    hb = HAND_BUILT[name](np.random.default_rng(0))
+    world = World.from_spec(hb.spec)
+    if hb.base is not None:
+        rb = world.scene.index.robot
+        for j, v in zip(("base_x", "base_y", "base_yaw"), hb.base, strict=True):
+            world.data.qpos[rb.joint_qpos_adr[j]] = v
+            world.data.ctrl[rb.actuator_ids[j]] = v
+        mujoco.mj_forward(world.model, world.data)
+    ex = SkillExecutor(world)
+    for a in hb.setup:
+        assert ex.execute(a).success
+    result = ex.execute(hb.action)
+    assert result.kind.value == hb.expected, result.message
+
+
+def test_path_blocked_behind_a_closed_door():
+    d = SceneDraft("doors", rooms=[("kitchen", 4.0, 4.0), ("bedroom", 4.0, 4.0)], door_between=True, door_states={"CLOSED"})
+    world = World.from_spec(d.finish())
+    result = SkillExecutor(world).execute(Action("WALK", (d.room_id(1),)))
+    assert result.kind is FailureKind.PATH_BLOCKED, result.message
+    assert result.message == f"[WALK] <bedroom> ({d.room_id(1)}) failed: no collision-free path leads there."
+
+
+def test_physics_blow_up_is_a_typed_failure():
+    world = World.from_spec(SPEC)
+    ex = SkillExecutor(world)
+    world.data.qvel[world.scene.index.props[IDS["book"]].dof_adr] = 1e9  # corrupt the state
+    result = ex.execute(Action("WALK", (IDS["fridge"],)))
+    assert result.kind is FailureKind.PHYSICS_UNSTABLE and "unstable" in result.message
+
+
+def test_time_budget_gives_timeout():
+    config = SkillConfig(budgets=(("navigate", 0.5), ("default", 0.5)))
+    _, results = _run([Action("WALK", (IDS["sofa"],))], config)
+    assert results[-1].kind is FailureKind.TIMEOUT
+
+
+def test_same_seed_same_result():
+    a, ra = _run([Action("GRAB", (IDS["apple"],))])
+    b, rb = _run([Action("GRAB", (IDS["apple"],))])
+    assert ra[-1].success and rb[-1].success
+    assert np.array_equal(a.data.qpos, b.data.qpos)
+    assert ra[-1].sim_steps == rb[-1].sim_steps
