@@ -1,6 +1,6 @@
-"""The equilibrium planner (torch + transformers).
+"""Planners: text in (task, scene description, feedback history), script lines out.
 
-It sees text only: the task, the scene description from `SymbolicState.describe()` and the feedback
-history, and writes VirtualHome-style script lines. It arrives with its own issue; nothing here is
-imported by the benchmark yet.
+`planner.registry.PLANNERS` lists them: `oracle` (the expert plan, re-planned after failures),
+`keyword` and `noop` (baselines). The equilibrium planner (torch + transformers) arrives with its
+own issue. Nothing here imports MuJoCo.
 """

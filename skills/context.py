@@ -55,7 +55,6 @@ class SkillContext:
         self.controller = Controller(world, self.config.control)
         self.ik = WholeBodyIK(world, self.config.ik)
         self.held: HeldObject | None = None
-        self.robot_attributes: set[str] = set()  # SITTING, LYING, SLEEPING (symbolic verbs)
         m = world.model
         self._welds = {
             m.eq(e).name[len(GRASP_WELD_PREFIX) :]: e for e in range(m.neq) if (m.eq(e).name or "").startswith(GRASP_WELD_PREFIX)

@@ -12,8 +12,8 @@ import time
 import traceback
 
 from embodied.physics.world import World
-from embodied.scene.catalog import canonical_class
 from skills.actions import Action
+from skills.arguments import check_arguments
 from skills.context import SkillConfig, SkillContext
 from skills.grasping import drop_held
 from skills.motion import fold_arm
@@ -42,7 +42,7 @@ class SkillExecutor:
         c.caption = action.script(names)
         self.ctx.forget_grid()
         try:
-            self._check_arguments(action)
+            check_arguments(action, self.ctx.class_names())
             assert spec is not None
             action = Action(spec.verb, action.args, action.names)
             reason = spec.precondition(self.ctx.state(), action.args)
@@ -50,6 +50,11 @@ class SkillExecutor:
                 raise SkillFailure(FailureKind.PRECONDITION, "precondition", reason)
             c.deadline = self.world.time + self.ctx.config.budget(spec.budget)
             spec.run(self.ctx, action)
+            if spec.effect is not None:
+                node = spec.effect.target(self.world.scene.index.robot.node_id, action.args)
+                attrs = self.world.attributes.setdefault(node, set())
+                attrs.difference_update(spec.effect.remove)
+                attrs.update(spec.effect.add)
             kind, phase, message, details = FailureKind.NONE, "done", success_sentence(action, names), {}
         except SkillFailure as f:
             kind, phase, message, details = f.kind, f.phase, failure_sentence(action, f.reason, names), dict(f.details)
@@ -66,26 +71,6 @@ class SkillExecutor:
             sim_steps=c.sim_steps - steps0, sim_seconds=self.world.time - t_sim0, wall_seconds=time.perf_counter() - t0,
             ik_seconds=c.ik_seconds - ik0, details=details,
         )  # fmt: skip
-
-    def _check_arguments(self, action: Action) -> None:
-        verb = action.verb.upper()
-        if verb not in SKILLS:
-            raise SkillFailure(
-                FailureKind.INVALID_ARGUMENT, "parse", f"[{action.verb}] is not a known action; valid actions: {', '.join(sorted(SKILLS))}"
-            )
-        spec = SKILLS[verb]
-        if len(action.args) != spec.arity:
-            raise SkillFailure(FailureKind.INVALID_ARGUMENT, "parse", f"[{verb}] takes {spec.arity} object(s), not {len(action.args)}")
-        nodes = self.world.scene.index.nodes
-        for i, node in enumerate(action.args):
-            if node not in nodes:
-                raise SkillFailure(FailureKind.INVALID_ARGUMENT, "parse", f"there is no object with id ({node})")
-            if i < len(action.names) and action.names[i]:
-                given = action.names[i].lower()
-                actual = nodes[node].class_name
-                if given != actual and canonical_class(given) != actual:
-                    raise SkillFailure(FailureKind.INVALID_ARGUMENT, "parse",
-                                       f"object ({node}) is a <{actual}>, not a <{action.names[i]}>")  # fmt: skip
 
     def _recover(self, kind: FailureKind) -> None:
         """After a failure, put the arm back in a safe posture (best effort, untimed)."""

@@ -78,11 +78,28 @@ class SymbolicState:
     def to_graph(self) -> dict:
         """VirtualHome environment-graph JSON (ids, class names, properties, states, edges)."""
         nodes = [
-            {"id": n.id, "class_name": n.class_name, "category": n.category, "properties": sorted(n.properties), "states": sorted(n.states)}
+            {"id": n.id, "class_name": n.class_name, "category": n.category, "properties": sorted(n.properties), "states": sorted(n.states),
+             "kind": n.kind}
             for n in sorted(self.nodes.values(), key=lambda n: n.id)
-        ]
+        ]  # fmt: skip
         edges = [{"from_id": e.src, "to_id": e.dst, "relation_type": e.relation} for e in sorted(self.edges)]
-        return {"nodes": nodes, "edges": edges}
+        return {"nodes": nodes, "edges": edges, "robot_id": self.robot_id}
+
+    @classmethod
+    def from_graph(cls, graph: dict) -> SymbolicState:
+        """Inverse of `to_graph` (relations outside `RELATIONS` are dropped)."""
+        nodes = {
+            int(n["id"]): NodeState(int(n["id"]), n["class_name"], n.get("category", ""), frozenset(n.get("properties", ())),
+                                    frozenset(n.get("states", ())), n.get("kind", "object"))
+            for n in graph["nodes"]
+        }  # fmt: skip
+        edges = frozenset(
+            Edge(int(e["from_id"]), e["relation_type"], int(e["to_id"])) for e in graph["edges"] if e["relation_type"] in RELATIONS
+        )
+        robot = graph.get("robot_id", next((i for i, n in nodes.items() if n.kind == "robot"), None))
+        if robot is None:
+            raise ValueError("the graph has no robot node (a node with kind 'robot', or a 'robot_id' key)")
+        return cls(nodes, edges, int(robot))
 
     def describe(self) -> str:
         """Plain-text state for a planner: where the robot is, and each room's objects."""

@@ -1,0 +1,88 @@
+"""Where an episode's actions run: physics (the skills) or the symbolic executor.
+
+Both backends expose the same four things: `state()` (the symbolic state now), `execute(action)`
+(a `SkillResult` with the feedback sentence), `sim_seconds` and `close()`. The physical backend
+builds the task's scene (initial edits applied), lets it settle, and can stream a captioned video
+from a camera that follows the robot.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from embodied.execution.symbolic import SymbolicExecutor
+from embodied.state.declared import declared_state
+from embodied.state.symbolic import SymbolicState
+from embodied.tasks.spec import TaskSpec, task_scene
+from skills.actions import Action
+from skills.results import SkillResult
+
+
+class SymbolicBackend:
+    kind = "symbolic"
+
+    def __init__(self, task: TaskSpec):
+        self.executor = SymbolicExecutor(declared_state(task_scene(task)))
+        self.sim_seconds = 0.0
+
+    def state(self) -> SymbolicState:
+        return self.executor.state
+
+    def execute(self, action: Action, caption: str = "") -> SkillResult:
+        return self.executor.execute(action)
+
+    def close(self) -> None:
+        return None
+
+
+class PhysicalBackend:
+    kind = "physical"
+
+    def __init__(self, task: TaskSpec, video: Path | None = None, settle_seconds: float = 1.0, video_fps: int = 10):
+        from embodied.physics.world import World
+        from skills.executor import SkillExecutor
+
+        self.world = World.from_spec(task_scene(task))
+        self.world.settle(settle_seconds)
+        self._t0 = self.world.time
+        self.executor = SkillExecutor(self.world)
+        self.recorder = None
+        if video is not None:
+            from embodied.render.video import VideoRecorder
+
+            self.recorder = VideoRecorder(self.world.model, "follow", fps=video_fps, path=video)
+            self.executor.frame_hooks.append(self.recorder)
+            self.recorder.add_frame(self.world.data, f"{task.title}: {task.description}", repeat=video_fps)
+
+    @property
+    def sim_seconds(self) -> float:
+        return self.world.time - self._t0
+
+    def state(self) -> SymbolicState:
+        return self.world.state()
+
+    def execute(self, action: Action, caption: str = "") -> SkillResult:
+        result = self.executor.execute(action)
+        if self.recorder is not None:  # hold the outcome on screen for a second
+            self.recorder.note = "" if result.success else result.message
+            self.recorder.add_frame(self.world.data, caption or result.message, repeat=self.recorder.fps)
+            self.recorder.note = ""
+        return result
+
+    def note(self, caption: str, message: str) -> None:
+        """Show a line that never reached the robot (a parse error) in the video."""
+        if self.recorder is not None:
+            self.recorder.note = message
+            self.recorder.add_frame(self.world.data, caption, repeat=self.recorder.fps)
+            self.recorder.note = ""
+
+    def close(self) -> Path | None:
+        path = None
+        if self.recorder is not None:
+            path = self.recorder.save()
+            self.recorder.close()
+        return path
+
+
+def make_backend(task: TaskSpec, symbolic: bool, video: Path | None = None) -> SymbolicBackend | PhysicalBackend:
+    return SymbolicBackend(task) if symbolic else PhysicalBackend(task, video)

@@ -1,0 +1,73 @@
+"""The paper's metrics, per episode and aggregated.
+
+- SR (success rate): 1 when every goal condition holds in the final state, else 0.
+- GCR (goal-condition recall): the fraction of goal conditions that hold in the final state.
+- Exec (executability): 1 when the last plan the planner wrote ran to its end without a failure.
+"""
+
+from __future__ import annotations
+
+from collections import Counter, defaultdict
+
+import numpy as np
+
+from embodied.state.symbolic import SymbolicState
+from embodied.tasks.spec import GoalCondition
+
+
+def goal_condition_rate(goal: tuple[GoalCondition, ...], state: SymbolicState) -> float:
+    """Fraction of `goal` that holds in `state`; 1.0 for an empty goal."""
+    return sum(g.holds(state) for g in goal) / len(goal) if goal else 1.0
+
+
+def scores(goal: tuple[GoalCondition, ...], state: SymbolicState, executable: bool) -> dict[str, float]:
+    gcr = goal_condition_rate(goal, state)
+    return {"sr": float(gcr == 1.0), "gcr": gcr, "exec": float(executable)}
+
+
+def goal_status(goal: tuple[GoalCondition, ...], state: SymbolicState, names: dict[int, str]) -> list[dict]:
+    return [{"condition": g.describe(names), "holds": g.holds(state)} for g in goal]
+
+
+def _mean(xs) -> float:
+    xs = list(xs)
+    return float(np.mean(xs)) if xs else 0.0
+
+
+def summarize(records: list[dict]) -> dict:
+    """Aggregate episode records: SR / GCR / Exec overall, per split and per template, failure kinds,
+    per-verb skill outcomes, the time per episode and symbolic/physical agreement on expert plans."""
+    out = {
+        "episodes": len(records),
+        "sr": _mean(r["sr"] for r in records),
+        "gcr": _mean(r["gcr"] for r in records),
+        "exec": _mean(r["exec"] for r in records),
+        "wall_s_per_episode": _mean(r["wall_seconds"] for r in records),
+        "sim_s_per_episode": _mean(r["sim_seconds"] for r in records),
+        "env_interactions_per_episode": _mean(r["env_interactions"] for r in records),
+        "corrections_per_episode": _mean(r["corrections"] for r in records),
+    }
+    for key in ("split", "template"):
+        groups: dict[str, list[dict]] = defaultdict(list)
+        for r in records:
+            groups[r[key]].append(r)
+        out[f"by_{key}"] = {k: {"episodes": len(v), "sr": _mean(x["sr"] for x in v), "gcr": _mean(x["gcr"] for x in v),
+                                "exec": _mean(x["exec"] for x in v)} for k, v in sorted(groups.items())}  # fmt: skip
+    kinds: Counter = Counter()
+    verbs: dict[str, Counter] = defaultdict(Counter)
+    for r in records:
+        for rnd in r["rounds"]:
+            if rnd["failure_kind"]:
+                kinds[rnd["failure_kind"]] += 1
+            for s in rnd["steps"]:
+                if s["verb"]:
+                    verbs[s["verb"]]["success" if s["success"] else s["kind"]] += 1
+    out["failure_kinds"] = dict(kinds.most_common())
+    out["skill_outcomes"] = {v: dict(c) for v, c in sorted(verbs.items())}
+    refs = [r for r in records if "symbolic_reference" in r]
+    if refs:
+        agree = [r["symbolic_reference"]["executable"] == r["first_plan"]["executable"]
+                 and r["symbolic_reference"]["success"] == r["first_plan"]["success"] for r in refs]  # fmt: skip
+        out["symbolic_physical_agreement"] = _mean(agree)
+        out["expert_plan_symbolic_sr"] = _mean(r["symbolic_reference"]["success"] for r in refs)
+    return out

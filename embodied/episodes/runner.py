@@ -1,0 +1,171 @@
+"""The episode runner: ask a planner for a script, execute it line by line, feed failures back.
+
+One episode, in rounds. Each round the planner gets the task, the current scene (text and graph)
+and the feedback so far, and returns script lines; they are parsed and executed in order until
+one fails. A malformed line fails like an action does, with a sentence naming the line and what
+is valid. With `feedback="env"` and `max_corrections=K`, the failure sentence goes back to the
+planner and it re-plans from the state the world is in now, at most K times; with "none" the
+first failure ends the episode. A physics blow-up or an internal error always ends it.
+
+Alongside every physical episode the expert plan's symbolic verdict is recorded
+(`symbolic_reference`), so symbolic/physical agreement on expert plans can be measured.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from embodied.episodes.backends import make_backend
+from embodied.episodes.metrics import goal_status, scores
+from embodied.execution.symbolic import SymbolicExecutor
+from embodied.script.parser import ParseIssue, ScriptLine, parse_line
+from embodied.state.declared import declared_state
+from embodied.tasks.spec import TaskSpec, task_scene
+from planner.base import Planner, PlannerInput
+from skills.actions import Action
+from skills.results import FailureKind, SkillResult
+
+FEEDBACK_MODES = ("none", "env", "wm", "env+wm")
+ENDS_EPISODE = frozenset({FailureKind.PHYSICS_UNSTABLE.value, FailureKind.INTERNAL_ERROR.value})
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    symbolic: bool = False  # run in the symbolic executor instead of physics
+    feedback: str = "none"  # none | env (wm and env+wm need a world model: the planner issue)
+    max_corrections: int = 0  # re-plans allowed after failures (with feedback)
+    max_steps: int = 80  # executed lines per episode, over all rounds
+
+    def __post_init__(self) -> None:
+        if self.feedback not in FEEDBACK_MODES:
+            raise ValueError(f"feedback {self.feedback!r} is not one of {FEEDBACK_MODES}")
+        if self.feedback in ("wm", "env+wm"):
+            raise ValueError(f"feedback {self.feedback!r} needs a learned world model, and none is registered yet; valid now: none, env")
+
+
+@dataclass
+class StepRecord:
+    round: int
+    index: int
+    line: str
+    success: bool
+    kind: str
+    phase: str
+    message: str
+    verb: str = ""
+    symbolic_verb: bool = False
+    sim_steps: int = 0
+    sim_seconds: float = 0.0
+    wall_seconds: float = 0.0
+    ik_seconds: float = 0.0
+    changes: dict = field(default_factory=dict)  # facts added / removed by this step
+
+    @classmethod
+    def from_result(cls, rnd: int, i: int, line: str, r: SkillResult, changes: dict) -> StepRecord:
+        return cls(rnd, i, line, r.success, r.kind.value, r.phase, r.message, r.action.verb, r.symbolic, r.sim_steps, r.sim_seconds,
+                   r.wall_seconds, r.ik_seconds, changes)  # fmt: skip
+
+
+def fact_changes(before, after) -> dict[str, list[list]]:
+    """Facts a step added and removed, as sorted lists (JSON-ready)."""
+    a, b = before.facts(), after.facts()
+    return {"added": [list(f) for f in sorted(b - a, key=str)], "removed": [list(f) for f in sorted(a - b, key=str)]}
+
+
+def to_action(line: ScriptLine, bindings: dict[str, int] | None = None) -> Action | ParseIssue:
+    nodes = []
+    for arg in line.args:
+        node = arg.node(bindings)
+        if node is None:
+            return ParseIssue(str(line), f'In "{line}", ({arg.id}) is not an object id of this scene; ids are integers such as (12).')
+        nodes.append(node)
+    return Action(line.verb, tuple(nodes), tuple(a.name for a in line.args))
+
+
+def symbolic_verdict(task: TaskSpec, lines: list[str]) -> dict:
+    """Run `lines` in the symbolic executor from the task's initial state: did it execute, succeed?"""
+    ex = SymbolicExecutor(declared_state(task_scene(task)))
+    executed = 0
+    for text in lines:
+        parsed = parse_line(text)
+        action = to_action(parsed) if isinstance(parsed, ScriptLine) else parsed
+        if isinstance(action, ParseIssue) or not ex.execute(action).success:
+            break
+        executed += 1
+    ok = executed == len(lines)
+    return {"executable": ok, "success": ok and all(g.holds(ex.state) for g in task.goal), "steps_executed": executed}
+
+
+def run_episode(task: TaskSpec, planner: Planner, cfg: EpisodeConfig | None = None, video: Path | None = None) -> dict:
+    """Plan, execute and score one task; returns the episode record (JSON-ready)."""
+    cfg = cfg or EpisodeConfig()
+    t0 = time.perf_counter()
+    backend = make_backend(task, cfg.symbolic, video)
+    names = {n: s.class_name for n, s in backend.state().nodes.items()}
+    rounds: list[dict] = []
+    feedback: list[str] = []
+    plans: list[tuple[str, ...]] = []
+    planner_s, steps_total, ended = 0.0, 0, False
+    max_rounds = 1 + (cfg.max_corrections if cfg.feedback != "none" else 0)
+    try:
+        for rnd in range(max_rounds):
+            state = backend.state()
+            inp = PlannerInput(task.id, task.title, task.description, state.describe(), state.to_graph(), tuple(feedback), tuple(plans),
+                               {"goal": [[g.relation, g.node, g.target] for g in task.goal], "expert_plan": list(task.expert_plan),
+                                "tools": list(task.metadata.get("tools", ()))})  # fmt: skip
+            tp = time.perf_counter()
+            lines = [str(x) for x in planner.plan(inp)]
+            planner_s += time.perf_counter() - tp
+            plans.append(tuple(lines))
+            steps, failure = [], None
+            for i, text in enumerate(lines):
+                if steps_total >= cfg.max_steps:
+                    failure = StepRecord(rnd, i, text, False, FailureKind.TIMEOUT.value, "episode",
+                                         f"The episode's budget of {cfg.max_steps} actions is used up.")  # fmt: skip
+                    steps.append(failure)
+                    break
+                parsed = parse_line(text)
+                action = to_action(parsed) if isinstance(parsed, ScriptLine) else parsed
+                if isinstance(action, ParseIssue):
+                    failure = StepRecord(rnd, i, text, False, FailureKind.INVALID_ARGUMENT.value, "parse", action.message)
+                    if hasattr(backend, "note"):
+                        backend.note(text, action.message)
+                    steps.append(failure)
+                    break
+                before = backend.state()
+                result = backend.execute(action, caption=f"{rnd + 1}.{i + 1} {action.script(names)}")
+                steps_total += 1
+                after = backend.state()
+                changes = fact_changes(before, after)
+                steps.append(StepRecord.from_result(rnd, i, text, result, changes))
+                if not result.success:
+                    failure = steps[-1]
+                    break
+            rounds.append({"plan": list(lines), "steps": [s.__dict__ for s in steps], "failure": failure.message if failure else None,
+                           "failure_kind": failure.kind if failure else None,
+                           "gcr_after": scores(task.goal, backend.state(), failure is None)["gcr"]})  # fmt: skip
+            if failure is None:
+                break
+            if failure.kind in ENDS_EPISODE or failure.phase == "episode":
+                ended = True
+                break
+            feedback.append(failure.message)
+        final = backend.state()
+    finally:
+        video_path = backend.close()
+    executable = rounds[-1]["failure"] is None
+    s = scores(task.goal, final, executable)
+    record = {
+        "task_id": task.id, "split": task.split, "template": task.template, "title": task.title, "planner": planner.name,
+        "mode": backend.kind, "feedback": cfg.feedback, "max_corrections": cfg.max_corrections, **s,
+        "goal": goal_status(task.goal, final, names), "rounds": rounds, "corrections": len(rounds) - 1, "ended_early": ended,
+        "env_interactions": steps_total, "planner_calls": len(rounds), "planner_seconds": planner_s,
+        "sim_seconds": backend.sim_seconds, "wall_seconds": time.perf_counter() - t0, "video": str(video_path) if video_path else None,
+    }  # fmt: skip
+    if planner.name == "oracle" and task.expert_plan:
+        record["symbolic_reference"] = symbolic_verdict(task, list(task.expert_plan))
+        first = rounds[0]
+        record["first_plan"] = {"executable": first["failure"] is None, "success": first["failure"] is None and first["gcr_after"] == 1.0}
+    return record

@@ -1,0 +1,193 @@
+"""`SymbolicExecutor`: runs actions on a `SymbolicState` with VirtualHome semantics, in microseconds.
+
+It shares everything that decides *whether* an action may run with the physical executor: the
+argument checks (`skills.arguments`), the preconditions (`skills.preconditions`) and the
+non-physical effects (`VerbSpec.effect` in `skills.verbs`). Only the effects that physics produces (moving,
+grasping, placing, opening, switching) are written here, as graph edits:
+
+- WALK / RUN / FIND x: the robot is in x's room and CLOSE to x, to what x stands on or is in, and
+  to what stands on or is in x (a room: CLOSE to nothing).
+- GRAB x: x leaves its ON / INSIDE host and the robot HOLDS it. PUTBACK / PUTIN x y: the reverse,
+  onto / into y; PUTOBJBACK x: back where it was grabbed from; DROP / RELEASE x: onto the floor.
+- OPEN / CLOSE, SWITCHON / SWITCHOFF flip OPEN <-> CLOSED and ON <-> OFF.
+- TURNTO, LOOKAT, POINTAT, TOUCH, PUSH, PULL change no predicate.
+
+Results are the same `SkillResult`s with the same feedback sentences, with zero sim time.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from embodied.state.symbolic import Edge, NodeState, SymbolicState
+from skills.actions import Action
+from skills.arguments import check_arguments
+from skills.results import FailureKind, SkillFailure, SkillResult
+from skills.verbalize import failure_sentence, success_sentence
+from skills.verbs import VERBS as SKILLS
+
+PLACED = ("ON", "INSIDE")
+
+
+class SymbolicExecutor:
+    """Holds the current symbolic state; `execute` applies one action and returns its result."""
+
+    def __init__(self, state: SymbolicState):
+        self.state = state
+        self.origin: dict[int, tuple[str, int]] = {}  # prop -> (relation, host) it was grabbed from
+
+    def class_names(self) -> dict[int, str]:
+        return {n: s.class_name for n, s in self.state.nodes.items()}
+
+    def execute(self, action: Action) -> SkillResult:
+        t0 = time.perf_counter()
+        names = self.class_names()
+        spec = SKILLS.get(action.verb.upper())
+        try:
+            check_arguments(action, names)
+            assert spec is not None
+            action = Action(spec.verb, action.args, action.names)
+            reason = spec.precondition(self.state, action.args)
+            if reason:
+                raise SkillFailure(FailureKind.PRECONDITION, "precondition", reason)
+            edges, states = set(self.state.edges), {n: set(s.states) for n, s in self.state.nodes.items()}
+            EFFECTS.get(spec.verb, _no_effect)(self, action.args, edges, states)
+            if spec.effect is not None:
+                node = spec.effect.target(self.state.robot_id, action.args)
+                states[node].difference_update(spec.effect.remove)
+                states[node].update(spec.effect.add)
+            self.state = _rebuild(self.state, edges, states)
+            kind, phase, message = FailureKind.NONE, "done", success_sentence(action, names)
+        except SkillFailure as f:
+            kind, phase, message = f.kind, f.phase, failure_sentence(action, f.reason, names)
+        return SkillResult(action=action, success=kind is FailureKind.NONE, kind=kind, phase=phase, message=message,
+                           symbolic=bool(spec and spec.symbolic), wall_seconds=time.perf_counter() - t0)  # fmt: skip
+
+
+Effect = Callable[[SymbolicExecutor, tuple[int, ...], set[Edge], dict[int, set[str]]], None]
+
+
+def _rebuild(old: SymbolicState, edges: set[Edge], states: dict[int, set[str]]) -> SymbolicState:
+    nodes = {
+        n: (s if states[n] == s.states else NodeState(s.id, s.class_name, s.category, s.properties, frozenset(states[n]), s.kind))
+        for n, s in old.nodes.items()
+    }
+    return SymbolicState(nodes, frozenset(edges), old.robot_id)
+
+
+def _no_effect(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:
+    return None
+
+
+def _room_of(ex: SymbolicExecutor, node: int) -> int | None:
+    s = ex.state
+    if s.nodes[node].kind == "room":
+        return node
+    if node in s.held():
+        return s.room_of(s.robot_id)
+    return s.room_of(node)
+
+
+def _set_room(edges: set[Edge], state: SymbolicState, node: int, room: int | None) -> None:
+    for e in [e for e in edges if e.src == node and e.relation == "INSIDE" and state.nodes[e.dst].kind == "room"]:
+        edges.discard(e)
+    if room is not None:
+        edges.add(Edge(node, "INSIDE", room))
+
+
+def neighbourhood(state: SymbolicState, node: int) -> set[int]:
+    """What a robot standing at `node` is CLOSE to: the node, its hosts and its contents."""
+    out, frontier = {node}, [node]
+    while frontier:  # hosts, then their hosts (a plate on a table: the table)
+        n = frontier.pop()
+        for r in PLACED:
+            for h in state.targets(n, r):
+                if h not in out and state.nodes[h].kind not in ("room",):
+                    out.add(h)
+                    frontier.append(h)
+    frontier = list(out)
+    while frontier:  # contents of anything close
+        n = frontier.pop()
+        for e in state.edges:
+            if e.dst == n and e.relation in PLACED and e.src not in out:
+                out.add(e.src)
+                frontier.append(e.src)
+    return out
+
+
+def _walk(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:
+    s, robot, target = ex.state, ex.state.robot_id, args[0]
+    for e in [e for e in edges if e.src == robot and e.relation == "CLOSE"]:
+        edges.discard(e)
+    _set_room(edges, s, robot, _room_of(ex, target))
+    if s.nodes[target].kind != "room":
+        edges |= {Edge(robot, "CLOSE", n) for n in neighbourhood(s, target) if n != robot}
+    for held in s.held():  # the held object travels with the robot
+        _set_room(edges, s, held, _room_of(ex, target))
+
+
+def _lift(ex: SymbolicExecutor, obj: int, edges: set[Edge]) -> None:
+    s = ex.state
+    for e in [e for e in edges if e.src == obj and e.relation in PLACED and s.nodes[e.dst].kind != "room"]:
+        edges.discard(e)
+        ex.origin.setdefault(obj, (e.relation, e.dst))
+
+
+def _grab(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:
+    (obj,) = args
+    ex.origin.pop(obj, None)
+    _lift(ex, obj, edges)
+    edges.add(Edge(ex.state.robot_id, "HOLDS", obj))
+    edges.add(Edge(ex.state.robot_id, "CLOSE", obj))
+
+
+def _release(ex: SymbolicExecutor, obj: int, relation: str, host: int, edges: set[Edge]) -> None:
+    s = ex.state
+    edges.discard(Edge(s.robot_id, "HOLDS", obj))
+    edges.add(Edge(obj, relation, host))
+    _set_room(edges, s, obj, _room_of(ex, host) if s.nodes[host].kind != "floor" else s.room_of(s.robot_id))
+
+
+def _put(relation: str) -> Effect:
+    def effect(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:
+        _release(ex, args[0], relation, args[1], edges)
+        ex.origin.pop(args[0], None)
+
+    return effect
+
+
+def _put_back(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:
+    obj = args[0]
+    relation, host = ex.origin.pop(obj, ("ON", _floor(ex)))
+    _release(ex, obj, relation, host, edges)
+
+
+def _floor(ex: SymbolicExecutor) -> int:
+    s = ex.state
+    room = s.room_of(s.robot_id)
+    floors = [n for n in s.nodes.values() if n.kind == "floor" and room is not None and s.has(n.id, "INSIDE", room)]
+    if floors:
+        return floors[0].id
+    return min(n.id for n in s.nodes.values() if n.kind == "floor")
+
+
+def _drop(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:
+    _release(ex, args[0], "ON", _floor(ex), edges)
+    ex.origin.pop(args[0], None)
+
+
+def _flip(add: str, remove: str) -> Effect:
+    def effect(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:
+        states[args[0]].discard(remove)
+        states[args[0]].add(add)
+
+    return effect
+
+
+EFFECTS: dict[str, Effect] = {
+    "WALK": _walk, "RUN": _walk, "FIND": _walk,
+    "GRAB": _grab, "PUTBACK": _put("ON"), "PUTIN": _put("INSIDE"), "PUTOBJBACK": _put_back, "DROP": _drop, "RELEASE": _drop,
+    "OPEN": _flip("OPEN", "CLOSED"), "CLOSE": _flip("CLOSED", "OPEN"),
+    "SWITCHON": _flip("ON", "OFF"), "SWITCHOFF": _flip("OFF", "ON"),
+}  # fmt: skip

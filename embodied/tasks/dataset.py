@@ -1,0 +1,196 @@
+"""Task datasets with the equilibrium-planner paper's splits, built deterministically.
+
+Scenes are split into training and held-out houses, and `novel_task_fraction` (40%) of the
+templates are held out, giving four splits:
+
+| split         | scenes   | templates |
+|---------------|----------|-----------|
+| `train`       | training | training  |
+| `novel_scene` | held out | training  |
+| `novel_task`  | training | held out  |
+| `both_novel`  | held out | held out  |
+
+Each task's goal is sampled by its template, its expert plan comes from the classical planner
+(`pddl.expert_plan`, validated by the symbolic executor), and drafts whose plan is shorter than
+`min_steps` or longer than `max_steps` are dropped and counted in the data card.
+`embodied dataset build --out DIR` writes `DIR/{split}.jsonl`, `DIR/data_card.json` and
+`DIR/README.md`; the same config gives byte-identical files.
+"""
+
+from __future__ import annotations
+
+import json
+import zlib
+from collections import Counter, defaultdict
+from collections.abc import Iterator
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from embodied.scene.spec import SceneSpec
+from embodied.state.declared import declared_state
+from embodied.tasks.pddl import NoPlanError, expert_plan
+from embodied.tasks.query import SceneQuery
+from embodied.tasks.spec import SceneRef, StateEdit, TaskSpec, apply_edits, load_scene
+from embodied.tasks.templates import TEMPLATES, TaskTemplate
+
+SPLITS = ("train", "novel_scene", "novel_task", "both_novel")
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    train_scenes: tuple[int, ...] = tuple(range(12))
+    novel_scenes: tuple[int, ...] = (100, 101, 102, 103)
+    novel_task_fraction: float = 0.4
+    split_seed: int = 0
+    tasks_per_pair: int = 2  # drafts tried per (scene, template)
+    min_steps: int = 5
+    max_steps: int = 30
+    open_room_doors: bool = True  # doors between rooms start open (the base cannot push through them)
+
+    @classmethod
+    def small(cls) -> DatasetConfig:
+        """A few scenes, for tests and quick looks."""
+        return cls(train_scenes=(0, 1), novel_scenes=(100,), tasks_per_pair=1)
+
+
+def novel_templates(cfg: DatasetConfig) -> list[str]:
+    """The held-out templates: a seeded `novel_task_fraction` of the registry, sorted."""
+    names = sorted(TEMPLATES)
+    k = round(cfg.novel_task_fraction * len(names))
+    order = np.random.default_rng(cfg.split_seed).permutation(len(names))
+    return sorted(names[int(i)] for i in order[:k])
+
+
+def split_plan(cfg: DatasetConfig) -> dict[str, tuple[tuple[int, ...], list[str]]]:
+    """split -> (scene seeds, template names)."""
+    novel = novel_templates(cfg)
+    seen = [n for n in sorted(TEMPLATES) if n not in novel]
+    return {"train": (cfg.train_scenes, seen), "novel_scene": (cfg.novel_scenes, seen),
+            "novel_task": (cfg.train_scenes, novel), "both_novel": (cfg.novel_scenes, novel)}  # fmt: skip
+
+
+@lru_cache(maxsize=8)
+def _scene(seed: int) -> SceneSpec:
+    return load_scene(SceneRef("procedural", seed))
+
+
+def door_edits(scene: SceneSpec) -> tuple[StateEdit, ...]:
+    return tuple(StateEdit(d.door_id, "OPEN") for d in scene.doorways if d.door_id is not None and "OPEN" not in d.door_states)
+
+
+def make_task(template: TaskTemplate, seed: int, k: int, split: str, cfg: DatasetConfig) -> TaskSpec | str:
+    """One task, or the reason the draft was dropped."""
+    scene = _scene(seed)
+    rng = np.random.default_rng([seed, zlib.crc32(template.name.encode()), k])
+    base_edits = door_edits(scene) if cfg.open_room_doors else ()
+    draft = template.sample(SceneQuery(declared_state(apply_edits(scene, base_edits)), rng))
+    if draft is None:
+        return "scene lacks the objects"
+    edits = base_edits + draft.edits
+    start = declared_state(apply_edits(scene, edits))
+    if all(g.holds(start) for g in draft.goal):
+        return "goal already holds"
+    try:
+        plan = expert_plan(start, draft.goal, draft.tools)
+    except NoPlanError:
+        return "no plan"
+    if not cfg.min_steps <= len(plan) <= cfg.max_steps:
+        return "plan length out of range"
+    words = defaultdict(str, draft.words)
+    title = template.titles[int(rng.integers(len(template.titles)))].format_map(words)
+    description = template.descriptions[int(rng.integers(len(template.descriptions)))].format_map(words)
+    names = {n: s.class_name for n, s in start.nodes.items()}
+    return TaskSpec(
+        id=f"{template.name}-s{seed}-{k}", title=title[0].upper() + title[1:], description=description, template=template.name,
+        scene=SceneRef("procedural", seed), goal=draft.goal, initial_edits=edits,
+        expert_plan=tuple(a.script(names) for a in plan), split=split,
+        metadata={"tools": list(draft.tools), "steps": len(plan)},
+    )  # fmt: skip
+
+
+def iter_tasks(cfg: DatasetConfig, splits: tuple[str, ...] = SPLITS) -> Iterator[TaskSpec | tuple[str, str]]:
+    """Tasks in a fixed order; dropped drafts come out as (template, reason)."""
+    plan = split_plan(cfg)
+    for split in splits:
+        seeds, names = plan[split]
+        for seed in seeds:
+            for name in names:
+                goals = set()
+                for k in range(cfg.tasks_per_pair):
+                    task = make_task(TEMPLATES[name], seed, k, split, cfg)
+                    if isinstance(task, TaskSpec) and task.goal in goals:
+                        task = "duplicate goal"
+                    if isinstance(task, str):
+                        yield (name, task)
+                        continue
+                    goals.add(task.goal)
+                    yield task
+
+
+def build_dataset(out: Path, cfg: DatasetConfig | None = None) -> dict:
+    """Write the splits as JSONL and a data card; return the card."""
+    cfg = cfg or DatasetConfig()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    tasks: dict[str, list[TaskSpec]] = {s: [] for s in SPLITS}
+    dropped: Counter = Counter()
+    plan = split_plan(cfg)
+    total = sum(len(seeds) * len(names) * cfg.tasks_per_pair for seeds, names in plan.values())
+    for item in tqdm(iter_tasks(cfg), total=total, desc="dataset", unit="draft"):
+        if isinstance(item, TaskSpec):
+            tasks[item.split].append(item)
+        else:
+            dropped[f"{item[0]}: {item[1]}"] += 1
+    for split, items in tasks.items():
+        with (out / f"{split}.jsonl").open("w") as f:
+            for t in items:
+                f.write(json.dumps(t.to_json(), sort_keys=True) + "\n")
+    card = data_card(tasks, dropped, cfg)
+    (out / "data_card.json").write_text(json.dumps(card, indent=2, sort_keys=True) + "\n")
+    (out / "README.md").write_text(data_card_markdown(card))
+    return card
+
+
+def data_card(tasks: dict[str, list[TaskSpec]], dropped: Counter, cfg: DatasetConfig) -> dict:
+    from embodied.manifest import to_jsonable, versions
+
+    plan = split_plan(cfg)
+    splits = {}
+    for split, items in tasks.items():
+        steps = [len(t.expert_plan) for t in items]
+        splits[split] = {
+            "tasks": len(items), "scenes": sorted({t.scene.seed for t in items}),
+            "templates": dict(sorted(Counter(t.template for t in items).items())),
+            "plan_steps": {"min": min(steps, default=0), "mean": float(np.mean(steps)) if steps else 0.0, "max": max(steps, default=0)},
+            "goal_conditions": sum(len(t.goal) for t in items),
+        }  # fmt: skip
+    return {
+        "splits": splits,
+        "held_out_templates": plan["novel_task"][1],
+        "training_templates": plan["train"][1],
+        "held_out_scenes": list(cfg.novel_scenes),
+        "training_scenes": list(cfg.train_scenes),
+        "dropped_drafts": dict(sorted(dropped.items())),
+        "config": to_jsonable(cfg),
+        "versions": {k: v for k, v in versions().items() if k in ("python", "embodied", "mujoco")},
+    }
+
+
+def data_card_markdown(card: dict) -> str:
+    lines = ["# Task dataset", "", "Built by `embodied dataset build`. Each line of `{split}.jsonl` is one `TaskSpec`.", ""]
+    lines += ["| split | tasks | scenes | templates | plan steps (min / mean / max) | goal conditions |", "|---|---|---|---|---|---|"]
+    for split, s in card["splits"].items():
+        p = s["plan_steps"]
+        lines.append(f"| {split} | {s['tasks']} | {len(s['scenes'])} | {len(s['templates'])} | "
+                     f"{p['min']} / {p['mean']:.1f} / {p['max']} | {s['goal_conditions']} |")  # fmt: skip
+    lines += ["", f"Held-out templates (novel_task, both_novel): {', '.join(card['held_out_templates'])}.", "",
+              f"Held-out scenes (novel_scene, both_novel): procedural seeds {card['held_out_scenes']}.", ""]  # fmt: skip
+    return "\n".join(lines)
+
+
+def load_split(path: Path) -> list[TaskSpec]:
+    return [TaskSpec.from_json(json.loads(line)) for line in Path(path).read_text().splitlines() if line.strip()]

@@ -1,0 +1,84 @@
+"""`SceneQuery`: what task templates ask of a scene's symbolic state, and how objects are named
+in titles ("kitchen table", not `kitchentable`)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from embodied.scene.catalog import PROP_CLASSES
+from embodied.state.symbolic import SymbolicState
+
+DISPLAY_NAMES = {
+    "kitchentable": "kitchen table", "kitchencounter": "kitchen counter", "kitchencabinet": "kitchen cabinet",
+    "coffeetable": "coffee table", "tvstand": "TV stand", "tv": "TV", "tablelamp": "table lamp", "bathroomcabinet": "bathroom cabinet",
+    "bathroomcounter": "bathroom counter", "washingmachine": "washing machine", "coffeemaker": "coffee maker",
+    "nightstand": "nightstand", "dishbowl": "bowl", "waterglass": "glass", "wineglass": "wine glass", "cookingpot": "cooking pot",
+    "coffeepot": "coffee pot", "bellpepper": "bell pepper", "candybar": "candy bar", "condimentbottle": "condiment bottle",
+    "dishwashingliquid": "dish soap", "washingsponge": "sponge", "remotecontrol": "remote control", "cellphone": "phone",
+    "barsoap": "bar of soap", "hairproduct": "hair product", "facecream": "face cream", "livingroom": "living room",
+}  # fmt: skip
+
+
+def display(class_name: str) -> str:
+    return DISPLAY_NAMES.get(class_name, class_name)
+
+
+class SceneQuery:
+    """Read-only helpers over one symbolic state, with a seeded generator for choices."""
+
+    def __init__(self, state: SymbolicState, rng: np.random.Generator):
+        self.state, self.rng = state, rng
+
+    def name(self, node: int) -> str:
+        """How a person would say it: "table lamp"; "table lamp in the bedroom" when the house has
+        several; "table lamp (197)" when its room has several too."""
+        cls = self.state.nodes[node].class_name
+        same = [n for n, s in self.state.nodes.items() if s.class_name == cls]
+        if len(same) == 1:
+            return display(cls)
+        room = self.state.room_of(node)
+        if sum(self.state.room_of(n) == room for n in same) == 1:
+            return f"{display(cls)} in the {self.room_name(node)}"
+        return f"{display(cls)} ({node})"
+
+    def of_class(self, *classes: str) -> list[int]:
+        return sorted(n for n, s in self.state.nodes.items() if s.class_name in classes)
+
+    def props(self, classes: Iterable[str] | None = None, prop: str | None = None) -> list[int]:
+        wanted = set(classes) if classes is not None else None
+        return sorted(
+            n
+            for n, s in self.state.nodes.items()
+            if s.kind == "prop" and (wanted is None or s.class_name in wanted) and (prop is None or prop in s.properties)
+        )
+
+    def hosts(self, node: int) -> list[int]:
+        """What `node` is ON or INSIDE (rooms excluded)."""
+        s = self.state
+        return [h for r in ("ON", "INSIDE") for h in s.targets(node, r) if s.nodes[h].kind != "room"]
+
+    def is_on_or_in(self, node: int, host: int) -> bool:
+        return host in self.hosts(node)
+
+    def room_name(self, node: int) -> str:
+        room = self.state.room_of(node)
+        return display(self.state.nodes[room].class_name) if room is not None else "house"
+
+    def may_hold(self, prop: int, host: int) -> bool:
+        """The catalog lets this prop class stand on or in this host class."""
+        return self.state.nodes[host].class_name in PROP_CLASSES[self.state.nodes[prop].class_name].hosts
+
+    def pick(self, items: list[int], k: int = 1) -> list[int] | None:
+        """`k` distinct items in a seeded random order, or None when there are fewer."""
+        if len(items) < k:
+            return None
+        idx = self.rng.permutation(len(items))[:k]
+        return [items[int(i)] for i in idx]
+
+    def choice(self, options: list[str]) -> str:
+        return options[int(self.rng.integers(len(options)))]
+
+    def states(self, node: int) -> frozenset[str]:
+        return self.state.nodes[node].states

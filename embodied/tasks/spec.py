@@ -1,0 +1,136 @@
+"""Task specifications: a goal over a scene, plus the initial-state edits that set the task up.
+
+A `TaskSpec` is plain data and round-trips through JSON (`to_json` / `from_json`), so datasets are
+JSONL files a person can read. Goals are predicates in the symbolic vocabulary:
+
+- `GoalCondition("INSIDE", 12, 5)`: prop 12 is inside container 5;
+- `GoalCondition("ON", 12, 7)`: prop 12 is on surface 7;
+- `GoalCondition("STATE", 5, "CLOSED")`: node 5 is CLOSED (OPEN / CLOSED / ON / OFF / CLEAN / DIRTY).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import asdict, dataclass, field
+
+from embodied.scene.spec import SceneSpec
+from embodied.state.symbolic import NODE_STATES, SymbolicState
+
+GOAL_RELATIONS = ("ON", "INSIDE", "STATE")
+OPPOSITE = {"OPEN": "CLOSED", "CLOSED": "OPEN", "ON": "OFF", "OFF": "ON", "CLEAN": "DIRTY", "DIRTY": "CLEAN"}
+
+
+@dataclass(frozen=True)
+class GoalCondition:
+    relation: str  # ON, INSIDE or STATE
+    node: int
+    target: int | str  # a node id, or a state name for STATE
+
+    def __post_init__(self) -> None:
+        if self.relation not in GOAL_RELATIONS:
+            raise ValueError(f"goal relation {self.relation!r} is not one of {GOAL_RELATIONS}")
+        if self.relation == "STATE" and self.target not in NODE_STATES:
+            raise ValueError(f"goal state {self.target!r} is not one of {NODE_STATES}")
+
+    def holds(self, state: SymbolicState) -> bool:
+        if self.relation == "STATE":
+            return self.target in state.nodes[self.node].states
+        return state.has(self.node, self.relation, int(self.target))
+
+    def describe(self, class_names: dict[int, str]) -> str:
+        """`<apple> (12) is INSIDE <fridge> (5)` or `<fridge> (5) is CLOSED`."""
+        a = f"<{class_names.get(self.node, 'object')}> ({self.node})"
+        if self.relation == "STATE":
+            return f"{a} is {self.target}"
+        return f"{a} is {self.relation} <{class_names.get(int(self.target), 'object')}> ({self.target})"
+
+
+@dataclass(frozen=True)
+class StateEdit:
+    """Set `node` to `state` before the episode (the opposite state is removed)."""
+
+    node: int
+    state: str
+
+
+@dataclass(frozen=True)
+class SceneRef:
+    """Which scene a task happens in: a procedural house by seed (VirtualHome scenes come later)."""
+
+    kind: str = "procedural"
+    seed: int = 0
+    name: str = ""
+
+    def key(self) -> str:
+        return f"{self.kind}:{self.seed}" if self.kind == "procedural" else f"{self.kind}:{self.name}"
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    id: str
+    title: str
+    description: str
+    template: str
+    scene: SceneRef
+    goal: tuple[GoalCondition, ...]
+    initial_edits: tuple[StateEdit, ...] = ()
+    expert_plan: tuple[str, ...] = ()  # script lines
+    split: str = ""
+    metadata: dict = field(default_factory=dict, compare=False)
+
+    def goal_text(self, class_names: dict[int, str]) -> list[str]:
+        return [g.describe(class_names) for g in self.goal]
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["goal"] = [[g.relation, g.node, g.target] for g in self.goal]
+        d["initial_edits"] = [[e.node, e.state] for e in self.initial_edits]
+        d["expert_plan"] = list(self.expert_plan)
+        return d
+
+    @classmethod
+    def from_json(cls, d: dict) -> TaskSpec:
+        return cls(
+            id=d["id"], title=d["title"], description=d["description"], template=d["template"], scene=SceneRef(**d["scene"]),
+            goal=tuple(GoalCondition(r, int(n), t if r == "STATE" else int(t)) for r, n, t in d["goal"]),
+            initial_edits=tuple(StateEdit(int(n), s) for n, s in d["initial_edits"]),
+            expert_plan=tuple(d.get("expert_plan", ())), split=d.get("split", ""), metadata=dict(d.get("metadata", {})),
+        )  # fmt: skip
+
+
+def goal_progress(goal: tuple[GoalCondition, ...], state: SymbolicState) -> tuple[int, int]:
+    """(conditions that hold, conditions) in `state`."""
+    return sum(g.holds(state) for g in goal), len(goal)
+
+
+def load_scene(ref: SceneRef) -> SceneSpec:
+    if ref.kind == "procedural":
+        from embodied.scene.generator import generate_house
+
+        return generate_house(ref.seed)
+    raise ValueError(f"unknown scene kind {ref.kind!r}; valid kinds: procedural")
+
+
+def apply_edits(scene: SceneSpec, edits: tuple[StateEdit, ...]) -> SceneSpec:
+    """A copy of `scene` with each edit's state set (and its opposite removed)."""
+    out = copy.deepcopy(scene)
+    doors = {d.door_id: d for d in out.doorways if d.door_id is not None}
+    fixtures = {f.id: f for f in out.fixtures}
+    props = {p.id: p for p in out.props}
+    for e in edits:
+        if e.node in doors:
+            states = doors[e.node].door_states
+        elif e.node in fixtures:
+            states = fixtures[e.node].states
+        elif e.node in props:
+            states = props[e.node].states
+        else:
+            raise KeyError(f"edit names node {e.node}, which is not a door, fixture or prop of scene {scene.name}")
+        states.discard(OPPOSITE.get(e.state, ""))
+        states.add(e.state)
+    return out
+
+
+def task_scene(task: TaskSpec) -> SceneSpec:
+    """The scene of `task` with its initial edits applied."""
+    return apply_edits(load_scene(task.scene), task.initial_edits)

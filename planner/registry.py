@@ -1,0 +1,24 @@
+"""The planner registry: name -> factory. `make_planner` names the valid choices on a typo.
+
+The equilibrium planner registers here when it lands (its own issue).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from planner.base import Planner
+from planner.baselines import KeywordPlanner, NoopPlanner
+from planner.oracle import OraclePlanner
+
+PLANNERS: dict[str, Callable[[], Planner]] = {
+    "oracle": OraclePlanner,
+    "keyword": KeywordPlanner,
+    "noop": NoopPlanner,
+}
+
+
+def make_planner(name: str) -> Planner:
+    if name not in PLANNERS:
+        raise KeyError(f"unknown planner {name!r}; valid planners: {', '.join(sorted(PLANNERS))}")
+    return PLANNERS[name]()
