@@ -1,9 +1,14 @@
 """The `embodied` command line (also `python -m embodied`).
 
-embodied demo   [--seed S] [--out DIR]          build, settle, render and print a house
-embodied render [--seed S] --out house.png      a labelled floor plan or a camera image
-embodied state  [--seed S] [--json OUT]         the symbolic state after settling
-embodied bench world [--quick] --json OUT       settling, agreement and speed figures
+embodied demo   [--task ID] [--out DIR]          plan a task with the oracle, execute it physically,
+                                                 write the report and a video (the quick start)
+embodied evaluate --planner P --split S ...      SR / GCR / Exec over a split, report with plots
+embodied run --task ID --plan FILE [--symbolic]  execute a script a person wrote, step by step
+embodied tasks list --split S                    task ids and titles
+embodied dataset build --out DIR                 the four splits as JSONL, with a data card
+embodied render [--seed S] --out house.png       a labelled floor plan or a camera image
+embodied state  [--seed S] [--json OUT]          the symbolic state after settling
+embodied bench world|skills|symbolic --json OUT  benchmark figures
 """
 
 from __future__ import annotations
@@ -54,42 +59,126 @@ def cmd_state(args: argparse.Namespace) -> int:
     return 0
 
 
+DEMO_TASK = "store_leftovers-s102-0"  # open the fridge, put the chicken in, close it
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
+    """The quick start: one task, planned by the oracle, executed physically, with report and video."""
     import imageio.v3 as iio
 
+    from embodied.episodes.metrics import summarize
+    from embodied.episodes.runner import EpisodeConfig, run_episode
+    from embodied.evaluation.report import write_report
     from embodied.manifest import write_manifest
+    from embodied.physics.world import World
     from embodied.render.floorplan import render_floor_plan
     from embodied.render.renderer import RenderConfig, SceneRenderer
-    from embodied.state.declared import declared_state
-    from embodied.state.symbolic import agreement
+    from embodied.tasks.spec import task_scene
+    from planner.registry import make_planner
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    world, report = _settled_world(args.seed)
-    spec = world.scene.spec
-    state = world.state()
-    agree = agreement(declared_state(spec), state)
+    task = _find_task(args.task)
+    print(f"task {task.id}: {task.title}. {task.description}")
+    world = World.from_spec(task_scene(task))
+    world.settle(1.0)
     render_floor_plan(world.scene, world.data, out / "floorplan.png")
     with SceneRenderer(world.model, RenderConfig(640, 480, args.preset)) as r:
-        for cam in ("follow", "overview", "robot/head"):
-            iio.imwrite(out / f"{cam.replace('/', '_')}.png", r.render(world.data, cam))
-    (out / "state.json").write_text(json.dumps(state.to_graph(), indent=1) + "\n")
-    (out / "state.txt").write_text(state.describe() + "\n")
-    summary = {
-        "seed": args.seed,
-        "rooms": [r.class_name for r in spec.rooms],
-        "fixtures": len(spec.fixtures),
-        "props": len(spec.props),
-        "settle_max_drift_m": report.max_drift,
-        "settle_max_penetration_m": report.max_penetration,
-        "predicate_agreement": agree,
-    }
+        iio.imwrite(out / "overview.png", r.render(world.data, "overview"))
+    cfg = EpisodeConfig(feedback="env", max_corrections=args.max_corrections)
+    record = run_episode(task, make_planner(args.planner), cfg, video=out / "episode.mp4")
+    _print_episode(record)
+    (out / "episode.json").write_text(json.dumps(record, indent=1) + "\n")
+    summary = summarize([record]) | {"planner": args.planner, "split": task.split, "mode": "physical", "feedback": cfg.feedback,
+                                     "max_corrections": cfg.max_corrections}  # fmt: skip
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    write_manifest(out / "run_manifest.json", "demo", {"seed": args.seed, "preset": args.preset}, args.seed)
-    print(state.describe())
-    print()
-    print(json.dumps(summary, indent=2))
-    print(f"wrote {out}/: floorplan.png, follow.png, overview.png, robot_head.png, state.json, summary.json")
+    write_report(out)
+    write_manifest(out / "run_manifest.json", "demo", {"task": task.id, "planner": args.planner, "episode": cfg}, task.scene.seed)
+    print(json.dumps({k: summary[k] for k in ("sr", "gcr", "exec", "wall_s_per_episode")}, indent=2))
+    print(f"wrote {out}/: episode.mp4, report.md, summary.json, episode.json, floorplan.png, overview.png")
+    return 0
+
+
+def _find_task(task_id: str, dataset: str | None = None):
+    from embodied.evaluation.evaluate import split_tasks
+    from embodied.tasks.dataset import SPLITS, task_by_id
+
+    if dataset is None:
+        try:
+            return task_by_id(task_id)
+        except KeyError as e:
+            raise SystemExit(f"{e.args[0]}; list the ids with `embodied tasks list --split SPLIT` ({', '.join(SPLITS)})") from None
+    for split in SPLITS:
+        for t in split_tasks(split, dataset):
+            if t.id == task_id:
+                return t
+    raise SystemExit(f"no task {task_id!r} in {dataset}; list the ids with `embodied tasks list --split SPLIT --dataset {dataset}`")
+
+
+def _print_episode(record: dict) -> None:
+    for rnd in record["rounds"]:
+        for s in rnd["steps"]:
+            mark = "ok " if s["success"] else "FAIL"
+            print(f"  [{mark}] {s['message']}  ({s['sim_seconds']:.1f} s sim, {s['wall_seconds']:.2f} s wall)")
+        if rnd["failure"] and rnd is not record["rounds"][-1]:
+            print("  -> feedback to the planner; re-planning")
+    for g in record["goal"]:
+        print(f"  goal {'met    ' if g['holds'] else 'NOT met'}: {g['condition']}")
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from embodied.episodes.runner import EpisodeConfig
+    from embodied.evaluation.evaluate import EvalConfig, evaluate
+
+    ep = EpisodeConfig(symbolic=args.symbolic, feedback=args.feedback, max_corrections=args.max_corrections)
+    cfg = EvalConfig(planner=args.planner, split=args.split, episodes=args.episodes, dataset=args.dataset, episode=ep,
+                     videos=args.videos, workers=args.workers, backend=args.backend, seed=args.seed)  # fmt: skip
+    summary = evaluate(cfg, Path(args.json))
+    keys = ("episodes", "sr", "gcr", "exec", "wall_s_per_episode", "symbolic_physical_agreement", "failure_kinds", "run_wall_s")
+    print(json.dumps({k: summary[k] for k in keys if k in summary}, indent=2))
+    print(f"wrote {args.json} and {Path(args.json).parent / 'report.md'}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from embodied.episodes.runner import EpisodeConfig, run_episode
+    from planner.script_file import ScriptFilePlanner
+
+    task = _find_task(args.task, args.dataset)
+    planner = ScriptFilePlanner(Path(args.plan))
+    record = run_episode(task, planner, EpisodeConfig(symbolic=args.symbolic), video=Path(args.video) if args.video else None)
+    print(f"task {task.id}: {task.title}. {task.description}")
+    _print_episode(record)
+    print(json.dumps({k: record[k] for k in ("sr", "gcr", "exec", "env_interactions", "sim_seconds", "wall_seconds")}, indent=2))
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps(record, indent=1) + "\n")
+        print(f"wrote {args.json}")
+    return 0
+
+
+def cmd_tasks(args: argparse.Namespace) -> int:
+    from embodied.evaluation.evaluate import split_tasks
+
+    tasks = sorted(split_tasks(args.split, args.dataset), key=lambda t: t.id)
+    for t in tasks:
+        print(f"{t.id:40s} {t.title}")
+        if args.verbose:
+            print(f"{'':40s} {t.description}")
+            for line in t.expert_plan:
+                print(f"{'':44s}{line}")
+    print(f"{len(tasks)} tasks in {args.split}")
+    return 0
+
+
+def cmd_dataset(args: argparse.Namespace) -> int:
+    from embodied.tasks.dataset import DatasetConfig, build_dataset
+
+    cfg = DatasetConfig.small() if args.small else DatasetConfig()
+    card = build_dataset(Path(args.out), cfg)
+    for split, s in card["splits"].items():
+        print(f"{split:12s} {s['tasks']:4d} tasks, {len(s['scenes'])} scenes, {len(s['templates'])} templates")
+    print(f"wrote {args.out}/: {', '.join(f'{s}.jsonl' for s in card['splits'])}, data_card.json, README.md")
     return 0
 
 
@@ -113,11 +202,54 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="embodied", description="Physics-grounded household planning benchmark")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("demo", help="build, settle and render a generated house; print its symbolic state")
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED)
+    p = sub.add_parser("demo", help="plan a task with the oracle, execute it physically, write report and video")
+    p.add_argument("--task", default=DEMO_TASK)
+    p.add_argument("--planner", default="oracle")
+    p.add_argument("--max-corrections", type=int, default=2)
     p.add_argument("--out", default="runs/demo")
     p.add_argument("--preset", choices=("fast", "quality"), default="fast")
     p.set_defaults(func=cmd_demo)
+
+    from embodied.episodes.runner import FEEDBACK_MODES
+    from embodied.evaluation.parallel import BACKENDS
+    from embodied.tasks.dataset import SPLITS
+
+    p = sub.add_parser("evaluate", help="run a planner over a split and report SR / GCR / Exec")
+    p.add_argument("--planner", default="oracle")
+    p.add_argument("--split", choices=SPLITS, default="novel_scene")
+    p.add_argument("--episodes", type=int, default=None, help="how many tasks of the split (default: all)")
+    p.add_argument("--dataset", default=None, help="folder from `embodied dataset build` (default: generate the split)")
+    p.add_argument("--symbolic", action="store_true", help="execute in the symbolic executor instead of physics")
+    p.add_argument("--feedback", choices=FEEDBACK_MODES, default="none")
+    p.add_argument("--max-corrections", type=int, default=0)
+    p.add_argument("--videos", default=None, help="folder for one MP4 per episode")
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--backend", choices=BACKENDS, default="local")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", required=True, help="summary JSON path; episodes go to <json stem>.episodes.jsonl")
+    p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("run", help="execute a script file (one line per action) on a task")
+    p.add_argument("--task", required=True)
+    p.add_argument("--plan", required=True, help="text file, one script line per line ('#' comments allowed)")
+    p.add_argument("--symbolic", action="store_true")
+    p.add_argument("--video", default=None)
+    p.add_argument("--dataset", default=None)
+    p.add_argument("--json", default=None)
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("tasks", help="list tasks")
+    p.add_argument("action", choices=("list",))
+    p.add_argument("--split", choices=SPLITS, default="train")
+    p.add_argument("--dataset", default=None)
+    p.add_argument("--verbose", "-v", action="store_true", help="also print descriptions and expert plans")
+    p.set_defaults(func=cmd_tasks)
+
+    p = sub.add_parser("dataset", help="build the task dataset")
+    p.add_argument("action", choices=("build",))
+    p.add_argument("--out", required=True)
+    p.add_argument("--small", action="store_true", help="three scenes only (tests, quick looks)")
+    p.set_defaults(func=cmd_dataset)
 
     p = sub.add_parser("render", help="render a labelled floor plan or a camera view of a house")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED)

@@ -10,7 +10,7 @@ import numpy as np
 
 from embodied.state.readout import world_aabb
 from skills.context import SkillContext
-from skills.grasping import front_rotation
+from skills.grasping import front_rotation, host_bounds
 from skills.ik import se3
 from skills.motion import drive_base, fold_arm, move_joints, reach
 from skills.navigation import BasePose, approach_poses, plan_path, staging_point, wrap
@@ -48,11 +48,26 @@ def walk_to_room(ctx: SkillContext, room: int, run: bool = False) -> None:
 
 
 def walk_to_object(ctx: SkillContext, node: int, run: bool = False) -> None:
-    """Drive to a pose next to `node`, facing it, from which it is CLOSE (within reach)."""
+    """Drive to a pose next to `node`, facing it, from which it is CLOSE (within reach).
+
+    A prop on or in furniture, or an appliance mounted on it, is approached from the side of the
+    furniture nearest to it (its own box may lie deep inside a fridge, where no base pose faces it)."""
     lo, hi = node_bounds(ctx, node)
+    target = 0.5 * (lo + hi)
     grid = ctx.grid()
     here = ctx.base_pose()
-    poses = approach_poses(grid, lo[:2], hi[:2], ctx.config.nav, here)
+    idx = ctx.world.scene.index
+    if idx.nodes[node].kind == "prop" and node not in ctx.state().held():
+        placement = ctx.world.reader.placement_of(ctx.world.data, node)
+        if placement is not None and idx.nodes[placement.node_id].kind == "fixture":
+            hlo, hhi = host_bounds(ctx, placement.node_id, [], placement.body_id)
+            lo, hi = np.minimum(lo, hlo), np.maximum(hi, hhi)
+    elif idx.nodes[node].kind == "fixture":  # an appliance on a counter: approach the counter in front of it
+        mounted_on = next((f.mounted_on for f in ctx.world.scene.spec.fixtures if f.id == node), None)
+        if mounted_on is not None:
+            hlo, hhi = host_bounds(ctx, mounted_on, [])
+            lo, hi = np.minimum(lo, hlo), np.maximum(hi, hhi)
+    poses = approach_poses(grid, lo[:2], hi[:2], ctx.config.nav, here, target=target)
     for pose in poses[:12]:
         stage = staging_point(grid, pose)
         if stage is None:

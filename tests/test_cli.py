@@ -1,9 +1,10 @@
-"""The command line: the demo job, rendering and the world benchmark's JSON keys."""
+"""The command line: the demo job (plan, execute physically, report, video), rendering, state and
+the world benchmark's JSON keys."""
 
 import json
 
 from embodied.bench.world_bench import WorldBenchConfig, run_world_bench
-from embodied.cli import main
+from embodied.cli import DEMO_TASK, main
 
 BENCH_KEYS = {
     "seeds",
@@ -17,15 +18,24 @@ BENCH_KEYS = {
 }
 
 
-def test_demo_writes_its_outputs(tmp_path, capsys):
-    assert main(["demo", "--seed", "1", "--out", str(tmp_path)]) == 0
-    for name in ("floorplan.png", "follow.png", "state.json", "summary.json", "run_manifest.json"):
+def test_demo_plans_executes_and_reports(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path)]) == 0
+    for name in ("episode.mp4", "report.md", "summary.json", "episode.json", "floorplan.png", "run_manifest.json", "success_by_split.png"):
         assert (tmp_path / name).exists(), name
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["predicate_agreement"] == 1.0
+    assert summary["episodes"] == 1 and {"sr", "gcr", "exec"} <= summary.keys()
+    episode = json.loads((tmp_path / "episode.json").read_text())
+    assert episode["mode"] == "physical" and episode["env_interactions"] > 0 and episode["sim_seconds"] > 0
     manifest = json.loads((tmp_path / "run_manifest.json").read_text())
-    assert manifest["seed"] == 1 and manifest["versions"]["mujoco"]
-    assert "The robot is in" in capsys.readouterr().out
+    assert manifest["config"]["task"] == DEMO_TASK and manifest["versions"]["mujoco"]
+    out = capsys.readouterr().out
+    assert "[WALK]" in out and "goal" in out
+
+
+def test_state_command(tmp_path, capsys):
+    assert main(["state", "--seed", "1", "--json", str(tmp_path / "s.json")]) == 0
+    graph = json.loads((tmp_path / "s.json").read_text())
+    assert graph["nodes"] and graph["edges"] and "The robot is in" in capsys.readouterr().out
 
 
 def test_render_command(tmp_path):

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from embodied.execution.symbolic import SymbolicExecutor
+from embodied.scene.spec import SceneSpec
 from embodied.state.declared import declared_state
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.spec import TaskSpec, task_scene
@@ -21,8 +22,8 @@ from skills.results import SkillResult
 class SymbolicBackend:
     kind = "symbolic"
 
-    def __init__(self, task: TaskSpec):
-        self.executor = SymbolicExecutor(declared_state(task_scene(task)))
+    def __init__(self, task: TaskSpec, scene: SceneSpec | None = None):
+        self.executor = SymbolicExecutor(declared_state(scene or task_scene(task)))
         self.sim_seconds = 0.0
 
     def state(self) -> SymbolicState:
@@ -38,11 +39,12 @@ class SymbolicBackend:
 class PhysicalBackend:
     kind = "physical"
 
-    def __init__(self, task: TaskSpec, video: Path | None = None, settle_seconds: float = 1.0, video_fps: int = 10):
+    def __init__(self, task: TaskSpec, video: Path | None = None, settle_seconds: float = 1.0, video_fps: int = 10,
+                 scene: SceneSpec | None = None):  # fmt: skip
         from embodied.physics.world import World
         from skills.executor import SkillExecutor
 
-        self.world = World.from_spec(task_scene(task))
+        self.world = World.from_spec(scene or task_scene(task))
         self.world.settle(settle_seconds)
         self._t0 = self.world.time
         self.executor = SkillExecutor(self.world)
@@ -84,5 +86,8 @@ class PhysicalBackend:
         return path
 
 
-def make_backend(task: TaskSpec, symbolic: bool, video: Path | None = None) -> SymbolicBackend | PhysicalBackend:
-    return SymbolicBackend(task) if symbolic else PhysicalBackend(task, video)
+def make_backend(
+    task: TaskSpec, symbolic: bool, video: Path | None = None, scene: SceneSpec | None = None
+) -> SymbolicBackend | PhysicalBackend:
+    """`scene` overrides the task's scene reference (a hand-built scene, with its edits already applied)."""
+    return SymbolicBackend(task, scene) if symbolic else PhysicalBackend(task, video, scene=scene)

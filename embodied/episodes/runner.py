@@ -20,6 +20,7 @@ from pathlib import Path
 from embodied.episodes.backends import make_backend
 from embodied.episodes.metrics import goal_status, scores
 from embodied.execution.symbolic import SymbolicExecutor
+from embodied.scene.spec import SceneSpec
 from embodied.script.parser import ParseIssue, ScriptLine, parse_line
 from embodied.state.declared import declared_state
 from embodied.tasks.spec import TaskSpec, task_scene
@@ -84,9 +85,9 @@ def to_action(line: ScriptLine, bindings: dict[str, int] | None = None) -> Actio
     return Action(line.verb, tuple(nodes), tuple(a.name for a in line.args))
 
 
-def symbolic_verdict(task: TaskSpec, lines: list[str]) -> dict:
+def symbolic_verdict(task: TaskSpec, lines: list[str], scene: SceneSpec | None = None) -> dict:
     """Run `lines` in the symbolic executor from the task's initial state: did it execute, succeed?"""
-    ex = SymbolicExecutor(declared_state(task_scene(task)))
+    ex = SymbolicExecutor(declared_state(scene or task_scene(task)))
     executed = 0
     for text in lines:
         parsed = parse_line(text)
@@ -98,11 +99,15 @@ def symbolic_verdict(task: TaskSpec, lines: list[str]) -> dict:
     return {"executable": ok, "success": ok and all(g.holds(ex.state) for g in task.goal), "steps_executed": executed}
 
 
-def run_episode(task: TaskSpec, planner: Planner, cfg: EpisodeConfig | None = None, video: Path | None = None) -> dict:
-    """Plan, execute and score one task; returns the episode record (JSON-ready)."""
+def run_episode(
+    task: TaskSpec, planner: Planner, cfg: EpisodeConfig | None = None, video: Path | None = None, scene: SceneSpec | None = None
+) -> dict:
+    """Plan, execute and score one task; returns the episode record (JSON-ready).
+
+    `scene` replaces the task's scene reference (for hand-built scenes; edits already applied)."""
     cfg = cfg or EpisodeConfig()
     t0 = time.perf_counter()
-    backend = make_backend(task, cfg.symbolic, video)
+    backend = make_backend(task, cfg.symbolic, video, scene)
     names = {n: s.class_name for n, s in backend.state().nodes.items()}
     rounds: list[dict] = []
     feedback: list[str] = []
@@ -165,7 +170,7 @@ def run_episode(task: TaskSpec, planner: Planner, cfg: EpisodeConfig | None = No
         "sim_seconds": backend.sim_seconds, "wall_seconds": time.perf_counter() - t0, "video": str(video_path) if video_path else None,
     }  # fmt: skip
     if planner.name == "oracle" and task.expert_plan:
-        record["symbolic_reference"] = symbolic_verdict(task, list(task.expert_plan))
+        record["symbolic_reference"] = symbolic_verdict(task, list(task.expert_plan), scene)
         first = rounds[0]
         record["first_plan"] = {"executable": first["failure"] is None, "success": first["failure"] is None and first["gcr_after"] == 1.0}
     return record

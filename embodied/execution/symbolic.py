@@ -146,6 +146,7 @@ def _release(ex: SymbolicExecutor, obj: int, relation: str, host: int, edges: se
     s = ex.state
     edges.discard(Edge(s.robot_id, "HOLDS", obj))
     edges.add(Edge(obj, relation, host))
+    edges.add(Edge(s.robot_id, "CLOSE", obj))  # it was just put down within reach
     _set_room(edges, s, obj, _room_of(ex, host) if s.nodes[host].kind != "floor" else s.room_of(s.robot_id))
 
 

@@ -50,6 +50,8 @@ class FixtureClass:
             out += ("OPEN", "CLOSED")
         if "HAS_SWITCH" in self.properties:
             out += ("ON", "OFF")
+        if "SURFACES" in self.properties:  # a table top can be wiped (non-physical, kept in attributes)
+            out += ("CLEAN", "DIRTY")
         return out
 
 
@@ -242,7 +244,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.22, 0.25, 0.32),
             "mounted",
             BLACK,
-            {"boxes": _COFFEEMAKER, "rocker": (0.0, 0.35)},
+            {"boxes": _COFFEEMAKER, "rocker": (0.0, 0.9)},  # on the head's front, above the cup recess
             mount_hosts=("kitchencounter", "kitchencabinet"),
             aliases=("coffe_maker",),
         ),

@@ -17,10 +17,10 @@ import numpy as np
 from shapely.geometry import Point, Polygon
 from shapely.ops import unary_union
 
-from embodied.scene.catalog import PROP_CLASSES, fixture_class, prop_class
+from embodied.scene.catalog import PROP_CLASSES, fixture_class
 from embodied.scene.layout import LayoutConfig, make_layout
+from embodied.scene.placement import PlacementConfig, free_spot
 from embodied.scene.regions import (
-    RegionFrame,
     fixture_footprint,
     fixture_size,
     front_zone,
@@ -100,6 +100,7 @@ class _Retry(Exception):
 class _House:
     def __init__(self, rng: np.random.Generator, cfg: GeneratorConfig, seed: int):
         self.rng, self.cfg, self.seed = rng, cfg, seed
+        self.placement = PlacementConfig(surface_reach=cfg.surface_reach, interior_reach=cfg.interior_reach)
         self._ids = itertools.count(2)  # id 1 is the robot
         self.fixtures: list[FixtureSpec] = []
         self.props: list[PropSpec] = []
@@ -245,7 +246,7 @@ class _House:
                         break
                 else:
                     continue
-                v = -frame.half[1] + d / 2 + 0.01
+                v = frame.half[1] - d / 2 - 0.04  # at the front edge, where the arm reaches its switch and interior
                 x, y = frame.to_world(u, v)
                 self.fixtures.append(FixtureSpec(self.new_id(), app, host.room_id, x, y, host.yaw, mounted_on=host.id, states=set()))
                 taken.append((u - w / 2, u + w / 2))
@@ -278,7 +279,7 @@ class _House:
         for _ in range(15):
             cls = classes[int(self.rng.integers(len(classes)))]
             frame = region_frame(self.scene, host.id, regions[int(self.rng.integers(len(regions)))])
-            spot = self._free_spot(frame, cls, host)
+            spot = free_spot(self.scene, frame, cls, self.rng, self.placement)
             if spot is None:
                 continue
             x, y, yaw = spot
@@ -291,50 +292,6 @@ class _House:
             )
             return True
         return False
-
-    def _free_spot(self, frame: RegionFrame, cls, host: FixtureSpec) -> tuple[float, float, float] | None:
-        if frame.kind == "interior" and cls.height > 2 * frame.half[2] - 0.02:
-            return None
-        quarter = float(self.rng.choice([0.0, math.pi / 2]))
-        hx, hy = cls.half_xy if quarter == 0.0 else cls.half_xy[::-1]
-        m = 0.025
-        lo_v = -frame.half[1] + hy + m
-        if frame.kind == "surface" and fixture_class(host.class_name).placement == "wall":
-            lo_v = max(lo_v, frame.half[1] - self.cfg.surface_reach)
-        lo_u = -frame.half[0] + hx + m
-        if frame.kind == "interior":  # keep props near the opening, where the arm can reach
-            lo_v = max(lo_v, frame.half[1] - self.cfg.interior_reach)
-            if frame.name != "drawer":
-                lo_u = max(lo_u, -frame.half[0] + hx + 0.09)  # leave room for the palm beside the prop
-            else:  # the back of an open drawer stays under the carcass: keep to its front part
-                lo_v = max(lo_v, -frame.half[1] + hy + 0.1)
-        if -lo_u < lo_u or frame.half[1] - hy - m < lo_v:
-            return None
-        occupied = self._occupied(frame)
-        for _ in range(10):
-            u = float(self.rng.uniform(lo_u, -lo_u))
-            v = float(self.rng.uniform(lo_v, frame.half[1] - hy - m))
-            if all(abs(u - a) > hx + ax + 0.03 or abs(v - b) > hy + ay + 0.03 for a, b, ax, ay in occupied):
-                x, y = frame.to_world(u, v)
-                return x, y, frame.yaw + quarter
-        return None
-
-    def _occupied(self, frame: RegionFrame) -> list[tuple[float, float, float, float]]:
-        """(u, v, half_u, half_v) of props and mounted appliances already in a region."""
-        out = []
-        for p in self.props:
-            if p.host_id == frame.node_id and p.region == frame.name:
-                u, v = frame.to_local(p.position[0], p.position[1])
-                hx, hy = prop_class(p.class_name).half_xy
-                if abs(math.remainder(p.yaw - frame.yaw, math.pi)) > 0.1:
-                    hx, hy = hy, hx
-                out.append((u, v, hx, hy))
-        for f in self.fixtures:
-            if f.mounted_on == frame.node_id and f.surface == frame.name:
-                u, v = frame.to_local(f.x, f.y)
-                w, d, _ = fixture_size(f)
-                out.append((u, v, w / 2 + 0.06, d / 2 + 0.02))
-        return out
 
     def place_robot(self) -> RobotSpec:
         room = next(r for r in self.layout.rooms if r.class_name == "livingroom")

@@ -10,7 +10,7 @@ import math
 
 from embodied.scene.catalog import DOOR_CLASS, fixture_class, prop_class
 from embodied.scene.spec import SceneSpec
-from embodied.state.symbolic import Edge, NodeState, SymbolicState
+from embodied.state.symbolic import CLOSE_DISTANCE, Edge, NodeState, SymbolicState
 
 
 def _with_defaults(states: set[str], properties: frozenset[str]) -> frozenset[str]:
@@ -23,8 +23,10 @@ def _with_defaults(states: set[str], properties: frozenset[str]) -> frozenset[st
     return frozenset(out)
 
 
-def declared_state(scene: SceneSpec) -> SymbolicState:
-    """Nodes, states and ON / INSIDE edges exactly as the spec declares them."""
+def declared_state(scene: SceneSpec, close_distance: float | None = CLOSE_DISTANCE) -> SymbolicState:
+    """Nodes, states and ON / INSIDE edges exactly as the spec declares them, plus CLOSE(robot, a)
+    for every node whose declared box is within `close_distance` of the robot's start (the
+    readout's rule; None leaves CLOSE out)."""
     nodes: dict[int, NodeState] = {}
     edges: set[Edge] = set()
     r = scene.robot
@@ -53,6 +55,14 @@ def declared_state(scene: SceneSpec) -> SymbolicState:
         nodes[p.id] = NodeState(p.id, p.class_name, cls.category, props, frozenset(p.states), kind="prop")
         edges.add(Edge(p.id, p.relation, p.host_id))
         edges.add(Edge(p.id, "INSIDE", p.room_id))
+    if close_distance is not None:
+        for node, box in bounding_boxes(scene).items():
+            if nodes[node].kind == "room":
+                continue
+            (cx, cy, _), (sx, sy, _) = box["center"], box["size"]
+            dx, dy = max(abs(r.x - cx) - sx / 2, 0.0), max(abs(r.y - cy) - sy / 2, 0.0)
+            if math.hypot(dx, dy) <= close_distance:
+                edges.add(Edge(r.id, "CLOSE", node))
     return SymbolicState(nodes, frozenset(edges), r.id)
 
 

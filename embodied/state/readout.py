@@ -20,7 +20,7 @@ import numpy as np
 
 from embodied.scene.bindings import RegionBinding, SceneIndex
 from embodied.scene.builder import GRASP_WELD_PREFIX, CompiledScene
-from embodied.state.symbolic import Edge, NodeState, SymbolicState
+from embodied.state.symbolic import CLOSE_DISTANCE, Edge, NodeState, SymbolicState
 
 
 @dataclass(frozen=True)
@@ -30,7 +30,7 @@ class ReadoutConfig:
     support_tolerance: float = 0.012
     surface_margin: float = 0.01
     inside_margin: float = 0.01
-    close_distance: float = 1.3
+    close_distance: float = CLOSE_DISTANCE
     closed_fraction: float = 0.1  # open fraction at or below which a door or drawer is CLOSED
 
 

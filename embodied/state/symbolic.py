@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 RELATIONS: tuple[str, ...] = ("ON", "INSIDE", "HOLDS", "CLOSE")
 NODE_STATES: tuple[str, ...] = ("OPEN", "CLOSED", "ON", "OFF", "CLEAN", "DIRTY")
 PHYSICAL_STATES: frozenset[str] = frozenset({"OPEN", "CLOSED", "ON", "OFF"})
+CLOSE_DISTANCE = 1.3  # m: CLOSE(robot, a) when a's box is this near the base centre, horizontally
 
 
 @dataclass(frozen=True, order=True)

@@ -34,7 +34,7 @@ from embodied.scene.spec import SceneSpec
 from embodied.state.declared import declared_state
 from embodied.tasks.pddl import NoPlanError, expert_plan
 from embodied.tasks.query import SceneQuery
-from embodied.tasks.spec import SceneRef, StateEdit, TaskSpec, apply_edits, load_scene
+from embodied.tasks.spec import EditError, SceneRef, StateEdit, TaskSpec, apply_edits, load_scene
 from embodied.tasks.templates import TEMPLATES, TaskTemplate
 
 SPLITS = ("train", "novel_scene", "novel_task", "both_novel")
@@ -87,11 +87,15 @@ def make_task(template: TaskTemplate, seed: int, k: int, split: str, cfg: Datase
     scene = _scene(seed)
     rng = np.random.default_rng([seed, zlib.crc32(template.name.encode()), k])
     base_edits = door_edits(scene) if cfg.open_room_doors else ()
-    draft = template.sample(SceneQuery(declared_state(apply_edits(scene, base_edits)), rng))
+    query = SceneQuery(declared_state(apply_edits(scene, base_edits)), rng, seed)
+    draft = template.sample(query)
     if draft is None:
         return "scene lacks the objects"
-    edits = base_edits + draft.edits
-    start = declared_state(apply_edits(scene, edits))
+    edits = base_edits + tuple(query.added) + draft.edits
+    try:
+        start = declared_state(apply_edits(scene, edits))
+    except EditError:
+        return "no free spot for an added prop"
     if all(g.holds(start) for g in draft.goal):
         return "goal already holds"
     try:
@@ -190,6 +194,26 @@ def data_card_markdown(card: dict) -> str:
     lines += ["", f"Held-out templates (novel_task, both_novel): {', '.join(card['held_out_templates'])}.", "",
               f"Held-out scenes (novel_scene, both_novel): procedural seeds {card['held_out_scenes']}.", ""]  # fmt: skip
     return "\n".join(lines)
+
+
+def task_by_id(task_id: str, cfg: DatasetConfig | None = None) -> TaskSpec:
+    """Rebuild one task from its id (`template-s{seed}-{k}`) without building the whole split."""
+    cfg = cfg or DatasetConfig()
+    try:
+        name, seed_part, k = task_id.rsplit("-", 2)
+        seed = int(seed_part.removeprefix("s"))
+        k_i = int(k)
+    except ValueError:
+        raise KeyError(f"{task_id!r} is not a task id (template-s<seed>-<k>, e.g. set_the_table-s1-0)") from None
+    if name not in TEMPLATES:
+        raise KeyError(f"{task_id!r}: unknown template {name!r}; valid templates: {', '.join(sorted(TEMPLATES))}")
+    split = next((sp for sp, (seeds, names) in split_plan(cfg).items() if seed in seeds and name in names), None)
+    if split is None:
+        raise KeyError(f"{task_id!r}: scene {seed} is in no split of this dataset config")
+    task = make_task(TEMPLATES[name], seed, k_i, split, cfg)
+    if isinstance(task, str):
+        raise KeyError(f"{task_id!r} is not in the dataset ({task})")
+    return task
 
 
 def load_split(path: Path) -> list[TaskSpec]:

@@ -9,6 +9,7 @@ import numpy as np
 
 from embodied.scene.catalog import PROP_CLASSES
 from embodied.state.symbolic import SymbolicState
+from embodied.tasks.spec import AddProp
 
 DISPLAY_NAMES = {
     "kitchentable": "kitchen table", "kitchencounter": "kitchen counter", "kitchencabinet": "kitchen cabinet",
@@ -28,12 +29,17 @@ def display(class_name: str) -> str:
 class SceneQuery:
     """Read-only helpers over one symbolic state, with a seeded generator for choices."""
 
-    def __init__(self, state: SymbolicState, rng: np.random.Generator):
-        self.state, self.rng = state, rng
+    def __init__(self, state: SymbolicState, rng: np.random.Generator, seed: int = 0):
+        self.state, self.rng, self.seed = state, rng, seed
+        self.added: list[AddProp] = []  # props a template asked for that the scene lacks
+        self._next_id = max(state.nodes) + 1
 
     def name(self, node: int) -> str:
         """How a person would say it: "table lamp"; "table lamp in the bedroom" when the house has
         several; "table lamp (197)" when its room has several too."""
+        new = next((a for a in self.added if a.id == node), None)
+        if new is not None:
+            return display(new.class_name)
         cls = self.state.nodes[node].class_name
         same = [n for n, s in self.state.nodes.items() if s.class_name == cls]
         if len(same) == 1:
@@ -82,3 +88,22 @@ class SceneQuery:
 
     def states(self, node: int) -> frozenset[str]:
         return self.state.nodes[node].states
+
+    def spawn(self, classes: Iterable[str], avoid: int | None = None) -> int | None:
+        """Ask for a new prop of one of `classes` on or in some fixture that may hold it (not
+        `avoid`); returns its node id, or None when no fixture in the house can hold any of them.
+        The `AddProp` edit is recorded in `added`; whether a spot is free is checked when it is applied."""
+        options = []
+        for cls in classes:
+            for host in self.of_class(*PROP_CLASSES[cls].hosts):
+                props = self.state.nodes[host].properties
+                if host == avoid or self.state.nodes[host].kind != "fixture":
+                    continue
+                options += [(cls, host, r) for r, need in (("ON", "SURFACES"), ("INSIDE", "CONTAINERS")) if need in props]
+        if not options:
+            return None
+        cls, host, relation = options[int(self.rng.integers(len(options)))]
+        node = self._next_id
+        self._next_id += 1
+        self.added.append(AddProp(node, cls, host, relation, self.seed))
+        return node

@@ -13,7 +13,7 @@ from __future__ import annotations
 import copy
 from dataclasses import asdict, dataclass, field
 
-from embodied.scene.spec import SceneSpec
+from embodied.scene.spec import PropSpec, SceneSpec
 from embodied.state.symbolic import NODE_STATES, SymbolicState
 
 GOAL_RELATIONS = ("ON", "INSIDE", "STATE")
@@ -54,6 +54,24 @@ class StateEdit:
 
 
 @dataclass(frozen=True)
+class AddProp:
+    """Add prop `id` of `class_name` ON or INSIDE fixture `host`, at a free spot drawn with `seed`."""
+
+    id: int
+    class_name: str
+    host: int
+    relation: str  # ON (a surface region) or INSIDE (an interior region)
+    seed: int = 0
+
+
+Edit = StateEdit | AddProp
+
+
+class EditError(ValueError):
+    """An initial-state edit that cannot be applied to the scene (the message says why)."""
+
+
+@dataclass(frozen=True)
 class SceneRef:
     """Which scene a task happens in: a procedural house by seed (VirtualHome scenes come later)."""
 
@@ -73,7 +91,7 @@ class TaskSpec:
     template: str
     scene: SceneRef
     goal: tuple[GoalCondition, ...]
-    initial_edits: tuple[StateEdit, ...] = ()
+    initial_edits: tuple[Edit, ...] = ()
     expert_plan: tuple[str, ...] = ()  # script lines
     split: str = ""
     metadata: dict = field(default_factory=dict, compare=False)
@@ -84,7 +102,8 @@ class TaskSpec:
     def to_json(self) -> dict:
         d = asdict(self)
         d["goal"] = [[g.relation, g.node, g.target] for g in self.goal]
-        d["initial_edits"] = [[e.node, e.state] for e in self.initial_edits]
+        d["initial_edits"] = [[e.node, e.state] if isinstance(e, StateEdit) else {"add": e.class_name, "id": e.id, "host": e.host,
+                              "relation": e.relation, "seed": e.seed} for e in self.initial_edits]  # fmt: skip
         d["expert_plan"] = list(self.expert_plan)
         return d
 
@@ -93,9 +112,15 @@ class TaskSpec:
         return cls(
             id=d["id"], title=d["title"], description=d["description"], template=d["template"], scene=SceneRef(**d["scene"]),
             goal=tuple(GoalCondition(r, int(n), t if r == "STATE" else int(t)) for r, n, t in d["goal"]),
-            initial_edits=tuple(StateEdit(int(n), s) for n, s in d["initial_edits"]),
+            initial_edits=tuple(_edit_from_json(e) for e in d["initial_edits"]),
             expert_plan=tuple(d.get("expert_plan", ())), split=d.get("split", ""), metadata=dict(d.get("metadata", {})),
         )  # fmt: skip
+
+
+def _edit_from_json(e) -> Edit:
+    if isinstance(e, dict):
+        return AddProp(int(e["id"]), e["add"], int(e["host"]), e["relation"], int(e.get("seed", 0)))
+    return StateEdit(int(e[0]), e[1])
 
 
 def goal_progress(goal: tuple[GoalCondition, ...], state: SymbolicState) -> tuple[int, int]:
@@ -111,13 +136,16 @@ def load_scene(ref: SceneRef) -> SceneSpec:
     raise ValueError(f"unknown scene kind {ref.kind!r}; valid kinds: procedural")
 
 
-def apply_edits(scene: SceneSpec, edits: tuple[StateEdit, ...]) -> SceneSpec:
-    """A copy of `scene` with each edit's state set (and its opposite removed)."""
+def apply_edits(scene: SceneSpec, edits: tuple[Edit, ...]) -> SceneSpec:
+    """A copy of `scene` with every edit applied: states set (their opposites removed), props added."""
     out = copy.deepcopy(scene)
     doors = {d.door_id: d for d in out.doorways if d.door_id is not None}
     fixtures = {f.id: f for f in out.fixtures}
     props = {p.id: p for p in out.props}
     for e in edits:
+        if isinstance(e, AddProp):
+            props[e.id] = _add_prop(out, e)
+            continue
         if e.node in doors:
             states = doors[e.node].door_states
         elif e.node in fixtures:
@@ -125,10 +153,37 @@ def apply_edits(scene: SceneSpec, edits: tuple[StateEdit, ...]) -> SceneSpec:
         elif e.node in props:
             states = props[e.node].states
         else:
-            raise KeyError(f"edit names node {e.node}, which is not a door, fixture or prop of scene {scene.name}")
+            raise EditError(f"edit names node {e.node}, which is not a door, fixture or prop of scene {scene.name}")
         states.discard(OPPOSITE.get(e.state, ""))
         states.add(e.state)
     return out
+
+
+def _add_prop(scene: SceneSpec, e: AddProp) -> PropSpec:
+    import numpy as np
+
+    from embodied.scene.catalog import prop_class
+    from embodied.scene.placement import free_spot
+    from embodied.scene.regions import region_frame, region_names
+
+    if e.id in scene.node_ids():
+        raise EditError(f"cannot add prop {e.id}: the scene already has a node with that id")
+    host = scene.fixture(e.host)
+    cls = prop_class(e.class_name)
+    kind = "surface" if e.relation == "ON" else "interior"
+    rng = np.random.default_rng([e.seed, e.id])
+    names = [n for n, k in region_names(scene, host.id) if k == kind]
+    for i in rng.permutation(len(names)):
+        frame = region_frame(scene, host.id, names[int(i)])
+        spot = free_spot(scene, frame, cls, rng)
+        if spot is not None:
+            x, y, yaw = spot
+            position = (float(x), float(y), frame.support_z)
+            states = {"CLEAN"} if cls.dirtiable else set()
+            prop = PropSpec(e.id, cls.name, host.room_id, e.relation, host.id, frame.name, position, float(yaw), states)
+            scene.props.append(prop)
+            return prop
+    raise EditError(f"no free spot for a {e.class_name} {e.relation} {host.class_name} {host.id}")
 
 
 def task_scene(task: TaskSpec) -> SceneSpec:

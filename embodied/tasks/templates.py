@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from embodied.scene.catalog import PROP_CLASSES
 from embodied.tasks.query import SceneQuery
 from embodied.tasks.spec import GoalCondition, StateEdit
 
@@ -51,8 +52,16 @@ def state(n: int, s: str) -> GoalCondition:
 
 
 def _movable_to(q: SceneQuery, classes, host: int, k: int = 1) -> list[int] | None:
-    """k props of these classes that may go to `host` and are not already there."""
-    return q.pick([p for p in q.props(classes) if q.may_hold(p, host) and not q.is_on_or_in(p, host)], k)
+    """k props of these classes that may go to `host` and are not already there; when the house
+    has fewer, new ones are added elsewhere as initial-state edits."""
+    have = [p for p in q.props(classes) if q.may_hold(p, host) and not q.is_on_or_in(p, host)]
+    fits = [c for c in classes if q.state.nodes[host].class_name in PROP_CLASSES[c].hosts]
+    while len(have) < k and fits:
+        new = q.spawn(fits, avoid=host)
+        if new is None:
+            break
+        have.append(new)
+    return q.pick(have, k)
 
 
 def _one(q: SceneQuery, *classes: str) -> int | None:
@@ -164,7 +173,7 @@ def _movie_night(q: SceneQuery) -> TaskDraft | None:
 
 def _wipe(q: SceneQuery) -> TaskDraft | None:
     table = _one(q, "kitchentable", "kitchencounter", "coffeetable")
-    sponge = _one(q, "washingsponge")
+    sponge = _one(q, "washingsponge") or q.spawn(["washingsponge"])
     if table is None or sponge is None:
         return None
     sink = _one(q, "sink")
@@ -238,11 +247,12 @@ TEMPLATES: dict[str, TaskTemplate] = {t.name: t for t in [
     T("tidy_living_room", ("Tidy the living room", "Clean up the living room", "Put things on the coffee table"),
       ("Put the {a} and the {b} on the {s}.", "Gather the {a} and the {b} onto the {s}."),
       _onto(LIVING_THINGS, ("coffeetable",), k=2)),
-    T("shelve_book", ("Put the book away", "Shelve the book", "Return the book to the shelf"),
-      ("Put the {a} in the {c}.", "The {a} belongs in the {c}."), _into(("book",), "bookshelf")),
-    T("phone_to_nightstand", ("Bring the phone to bed", "Put the phone on the nightstand", "Charge the phone by the bed"),
-      ("Put the {a} on the {s}.", "Take the {a} to the {s} in the bedroom."),
-      _onto(("cellphone", "remotecontrol", "book"), ("nightstand",))),
+    T("shelve_things", ("Put things on the shelf", "Tidy up into the bookshelf", "Shelve the {a} and the {b}"),
+      ("Put the {a} and the {b} in the {c}.", "The {a} and the {b} belong in the {c}."),
+      _into(LIVING_THINGS, "bookshelf", k=2)),
+    T("bedside_things", ("Get the bedside ready", "Bring things to the nightstand", "Prepare for bed"),
+      ("Put the {a} and the {b} on the {s}.", "Take the {a} and the {b} to the {s} in the bedroom."),
+      _onto(LIVING_THINGS, ("nightstand",), k=2)),
     T("do_laundry", ("Do the laundry", "Wash the towel", "Start the washing machine"),
       ("Put the {a} in the washing machine, close it and switch it on.", "Load the {a} into the washer and start it."),
       _into(("towel",), "washingmachine", switch_on=True)),

@@ -1,0 +1,1 @@
+"""`embodied evaluate`: run a planner over a split, in parallel, resumably; summarise and report."""

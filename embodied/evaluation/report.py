@@ -1,0 +1,119 @@
+"""Markdown reports with plots for evaluation summaries.
+
+`write_report(folder)` reads every evaluation summary JSON in `folder` (files with `sr`, `gcr`,
+`exec` and `planner` keys) and writes `folder/report.md` with a table and three plots: success
+by split, failure kinds, and per-verb skill outcomes.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def load_summaries(folder: Path) -> list[dict]:
+    out = []
+    for path in sorted(Path(folder).glob("*.json")):
+        try:
+            d = json.loads(path.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            continue
+        if isinstance(d, dict) and {"sr", "gcr", "exec", "planner", "split", "episodes"} <= d.keys():
+            d["_file"] = path.name
+            out.append(d)
+    return out
+
+
+def _label(s: dict) -> str:
+    fb = "" if s.get("feedback", "none") == "none" else f", {s['feedback']} K={s.get('max_corrections', 0)}"
+    return f"{s['planner']} ({s.get('mode', '?')}{fb})"
+
+
+def plot_success(summaries: list[dict], path: Path) -> None:
+    splits = sorted({s["split"] for s in summaries})
+    labels = sorted({_label(s) for s in summaries})
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), sharey=True)
+    width = 0.8 / max(1, len(labels))
+    for ax, metric in zip(axes, ("sr", "gcr", "exec"), strict=True):
+        for i, lab in enumerate(labels):
+            vals = [next((s[metric] for s in summaries if s["split"] == sp and _label(s) == lab), np.nan) for sp in splits]
+            ax.bar(np.arange(len(splits)) + i * width, vals, width, label=lab)
+        ax.set_xticks(np.arange(len(splits)) + 0.4 - width / 2, splits, rotation=20)
+        ax.set_title(metric.upper())
+        ax.set_ylim(0, 1.05)
+    axes[0].legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_failures(summaries: list[dict], path: Path) -> None:
+    kinds: dict[str, int] = defaultdict(int)
+    for s in summaries:
+        for k, v in s.get("failure_kinds", {}).items():
+            kinds[k] += v
+    fig, ax = plt.subplots(figsize=(6, 3.2))
+    items = sorted(kinds.items(), key=lambda kv: -kv[1])
+    ax.barh([k for k, _ in items][::-1] or ["none"], [v for _, v in items][::-1] or [0], color="#c0504d")
+    ax.set_xlabel("failed steps (all rounds)")
+    ax.set_title("Failure kinds")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_skills(summaries: list[dict], path: Path) -> None:
+    outcomes: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
+    for s in summaries:
+        for verb, c in s.get("skill_outcomes", {}).items():
+            for k, v in c.items():
+                outcomes[verb][k] += v
+    verbs = sorted(outcomes)
+    kinds = sorted({k for c in outcomes.values() for k in c}, key=lambda k: (k != "success", k))
+    fig, ax = plt.subplots(figsize=(7, 0.35 * max(4, len(verbs)) + 1))
+    left = np.zeros(len(verbs))
+    for k in kinds:
+        vals = np.array([outcomes[v].get(k, 0) for v in verbs], float)
+        ax.barh(verbs, vals, left=left, label=k, color="#4f81bd" if k == "success" else None)
+        left += vals
+    ax.set_xlabel("steps")
+    ax.set_title("Skill outcomes per verb")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_report(folder: Path) -> Path:
+    folder = Path(folder)
+    summaries = load_summaries(folder)
+    plot_success(summaries, folder / "success_by_split.png")
+    plot_failures(summaries, folder / "failure_kinds.png")
+    plot_skills(summaries, folder / "skill_outcomes.png")
+    lines = ["# Evaluation report", "", "| planner | split | mode | feedback | episodes | SR | GCR | Exec | wall s / episode | agreement |",
+             "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for s in sorted(summaries, key=lambda s: (s["planner"], s["split"], s.get("mode", ""))):
+        agree = s.get("symbolic_physical_agreement")
+        fb = f"{s.get('feedback', 'none')} K={s.get('max_corrections', 0)}"
+        lines.append(f"| {s['planner']} | {s['split']} | {s.get('mode', '')} | {fb} | "
+                     f"{s['episodes']} | {s['sr']:.3f} | {s['gcr']:.3f} | {s['exec']:.3f} | {s.get('wall_s_per_episode', 0):.1f} | "
+                     f"{'' if agree is None else f'{agree:.3f}'} |")  # fmt: skip
+    lines += ["", "`agreement`: fraction of episodes whose expert plan had the same outcome (executable, goal reached) "
+              "in physics and in the symbolic executor.", "",
+              "![success by split](success_by_split.png)", "", "![failure kinds](failure_kinds.png)", "",
+              "![skill outcomes](skill_outcomes.png)", ""]  # fmt: skip
+    for s in summaries:
+        lines += [f"## {_label(s)} on {s['split']}", "", "| template | episodes | SR | GCR | Exec |", "|---|---|---|---|---|"]
+        for name, t in s.get("by_template", {}).items():
+            lines.append(f"| {name} | {t['episodes']} | {t['sr']:.2f} | {t['gcr']:.2f} | {t['exec']:.2f} |")
+        lines.append("")
+    path = folder / "report.md"
+    path.write_text("\n".join(lines))
+    return path

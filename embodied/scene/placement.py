@@ -1,0 +1,79 @@
+"""Free spots for props in a surface or interior region, shared by the generator and task edits.
+
+A spot keeps `margin` from the region's edges and 3 cm from every prop or mounted appliance already
+there; on a wall fixture's surface it lies within `surface_reach` of the front edge, and in an
+interior within `interior_reach` of the opening (with room for the palm beside it), where the arm
+reaches. Deterministic given the generator state.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from embodied.scene.catalog import PropClass, fixture_class, prop_class
+from embodied.scene.regions import RegionFrame, fixture_size
+from embodied.scene.spec import SceneSpec
+
+
+@dataclass(frozen=True)
+class PlacementConfig:
+    surface_reach: float = 0.35  # m from the front edge of a wall fixture within which props go
+    interior_reach: float = 0.3  # m from the opening of a container within which props go
+    palm_clearance: float = 0.09  # m kept free beside a prop in an interior (not drawers)
+    margin: float = 0.025  # m from the region's edges
+    gap: float = 0.03  # m between props
+    tries: int = 10
+
+
+def occupied(scene: SceneSpec, frame: RegionFrame) -> list[tuple[float, float, float, float]]:
+    """(u, v, half_u, half_v) of props and mounted appliances already in a region."""
+    out = []
+    for p in scene.props:
+        if p.host_id == frame.node_id and p.region == frame.name:
+            u, v = frame.to_local(p.position[0], p.position[1])
+            hx, hy = prop_class(p.class_name).half_xy
+            if abs(math.remainder(p.yaw - frame.yaw, math.pi)) > 0.1:
+                hx, hy = hy, hx
+            out.append((u, v, hx, hy))
+    for f in scene.fixtures:
+        if f.mounted_on == frame.node_id and f.surface == frame.name:
+            u, v = frame.to_local(f.x, f.y)
+            w, d, _ = fixture_size(f)
+            out.append((u, v, w / 2 + 0.06, d / 2 + 0.02))
+    return out
+
+
+def free_spot(
+    scene: SceneSpec, frame: RegionFrame, cls: PropClass, rng: np.random.Generator, cfg: PlacementConfig | None = None
+) -> tuple[float, float, float] | None:
+    """World (x, y, yaw) for a prop of `cls` in `frame`, or None when nothing fits."""
+    cfg = cfg or PlacementConfig()
+    if frame.kind == "interior" and cls.height > 2 * frame.half[2] - 0.02:
+        return None
+    host = scene.fixture(frame.node_id)
+    quarter = float(rng.choice([0.0, math.pi / 2]))
+    hx, hy = cls.half_xy if quarter == 0.0 else cls.half_xy[::-1]
+    m = cfg.margin
+    lo_v = -frame.half[1] + hy + m
+    if frame.kind == "surface" and fixture_class(host.class_name).placement == "wall":
+        lo_v = max(lo_v, frame.half[1] - cfg.surface_reach)
+    lo_u = -frame.half[0] + hx + m
+    if frame.kind == "interior":  # keep props near the opening, where the arm can reach
+        lo_v = max(lo_v, frame.half[1] - cfg.interior_reach)
+        if frame.name != "drawer":
+            lo_u = max(lo_u, -frame.half[0] + hx + cfg.palm_clearance)  # leave room for the palm beside the prop
+        else:  # the back of an open drawer stays under the carcass: keep to its front part
+            lo_v = max(lo_v, -frame.half[1] + hy + 0.1)
+    if -lo_u < lo_u or frame.half[1] - hy - m < lo_v:
+        return None
+    taken = occupied(scene, frame)
+    for _ in range(cfg.tries):
+        u = float(rng.uniform(lo_u, -lo_u))
+        v = float(rng.uniform(lo_v, frame.half[1] - hy - m))
+        if all(abs(u - a) > hx + ax + cfg.gap or abs(v - b) > hy + ay + cfg.gap for a, b, ax, ay in taken):
+            x, y = frame.to_world(u, v)
+            return x, y, frame.yaw + quarter
+    return None

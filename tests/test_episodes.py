@@ -1,0 +1,104 @@
+"""Episodes: plans run step by step, stop at the first failure, feed it back, and are scored; a
+physical oracle episode on a hand-built kitchen succeeds, agrees with its symbolic verdict, and
+writes a captioned video."""
+
+import imageio.v3 as iio
+import pytest
+
+from embodied.episodes.runner import EpisodeConfig, run_episode, symbolic_verdict
+from embodied.state.declared import declared_state
+from embodied.tasks.pddl import expert_plan
+from embodied.tasks.spec import GoalCondition, SceneRef, TaskSpec
+from planner.base import PlannerInput
+from planner.oracle import OraclePlanner
+from tests.test_skills import IDS, SPEC
+
+
+def kitchen_task() -> TaskSpec:
+    goal = (GoalCondition("INSIDE", IDS["apple"], IDS["cabinet"]),)
+    state = declared_state(SPEC)
+    names = {n: s.class_name for n, s in state.nodes.items()}
+    plan = tuple(a.script(names) for a in expert_plan(state, goal))
+    scene = SceneRef("manual", 0, SPEC.name)
+    return TaskSpec("apple_to_cabinet", "Put the apple away", "Put the apple in the kitchen cabinet.", "manual", scene, goal,
+                    expert_plan=plan, split="test")  # fmt: skip
+
+
+class ScriptedPlanner:
+    """Returns the given plans in turn, recording what it was shown."""
+
+    name = "scripted"
+
+    def __init__(self, *plans):
+        self.plans, self.inputs = list(plans), []
+
+    def plan(self, inp: PlannerInput) -> list[str]:
+        self.inputs.append(inp)
+        return self.plans[min(len(self.inputs) - 1, len(self.plans) - 1)]
+
+
+SYMBOLIC = EpisodeConfig(symbolic=True)
+
+
+def test_symbolic_oracle_episode_succeeds():
+    r = run_episode(kitchen_task(), OraclePlanner(), SYMBOLIC, scene=SPEC)
+    assert (r["sr"], r["gcr"], r["exec"]) == (1.0, 1.0, 1.0)
+    assert r["env_interactions"] == len(kitchen_task().expert_plan) and r["symbolic_reference"]["success"]
+
+
+def test_malformed_line_is_feedback_and_ends_without_corrections():
+    task = kitchen_task()
+    planner = ScriptedPlanner([f"[WALK] <apple> ({IDS['apple']})", "grab the apple please", *task.expert_plan])
+    r = run_episode(task, planner, SYMBOLIC, scene=SPEC)
+    assert (r["sr"], r["exec"]) == (0.0, 0.0)
+    step = r["rounds"][0]["steps"][-1]
+    assert step["kind"] == "INVALID_ARGUMENT" and "grab the apple please" in step["message"]
+    assert len(r["rounds"]) == 1 and r["env_interactions"] == 1
+
+
+def test_feedback_goes_back_and_the_planner_corrects():
+    task = kitchen_task()
+    bad = [f"[GRAB] <apple> ({IDS['apple']})", f"[PUTIN] <apple> ({IDS['apple']}) <table> ({IDS['table']})"]
+    fix = [f"[WALK] <kitchencabinet> ({IDS['cabinet']})", f"[PUTIN] <apple> ({IDS['apple']}) <kitchencabinet> ({IDS['cabinet']})"]
+    planner = ScriptedPlanner(bad, fix)
+    r = run_episode(task, planner, EpisodeConfig(symbolic=True, feedback="env", max_corrections=2), scene=SPEC)
+    assert r["corrections"] == 1 and (r["sr"], r["exec"]) == (1.0, 1.0)
+    second = planner.inputs[1]
+    assert second.feedback == (r["rounds"][0]["failure"],) and "is not a container" in second.feedback[0]
+    assert second.previous_plans == (tuple(bad),)
+    assert f"({IDS['apple']})" in second.scene_text  # the planner sees the state it must continue from
+
+
+def test_correction_budget_is_respected():
+    planner = ScriptedPlanner(["[FLY] <apple> (3)"])
+    r = run_episode(kitchen_task(), planner, EpisodeConfig(symbolic=True, feedback="env", max_corrections=2), scene=SPEC)
+    assert len(r["rounds"]) == 3 and r["exec"] == 0.0
+
+
+def test_feedback_modes_name_what_is_valid():
+    with pytest.raises(ValueError, match="one of"):
+        EpisodeConfig(feedback="telepathy")
+    with pytest.raises(ValueError, match="world model"):
+        EpisodeConfig(feedback="wm")
+
+
+def test_symbolic_verdict_of_a_broken_plan():
+    task = kitchen_task()
+    plan = list(task.expert_plan)
+    v = symbolic_verdict(task, [plan[0], plan[3], plan[1]], SPEC)  # PUTIN before GRAB
+    assert v == {"executable": False, "success": False, "steps_executed": 1}
+    assert symbolic_verdict(task, plan, SPEC) == {"executable": True, "success": True, "steps_executed": 4}
+
+
+@pytest.mark.slow
+def test_physical_oracle_episode_with_video(tmp_path):
+    task = kitchen_task()
+    r = run_episode(task, OraclePlanner(), EpisodeConfig(), video=tmp_path / "ep.mp4", scene=SPEC)
+    assert r["mode"] == "physical"
+    assert (r["sr"], r["gcr"], r["exec"]) == (1.0, 1.0, 1.0), r["rounds"]
+    assert r["sim_seconds"] > 5.0 and all(s["sim_seconds"] > 0 for s in r["rounds"][0]["steps"])
+    assert r["symbolic_reference"]["success"] == r["first_plan"]["success"]
+    added = {tuple(f) for s in r["rounds"][0]["steps"] for f in s["changes"]["added"]}
+    assert ("INSIDE", IDS["apple"], IDS["cabinet"]) in added
+    frames = iio.imread(tmp_path / "ep.mp4")
+    assert frames.shape[0] > 30 and frames.shape[-1] == 3

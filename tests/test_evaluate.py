@@ -1,0 +1,89 @@
+"""`embodied evaluate`: summaries with the paper's metrics, JSONL that resumes, parallel workers and
+Ray's local mode giving the same results, reports with plots, and the text commands."""
+
+import json
+
+import pytest
+
+from embodied.cli import main
+from embodied.episodes.runner import EpisodeConfig
+from embodied.evaluation.evaluate import EvalConfig, evaluate, load_records, select_tasks
+from embodied.tasks.dataset import DatasetConfig, build_dataset
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dataset")
+    build_dataset(out, DatasetConfig.small())
+    return str(out)
+
+
+def _cfg(dataset, **kw):
+    return EvalConfig(**{"planner": "oracle", "split": "train", "dataset": dataset, "episode": EpisodeConfig(symbolic=True), **kw})
+
+
+def test_symbolic_oracle_is_perfect_and_resumes(dataset, tmp_path):
+    out = tmp_path / "eval" / "oracle.json"
+    first = evaluate(_cfg(dataset, episodes=3), out, progress=False)
+    assert first["episodes"] == 3 and first["resumed_episodes"] == 0
+    assert (first["sr"], first["gcr"], first["exec"]) == (1.0, 1.0, 1.0)
+    again = evaluate(_cfg(dataset, episodes=5), out, progress=False)
+    assert again["episodes"] == 5 and again["resumed_episodes"] == 3
+    records = load_records(out.with_suffix(".episodes.jsonl"))
+    assert len(records) == 5 and len({r["task_id"] for r in records}) == 5
+    for name in ("report.md", "success_by_split.png", "failure_kinds.png", "skill_outcomes.png", "oracle.manifest.json"):
+        assert (out.parent / name).exists(), name
+    assert "| oracle | train | symbolic |" in (out.parent / "report.md").read_text()
+    summary = json.loads(out.read_text())
+    assert {"sr", "gcr", "exec", "episodes", "wall_s_per_episode"} <= summary.keys()
+
+
+def test_baselines_are_worse_than_the_oracle(dataset, tmp_path):
+    keyword = evaluate(_cfg(dataset, planner="keyword"), tmp_path / "keyword.json", progress=False)
+    noop = evaluate(_cfg(dataset, planner="noop"), tmp_path / "noop.json", progress=False)
+    assert noop["sr"] == 0.0 and noop["exec"] == 1.0  # nothing to execute, nothing achieved
+    assert keyword["sr"] < 1.0
+
+
+def test_workers_and_ray_agree_with_serial(dataset, tmp_path):
+    serial = evaluate(_cfg(dataset, planner="keyword"), tmp_path / "a" / "s.json", progress=False)
+    pooled = evaluate(_cfg(dataset, planner="keyword", workers=2), tmp_path / "b" / "s.json", progress=False)
+    keys = ("episodes", "sr", "gcr", "exec", "failure_kinds", "skill_outcomes")
+    assert {k: serial[k] for k in keys} == {k: pooled[k] for k in keys}
+    pytest.importorskip("ray")
+    on_ray = evaluate(
+        _cfg(dataset, planner="keyword", backend="ray", workers=2), tmp_path / "c" / "s.json", progress=False
+    )  # a local Ray instance
+    assert {k: serial[k] for k in keys} == {k: on_ray[k] for k in keys}
+
+
+def test_episode_selection_is_seeded(dataset):
+    a = [t.id for t in select_tasks(_cfg(dataset, episodes=4, seed=1))]
+    assert a == [t.id for t in select_tasks(_cfg(dataset, episodes=4, seed=1))]
+    assert sorted(a) != sorted(t.id for t in select_tasks(_cfg(dataset, episodes=4, seed=2))) or len(a) < 4
+
+
+def test_bad_names_list_the_valid_ones(dataset):
+    with pytest.raises(ValueError, match="valid splits"):
+        EvalConfig(split="test")
+    from planner.registry import make_planner
+
+    with pytest.raises(KeyError, match="valid planners"):
+        make_planner("gpt")
+
+
+def test_run_and_tasks_commands(dataset, tmp_path, capsys):
+    assert main(["tasks", "list", "--split", "train", "--dataset", dataset]) == 0
+    listing = capsys.readouterr().out
+    task_id = listing.split()[0]
+    from embodied.evaluation.evaluate import split_tasks
+
+    task = next(t for t in split_tasks("train", dataset) if t.id == task_id)
+    plan = tmp_path / "plan.txt"
+    plan.write_text("# my plan\n" + "\n".join(task.expert_plan[:-1]) + "\n[DANCE] <floor> (1)\n")
+    out = tmp_path / "run.json"
+    assert main(["run", "--task", task_id, "--plan", str(plan), "--symbolic", "--dataset", dataset, "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "[DANCE]" in printed and "valid actions" in printed
+    record = json.loads(out.read_text())
+    assert record["exec"] == 0.0 and record["env_interactions"] == len(task.expert_plan) - 1

@@ -1,0 +1,38 @@
+"""The Gymnasium wrapper: text in, text out, reward on success, malformed lines as feedback."""
+
+import gymnasium as gym
+from gymnasium.utils.env_checker import check_env
+
+import embodied.gym_env  # noqa: F401  (registers the environment)
+from embodied.gym_env import ENV_ID, HouseholdTextEnv
+from tests.test_episodes import kitchen_task
+from tests.test_skills import SPEC
+
+
+def test_expert_plan_earns_the_reward():
+    task = kitchen_task()
+    env = HouseholdTextEnv(tasks=[task], symbolic=True, scene=SPEC)
+    env.reset(seed=0)
+    rewards = []
+    for line in task.expert_plan:
+        obs, reward, terminated, truncated, info = env.step(line)
+        rewards.append(reward)
+        assert info["success"], info["message"]
+    assert rewards[-1] == 1.0 and terminated and sum(rewards) == 1.0
+    assert obs.startswith("Feedback: ") and "succeeded" in obs
+
+
+def test_malformed_action_is_feedback_and_steps_are_bounded():
+    env = gym.make(ENV_ID, split="train", symbolic=True, max_steps=2)
+    obs, info = env.reset(seed=3)
+    assert "Task:" in obs and info["task_id"]
+    obs, reward, terminated, truncated, info = env.step("please tidy up")
+    assert reward == 0.0 and not terminated and not truncated and info["kind"] == "INVALID_ARGUMENT"
+    obs, reward, terminated, truncated, info = env.step("[FLY] <cup> (3)")
+    assert truncated and "valid actions" in obs
+    env.close()
+
+
+def test_passes_the_gymnasium_checker():
+    env = HouseholdTextEnv(split="novel_scene", symbolic=True)
+    check_env(env, skip_render_check=True)

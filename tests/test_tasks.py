@@ -1,0 +1,101 @@
+"""Tasks: every template yields valid tasks whose expert plans replay symbolically; the planner
+solves hand-built goals and refuses impossible ones; datasets are deterministic with disjoint splits."""
+
+import json
+
+import numpy as np
+import pytest
+
+from embodied.execution.symbolic import SymbolicExecutor
+from embodied.state.declared import declared_state
+from embodied.tasks.dataset import SPLITS, DatasetConfig, build_dataset, make_task, novel_templates, split_plan, task_by_id
+from embodied.tasks.pddl import NoPlanError, expert_plan
+from embodied.tasks.spec import GoalCondition, TaskSpec, task_scene
+from embodied.tasks.templates import TEMPLATES
+from tests.test_skills import IDS, SPEC
+
+SCENES = range(0, 12)
+
+
+def test_at_least_twenty_templates():
+    assert len(TEMPLATES) >= 20
+
+
+@pytest.mark.parametrize("name", sorted(TEMPLATES))
+def test_template_makes_valid_tasks(name):
+    cfg = DatasetConfig()
+    tasks = [t for seed in SCENES for k in range(2) if isinstance(t := make_task(TEMPLATES[name], seed, k, "train", cfg), TaskSpec)]
+    assert tasks, f"{name} made no task in scenes {list(SCENES)}"
+    for task in tasks[:3]:
+        start = declared_state(task_scene(task))
+        assert not all(g.holds(start) for g in task.goal)
+        assert cfg.min_steps <= len(task.expert_plan) <= cfg.max_steps
+        assert task.title and task.description and "{" not in task.title + task.description
+        ex = SymbolicExecutor(start)
+        from embodied.episodes.runner import to_action
+        from embodied.script.parser import parse_line
+
+        for line in task.expert_plan:
+            assert ex.execute(to_action(parse_line(line))).success, line
+        assert all(g.holds(ex.state) for g in task.goal)
+        assert TaskSpec.from_json(json.loads(json.dumps(task.to_json()))) == task
+
+
+def test_titles_vary_within_a_template():
+    cfg = DatasetConfig()
+    titles = {
+        t.title for name in TEMPLATES for seed in SCENES if isinstance(t := make_task(TEMPLATES[name], seed, 0, "train", cfg), TaskSpec)
+    }
+    assert len(titles) >= 2 * len(TEMPLATES)
+
+
+def test_expert_plan_on_a_hand_built_goal():
+    state = declared_state(SPEC)
+    goal = (GoalCondition("INSIDE", IDS["milk"], IDS["cabinet"]), GoalCondition("STATE", IDS["fridge"], "CLOSED"))
+    plan = expert_plan(state, goal)
+    verbs = [a.verb for a in plan]
+    assert verbs.index("OPEN") < verbs.index("GRAB") < verbs.index("PUTIN") < verbs.index("CLOSE")
+
+
+def test_impossible_goal_has_no_plan():
+    state = declared_state(SPEC)
+    with pytest.raises(NoPlanError):
+        expert_plan(state, (GoalCondition("INSIDE", IDS["cup"], IDS["table"]),))  # a table is no container
+
+
+def test_splits_hold_out_scenes_and_forty_percent_of_templates():
+    cfg = DatasetConfig()
+    plan = split_plan(cfg)
+    novel = novel_templates(cfg)
+    assert abs(len(novel) / len(TEMPLATES) - 0.4) < 0.5 / len(TEMPLATES) + 1e-9
+    assert set(plan["train"][1]).isdisjoint(novel) and set(plan["novel_task"][1]) == set(novel)
+    assert set(plan["train"][0]).isdisjoint(plan["novel_scene"][0])
+
+
+def test_dataset_is_deterministic(tmp_path):
+    a = build_dataset(tmp_path / "a", DatasetConfig.small())
+    b = build_dataset(tmp_path / "b", DatasetConfig.small())
+    assert a == b
+    for split in SPLITS:
+        assert (tmp_path / "a" / f"{split}.jsonl").read_bytes() == (tmp_path / "b" / f"{split}.jsonl").read_bytes()
+    assert sum(s["tasks"] for s in a["splits"].values()) > 0
+    assert (tmp_path / "a" / "README.md").exists()
+    ids = [json.loads(line)["id"] for split in SPLITS for line in (tmp_path / "a" / f"{split}.jsonl").read_text().splitlines()]
+    assert len(ids) == len(set(ids))
+    first = json.loads((tmp_path / "a" / "train.jsonl").read_text().splitlines()[0])
+    assert task_by_id(first["id"], DatasetConfig.small()).to_json() == first
+
+
+def test_task_ids_name_what_is_wrong():
+    with pytest.raises(KeyError, match="valid templates"):
+        task_by_id("no_such_template-s1-0")
+    with pytest.raises(KeyError, match="not a task id"):
+        task_by_id("garbage")
+
+
+def test_template_sampling_uses_its_seed():
+    cfg = DatasetConfig()
+    a = [make_task(TEMPLATES["set_the_table"], s, 0, "train", cfg) for s in SCENES]
+    b = [make_task(TEMPLATES["set_the_table"], s, 0, "train", cfg) for s in SCENES]
+    assert a == b
+    assert np.mean([isinstance(t, TaskSpec) for t in a]) > 0
