@@ -191,6 +191,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from embodied.bench.skills_bench import main as bench_skills
 
         result = bench_skills(args.quick, Path(args.json), args.workers)
+    elif args.target == "symbolic":
+        from embodied.bench.symbolic_bench import main as bench_symbolic
+
+        result = bench_symbolic(args.quick, Path(args.json))
     else:  # pragma: no cover - argparse restricts choices
         raise SystemExit(f"unknown bench target {args.target}")
     print(json.dumps({k: v for k, v in result.items() if k not in ("per_seed", "infeasible_mistakes")}, indent=2))
@@ -266,7 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_state)
 
     p = sub.add_parser("bench", help="benchmarks that write JSON figures")
-    p.add_argument("target", choices=("world", "skills"))
+    p.add_argument("target", choices=("world", "skills", "symbolic"))
     p.add_argument("--quick", action="store_true", help="a short run (under a minute)")
     p.add_argument("--json", required=True, help="output JSON path")
     p.add_argument("--workers", type=int, default=None, help="worker processes (bench skills)")

@@ -38,6 +38,7 @@ class FixtureClass:
     params: dict[str, Any] = field(default_factory=dict)
     mount_hosts: tuple[str, ...] = ()
     aliases: tuple[str, ...] = ()
+    mount_front: bool = False  # mounted at the host's front edge (its switch or interior is used), else at the back
 
     def geometry(self, size: Vec3 | None = None) -> FixtureGeometry:
         return TEMPLATES[self.template](size or self.size, self.params)
@@ -245,6 +246,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             "mounted",
             BLACK,
             {"boxes": _COFFEEMAKER, "rocker": (0.0, 0.9)},  # on the head's front, above the cup recess
+            mount_front=True,
             mount_hosts=("kitchencounter", "kitchencabinet"),
             aliases=("coffe_maker",),
         ),
@@ -257,6 +259,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             "mounted",
             STEEL,
             {"boxes": _TOASTER, "rocker": (0.25, 0.45)},
+            mount_front=True,
             mount_hosts=("kitchencounter", "kitchencabinet"),
         ),
         FixtureClass(
@@ -337,6 +340,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             "mounted",
             (0.75, 0.7, 0.55, 1.0),
             {"boxes": _LAMP, "rocker": (0.0, 0.12)},
+            mount_front=True,
             mount_hosts=("nightstand", "desk"),
         ),
         FixtureClass(
@@ -348,6 +352,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             "mounted",
             BLACK,
             {"boxes": _COMPUTER, "rocker": (0.3, 0.3)},
+            mount_front=True,
             mount_hosts=("desk",),
         ),
         FixtureClass(
@@ -382,7 +387,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
 DOOR_CLASS = FixtureClass("door", "Doors", _p("CAN_OPEN"), "door", (0.9, 0.04, 2.05), "wall", LIGHT_WOOD, {})
 
 KITCHEN_SURFACES = ("kitchentable", "kitchencounter", "kitchencabinet")
-DISH_HOSTS = (*KITCHEN_SURFACES, "sink", "dishwasher", "microwave")
+DISH_HOSTS = (*KITCHEN_SURFACES, "sink", "dishwasher")  # not the microwave: grasping inside it is unreliable
 FOOD_HOSTS = ("kitchentable", "kitchencounter", "fridge", "kitchencabinet")
 LIVING_HOSTS = ("coffeetable", "desk", "sofa", "tvstand", "bookshelf", "nightstand", "bed")
 BATH_HOSTS = ("bathroomcounter", "bathroomcabinet", "washingmachine")

@@ -65,7 +65,7 @@ class GeneratorConfig:
     robot_radius: float = 0.32  # m, footprint radius used for the reachability check
     props_per_room: tuple[int, int] = (3, 6)
     props_in_closed_containers: int = 2
-    surface_reach: float = 0.35  # m from the front edge of a wall fixture within which props go
+    surface_reach: float = 0.28  # m from the front edge of a wall fixture within which props go (the arm reaches them from above)
     interior_reach: float = 0.3  # m from the opening of a container within which props go
     door_probability: float = 0.5  # doorway carries a hinged door
     door_open_probability: float = 0.8
@@ -246,7 +246,10 @@ class _House:
                         break
                 else:
                     continue
-                v = frame.half[1] - d / 2 - 0.04  # at the front edge, where the arm reaches its switch and interior
+                if fixture_class(app).mount_front:  # where the arm reaches its switch and interior
+                    v = frame.half[1] - d / 2 - 0.04
+                else:  # a TV or a lamp stands at the back, leaving the front of the surface free
+                    v = -frame.half[1] + d / 2 + 0.01
                 x, y = frame.to_world(u, v)
                 self.fixtures.append(FixtureSpec(self.new_id(), app, host.room_id, x, y, host.yaw, mounted_on=host.id, states=set()))
                 taken.append((u - w / 2, u + w / 2))

@@ -20,7 +20,7 @@ from embodied.scene.spec import SceneSpec
 
 @dataclass(frozen=True)
 class PlacementConfig:
-    surface_reach: float = 0.35  # m from the front edge of a wall fixture within which props go
+    surface_reach: float = 0.28  # m from the front edge of a wall fixture within which props go (the arm reaches them from above)
     interior_reach: float = 0.3  # m from the opening of a container within which props go
     palm_clearance: float = 0.09  # m kept free beside a prop in an interior (not drawers)
     margin: float = 0.025  # m from the region's edges
@@ -29,7 +29,8 @@ class PlacementConfig:
 
 
 def occupied(scene: SceneSpec, frame: RegionFrame) -> list[tuple[float, float, float, float]]:
-    """(u, v, half_u, half_v) of props and mounted appliances already in a region."""
+    """(u, v, half_u, half_v) of props and mounted appliances already in a region. An appliance at
+    the front edge blocks the whole depth behind it too."""
     out = []
     for p in scene.props:
         if p.host_id == frame.node_id and p.region == frame.name:
@@ -42,7 +43,10 @@ def occupied(scene: SceneSpec, frame: RegionFrame) -> list[tuple[float, float, f
         if f.mounted_on == frame.node_id and f.surface == frame.name:
             u, v = frame.to_local(f.x, f.y)
             w, d, _ = fixture_size(f)
-            out.append((u, v, w / 2 + 0.06, d / 2 + 0.02))
+            if fixture_class(f.class_name).mount_front:  # nothing behind it either: the arm reaches over the front
+                out.append((u, 0.0, w / 2 + 0.06, frame.half[1]))
+            else:
+                out.append((u, v, w / 2 + 0.06, d / 2 + 0.02))
     return out
 
 

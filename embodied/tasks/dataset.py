@@ -19,6 +19,7 @@ Each task's goal is sampled by its template, its expert plan comes from the clas
 
 from __future__ import annotations
 
+import copy
 import json
 import zlib
 from collections import Counter, defaultdict
@@ -34,7 +35,7 @@ from embodied.scene.spec import SceneSpec
 from embodied.state.declared import declared_state
 from embodied.tasks.pddl import NoPlanError, expert_plan
 from embodied.tasks.query import SceneQuery
-from embodied.tasks.spec import EditError, SceneRef, StateEdit, TaskSpec, apply_edits, load_scene
+from embodied.tasks.spec import AddProp, EditError, SceneRef, StateEdit, TaskSpec, add_prop, apply_edits, load_scene, scene_fingerprint
 from embodied.tasks.templates import TEMPLATES, TaskTemplate
 
 SPLITS = ("train", "novel_scene", "novel_task", "both_novel")
@@ -42,11 +43,11 @@ SPLITS = ("train", "novel_scene", "novel_task", "both_novel")
 
 @dataclass(frozen=True)
 class DatasetConfig:
-    train_scenes: tuple[int, ...] = tuple(range(12))
-    novel_scenes: tuple[int, ...] = (100, 101, 102, 103)
+    train_scenes: tuple[int, ...] = tuple(range(20))
+    novel_scenes: tuple[int, ...] = tuple(range(100, 108))
     novel_task_fraction: float = 0.4
     split_seed: int = 0
-    tasks_per_pair: int = 2  # drafts tried per (scene, template)
+    tasks_per_pair: int = 3  # drafts tried per (scene, template)
     min_steps: int = 5
     max_steps: int = 30
     open_room_doors: bool = True  # doors between rooms start open (the base cannot push through them)
@@ -78,6 +79,11 @@ def _scene(seed: int) -> SceneSpec:
     return load_scene(SceneRef("procedural", seed))
 
 
+@lru_cache(maxsize=64)
+def _fingerprint(seed: int) -> str:
+    return scene_fingerprint(_scene(seed))
+
+
 def door_edits(scene: SceneSpec) -> tuple[StateEdit, ...]:
     return tuple(StateEdit(d.door_id, "OPEN") for d in scene.doorways if d.door_id is not None and "OPEN" not in d.door_states)
 
@@ -98,6 +104,8 @@ def make_task(template: TaskTemplate, seed: int, k: int, split: str, cfg: Datase
         return "no free spot for an added prop"
     if all(g.holds(start) for g in draft.goal):
         return "goal already holds"
+    if not goal_fits(apply_edits(scene, edits), draft.goal, seed):
+        return "no room at the goal's target"
     try:
         plan = expert_plan(start, draft.goal, draft.tools)
     except NoPlanError:
@@ -112,8 +120,26 @@ def make_task(template: TaskTemplate, seed: int, k: int, split: str, cfg: Datase
         id=f"{template.name}-s{seed}-{k}", title=title[0].upper() + title[1:], description=description, template=template.name,
         scene=SceneRef("procedural", seed), goal=draft.goal, initial_edits=edits,
         expert_plan=tuple(a.script(names) for a in plan), split=split,
-        metadata={"tools": list(draft.tools), "steps": len(plan)},
+        metadata={"tools": list(draft.tools), "steps": len(plan), "scene_fingerprint": _fingerprint(seed)},
     )  # fmt: skip
+
+
+def goal_fits(scene: SceneSpec, goal: tuple, seed: int) -> bool:
+    """Each ON / INSIDE goal has room: copies of its props, added one after another, all find a
+    free spot on or in the target (the generator's placement rule, within the arm's reach)."""
+    trial = copy.deepcopy(scene)
+    classes = {p.id: p.class_name for p in trial.props}
+    fixtures = {f.id for f in trial.fixtures}
+    next_id = trial.next_id()
+    for g in goal:
+        if g.relation == "STATE" or int(g.target) not in fixtures:
+            continue
+        try:
+            add_prop(trial, AddProp(next_id, classes[g.node], int(g.target), g.relation, seed))
+        except EditError:
+            return False
+        next_id += 1
+    return True
 
 
 def iter_tasks(cfg: DatasetConfig, splits: tuple[str, ...] = SPLITS) -> Iterator[TaskSpec | tuple[str, str]]:

@@ -128,6 +128,26 @@ def goal_progress(goal: tuple[GoalCondition, ...], state: SymbolicState) -> tupl
     return sum(g.holds(state) for g in goal), len(goal)
 
 
+def scene_fingerprint(scene: SceneSpec) -> str:
+    """A short hash of everything in a scene spec (positions to 0.1 mm), to detect stale datasets."""
+    import hashlib
+    import json
+
+    from embodied.manifest import to_jsonable
+
+    def rounded(x):
+        if isinstance(x, float):
+            return round(x, 4)
+        if isinstance(x, list):
+            return [rounded(v) for v in x]
+        if isinstance(x, dict):
+            return {k: rounded(v) for k, v in x.items()}
+        return x
+
+    text = json.dumps(rounded(to_jsonable(scene)), sort_keys=True)
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
+
+
 def load_scene(ref: SceneRef) -> SceneSpec:
     if ref.kind == "procedural":
         from embodied.scene.generator import generate_house
@@ -144,7 +164,7 @@ def apply_edits(scene: SceneSpec, edits: tuple[Edit, ...]) -> SceneSpec:
     props = {p.id: p for p in out.props}
     for e in edits:
         if isinstance(e, AddProp):
-            props[e.id] = _add_prop(out, e)
+            props[e.id] = add_prop(out, e)
             continue
         if e.node in doors:
             states = doors[e.node].door_states
@@ -159,7 +179,8 @@ def apply_edits(scene: SceneSpec, edits: tuple[Edit, ...]) -> SceneSpec:
     return out
 
 
-def _add_prop(scene: SceneSpec, e: AddProp) -> PropSpec:
+def add_prop(scene: SceneSpec, e: AddProp) -> PropSpec:
+    """Place the new prop of `e` in `scene` (in place); raises `EditError` when nothing fits."""
     import numpy as np
 
     from embodied.scene.catalog import prop_class
@@ -186,6 +207,15 @@ def _add_prop(scene: SceneSpec, e: AddProp) -> PropSpec:
     raise EditError(f"no free spot for a {e.class_name} {e.relation} {host.class_name} {host.id}")
 
 
+class StaleTaskError(RuntimeError):
+    """A task whose scene no longer matches the one it was generated in (the generator changed)."""
+
+
 def task_scene(task: TaskSpec) -> SceneSpec:
-    """The scene of `task` with its initial edits applied."""
-    return apply_edits(load_scene(task.scene), task.initial_edits)
+    """The scene of `task` with its initial edits applied; checks the scene is the one the task was made in."""
+    scene = load_scene(task.scene)
+    expected = task.metadata.get("scene_fingerprint")
+    if expected and scene_fingerprint(scene) != expected:
+        raise StaleTaskError(f"task {task.id}: scene {task.scene.key()} differs from the one the task was built in (the generator "
+                             "changed since); rebuild the dataset with `embodied dataset build`")  # fmt: skip
+    return apply_edits(scene, task.initial_edits)

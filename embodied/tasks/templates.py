@@ -16,7 +16,6 @@ from embodied.tasks.query import SceneQuery
 from embodied.tasks.spec import GoalCondition, StateEdit
 
 DISHES = ("cup", "mug", "waterglass", "wineglass", "plate", "dishbowl")
-MICROWAVABLE = ("cup", "mug", "waterglass", "dishbowl")
 SNACKS = ("chips", "candybar", "crackers", "cupcake", "apple", "bananas")
 TOILETRIES = ("toothbrush", "toothpaste", "barsoap", "hairproduct", "facecream")
 LIVING_THINGS = ("book", "remotecontrol", "cellphone")
@@ -225,9 +224,9 @@ TEMPLATES: dict[str, TaskTemplate] = {t.name: t for t in [
     T("run_dishwasher", ("Run the dishwasher", "Wash the {a} in the dishwasher", "Start a dishwasher cycle"),
       ("Put the {a} in the dishwasher, close it and switch it on.", "Load the {a}, shut the dishwasher and turn it on."),
       _into(DISHES, "dishwasher", switch_on=True)),
-    T("heat_in_microwave", ("Heat something up", "Microwave the {a}", "Warm up the {a}"),
-      ("Put the {a} in the microwave, close it and turn it on.", "Heat the {a} in the microwave."),
-      _into(MICROWAVABLE, "microwave", switch_on=True)),
+    T("put_dishes_away", ("Put the dishes away", "Store the dishes", "Tidy the dishes into the cabinet"),
+      ("Put the {a} and the {b} in the {c} and close it.", "The {a} and the {b} go into the {c}; shut it afterwards."),
+      _into(DISHES, "kitchencabinet", close=True, k=2)),
     T("make_coffee", ("Make coffee", "Brew a coffee", "Start the coffee maker"),
       ("Switch on the coffee maker and put a {a} on the {s} next to it.", "Turn on the {d} and set a {a} by it on the {s}."),
       _appliance_task("coffeemaker", ("mug", "cup"), ("kitchencounter", "kitchencabinet"))),
