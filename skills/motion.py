@@ -238,20 +238,21 @@ def position_for(
     host: int | None = None,
     max_candidates: int = 12,
     facing: np.ndarray | None = None,
+    facing_margin: float = 0.15,
 ) -> list[np.ndarray]:
     """Make sure IK can reach every target: from here, or after driving to a better base pose.
 
     `lo`, `hi` bound (world xy) the furniture the robot works at; candidate base poses face it.
     `targets` is a list of gripper poses, or a function of the base's xy position returning one
     (approach poses that depend on where the robot stands). `facing` (world direction) keeps the
-    base on that side of `near` (in front of a handle's face).
+    base at least `facing_margin` (m) on that side of `near` (in front of a handle's face).
     Returns the IK joint solutions for the targets from the final base pose.
     """
     c, ik = ctx.controller, ctx.ik
     q = c.q()
 
     def good(xy: np.ndarray) -> bool:
-        side = facing is None or float(np.dot(xy - near[:2], np.asarray(facing[:2]))) > 0.15
+        side = facing is None or float(np.dot(xy - near[:2], np.asarray(facing[:2]))) > facing_margin
         return side and _comfortable(xy, near)
 
     targets_at = targets if callable(targets) else (lambda _xy: targets)

@@ -62,7 +62,10 @@ def nearest_free(grid: OccupancyGrid, xy, radius: float) -> np.ndarray | None:
 
 
 def plan_path(grid: OccupancyGrid, start, goal, config: NavConfig) -> list[np.ndarray]:
-    """Waypoints (world xy) from start to goal; raises PATH_BLOCKED when the goal is unreachable."""
+    """Waypoints (world xy) from start to goal; raises PATH_BLOCKED when the goal is unreachable.
+
+    When the grid inflated by the robot's full radius has no route, a second search uses the
+    tighter `tight_radius` (the base then squeezes past open doors; contact is still monitored)."""
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     s = start if grid.is_free(start) else nearest_free(grid, start, config.escape_radius)
     if s is None:
@@ -77,6 +80,9 @@ def plan_path(grid: OccupancyGrid, start, goal, config: NavConfig) -> list[np.nd
         except ValueError:  # scikit-image found no path at all
             path, cost = [], np.inf
         if not np.isfinite(cost):
+            tight = grid.relaxed(grid.config.tight_radius)
+            if grid.config.robot_radius > grid.config.tight_radius and tight.is_free(goal):  # squeeze through (open doors)
+                return plan_path(tight, start, goal, config)
             raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "no collision-free path leads there")
         pts = _shortcut(grid, [s, *(grid.to_world(p) for p in path[1:-1]), goal])
     return pts if np.allclose(s, start) else [start, *pts]

@@ -8,6 +8,7 @@ circle centred there touches nothing. Path costs grow near obstacles so paths ke
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import mujoco
@@ -27,6 +28,7 @@ class GridConfig:
     clearance_scale: float = 0.25  # m, decay length of that extra cost
     max_height: float = 1.9  # m, geoms entirely above this do not block the base
     prop_height: float = 0.3  # m, props lower than this (on the floor) block the base
+    tight_radius: float = 0.27  # m, the clearance of a second path search through gaps too narrow for `robot_radius`
 
 
 class OccupancyGrid:
@@ -69,6 +71,15 @@ class OccupancyGrid:
         self.occupied = occupied | ~inside
         self.clearance = ndimage.distance_transform_edt(~self.occupied) * cfg.resolution  # m to the nearest obstacle
         self.free = self.clearance > cfg.robot_radius
+
+    def relaxed(self, radius: float) -> OccupancyGrid:
+        """The same obstacles with free cells `radius` (m) from them: for squeezing past an open door."""
+        import copy
+
+        out = copy.copy(self)
+        out.config = dataclasses.replace(self.config, robot_radius=radius)
+        out.free = self.clearance > radius
+        return out
 
     def to_cell(self, xy, rounding=np.round) -> tuple[int, int]:
         ij = rounding((np.asarray(xy, float) - self.origin) / self.config.resolution).astype(int)

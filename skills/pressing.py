@@ -33,7 +33,7 @@ def press_switch(ctx: SkillContext, node: int, on: bool) -> None:
     geoms = frozenset({sw.geom_id})
     c.command_fingers(0.0)
     position_for(ctx, [se3(pre, rot), se3(pressed, rot)], point[:2] - 0.1, point[:2] + 0.1, near=point, avoid=geoms,
-                 what="the switch of {0}", host=node, facing=normal)  # fmt: skip
+                 what="the switch of {0}", host=node, facing=normal, facing_margin=-0.05)  # beside the face will do  # fmt: skip
     transfer(ctx, se3(pre, rot), "approach", near=point, avoid=geoms, fingers=0.0)
     reach(ctx, se3(pressed, rot), "press", speed=ctx.config.fine_speed, near=point, avoid=geoms, tolerance=0.02, track_tolerance=0.03)
     c.hold(0.2, "press")

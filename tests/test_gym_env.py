@@ -22,8 +22,15 @@ def test_expert_plan_earns_the_reward():
     assert obs.startswith("Feedback: ") and "succeeded" in obs
 
 
+def _small_tasks():
+    from embodied.tasks.dataset import DatasetConfig, iter_tasks
+    from embodied.tasks.spec import TaskSpec
+
+    return [t for t in iter_tasks(DatasetConfig.small(), ("train",)) if isinstance(t, TaskSpec)]
+
+
 def test_malformed_action_is_feedback_and_steps_are_bounded():
-    env = gym.make(ENV_ID, split="train", symbolic=True, max_steps=2)
+    env = gym.make(ENV_ID, tasks=_small_tasks(), symbolic=True, max_steps=2)
     obs, info = env.reset(seed=3)
     assert "Task:" in obs and info["task_id"]
     obs, reward, terminated, truncated, info = env.step("please tidy up")
@@ -34,5 +41,5 @@ def test_malformed_action_is_feedback_and_steps_are_bounded():
 
 
 def test_passes_the_gymnasium_checker():
-    env = HouseholdTextEnv(split="novel_scene", symbolic=True)
+    env = HouseholdTextEnv(tasks=_small_tasks(), symbolic=True)
     check_env(env, skip_render_check=True)
