@@ -217,31 +217,45 @@ def headroom(ctx: SkillContext, region, top_z: float) -> float:
     return float("inf") if ceiling is None else ceiling - top_z
 
 
-def grasp_mode(ctx: SkillContext, prop: int, region) -> str:
-    """'top' unless the prop sits in an interior too low for the gripper to come from above."""
+def grasp_modes(ctx: SkillContext, prop: int, region) -> list[str]:
+    """Grasp modes to try, best first: 'top' for props open above; inside furniture closed above,
+    'front' first (the forearm stays level), then 'top' when there is headroom for it."""
     lo, hi = world_aabb(ctx.world.model, ctx.world.data, ctx.world.scene.index.props[prop].geom_ids)
-    return "top" if headroom(ctx, region, float(hi[2])) >= TOP_GRASP_HEADROOM else "front"
+    room = headroom(ctx, region, float(hi[2]))
+    if room == float("inf"):
+        return ["top"]
+    return ["front", "top"] if room >= TOP_GRASP_HEADROOM else ["front"]
+
+
+def grasp_mode(ctx: SkillContext, prop: int, region) -> str:
+    """The preferred grasp mode (see `grasp_modes`)."""
+    return grasp_modes(ctx, prop, region)[0]
 
 
 def grab(ctx: SkillContext, prop: int) -> None:
     state = ctx.state()
     placement = ctx.world.reader.placement_of(ctx.world.data, prop)
     host = placement.node_id if placement is not None else None
-    mode = grasp_mode(ctx, prop, placement)
     part = placement.body_id if placement is not None else None
-    plan = plan_grasp(ctx, prop, host, mode, part, placement)
     d = ctx.world.data
     idx = ctx.world.scene.index
     lo, hi = host_bounds(ctx, host, list(idx.props[prop].geom_ids), part)
-    near = plan.pinch.translation()
+    modes = grasp_modes(ctx, prop, placement)
+    for k, mode in enumerate(modes):
+        plan = plan_grasp(ctx, prop, host, mode, part, placement)
+        near = plan.pinch.translation()
 
-    def targets(xy: np.ndarray) -> list[mink.SE3]:
-        p = plan_grasp(ctx, prop, host, mode, part, placement, base_xy=xy)
-        return [p.entry, p.pre, p.pinch]
+        def targets(xy: np.ndarray, mode: str = mode) -> list[mink.SE3]:
+            p = plan_grasp(ctx, prop, host, mode, part, placement, base_xy=xy)
+            return [p.entry, p.pre, p.pinch]
 
-    solutions = position_for(ctx, targets, lo[:2], hi[:2], near=near, avoid=plan.avoid, host=host)
+        try:
+            position_for(ctx, targets, lo[:2], hi[:2], near=near, avoid=plan.avoid, host=host)
+            break
+        except SkillFailure as failure:
+            if failure.kind is not FailureKind.UNREACHABLE or k == len(modes) - 1:
+                raise
     plan = plan_grasp(ctx, prop, host, mode, part, placement)  # the base may have moved: entry and exit face the robot
-    del solutions
     transfer(ctx, plan.entry, "approach", near=near, avoid=plan.avoid, fingers=plan.opening)
     reach(ctx, plan.pre, "approach", near=near, avoid=plan.avoid)
     reach(ctx, plan.pinch, "approach", speed=ctx.config.fine_speed, near=near, avoid=plan.avoid)
