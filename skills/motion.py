@@ -206,12 +206,37 @@ def reach(
         c.step(phase)
         if ik.converged(target, orientation, tolerance) and site_error(ctx, target) < track_tolerance:
             return
-    if not ik.converged(target, orientation, tolerance):
+    if not ik.converged(target, orientation, tolerance) and not _solve_offline(ctx, target, phase, orientation, near, avoid, tolerance):
         pos, ang = pose_error(ik.site_pose(), target)
         raise SkillFailure(FailureKind.UNREACHABLE, phase, "the arm cannot reach the required pose", ik_error_m=pos, ik_error_rad=ang)
+    if site_error(ctx, target) < track_tolerance:
+        return
     raise SkillFailure(
         FailureKind.UNREACHABLE, phase, "the arm was stopped before it reached the required pose", tracking_error_m=site_error(ctx, target)
     )
+
+
+def _solve_offline(ctx: SkillContext, target: mink.SE3, phase: str, orientation: bool, near, avoid, tolerance) -> bool:
+    """The online IK (one iteration per step) got stuck: solve from the current state with many
+    iterations, then move the joints there in joint space. True when the arm got there."""
+    c, ik = ctx.controller, ctx.ik
+    c.timed_ik(ik.begin, c.q(), near, avoid)
+    for _ in range(40):
+        c.timed_ik(ik.solve, target, 0.05, 10, orientation)
+        if ik.converged(target, orientation, tolerance):
+            break
+    else:
+        return False
+    goal = ik.q_robot()[:10]
+    start = c.targets()[:10].copy()
+    n = max(1, int(math.ceil(float(np.abs(goal - start).max()) / (0.6 * c.config.control_dt))))
+    for k in range(1, n + 1):
+        q = c.targets()
+        q[:10] = start + (goal - start) * (k / n)
+        c.command(q)
+        c.step(phase)
+    c.hold(0.5, phase)
+    return True
 
 
 def _command_arm(ctx: SkillContext) -> None:

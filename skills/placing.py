@@ -163,7 +163,12 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         prop = ctx.held.node_id
         transfer(ctx, poses["entry"], "transport", near=near, avoid=avoid)
         reach(ctx, poses["pre"], "transport", near=near, avoid=avoid)
-        reach(ctx, poses["place"], "lower", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02)
+        try:
+            reach(ctx, poses["place"], "lower", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02)
+        except SkillFailure as failure:  # touched down a little early (a rim, a thick base): release there
+            error = ctx.world.data.site_xpos[idx.robot.grasp_site_id] - poses["place"].translation()
+            if failure.kind is not FailureKind.UNREACHABLE or np.linalg.norm(error[:2]) > 0.02 or not 0.0 <= error[2] < 0.04:
+                raise
         opening = min(FINGER_OPEN, ctx.world.data.qpos[idx.robot.joint_qpos_adr["left_finger"]] + 0.025)
         drop_held(ctx, settle=0.3)
         ctx.controller.command_fingers(opening)

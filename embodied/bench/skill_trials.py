@@ -19,6 +19,8 @@ from embodied.scene.catalog import fixture_class
 from embodied.scene.draft import FACING, SceneDraft
 from embodied.scene.generator import generate_house
 from embodied.scene.spec import SceneSpec
+from embodied.tasks.dataset import goal_fits
+from embodied.tasks.spec import GoalCondition
 from skills.actions import Action
 from skills.grasping import TOP_GRASP_HEADROOM
 from skills.locomotion import node_bounds
@@ -253,6 +255,7 @@ def feasible_trials(seed: int, count: int, rng: np.random.Generator) -> list[Tri
             if relation == "INSIDE":
                 headroom = _grasp_needs_headroom(world, p)
                 hosts = [f for f in hosts if _is_open_topped(world, f) or _interior_height(world, f) >= idx_height(world, p) + headroom]
+            hosts = [f for f in hosts if goal_fits(spec, (GoalCondition(relation, p, f),), seed)]  # feasible: it has room
             if not hosts:
                 return None
             target = int(rng.choice(hosts))

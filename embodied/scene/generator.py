@@ -62,6 +62,7 @@ class GeneratorConfig:
     max_rooms: int = 6
     layout: LayoutConfig = field(default_factory=LayoutConfig)
     approach_depth: float = 0.9  # m of free floor kept in front of every fixture
+    door_passage: float = 0.7  # m of floor kept beyond the tip of a hinged door swung open, to walk around it
     robot_radius: float = 0.32  # m, footprint radius used for the reachability check
     props_per_room: tuple[int, int] = (3, 6)
     props_in_closed_containers: int = 2
@@ -181,7 +182,7 @@ class _House:
                 ]
             fx = FixtureSpec(self.new_id(), cls_name, room.id, x, y, yaw, states=set())
             foot = fixture_footprint(fx)
-            zones = [front_zone(fx, self.cfg.approach_depth)]
+            zones = [front_zone(fx, self.front_depth(cls))]
             if cls.placement == "center":
                 zones = [foot.buffer(self.cfg.approach_depth, join_style=2).difference(foot)]
             if self._fits(foot, zones, room_poly):
@@ -190,6 +191,14 @@ class _House:
                 self.zones.extend(zones)
                 return True
         return False
+
+    def front_depth(self, cls) -> float:
+        """Free floor in front of a fixture: the approach depth, or more for a hinged door that
+        swings out into the room (its length plus a passage around its tip)."""
+        doors = [a for a in cls.geometry().articulations if a.joint == "hinge"]
+        if not doors:
+            return self.cfg.approach_depth
+        return max(self.cfg.approach_depth, cls.size[0] + self.cfg.door_passage)
 
     def _fits(self, foot: Polygon, zones: list[Polygon], room_poly: Polygon) -> bool:
         inside = room_poly.buffer(1e-6)
