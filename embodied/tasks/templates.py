@@ -190,7 +190,11 @@ def _wash_and_store(q: SceneQuery) -> TaskDraft | None:
 
 
 def _breakfast(q: SceneQuery) -> TaskDraft | None:
-    table = _one(q, "kitchentable", "coffeetable")
+    groups = (("cereal", "crackers"), ("milk", "juice"), ("dishbowl", "plate"))
+    # A table every group may go on: the kitchen table where the house has one, else the counter.
+    tables = [t for t in q.of_class("kitchentable") or q.of_class("kitchencounter")
+              if all(any(q.state.nodes[t].class_name in PROP_CLASSES[c].hosts for c in g) for g in groups)]  # fmt: skip
+    table = q.pick(tables)[0] if tables else None
     if table is None:
         return None
     cereal = _movable_to(q, ("cereal", "crackers"), table)
