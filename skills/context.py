@@ -30,6 +30,7 @@ class SkillConfig:
     pregrasp_offset: float = 0.12  # m
     lift_height: float = 0.12  # m
     assisted_grasp: bool = True
+    approach_attempts: int = 2  # base poses tried when the arm is stopped on its way to a grasp or a placement
     open_success_fraction: float = 0.7
     budgets: tuple[tuple[str, float], ...] = (
         ("navigate", 60.0), ("grab", 40.0), ("place", 45.0), ("articulate", 45.0), ("switch", 30.0), ("default", 30.0),

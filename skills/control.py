@@ -111,6 +111,20 @@ class Controller:
         node = self.world.scene.index.body_owner.get(int(self.world.model.geom_bodyid[other]))
         return -1 if node is None else node
 
+    def touched_nodes(self, exclude: frozenset[int] = frozenset()) -> list[int]:
+        """Scene nodes (fixtures and props, not in `exclude`) the robot is touching now, sorted."""
+        m, d = self.world.model, self.world.data
+        owner = self.world.scene.index.body_owner
+        nodes = set()
+        for c in d.contact[: d.ncon]:
+            mine = c.geom1 in self.robot_geoms
+            if mine == (c.geom2 in self.robot_geoms):
+                continue
+            node = owner.get(int(m.geom_bodyid[c.geom2 if mine else c.geom1]))
+            if node is not None and node not in exclude:
+                nodes.add(int(node))
+        return sorted(nodes)
+
     def _check_collisions(self, phase: str) -> None:
         m, d = self.world.model, self.world.data
         force = np.zeros(6)

@@ -19,13 +19,14 @@ from embodied.state.readout import world_aabb
 from skills.context import HeldObject, SkillContext
 from skills.control import FINGER_OPEN
 from skills.ik import se3
-from skills.motion import fold_arm, position_for, reach, transfer
+from skills.motion import back_out, fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
 TIP_BEYOND_SITE = 0.039  # m from the grasp site to the fingertips, along the gripper's x axis
 FINGER_HALF_HEIGHT = 0.014  # m, finger thickness / 2 across the gripper's z axis
 PALM_BEHIND_SITE = 0.065  # m from the grasp site back to the palm's face
 TOP_GRASP_HEADROOM = 0.28  # m above a prop needed to grasp it from above (gripper and wrist)
+FLAT_PROP_HEIGHT = 0.04  # m; flatter props are grasped from above wherever there is headroom
 
 
 @dataclass(frozen=True)
@@ -224,7 +225,10 @@ def grasp_modes(ctx: SkillContext, prop: int, region) -> list[str]:
     room = headroom(ctx, region, float(hi[2]))
     if room == float("inf"):
         return ["top"]
-    return ["front", "top"] if room >= TOP_GRASP_HEADROOM else ["front"]
+    if room < TOP_GRASP_HEADROOM:
+        return ["front"]
+    flat = float(hi[2] - lo[2]) < FLAT_PROP_HEIGHT  # a plate: fingers level with it would scrape the floor of the interior
+    return ["top", "front"] if flat else ["front", "top"]
 
 
 def grasp_mode(ctx: SkillContext, prop: int, region) -> str:
@@ -233,32 +237,32 @@ def grasp_mode(ctx: SkillContext, prop: int, region) -> str:
 
 
 def grab(ctx: SkillContext, prop: int) -> None:
-    state = ctx.state()
-    placement = ctx.world.reader.placement_of(ctx.world.data, prop)
-    host = placement.node_id if placement is not None else None
-    part = placement.body_id if placement is not None else None
-    d = ctx.world.data
     idx = ctx.world.scene.index
-    lo, hi = host_bounds(ctx, host, list(idx.props[prop].geom_ids), part)
-    modes = grasp_modes(ctx, prop, placement)
-    for k, mode in enumerate(modes):
-        plan = plan_grasp(ctx, prop, host, mode, part, placement)
-        near = plan.pinch.translation()
-
-        def targets(xy: np.ndarray, mode: str = mode) -> list[mink.SE3]:
-            p = plan_grasp(ctx, prop, host, mode, part, placement, base_xy=xy)
-            return [p.entry, p.pre, p.pinch]
-
+    d = ctx.world.data
+    tried: list[tuple[str, np.ndarray]] = []  # (grasp mode, base position) of approaches that were stopped
+    stopped: SkillFailure | None = None
+    while True:
+        placement = ctx.world.reader.placement_of(d, prop)
+        host = placement.node_id if placement is not None else None
+        part = placement.body_id if placement is not None else None
         try:
-            position_for(ctx, targets, lo[:2], hi[:2], near=near, avoid=plan.avoid, host=host)
-            break
+            mode, near = _position_to_grasp(ctx, prop, host, part, placement, tuple(tried))
         except SkillFailure as failure:
-            if failure.kind is not FailureKind.UNREACHABLE or k == len(modes) - 1:
+            if stopped is not None and failure.kind is FailureKind.UNREACHABLE:
+                raise stopped from failure  # no other base pose: report why the first approach failed
+            raise
+        plan = plan_grasp(ctx, prop, host, mode, part, placement)  # the base may have moved: entry and exit face the robot
+        try:
+            transfer(ctx, plan.entry, "approach", near=near, avoid=plan.avoid, fingers=plan.opening)
+            reach(ctx, plan.pre, "approach", near=near, avoid=plan.avoid)
+            reach(ctx, plan.pinch, "approach", speed=ctx.config.fine_speed, near=near, avoid=plan.avoid)
+            break
+        except SkillFailure as failure:  # stopped on the way in: back out and try another base pose
+            if failure.kind is not FailureKind.UNREACHABLE or len(tried) + 1 >= ctx.config.approach_attempts:
                 raise
-    plan = plan_grasp(ctx, prop, host, mode, part, placement)  # the base may have moved: entry and exit face the robot
-    transfer(ctx, plan.entry, "approach", near=near, avoid=plan.avoid, fingers=plan.opening)
-    reach(ctx, plan.pre, "approach", near=near, avoid=plan.avoid)
-    reach(ctx, plan.pinch, "approach", speed=ctx.config.fine_speed, near=near, avoid=plan.avoid)
+            tried.append((mode, ctx.base_pose().xy.copy()))
+            stopped = failure
+            back_out(ctx, [plan.pre, plan.entry], "approach", near=near, avoid=plan.avoid)
     close_on(ctx, prop, plan)
     body = idx.props[prop].body_id
     weld = ctx.attach(body) if ctx.config.assisted_grasp else -1
@@ -276,7 +280,32 @@ def grab(ctx: SkillContext, prop: int) -> None:
     if prop not in ctx.state().held():
         drop_held(ctx)
         raise SkillFailure(FailureKind.GRASP_FAILED, "verify", "{0} slipped out of the gripper")
-    del state
+
+
+def _position_to_grasp(
+    ctx: SkillContext, prop: int, host, part, placement, tried: tuple[tuple[str, np.ndarray], ...]
+) -> tuple[str, np.ndarray]:
+    """Drive to a base pose from which IK reaches the grasp in some mode; returns the mode and the
+    point the arm works near. Modes go best first, those of stopped attempts (`tried`) last, and a
+    mode is not retried from a base position where it was stopped."""
+    lo, hi = host_bounds(ctx, host, list(ctx.world.scene.index.props[prop].geom_ids), part)
+    modes = sorted(grasp_modes(ctx, prop, placement), key=lambda m: sum(m == t for t, _ in tried))
+    for k, mode in enumerate(modes):
+        exclude = tuple(xy for t, xy in tried if t == mode)
+        near = plan_grasp(ctx, prop, host, mode, part, placement).pinch.translation()
+
+        def targets(xy: np.ndarray, mode: str = mode) -> list[mink.SE3]:
+            p = plan_grasp(ctx, prop, host, mode, part, placement, base_xy=xy)
+            return [p.entry, p.pre, p.pinch]
+
+        avoid = plan_grasp(ctx, prop, host, mode, part, placement).avoid
+        try:
+            position_for(ctx, targets, lo[:2], hi[:2], near=near, avoid=avoid, host=host, exclude=exclude)
+            return mode, near
+        except SkillFailure as failure:
+            if failure.kind is not FailureKind.UNREACHABLE or k == len(modes) - 1:
+                raise
+    raise AssertionError("grasp_modes returned no mode")
 
 
 def drop_held(ctx: SkillContext, settle: float = 0.4) -> None:

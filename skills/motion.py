@@ -97,6 +97,18 @@ def transfer(
     reach(ctx, target, phase, near=near, avoid=avoid, orientation=orientation)
 
 
+def back_out(ctx: SkillContext, poses: list[mink.SE3], phase: str, near: np.ndarray, avoid: frozenset[int] = frozenset()) -> None:
+    """Retrace `poses` (the approach so far, last first) loosely, then fold the arm: the way out
+    of furniture after an approach was stopped part-way."""
+    for pose in poses:
+        try:
+            reach(ctx, pose, phase, near=near, avoid=avoid, orientation=False, tolerance=0.05, track_tolerance=0.08)
+        except SkillFailure as failure:
+            if failure.kind is not FailureKind.UNREACHABLE:
+                raise
+    fold_arm(ctx, phase)
+
+
 def arm_folded(ctx: SkillContext, posture: dict[str, float], tol: float = 0.05) -> bool:
     q = ctx.controller.q()
     return all(abs(q[ROBOT_JOINTS.index(j)] - v) < tol for j, v in posture.items())
@@ -211,9 +223,13 @@ def reach(
         raise SkillFailure(FailureKind.UNREACHABLE, phase, "the arm cannot reach the required pose", ik_error_m=pos, ik_error_rad=ang)
     if site_error(ctx, target) < track_tolerance:
         return
+    held = frozenset({ctx.held.node_id}) if ctx.held else frozenset()
+    blockers = c.touched_nodes(held)
+    by = f" by {{node:{blockers[0]}}}" if blockers else ""
     raise SkillFailure(
-        FailureKind.UNREACHABLE, phase, "the arm was stopped before it reached the required pose", tracking_error_m=site_error(ctx, target)
-    )
+        FailureKind.UNREACHABLE, phase, f"the arm was stopped{by} before it reached the required pose",
+        tracking_error_m=site_error(ctx, target), touching=blockers,
+    )  # fmt: skip
 
 
 def _solve_offline(ctx: SkillContext, target: mink.SE3, phase: str, orientation: bool, near, avoid, tolerance) -> bool:
@@ -264,6 +280,7 @@ def position_for(
     max_candidates: int = 12,
     facing: np.ndarray | None = None,
     facing_margin: float = 0.15,
+    exclude: tuple[np.ndarray, ...] = (),
 ) -> list[np.ndarray]:
     """Make sure IK can reach every target: from here, or after driving to a better base pose.
 
@@ -271,6 +288,7 @@ def position_for(
     `targets` is a list of gripper poses, or a function of the base's xy position returning one
     (approach poses that depend on where the robot stands). `facing` (world direction) keeps the
     base at least `facing_margin` (m) on that side of `near` (in front of a handle's face).
+    Base positions within 0.2 m of one in `exclude` (where an earlier attempt failed) are skipped.
     Returns the IK joint solutions for the targets from the final base pose.
     """
     c, ik = ctx.controller, ctx.ik
@@ -278,7 +296,8 @@ def position_for(
 
     def good(xy: np.ndarray) -> bool:
         side = facing is None or float(np.dot(xy - near[:2], np.asarray(facing[:2]))) > facing_margin
-        return side and _comfortable(xy, near)
+        fresh = all(float(np.linalg.norm(xy - e[:2])) > 0.2 for e in exclude)
+        return side and fresh and _comfortable(xy, near)
 
     targets_at = targets if callable(targets) else (lambda _xy: targets)
     here = ctx.base_pose()

@@ -16,7 +16,7 @@ from skills.context import SkillContext
 from skills.control import FINGER_OPEN
 from skills.grasping import ceiling_of, drop_held, front_rotation, host_bounds, host_top_near, outside, support_geoms, top_rotation
 from skills.ik import se3
-from skills.motion import fold_arm, position_for, reach, transfer
+from skills.motion import back_out, fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
 PLACE_CLEARANCE = 0.02  # m between a placed object and its neighbours
@@ -55,12 +55,24 @@ def held_geometry(ctx: SkillContext) -> HeldGeometry:
     assert held is not None
     m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
     cls = prop_class(idx.nodes[held.node_id].class_name)
-    lo, hi = world_aabb(m, d, idx.props[held.node_id].geom_ids)
-    bottom = np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]])
+    body = idx.props[held.node_id].body_id
+    body_rot = d.xmat[body].reshape(3, 3)
+    bottom = d.xpos[body] + body_rot @ bottom_in_body(m, d, body, idx.props[held.node_id].geom_ids)
     site = d.site_xpos[idx.robot.grasp_site_id]
     rot = d.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
-    body_rot = d.xmat[idx.props[held.node_id].body_id].reshape(3, 3)
     return HeldGeometry(cls.half_xy, cls.height, rot.T @ (bottom - site), rot.T @ body_rot)
+
+
+def bottom_in_body(m, d, body: int, geom_ids) -> np.ndarray:
+    """Centre (3,) of the bottom face of a prop's bounding box in its own body frame, the face it
+    rests on when upright, whichever way the gripper has turned it while carrying."""
+    ids = np.asarray(geom_ids, dtype=int)
+    body_rot = d.xmat[body].reshape(3, 3)
+    rel = np.einsum("ji,njk->nik", body_rot, d.geom_xmat[ids].reshape(-1, 3, 3))  # geom rotation in body frame
+    c = (d.geom_xpos[ids] - d.xpos[body]) @ body_rot + np.einsum("nij,nj->ni", rel, m.geom_aabb[ids, :3])
+    h = np.einsum("nij,nj->ni", np.abs(rel), m.geom_aabb[ids, 3:])
+    lo, hi = (c - h).min(axis=0), (c + h).max(axis=0)
+    return np.array([0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), lo[2]])
 
 
 def footprint(held: HeldGeometry, gripper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -135,6 +147,7 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
             FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} {{node:{target}}} for {{0}}"
         )
     last: SkillFailure | None = None
+    stopped = 0  # approaches stopped part-way
     for spot in spots[:4]:
         poses = _place_poses(ctx, spot, site, held)
         part = spot.region.body_id if ctx.world.model.body_weldid[spot.region.body_id] != 0 else None
@@ -159,16 +172,20 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         except SkillFailure as failure:
             last = failure
             continue
+        spot = _refit_spot(ctx, regions, held, site, spot)  # the object turns with the base: re-check its footprint
+        if spot is None:
+            continue
         poses = _place_poses(ctx, spot, site, held)  # re-aim from the new base pose
         prop = ctx.held.node_id
-        transfer(ctx, poses["entry"], "transport", near=near, avoid=avoid)
-        reach(ctx, poses["pre"], "transport", near=near, avoid=avoid)
         try:
-            reach(ctx, poses["place"], "lower", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02)
-        except SkillFailure as failure:  # touched down a little early (a rim, a thick base): release there
-            error = ctx.world.data.site_xpos[idx.robot.grasp_site_id] - poses["place"].translation()
-            if failure.kind is not FailureKind.UNREACHABLE or np.linalg.norm(error[:2]) > 0.02 or not 0.0 <= error[2] < 0.04:
+            _move_to_place(ctx, poses, near, avoid)
+        except SkillFailure as failure:  # stopped on the way (a prop in the way): back out, try the next spot
+            stopped += 1
+            if failure.kind is not FailureKind.UNREACHABLE or stopped >= ctx.config.approach_attempts:
                 raise
+            last = failure
+            back_out(ctx, [poses["pre"], poses["entry"]], "transport", near=near, avoid=avoid)
+            continue
         opening = min(FINGER_OPEN, ctx.world.data.qpos[idx.robot.joint_qpos_adr["left_finger"]] + 0.025)
         drop_held(ctx, settle=0.3)
         ctx.controller.command_fingers(opening)
@@ -186,6 +203,28 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         return
     assert last is not None
     raise last
+
+
+def _refit_spot(ctx: SkillContext, regions, held: HeldGeometry, site: np.ndarray, spot: Spot, radius: float = 0.06) -> Spot | None:
+    """The free spot nearest `spot` (within `radius` m, same region) for the object as it would be
+    turned when placed from where the base stands now, or None. Spots are chosen before the base
+    moves, and a long object placed from above turns with the reach direction."""
+    fresh = free_spots(ctx, [spot.region], held, lambda region, p: _gripper_rotation(ctx, region, p, site, ctx.base_pose().xy))
+    near = [s for s in fresh if float(np.linalg.norm(s.position - spot.position)) <= radius]
+    return min(near, key=lambda s: float(np.linalg.norm(s.position - spot.position))) if near else None
+
+
+def _move_to_place(ctx: SkillContext, poses: dict[str, mink.SE3], near: np.ndarray, avoid: frozenset[int]) -> None:
+    """Carry the held object in over the spot and lower it until it is down; touching down a
+    little early (on a rim or a thick base) counts as down."""
+    transfer(ctx, poses["entry"], "transport", near=near, avoid=avoid)
+    reach(ctx, poses["pre"], "transport", near=near, avoid=avoid)
+    try:
+        reach(ctx, poses["place"], "lower", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02)
+    except SkillFailure as failure:
+        error = ctx.world.data.site_xpos[ctx.world.scene.index.robot.grasp_site_id] - poses["place"].translation()
+        if failure.kind is not FailureKind.UNREACHABLE or np.linalg.norm(error[:2]) > 0.02 or not 0.0 <= error[2] < 0.04:
+            raise
 
 
 def _gripper_rotation(
@@ -218,8 +257,8 @@ def _place_poses(
     if ceiling is not None:
         need = (WRIST_ABOVE_SITE if mode == "top" else 0.06) + max(0.0, float(place_site[2] - target_bottom[2]))
         up = float(np.clip(ceiling - place_site[2] - need, 0.02, up))
-    elif mode == "top":  # open above: the held object's bottom clears the host's rim
-        rim = host_top_near(ctx, spot.region.node_id, spot.position[:2])
+    elif mode == "top":  # open above: the held object's bottom clears the host's rim and the props beside the spot
+        rim = max(host_top_near(ctx, spot.region.node_id, spot.position[:2]), _tallest_prop_near(ctx, spot.position[:2]))
         up = max(up, rim - float(target_bottom[2]) + 0.03)
     pre = place_site + [0, 0, up]
     lo, hi = (
@@ -231,6 +270,19 @@ def _place_poses(
     retreat = place_site + [0, 0, up] if mode == "top" else place_site - rotation[:, 0] * 0.12 + [0, 0, 0.01]
     exit_ = outside(retreat, base_xy, lo, hi)
     return {k: se3(p, rotation) for k, p in {"entry": entry, "pre": pre, "place": place_site, "retreat": retreat, "exit": exit_}.items()}
+
+
+def _tallest_prop_near(ctx: SkillContext, xy: np.ndarray, radius: float = 0.3) -> float:
+    """Top (m) of the highest prop, other than the held one, within `radius` of `xy`; -inf if none."""
+    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
+    top = -float("inf")
+    for pid, p in idx.props.items():
+        if ctx.held is not None and pid == ctx.held.node_id:
+            continue
+        lo, hi = world_aabb(m, d, p.geom_ids)
+        if float(np.linalg.norm(np.clip(xy, lo[:2], hi[:2]) - xy)) < radius:
+            top = max(top, float(hi[2]))
+    return top
 
 
 def _listed(poses: dict[str, mink.SE3]) -> list[mink.SE3]:
