@@ -12,7 +12,7 @@ from skills.ik import se3
 from skills.motion import fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
-PRESS_DEPTH = 0.012  # m the fingertips go past the paddle's face
+PRESS_DEPTHS = (0.012, 0.022)  # m the fingertips go past the paddle's face: first press, and a second if it did not flip
 PRESS_OFFSET = 0.018  # m above / below the rocker axis where the paddle is pressed
 FINGER_CLEARANCE = 0.03  # m between a prop's face and the fingers' centre line before a shove
 
@@ -29,15 +29,18 @@ def press_switch(ctx: SkillContext, node: int, on: bool) -> None:
     rot = front_rotation(-normal[:2])
     x = rot[:, 0]
     pre = point - x * (TIP_BEYOND_SITE + 0.06)
-    pressed = point + x * (PRESS_DEPTH - TIP_BEYOND_SITE)
+    pressed = [point + x * (depth - TIP_BEYOND_SITE) for depth in PRESS_DEPTHS]
     geoms = frozenset({sw.geom_id})
     c.command_fingers(0.0)
-    position_for(ctx, [se3(pre, rot), se3(pressed, rot)], point[:2] - 0.1, point[:2] + 0.1, near=point, avoid=geoms,
+    position_for(ctx, [se3(pre, rot), se3(pressed[0], rot)], point[:2] - 0.1, point[:2] + 0.1, near=point, avoid=geoms,
                  what="the switch of {0}", host=node, facing=normal, facing_margin=-0.05)  # beside the face will do  # fmt: skip
     transfer(ctx, se3(pre, rot), "approach", near=point, avoid=geoms, fingers=0.0)
-    reach(ctx, se3(pressed, rot), "press", speed=ctx.config.fine_speed, near=point, avoid=geoms, tolerance=0.02, track_tolerance=0.03)
-    c.hold(0.2, "press")
-    reach(ctx, se3(pre, rot), "retreat", near=point, avoid=geoms, tolerance=0.03)
+    for target in pressed:  # press again, deeper, if the rocker did not flip (pressed at an angle from beside the face)
+        reach(ctx, se3(target, rot), "press", speed=ctx.config.fine_speed, near=point, avoid=geoms, tolerance=0.02, track_tolerance=0.03)
+        c.hold(0.2, "press")
+        reach(ctx, se3(pre, rot), "retreat", near=point, avoid=geoms, tolerance=0.03)
+        if (d.qpos[sw.qpos_adr] > 0.0) == on:
+            break
     fold_arm(ctx)
     if (d.qpos[sw.qpos_adr] > 0.0) != on:
         raise SkillFailure(FailureKind.BLOCKED, "verify", f"the switch of {{0}} did not turn {'on' if on else 'off'}")

@@ -30,7 +30,8 @@ class PlacementConfig:
 
 def occupied(scene: SceneSpec, frame: RegionFrame) -> list[tuple[float, float, float, float]]:
     """(u, v, half_u, half_v) of props and mounted appliances already in a region. An appliance at
-    the front edge blocks the whole depth behind it too."""
+    the front edge blocks the whole depth behind it too; one at the back keeps the strip in front of
+    its switch free."""
     out = []
     for p in scene.props:
         if p.host_id == frame.node_id and p.region == frame.name:
@@ -47,6 +48,11 @@ def occupied(scene: SceneSpec, frame: RegionFrame) -> list[tuple[float, float, f
                 out.append((u, 0.0, w / 2 + 0.06, frame.half[1]))
             else:
                 out.append((u, v, w / 2 + 0.06, d / 2 + 0.02))
+                rocker = fixture_class(f.class_name).params.get("rocker")
+                if rocker is not None:  # a corridor from its switch to the front edge, for the hand
+                    side = 1.0 if abs(math.remainder(f.yaw - frame.yaw, 2 * math.pi)) < 1.0 else -1.0
+                    front = v + d / 2
+                    out.append((u + side * rocker[0], 0.5 * (front + frame.half[1]), 0.1, 0.5 * (frame.half[1] - front)))
     return out
 
 
