@@ -72,17 +72,23 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
         return push_drawer(ctx, node, art)
     if closing and art.double_acting:  # push it shut from the face that leads the motion
         q0 = float(d.qpos[art.qpos_adr]) - art.closed_q
-        site = max(sites, key=lambda s: float(np.dot(_handle_velocity(ctx, art, s, -np.sign(q0)), handle_frame(ctx, art, s)[1][:, 0])))
+        sites.sort(key=lambda s: -float(np.dot(_handle_velocity(ctx, art, s, -np.sign(q0)), handle_frame(ctx, art, s)[1][:, 0])))
     else:  # the handle whose face looks at the robot
-        site = max(sites, key=lambda s: float(np.dot(base.xy - d.site_xpos[s][:2], -handle_frame(ctx, art, s)[1][:2, 0])))
-    pos, rot = handle_frame(ctx, art, site)
-    pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
+        sites.sort(key=lambda s: -float(np.dot(base.xy - d.site_xpos[s][:2], -handle_frame(ctx, art, s)[1][:2, 0])))
     m = ctx.world.model
     part_geoms = frozenset(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == art.body_id)
     handle_geoms = frozenset(g for g in part_geoms if "handle" in (m.geom(g).name or ""))
-    lo, hi = pos - 0.15, pos + 0.15  # base poses are sampled around the handle
-    position_for(ctx, [se3(pre, rot), se3(pos, rot)], lo[:2], hi[:2], near=pos, avoid=handle_geoms,
-                 what="the handle of {0}", host=node, facing=-rot[:, 0])  # fmt: skip
+    for k, site in enumerate(sites):  # the handle on the other face when there is no room at the first (the grasp holds either way)
+        pos, rot = handle_frame(ctx, art, site)
+        pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
+        lo, hi = pos - 0.15, pos + 0.15  # base poses are sampled around the handle
+        try:
+            position_for(ctx, [se3(pre, rot), se3(pos, rot)], lo[:2], hi[:2], near=pos, avoid=handle_geoms,
+                         what="the handle of {0}", host=node, facing=-rot[:, 0])  # fmt: skip
+            break
+        except SkillFailure as failure:
+            if failure.kind is not FailureKind.UNREACHABLE or k == len(sites) - 1:
+                raise
     transfer(ctx, se3(pre, rot), "approach", near=pos, avoid=handle_geoms, fingers=0.04)
     reach(ctx, se3(pos, rot), "approach", speed=ctx.config.fine_speed, near=pos, avoid=handle_geoms, tolerance=0.015)
     c.command_fingers(0.0)

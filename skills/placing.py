@@ -20,7 +20,10 @@ from skills.motion import back_out, fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
 PLACE_CLEARANCE = 0.02  # m between a placed object and its neighbours
+MAX_SPOTS = 6  # spots tried per placement, each at least SPOT_SPACING from the others
+SPOT_SPACING = 0.1  # m
 DROP_HEIGHT = 0.008  # m above the support at which the object is released
+DROP_HEIGHTS = (DROP_HEIGHT, 0.05)  # release heights tried in interiors, lowest first
 WRIST_ABOVE_SITE = 0.25  # m of gripper and wrist above the grasp site in a top grasp
 PALM_MARGIN = 0.09  # m kept between an object and the side walls of a cabinet (the palm is 0.17 m wide)
 COMFORT_HEIGHT = (0.45, 1.25)  # m: support heights the arm places at most reliably (others rank last)
@@ -123,7 +126,7 @@ def free_spots(ctx: SkillContext, regions: list[RegionBinding], held: HeldGeomet
                 # Prefer the middle of the region's width, its front half, comfortable heights, then nearness.
                 score = (
                     abs(u)
-                    + 0.5 * (hy - v)
+                    + 1.0 * (hy - v)
                     + 2.0 * max(0.0, COMFORT_HEIGHT[0] - support_z)
                     + 2.0 * max(0.0, support_z - COMFORT_HEIGHT[1])
                     + 0.2 * float(np.linalg.norm(p[:2] - base.xy))
@@ -148,7 +151,13 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         )
     last: SkillFailure | None = None
     stopped = 0  # approaches stopped part-way
-    for spot in spots[:4]:
+    tried: list[np.ndarray] = []
+    for spot in spots:
+        if len(tried) >= MAX_SPOTS:
+            break
+        if any(float(np.linalg.norm(spot.position - t)) < SPOT_SPACING for t in tried):
+            continue  # a neighbour of a spot already tried: try somewhere else
+        tried.append(spot.position)
         poses = _place_poses(ctx, spot, site, held)
         part = spot.region.body_id if ctx.world.model.body_weldid[spot.region.body_id] != 0 else None
         lo, hi = (
@@ -158,24 +167,16 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         )
         avoid = support_geoms(ctx, target, spot.position[2])
         near = poses["place"].translation()
+        host = target if idx.nodes[target].kind == "fixture" else None
         try:
-            position_for(
-                ctx,
-                lambda xy, spot=spot: _listed(_place_poses(ctx, spot, site, held, xy)),
-                lo[:2],
-                hi[:2],
-                near=near,
-                avoid=avoid,
-                what="{1}",
-                host=target if idx.nodes[target].kind == "fixture" else None,
-            )
+            drop = _position_to_place(ctx, spot, site, held, lo, hi, near, avoid, host)
         except SkillFailure as failure:
             last = failure
             continue
         spot = _refit_spot(ctx, regions, held, site, spot)  # the object turns with the base: re-check its footprint
         if spot is None:
             continue
-        poses = _place_poses(ctx, spot, site, held)  # re-aim from the new base pose
+        poses = _place_poses(ctx, spot, site, held, drop=drop)  # re-aim from the new base pose
         prop = ctx.held.node_id
         try:
             _move_to_place(ctx, poses, near, avoid)
@@ -203,6 +204,22 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         return
     assert last is not None
     raise last
+
+
+def _position_to_place(ctx: SkillContext, spot: Spot, site, held: HeldGeometry, lo, hi, near, avoid, host: int | None) -> float:
+    """Drive to a base pose from which the arm can lower the object onto `spot`; returns the
+    release height (m above the support). In an interior a little higher release is tried too:
+    the floor of a low appliance can lie just beyond the arm's reach from above."""
+    drops = DROP_HEIGHTS if spot.region.kind == "interior" else DROP_HEIGHTS[:1]
+    for k, drop in enumerate(drops):
+        try:
+            position_for(ctx, lambda xy, drop=drop: _listed(_place_poses(ctx, spot, site, held, xy, drop)), lo[:2], hi[:2], near=near,
+                         avoid=avoid, what="{1}", host=host)  # fmt: skip
+            return drop
+        except SkillFailure as failure:
+            if failure.kind is not FailureKind.UNREACHABLE or k == len(drops) - 1:
+                raise
+    raise AssertionError("no release height")
 
 
 def _refit_spot(ctx: SkillContext, regions, held: HeldGeometry, site: np.ndarray, spot: Spot, radius: float = 0.06) -> Spot | None:
@@ -242,15 +259,15 @@ def _gripper_rotation(
 
 
 def _place_poses(
-    ctx: SkillContext, spot: Spot, site_rot: np.ndarray, held: HeldGeometry, base_xy: np.ndarray | None = None
+    ctx: SkillContext, spot: Spot, site_rot: np.ndarray, held: HeldGeometry, base_xy: np.ndarray | None = None, drop: float = DROP_HEIGHT
 ) -> dict[str, mink.SE3]:
-    """Gripper poses that put the held object's bottom centre at `spot` (plus a small drop), for a
+    """Gripper poses that put the held object's bottom centre `drop` (m) above `spot`, for a
     robot standing at `base_xy` (default: where it stands now)."""
     mode = ctx.held.mode
     base_xy = ctx.base_pose().xy if base_xy is None else np.asarray(base_xy, float)
     rotation = _gripper_rotation(ctx, spot.region, spot.position, site_rot, base_xy)
     bottom_in_site = held.bottom_in_site
-    target_bottom = spot.position + [0, 0, DROP_HEIGHT]
+    target_bottom = spot.position + [0, 0, drop]
     place_site = target_bottom - rotation @ bottom_in_site
     up = ctx.config.pregrasp_offset
     ceiling = ceiling_of(ctx, spot.region)

@@ -59,8 +59,16 @@ def prepare(world: World, trial: Trial) -> None:
     world.reset()
     idx, d = world.scene.index, world.data
     for node, kind, value in trial.joints:
-        adr = idx.articulations[node][0].qpos_adr if kind == "articulation" else idx.switches[node].qpos_adr
-        d.qpos[adr] = value
+        if kind == "articulation":
+            art = idx.articulations[node][0]
+            if art.kind == "slide":  # a drawer pulled out carries its contents along (teleported joints do not)
+                inside = [p for p in idx.props if (r := world.reader.placement_of(d, p)) is not None and r.body_id == art.body_id]
+                shift = d.xaxis[art.joint_id] * (value - float(d.qpos[art.qpos_adr]))
+                for p in inside:
+                    d.qpos[idx.props[p].qpos_adr : idx.props[p].qpos_adr + 3] += shift
+            d.qpos[art.qpos_adr] = value
+        else:
+            d.qpos[idx.switches[node].qpos_adr] = value
     if trial.base is not None:
         rb = idx.robot
         for j, v in zip(("base_x", "base_y", "base_yaw"), trial.base, strict=True):
