@@ -99,3 +99,22 @@ def test_template_sampling_uses_its_seed():
     b = [make_task(TEMPLATES["set_the_table"], s, 0, "train", cfg) for s in SCENES]
     assert a == b
     assert np.mean([isinstance(t, TaskSpec) for t in a]) > 0
+
+
+def test_expert_plans_do_not_depend_on_the_hash_seed():
+    """pyperplan iterates over sets of fact strings; plans must not change with PYTHONHASHSEED."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "from embodied.tasks.dataset import make_task, DatasetConfig\n"
+        "from embodied.tasks.templates import TEMPLATES\n"
+        "for name in ('set_the_table', 'switch_off_devices', 'put_away_groceries', 'tidy_living_room'):\n"
+        "    t = make_task(TEMPLATES[name], 106, 0, 'train', DatasetConfig())\n"
+        "    print(name, t if isinstance(t, str) else '|'.join(t.expert_plan))\n"
+    )
+    env = lambda seed: {**os.environ, "PYTHONHASHSEED": seed}  # noqa: E731
+    runs = [subprocess.run([sys.executable, "-c", code], env=env(s), capture_output=True, text=True, check=True).stdout for s in ("1", "2")]
+    assert runs[0] == runs[1]
+    assert runs[0].count("[WALK]") >= 4  # the tasks exist and have plans

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import tempfile
+import zlib
 from pathlib import Path
 
 from embodied.execution.symbolic import SymbolicExecutor
@@ -130,11 +131,36 @@ def solve_pddl(domain: str, problem: str) -> list[tuple[str, ...]] | None:
         d, p = Path(tmp, "domain.pddl"), Path(tmp, "problem.pddl")
         d.write_text(domain)
         p.write_text(problem)
-        task = _ground(_parse(str(d), str(p)))
+        task = _with_stable_hashes(_ground(_parse(str(d), str(p))))
     solution = astar_search(task, hFFHeuristic(task))
     if solution is None:
         return None
     return [tuple(op.name.strip("()").split()) for op in solution]
+
+
+class _Fact(str):
+    """A ground fact whose hash does not depend on PYTHONHASHSEED. pyperplan keeps facts in sets
+    and iterates over them, so with str's salted hash two processes can find different plans."""
+
+    __slots__ = ()
+
+    def __hash__(self) -> int:
+        return zlib.crc32(self.encode())
+
+
+def _with_stable_hashes(task):
+    """The grounded pyperplan task with every fact a `_Fact` and operators in name order, so the
+    search (and the plan it returns) is the same in every process."""
+    facts = {f: _Fact(f) for f in task.facts}
+
+    def conv(xs):
+        return frozenset(facts[x] for x in xs)
+
+    task.facts, task.initial_state, task.goals = conv(task.facts), conv(task.initial_state), conv(task.goals)
+    for op in task.operators:
+        op.preconditions, op.add_effects, op.del_effects = conv(op.preconditions), conv(op.add_effects), conv(op.del_effects)
+    task.operators.sort(key=lambda op: op.name)
+    return task
 
 
 def to_actions(ops: list[tuple[str, ...]], state: SymbolicState) -> list[Action]:
