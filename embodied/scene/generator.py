@@ -310,6 +310,10 @@ class _House:
         region = self.free.intersection(_rect_poly(room.rect)).buffer(-0.15)
         if region.is_empty:
             raise _Retry
+        # Keep clear of where room doors swing (a leaf reaches ~1.1 door widths from the doorway's centre).
+        swings = [Point(*d.center).buffer(1.15 * d.width + self.cfg.robot_radius) for d in self.layout.doorways if d.door_id is not None]
+        clear = region.difference(unary_union(swings)) if swings else region
+        region = clear if not clear.is_empty else region
         minx, miny, maxx, maxy = region.bounds
         for _ in range(200):
             p = Point(self.rng.uniform(minx, maxx), self.rng.uniform(miny, maxy))
