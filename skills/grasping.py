@@ -292,15 +292,15 @@ def _position_to_grasp(
     modes = sorted(grasp_modes(ctx, prop, placement), key=lambda m: sum(m == t for t, _ in tried))
     for k, mode in enumerate(modes):
         exclude = tuple(xy for t, xy in tried if t == mode)
-        near = plan_grasp(ctx, prop, host, mode, part, placement).pinch.translation()
+        here = plan_grasp(ctx, prop, host, mode, part, placement)
+        near = here.pinch.translation()
 
         def targets(xy: np.ndarray, mode: str = mode) -> list[mink.SE3]:
             p = plan_grasp(ctx, prop, host, mode, part, placement, base_xy=xy)
             return [p.entry, p.pre, p.pinch]
 
-        avoid = plan_grasp(ctx, prop, host, mode, part, placement).avoid
         try:
-            position_for(ctx, targets, lo[:2], hi[:2], near=near, avoid=avoid, host=host, exclude=exclude)
+            position_for(ctx, targets, lo[:2], hi[:2], near=near, avoid=here.avoid, host=host, exclude=exclude)
             return mode, near
         except SkillFailure as failure:
             if failure.kind is not FailureKind.UNREACHABLE or k == len(modes) - 1:
