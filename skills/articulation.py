@@ -10,6 +10,7 @@ import mink
 import numpy as np
 
 from embodied.scene.bindings import ArticulationBinding
+from embodied.state.readout import world_aabb
 from skills.context import SkillContext
 from skills.ik import se3
 from skills.motion import fold_arm, position_for, reach, transfer
@@ -17,6 +18,7 @@ from skills.results import FailureKind, SkillFailure
 
 HANDLE_SPEED = 0.15  # m/s of the handle along its path
 CLOSED_FRACTION = 0.1  # at or below this a door or drawer reads CLOSED (see ReadoutConfig)
+DETOUR_LIMIT = 3.0  # m of driving to a handle before the other handle is tried
 LAG_LIMIT = 0.12  # rad (hinge) or m/4 (slide) the joint may trail its reference before it counts as BLOCKED
 
 
@@ -33,6 +35,39 @@ def handle_frame(ctx: SkillContext, art: ArticulationBinding, site: int) -> tupl
     else:
         y = np.array([0.0, 0.0, 1.0])
     return pos, np.column_stack([x, y, np.cross(x, y)])
+
+
+EDGE = -2  # stands for "the leaf's free edge" where a handle site id is expected
+EDGE_MIN_FRACTION = 0.25  # a door must stand this far open for its free edge to be clear of the carcass
+
+
+def edge_frame(ctx: SkillContext, art: ArticulationBinding) -> tuple[np.ndarray, np.ndarray]:
+    """(point (3,), gripper rotation (3, 3)) for pinching a hinged leaf's free vertical edge at
+    handle height, approaching edge-on: the way to pull a door shut whose handle faces a wall."""
+    m, d = ctx.world.model, ctx.world.data
+    leaf = [g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == art.body_id and "handle" not in (m.geom(g).name or "")]
+    g = max(leaf, key=lambda g: float(np.prod(m.geom_size[g])))
+    rot, half, center = d.geom_xmat[g].reshape(3, 3), m.geom_size[g], d.geom_xpos[g]
+    anchor = d.xanchor[art.joint_id]
+    horizontal = [k for k in range(3) if abs(rot[2, k]) < 0.5]
+    width = max(horizontal, key=lambda k: half[k])  # the leaf's long horizontal axis
+    out = rot[:, width] * np.sign(float(np.dot(rot[:, width], center - anchor)))
+    point = center + out * (half[width] - 0.025)  # the fingers overlap the leaf by 2.5 cm
+    # Above the handle (a handle near the edge would be in the fingers' way), else below it.
+    up = max(range(3), key=lambda k: abs(rot[2, k]))
+    leaf_lo, leaf_hi = center[2] - half[up] + 0.05, center[2] + half[up] - 0.05
+    handle_lo, handle_hi = world_aabb(m, d, [art.handle_geom_id])
+    above, below = float(handle_hi[2]) + 0.06, float(handle_lo[2]) - 0.06
+    point[2] = above if above <= min(leaf_hi, 1.3) else max(below, leaf_lo)
+    x = -np.array([out[0], out[1], 0.0])
+    x /= np.linalg.norm(x)
+    y = np.cross([0.0, 0.0, 1.0], x)
+    return point, np.column_stack([x, y, np.cross(x, y)])
+
+
+def grip_frame(ctx: SkillContext, art: ArticulationBinding, site: int) -> tuple[np.ndarray, np.ndarray]:
+    """Where and how the gripper takes hold: a handle site, or the leaf's free edge (`EDGE`)."""
+    return edge_frame(ctx, art) if site == EDGE else handle_frame(ctx, art, site)
 
 
 def _handle_velocity(ctx: SkillContext, art: ArticulationBinding, site: int, sign: float) -> np.ndarray:
@@ -59,8 +94,30 @@ def _joint_path(ctx: SkillContext, art: ArticulationBinding, q_from: float, q_to
             yield q, pos0 + axis * (q - q_from), rot0
 
 
+CLOSE_STROKES = 3  # a hinged door that got stuck part-way shut is taken again from where it stopped
+STROKE_PROGRESS = 0.1  # fraction of the range a stroke must gain for another one to be worth it
+
+
 def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) -> None:
-    """Move the door or drawer of `node` to `target_fraction` of its range by its handle."""
+    """Move the door or drawer of `node` to `target_fraction` of its range by its handle.
+
+    Closing a hinged door may take several strokes, the way people do it: a door swung open
+    against a wall can only be pulled from its exposed face, which pins the robot between leaf and
+    wall part-way; by then the other face has room, and the next stroke pushes it shut from there."""
+    art = ctx.world.scene.index.articulations[node][0]
+    strokes = CLOSE_STROKES if art.kind == "hinge" and target_fraction < art.open_fraction(ctx.world.data.qpos) else 1
+    for stroke in range(strokes):
+        before = art.open_fraction(ctx.world.data.qpos)
+        try:
+            return _articulate_once(ctx, node, target_fraction, verb)
+        except SkillFailure as failure:
+            gained = before - art.open_fraction(ctx.world.data.qpos)
+            if failure.kind is not FailureKind.BLOCKED or stroke == strokes - 1 or gained < STROKE_PROGRESS:
+                raise
+
+
+def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb: str) -> None:
+    """One stroke: grasp a handle, move it along the joint's path towards `target_fraction`, let go."""
     idx = ctx.world.scene.index
     art = idx.articulations[node][0]
     c, d = ctx.controller, ctx.world.data
@@ -75,29 +132,48 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
         sites.sort(key=lambda s: -float(np.dot(_handle_velocity(ctx, art, s, -np.sign(q0)), handle_frame(ctx, art, s)[1][:, 0])))
     else:  # the handle whose face looks at the robot
         sites.sort(key=lambda s: -float(np.dot(base.xy - d.site_xpos[s][:2], -handle_frame(ctx, art, s)[1][:2, 0])))
+    vertical_hinge = art.kind == "hinge" and abs(float(d.xaxis[art.joint_id][2])) > 0.9
+    if closing and vertical_hinge and not art.double_acting and art.open_fraction(d.qpos) > EDGE_MIN_FRACTION:
+        sites.append(EDGE)  # no room in front of the handle: pull the door shut by its edge
     m = ctx.world.model
     part_geoms = frozenset(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == art.body_id)
     handle_geoms = frozenset(g for g in part_geoms if "handle" in (m.geom(g).name or ""))
-    for k, site in enumerate(sites):  # the handle on the other face when there is no room at the first (the grasp holds either way)
-        pos, rot = handle_frame(ctx, art, site)
-        pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
+    # The handle on the other face when there is no room at the first (the grasp holds either way);
+    # first without long detours (the other face of a room door may be a walk round the house away).
+    attempts = [(site, limit) for limit in (DETOUR_LIMIT, math.inf) for site in sites]
+    for k, (site, limit) in enumerate(attempts):
+        pos, rot = grip_frame(ctx, art, site)
+        touch = part_geoms if site == EDGE else handle_geoms  # what the fingers may touch
         lo, hi = pos - 0.15, pos + 0.15  # base poses are sampled around the handle
+
+        def handle_poses(_xy, site=site) -> list[mink.SE3]:  # read afresh: a free leaf may drift while the base moves
+            p, r = grip_frame(ctx, art, site)
+            return [se3(p - r[:, 0] * ctx.config.pregrasp_offset, r), se3(p, r)]
+
         try:
-            position_for(ctx, [se3(pre, rot), se3(pos, rot)], lo[:2], hi[:2], near=pos, avoid=handle_geoms,
-                         what="the handle of {0}", host=node, facing=-rot[:, 0])  # fmt: skip
+            position_for(ctx, handle_poses, lo[:2], hi[:2], near=pos, avoid=touch,
+                         what="the handle of {0}", host=node, facing=-rot[:, 0], max_path=limit)  # fmt: skip
             break
         except SkillFailure as failure:
-            if failure.kind is not FailureKind.UNREACHABLE or k == len(sites) - 1:
+            if failure.kind is not FailureKind.UNREACHABLE or k == len(attempts) - 1:
                 raise
-    transfer(ctx, se3(pre, rot), "approach", near=pos, avoid=handle_geoms, fingers=0.04)
-    reach(ctx, se3(pos, rot), "approach", speed=ctx.config.fine_speed, near=pos, avoid=handle_geoms, tolerance=0.015)
+    _wait_at_rest(ctx, art)
+    pos, rot = grip_frame(ctx, art, site)
+    pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
+    transfer(ctx, se3(pre, rot), "approach", near=pos, avoid=touch, fingers=0.04)
+    _wait_at_rest(ctx, art)
+    pos, rot = grip_frame(ctx, art, site)  # the leaf may have been nudged on the way
+    if float(np.linalg.norm(pos - rot[:, 0] * ctx.config.pregrasp_offset - pre)) > 0.01:
+        pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
+        reach(ctx, se3(pre, rot), "approach", near=pos, avoid=touch)
+    reach(ctx, se3(pos, rot), "approach", speed=ctx.config.fine_speed, near=pos, avoid=touch, tolerance=0.015)
     c.command_fingers(0.0)
     c.hold(0.4, "grasp")
     left, right = ctx.finger_contacts(art.body_id)
     if not (left and right):
         c.command_fingers(0.04)
-        reach(ctx, se3(pre, rot), "retreat", near=pos, avoid=handle_geoms)
-        raise SkillFailure(FailureKind.GRASP_FAILED, "grasp", "the gripper could not close on the handle of {0}")
+        reach(ctx, se3(pre, rot), "retreat", near=pos, avoid=touch)
+        raise SkillFailure(FailureKind.GRASP_FAILED, "grasp", f"the gripper could not close on the {'edge' if site == EDGE else 'handle'} of {{0}}")
     weld = ctx.attach(art.body_id) if ctx.config.assisted_grasp else -1
     ctx.ik.base_free = None  # the door moves: its own constraints keep the base off the leaf
     q_now = float(d.qpos[art.qpos_adr])
@@ -137,7 +213,7 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
         c.hold(0.25, "release")
     pos_after, rot_after = d.site_xpos[idx.robot.grasp_site_id].copy(), d.site_xmat[idx.robot.grasp_site_id].reshape(3, 3).copy()
     try:  # back off the handle; where the door leaves no room, fold straight away
-        reach(ctx, se3(pos_after - rot_after[:, 0] * 0.15, rot_after), "retreat", near=pos_after, avoid=handle_geoms, tolerance=0.03)
+        reach(ctx, se3(pos_after - rot_after[:, 0] * 0.15, rot_after), "retreat", near=pos_after, avoid=touch, tolerance=0.03)
     except SkillFailure as failure:
         if failure.kind is not FailureKind.UNREACHABLE:
             raise
@@ -147,6 +223,15 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
         raise SkillFailure(FailureKind.BLOCKED, "verify", f"{{0}} swung back to {100 * fraction:.0f}% open")
     if closing and fraction > CLOSED_FRACTION:
         raise SkillFailure(FailureKind.BLOCKED, "verify", f"{{0}} is still {100 * fraction:.0f}% open")
+
+
+def _wait_at_rest(ctx: SkillContext, art: ArticulationBinding, speed: float = 0.02, seconds: float = 2.0) -> None:
+    """Let a swinging leaf or a sliding drawer come to rest (joint speed below `speed`, rad/s or m/s)."""
+    c, d = ctx.controller, ctx.world.data
+    for _ in range(int(seconds / c.config.control_dt)):
+        if abs(float(d.qvel[art.dof_adr])) < speed:
+            return
+        c.step("approach")
 
 
 def push_drawer(ctx: SkillContext, node: int, art: ArticulationBinding) -> None:

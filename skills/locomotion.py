@@ -73,7 +73,7 @@ def walk_to_object(ctx: SkillContext, node: int, run: bool = False) -> None:
         if stage is None:
             continue
         try:
-            plan_path(grid, here.xy, stage, ctx.config.nav)
+            plan_path(grid, here.xy, stage, ctx.config.nav, here.yaw)
         except SkillFailure:
             continue
         _drive(ctx, pose, run)

@@ -149,9 +149,17 @@ def drive_base(ctx: SkillContext, goal: BasePose, phase: str = "navigate", face_
         dock = staging_point(grid, goal)
         if dock is None:
             raise SkillFailure(FailureKind.PATH_BLOCKED, phase, "there is no room for the robot's base there")
-    waypoints = plan_path(grid, start.xy, goal.xy if dock is None else dock, cfg.nav)
+    waypoints = plan_path(grid, start.xy, goal.xy if dock is None else dock, cfg.nav, start.yaw)
     c.monitor_collisions = True
     try:
+        if len(waypoints) > 2 and not grid.is_free(start.xy):  # boxed in: slide out to free floor without turning first
+            slow = dataclasses.replace(cfg.nav, speed=cfg.nav.dock_speed)
+            for x, y, _ in time_parameterize([waypoints[0], waypoints[1]], start.yaw, None, slow, c.config.control_dt):
+                q = c.targets()
+                q[0:2] = (x, y)
+                c.command(q)
+                c.step(phase)
+            waypoints = waypoints[1:]
         for x, y, yaw in time_parameterize(waypoints, start.yaw, goal.yaw if face_goal else None, cfg.nav, c.config.control_dt):
             q = c.targets()
             q[0:3] = (x, y, yaw)
@@ -281,6 +289,7 @@ def position_for(
     facing: np.ndarray | None = None,
     facing_margin: float = 0.15,
     exclude: tuple[np.ndarray, ...] = (),
+    max_path: float = math.inf,
 ) -> list[np.ndarray]:
     """Make sure IK can reach every target: from here, or after driving to a better base pose.
 
@@ -288,7 +297,8 @@ def position_for(
     `targets` is a list of gripper poses, or a function of the base's xy position returning one
     (approach poses that depend on where the robot stands). `facing` (world direction) keeps the
     base at least `facing_margin` (m) on that side of `near` (in front of a handle's face).
-    Base positions within 0.2 m of one in `exclude` (where an earlier attempt failed) are skipped.
+    Base positions within 0.2 m of one in `exclude` (where an earlier attempt failed) are skipped,
+    and so are those more than `max_path` (m) of driving away.
     Returns the IK joint solutions for the targets from the final base pose.
     """
     c, ik = ctx.controller, ctx.ik
@@ -322,8 +332,10 @@ def position_for(
             trial[ROBOT_JOINTS.index(j)] = v
         if c.timed_ik(ik.plan, trial, targets_at(pose.xy), near, avoid, orientation=orientation):
             try:
-                plan_path(grid, ctx.base_pose().xy, staging_point(grid, pose), ctx.config.nav)
+                path = plan_path(grid, ctx.base_pose().xy, staging_point(grid, pose), ctx.config.nav, ctx.base_pose().yaw)
             except SkillFailure:
+                continue
+            if sum(float(np.linalg.norm(b - a)) for a, b in zip(path, path[1:])) > max_path:
                 continue
             drive_base(ctx, pose, phase="reposition")
             solutions = c.timed_ik(ik.plan, c.q(), targets_at(ctx.base_pose().xy), near, avoid, orientation=orientation)

@@ -61,13 +61,39 @@ def nearest_free(grid: OccupancyGrid, xy, radius: float) -> np.ndarray | None:
     return grid.to_world(best)
 
 
-def plan_path(grid: OccupancyGrid, start, goal, config: NavConfig) -> list[np.ndarray]:
+def escape_point(grid: OccupancyGrid, pose: BasePose, radius: float = 0.8, step: float = 0.03) -> np.ndarray | None:
+    """The nearest free cell (within `radius`, m) that the base can slide to in a straight line
+    without turning, its footprint clear of obstacles once it is 0.1 m under way (it may start
+    pressed against furniture or a door leaf). None when there is no such cell."""
+    ij = np.array(grid.to_cell(pose.xy))
+    r = int(np.ceil(radius / grid.config.resolution))
+    lo, hi = np.maximum(ij - r, 0), np.minimum(ij + r + 1, grid.shape)
+    cells = np.argwhere(grid.free[lo[0] : hi[0], lo[1] : hi[1]]) + lo
+    dist = np.linalg.norm(cells - ij, axis=1) * grid.config.resolution
+    for k in np.argsort(dist):
+        if dist[k] > radius:
+            break
+        goal = grid.to_world(cells[k])
+        ahead = np.arange(0.1, dist[k] + 1e-9, step)
+        direction = (goal - pose.xy) / max(dist[k], 1e-9)
+        if all(grid.footprint_free(*(pose.xy + direction * d), pose.yaw, grid.config.base_half) for d in ahead):
+            return goal
+    return None
+
+
+def plan_path(grid: OccupancyGrid, start, goal, config: NavConfig, start_yaw: float | None = None) -> list[np.ndarray]:
     """Waypoints (world xy) from start to goal; raises PATH_BLOCKED when the goal is unreachable.
 
+    A start off the free floor (close to furniture) is left first by a straight slide to
+    `escape_point` when `start_yaw` is known, else to the nearest free cell.
     When the grid inflated by the robot's full radius has no route, a second search uses the
     tighter `tight_radius` (the base then squeezes past open doors; contact is still monitored)."""
     start, goal = np.asarray(start, float), np.asarray(goal, float)
-    s = start if grid.is_free(start) else nearest_free(grid, start, config.escape_radius)
+    s = start if grid.is_free(start) else None
+    if s is None and start_yaw is not None:
+        s = escape_point(grid, BasePose(float(start[0]), float(start[1]), start_yaw))
+    if s is None:
+        s = nearest_free(grid, start, config.escape_radius)
     if s is None:
         raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "the robot is boxed in and cannot move its base")
     if not grid.is_free(goal):
@@ -82,7 +108,7 @@ def plan_path(grid: OccupancyGrid, start, goal, config: NavConfig) -> list[np.nd
         if not np.isfinite(cost):
             tight = grid.relaxed(grid.config.tight_radius)
             if grid.config.robot_radius > grid.config.tight_radius and tight.is_free(goal):  # squeeze through (open doors)
-                return plan_path(tight, start, goal, config)
+                return plan_path(tight, start, goal, config, start_yaw)
             raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "no collision-free path leads there")
         pts = _shortcut(grid, [s, *(grid.to_world(p) for p in path[1:-1]), goal])
     return pts if np.allclose(s, start) else [start, *pts]

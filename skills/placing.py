@@ -22,6 +22,7 @@ from skills.results import FailureKind, SkillFailure
 PLACE_CLEARANCE = 0.02  # m between a placed object and its neighbours
 MAX_SPOTS = 6  # spots tried per placement, each at least SPOT_SPACING from the others
 SPOT_SPACING = 0.1  # m
+SPOT_GRID = (0.03, 0.01)  # m between candidate positions: coarse, then fine
 DROP_HEIGHT = 0.008  # m above the support at which the object is released
 DROP_HEIGHTS = (DROP_HEIGHT, 0.05)  # release heights tried in interiors, lowest first
 WRIST_ABOVE_SITE = 0.25  # m of gripper and wrist above the grasp site in a top grasp
@@ -103,6 +104,14 @@ def free_spots(ctx: SkillContext, regions: list[RegionBinding], held: HeldGeomet
             if geoms:
                 obstacles.append(world_aabb(m, d, geoms))
     base = ctx.base_pose()
+    for step in SPOT_GRID:  # a finer grid only where the coarse one finds no room (a tight cabinet)
+        spots = _spots_on_grid(ctx, regions, held, gripper_at, obstacles, base.xy, step)
+        if spots:
+            break
+    return spots
+
+
+def _spots_on_grid(ctx: SkillContext, regions, held: HeldGeometry, gripper_at, obstacles, base_xy: np.ndarray, step: float) -> list[Spot]:
     spots = []
     for region in regions:
         center, rot = region_world(ctx, region)
@@ -111,8 +120,8 @@ def free_spots(ctx: SkillContext, regions: list[RegionBinding], held: HeldGeomet
         support_z = center[2] - region.half[2] if region.kind == "interior" else center[2]
         hx, hy = float(region.half[0]), float(region.half[1])
         side = PALM_MARGIN if ceiling_of(ctx, region) is not None else 0.005  # room for the palm between side walls
-        for u in np.arange(-hx, hx + 1e-9, 0.03):
-            for v in np.arange(-hy, hy + 1e-9, 0.03):
+        for u in np.arange(-hx, hx + 1e-9, step):
+            for v in np.arange(-hy, hy + 1e-9, step):
                 p = center + rot[:, 0] * u + rot[:, 1] * v
                 p[2] = support_z
                 corners, half = footprint(held, gripper_at(region, p))
@@ -129,7 +138,7 @@ def free_spots(ctx: SkillContext, regions: list[RegionBinding], held: HeldGeomet
                     + 1.0 * (hy - v)
                     + 2.0 * max(0.0, COMFORT_HEIGHT[0] - support_z)
                     + 2.0 * max(0.0, support_z - COMFORT_HEIGHT[1])
-                    + 0.2 * float(np.linalg.norm(p[:2] - base.xy))
+                    + 0.2 * float(np.linalg.norm(p[:2] - base_xy))
                 )
                 spots.append(Spot(region, p, score))
     spots.sort(key=lambda s: s.score)
