@@ -53,9 +53,9 @@ class OccupancyGrid:
             lo, hi = world_aabb(m, d, [g])
             if lo[2] > cfg.max_height or (body in prop_bodies and lo[2] > cfg.prop_height):
                 continue
-            i0, j0 = self.to_cell(lo[:2], np.floor)
-            i1, j1 = self.to_cell(hi[:2], np.ceil)
-            occupied[max(i0, 0) : max(i1, 0), max(j0, 0) : max(j1, 0)] = True
+            i0, j0 = self.to_cell(lo[:2])  # every cell the box touches (cell i spans (i -+ 0.5) * resolution)
+            i1, j1 = self.to_cell(hi[:2])
+            occupied[max(i0, 0) : max(i1 + 1, 0), max(j0, 0) : max(j1 + 1, 0)] = True
         # Outside the house counts as occupied.
         inside = np.zeros(self.shape, dtype=bool)
         for rect in idx.rooms.values():
