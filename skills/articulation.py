@@ -144,7 +144,10 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
     for k, (site, limit) in enumerate(attempts):
         pos, rot = grip_frame(ctx, art, site)
         touch = part_geoms if site == EDGE else handle_geoms  # what the fingers may touch
-        lo, hi = pos - 0.15, pos + 0.15  # base poses are sampled around the handle
+        # Base poses are sampled around the handle, and to either side of it along its face (the
+        # floor straight in front may be taken by another open door).
+        half = 0.15 + 0.3 * np.abs(rot[[1, 0], 0])
+        lo, hi = pos[:2] - half, pos[:2] + half
 
         def handle_poses(_xy, site=site) -> list[mink.SE3]:  # read afresh: a free leaf may drift while the base moves
             p, r = grip_frame(ctx, art, site)

@@ -32,7 +32,8 @@ def press_switch(ctx: SkillContext, node: int, on: bool) -> None:
     pressed = [point + x * (depth - TIP_BEYOND_SITE) for depth in PRESS_DEPTHS]
     geoms = frozenset({sw.geom_id})
     c.command_fingers(0.0)
-    position_for(ctx, [se3(pre, rot), se3(pressed[0], rot)], point[:2] - 0.1, point[:2] + 0.1, near=point, avoid=geoms,
+    half = 0.1 + 0.3 * np.abs(normal[[1, 0]])  # base poses around the switch, and to either side of it along its face
+    position_for(ctx, [se3(pre, rot), se3(pressed[0], rot)], point[:2] - half, point[:2] + half, near=point, avoid=geoms,
                  what="the switch of {0}", host=node, facing=normal, facing_margin=-0.05)  # beside the face will do  # fmt: skip
     transfer(ctx, se3(pre, rot), "approach", near=point, avoid=geoms, fingers=0.0)
     for target in pressed:  # press again, deeper, if the rocker did not flip (pressed at an angle from beside the face)
