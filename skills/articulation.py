@@ -13,6 +13,7 @@ from embodied.scene.bindings import ArticulationBinding
 from embodied.state.readout import world_aabb
 from skills.context import SkillContext
 from skills.ik import se3
+from skills.locomotion import walk_to_object
 from skills.motion import fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
@@ -96,6 +97,7 @@ def _joint_path(ctx: SkillContext, art: ArticulationBinding, q_from: float, q_to
 
 CLOSE_STROKES = 3  # a hinged door that got stuck part-way shut is taken again from where it stopped
 STROKE_PROGRESS = 0.1  # fraction of the range a stroke must gain for another one to be worth it
+OPEN_SHORTFALL = 0.1  # a door opened to less than its target by this fraction of its range gets another stroke
 
 
 def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) -> None:
@@ -105,14 +107,47 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
     against a wall can only be pulled from its exposed face, which pins the robot between leaf and
     wall part-way; by then the other face has room, and the next stroke pushes it shut from there."""
     art = ctx.world.scene.index.articulations[node][0]
-    strokes = CLOSE_STROKES if art.kind == "hinge" and target_fraction < art.open_fraction(ctx.world.data.qpos) else 1
+    d = ctx.world.data
+    if target_fraction > art.open_fraction(d.qpos):
+        _articulate_once(ctx, node, target_fraction, verb)
+        return _finish_opening(ctx, node, art, target_fraction, verb)
+    strokes = CLOSE_STROKES if art.kind == "hinge" else 1
     for stroke in range(strokes):
-        before = art.open_fraction(ctx.world.data.qpos)
+        before = art.open_fraction(d.qpos)
         try:
             return _articulate_once(ctx, node, target_fraction, verb)
         except SkillFailure as failure:
-            gained = before - art.open_fraction(ctx.world.data.qpos)
+            gained = before - art.open_fraction(d.qpos)
             if failure.kind is not FailureKind.BLOCKED or stroke == strokes - 1 or gained < STROKE_PROGRESS:
+                raise
+
+
+def _finish_opening(ctx: SkillContext, node: int, art: ArticulationBinding, target_fraction: float, verb: str) -> None:
+    """A door that stopped well short of `target_fraction` (though past the success fraction) is
+    taken again from where it stands: a leaf left half-way across the front of a cabinet blocks
+    the floor the robot needs to reach inside. A failed extra stroke leaves the door as it was."""
+    d, c = ctx.world.data, ctx.controller
+    if art.kind != "hinge" or art.open_fraction(d.qpos) >= target_fraction - OPEN_SHORTFALL or c.deadline - ctx.world.time < 20.0:
+        return
+    state = ctx.state()
+    inside = {n for n in state.nodes if state.has(n, "INSIDE", node)}
+    near_before = [n for n in state.targets(state.robot_id, "CLOSE") if n == node or n in inside]
+    try:
+        _articulate_once(ctx, node, target_fraction, verb)
+    except SkillFailure as failure:
+        if failure.kind not in (FailureKind.BLOCKED, FailureKind.UNREACHABLE, FailureKind.GRASP_FAILED):
+            raise
+        if art.open_fraction(d.qpos) < ctx.config.open_success_fraction:
+            raise
+        fold_arm(ctx)
+    state = ctx.state()
+    near_now = set(state.targets(state.robot_id, "CLOSE"))
+    lost = [n for n in near_before if n not in near_now]
+    if lost:  # the stroke took the robot away from the door or what lies behind it: step back
+        try:
+            walk_to_object(ctx, node if node in lost else lost[0])
+        except SkillFailure as failure:
+            if failure.kind is not FailureKind.PATH_BLOCKED:
                 raise
 
 

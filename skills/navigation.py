@@ -97,6 +97,8 @@ def plan_path(grid: OccupancyGrid, start, goal, config: NavConfig, start_yaw: fl
     if s is None:
         raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "the robot is boxed in and cannot move its base")
     if not grid.is_free(goal):
+        if grid.config.robot_radius > grid.config.tight_radius and grid.relaxed(grid.config.tight_radius).is_free(goal):
+            return plan_path(grid.relaxed(grid.config.tight_radius), start, goal, config, start_yaw)  # into a narrow gap
         raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "no free floor at the goal")
     if grid.segment_free(s, goal):
         pts = [s, goal]
@@ -133,8 +135,9 @@ def approach_poses(
     """Base poses facing each side of a box (world xy bounds lo..hi), at several distances and
     lateral offsets, whose footprint is clear and which can be docked into from free space.
 
-    Sorted so those nearest to `target` (default: the robot) come first."""
-    poses = []
+    Sorted so those nearest to `target` (default: the robot) come first; poses that can only be
+    docked into through a narrow gap come after all the others."""
+    poses, squeezed = [], []
     for axis in (0, 1):
         other = 1 - axis
         span = (
@@ -153,22 +156,30 @@ def approach_poses(
                     p[axis] = face + sign * r
                     p[other] = t
                     pose = BasePose(float(p[0]), float(p[1]), yaw)
-                    if grid.footprint_free(p[0], p[1], yaw, grid.config.base_half) and staging_point(grid, pose) is not None:
+                    if not grid.footprint_free(p[0], p[1], yaw, grid.config.base_half):
+                        continue
+                    if staging_point(grid, pose, squeeze=False) is not None:
                         poses.append(pose)
+                    elif staging_point(grid, pose) is not None:
+                        squeezed.append(pose)
     ref = current.xy if target is None else np.asarray(target[:2], float)
-    poses.sort(key=lambda q: float(np.linalg.norm(q.xy - ref)) + 0.3 * float(np.linalg.norm(q.xy - current.xy)))
-    return poses
+    key = lambda q: float(np.linalg.norm(q.xy - ref)) + 0.3 * float(np.linalg.norm(q.xy - current.xy))  # noqa: E731
+    return sorted(poses, key=key) + sorted(squeezed, key=key)  # poses reached only through a narrow gap last
 
 
-def staging_point(grid: OccupancyGrid, pose: BasePose, max_back: float = 0.6) -> np.ndarray | None:
-    """A free point behind `pose` (opposite its heading) from which it can be docked in a straight line."""
+def staging_point(grid: OccupancyGrid, pose: BasePose, max_back: float = 0.6, squeeze: bool = True) -> np.ndarray | None:
+    """A free point behind `pose` (opposite its heading) from which it can be docked in a straight
+    line. With `squeeze`, where there is none, a point free at the grid's `tight_radius` (a narrow
+    gap, such as between an open door and a wall, entered lengthwise) will do."""
     back = -np.array([math.cos(pose.yaw), math.sin(pose.yaw)])
     for d in np.arange(0.0, max_back + 1e-9, grid.config.resolution):
         p = pose.xy + back * d
         if grid.is_free(p):
             return p
         if not grid.footprint_free(p[0], p[1], pose.yaw, grid.config.base_half):
-            return None
+            break
+    if squeeze and grid.config.robot_radius > grid.config.tight_radius:
+        return staging_point(grid.relaxed(grid.config.tight_radius), pose, max_back, squeeze=False)
     return None
 
 
