@@ -3,6 +3,7 @@
 import math
 
 import mink
+import mujoco
 import numpy as np
 import pytest
 
@@ -12,7 +13,9 @@ from skills.actions import Action
 from skills.context import SkillContext
 from skills.grasping import top_rotation
 from skills.ik import pose_error, se3
-from skills.navigation import NavConfig, plan_path
+from embodied.state.readout import world_aabb
+from skills.articulation import edge_frame
+from skills.navigation import BasePose, NavConfig, escape_point, plan_path
 from skills.occupancy import OccupancyGrid
 from skills.results import FailureKind, SkillFailure
 from skills.verbalize import failure_sentence, success_sentence
@@ -86,3 +89,63 @@ def test_pose_error_is_a_metric():
     b = se3([0.3, 0.4, 0], mink.SO3.from_z_radians(0.5).as_matrix())
     pos, rot = pose_error(a, b)
     assert pos == pytest.approx(0.5) and rot == pytest.approx(0.5)
+
+
+def _wall_boxes(world) -> list[tuple[np.ndarray, np.ndarray]]:
+    m, d = world.model, world.data
+    return [world_aabb(m, d, [g]) for g in range(m.ngeom) if (m.geom(g).name or "").startswith("wall")]
+
+
+def test_occupancy_clearance_never_overstates_the_distance_to_walls(world):
+    """A free cell's clearance is at most ~0.7 of a cell more than the true distance to any wall
+    (every cell a box touches is occupied), so 'free' keeps the robot's radius off the walls."""
+    grid = OccupancyGrid(world)
+    walls = _wall_boxes(world)
+    assert walls
+    cells = np.argwhere(grid.clearance > 0)
+    worst = 0.0
+    for ij in cells[:: max(1, len(cells) // 4000)]:
+        p = grid.to_world(ij)
+        true = min(float(np.linalg.norm(np.clip(p, lo[:2], hi[:2]) - p)) for lo, hi in walls)
+        worst = max(worst, float(grid.clearance[tuple(ij)]) - true)
+    assert worst <= 0.71 * grid.config.resolution + 1e-9
+
+
+def test_boxed_in_base_slides_out_to_free_floor(world):
+    """Pressed against a wall (inside the inflated zone), the path starts with a straight slide at
+    the current heading whose footprint stays clear, to a free cell."""
+    grid = OccupancyGrid(world)
+    west = max(float(hi[0]) for lo, hi in _wall_boxes(world) if hi[0] < 0.5 and lo[1] < 2.0 < hi[1])
+    pose = BasePose(west + 0.28, 2.0, 0.0)  # 0.28 m from the west wall, facing away from it
+    assert not grid.is_free(pose.xy) and grid.footprint_free(pose.x, pose.y, pose.yaw, grid.config.base_half)
+    out = escape_point(grid, pose)
+    assert out is not None and grid.is_free(out)
+    direction = (out - pose.xy) / np.linalg.norm(out - pose.xy)
+    for s in np.arange(0.1, float(np.linalg.norm(out - pose.xy)), 0.02):
+        assert grid.footprint_free(*(pose.xy + direction * s), pose.yaw, grid.config.base_half)
+    path = plan_path(grid, pose.xy, (2.5, 1.0), NavConfig(), start_yaw=pose.yaw)
+    assert np.allclose(path[0], pose.xy) and np.allclose(path[1], out)
+
+
+def test_door_edge_grip_sits_on_the_free_edge_clear_of_the_handle(world):
+    """The edge grip (CLOSE where the handle faces a wall) pinches the leaf's far vertical edge,
+    approaching edge-on towards the hinge, above or below the handle."""
+    idx, m, d = world.scene.index, world.model, world.data
+    node, arts = next((n, a) for n, a in idx.articulations.items() if a[0].kind == "hinge" and not a[0].double_acting)
+    art = arts[0]
+    saved = d.qpos.copy()
+    try:
+        d.qpos[art.qpos_adr] = art.closed_q + 0.8 * (art.open_q - art.closed_q)
+        mujoco.mj_forward(m, d)
+        point, rot = edge_frame(SkillContext(world), art)
+        anchor, axis = d.xanchor[art.joint_id], d.xaxis[art.joint_id]
+        leaf = [g for g in range(m.ngeom) if m.geom_bodyid[g] == art.body_id and "handle" not in (m.geom(g).name or "")]
+        corners = np.concatenate([np.stack(world_aabb(m, d, [g])) for g in leaf])
+        reach = max(float(np.linalg.norm(np.cross(c - anchor, axis))) for c in corners)
+        assert float(np.linalg.norm(np.cross(point - anchor, axis))) == pytest.approx(reach - 0.025, abs=0.03)
+        assert abs(rot[2, 0]) < 1e-6 and float(np.dot(rot[:2, 0], (anchor - point)[:2])) > 0  # level, towards the hinge
+        handle_lo, handle_hi = world_aabb(m, d, [art.handle_geom_id])
+        assert not handle_lo[2] - 0.05 < point[2] < handle_hi[2] + 0.05
+    finally:
+        d.qpos[:] = saved
+        mujoco.mj_forward(m, d)
