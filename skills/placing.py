@@ -182,9 +182,12 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         except SkillFailure as failure:
             last = failure
             continue
-        spot = _refit_spot(ctx, regions, held, site, spot)  # the object turns with the base: re-check its footprint
-        if spot is None:
+        refit = _refit_spot(ctx, regions, held, site, spot)  # the object turns with the base: re-check its footprint
+        if refit is None:
+            last = SkillFailure(FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} "
+                                f"{{node:{target}}} for {{0}}, held the way the arm can reach from there")  # fmt: skip
             continue
+        spot = refit
         poses = _place_poses(ctx, spot, site, held, drop=drop)  # re-aim from the new base pose
         prop = ctx.held.node_id
         try:
