@@ -10,8 +10,8 @@ import mink
 import numpy as np
 
 from embodied.scene.bindings import ArticulationBinding
-from embodied.state.readout import world_aabb
 from skills.context import SkillContext
+from skills.grips import EDGE, EDGE_MIN_FRACTION, grip_frame, handle_frame
 from skills.ik import se3
 from skills.locomotion import walk_to_object
 from skills.motion import fold_arm, position_for, reach, transfer
@@ -21,54 +21,6 @@ HANDLE_SPEED = 0.15  # m/s of the handle along its path
 CLOSED_FRACTION = 0.1  # at or below this a door or drawer reads CLOSED (see ReadoutConfig)
 DETOUR_LIMIT = 3.0  # m of driving to a handle before the other handle is tried
 LAG_LIMIT = 0.12  # rad (hinge) or m/4 (slide) the joint may trail its reference before it counts as BLOCKED
-
-
-def handle_frame(ctx: SkillContext, art: ArticulationBinding, site: int) -> tuple[np.ndarray, np.ndarray]:
-    """(handle position (3,), gripper rotation (3, 3)) for grasping the handle at `site`."""
-    d = ctx.world.data
-    pos = d.site_xpos[site].copy()
-    part = d.xmat[art.body_id].reshape(3, 3)
-    normal = part[:, 1] if site == art.handle_site_id else -part[:, 1]  # out of the face the handle is on
-    x = -np.array([normal[0], normal[1], 0.0])
-    x /= np.linalg.norm(x)
-    if art.handle_orientation == "vertical":
-        y = np.cross([0.0, 0.0, 1.0], x)
-    else:
-        y = np.array([0.0, 0.0, 1.0])
-    return pos, np.column_stack([x, y, np.cross(x, y)])
-
-
-EDGE = -2  # stands for "the leaf's free edge" where a handle site id is expected
-EDGE_MIN_FRACTION = 0.25  # a door must stand this far open for its free edge to be clear of the carcass
-
-
-def edge_frame(ctx: SkillContext, art: ArticulationBinding) -> tuple[np.ndarray, np.ndarray]:
-    """(point (3,), gripper rotation (3, 3)) for pinching a hinged leaf's free vertical edge at
-    handle height, approaching edge-on: the way to pull a door shut whose handle faces a wall."""
-    m, d = ctx.world.model, ctx.world.data
-    leaf = [g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == art.body_id and "handle" not in (m.geom(g).name or "")]
-    g = max(leaf, key=lambda g: float(np.prod(m.geom_size[g])))
-    rot, half, center = d.geom_xmat[g].reshape(3, 3), m.geom_size[g], d.geom_xpos[g]
-    anchor = d.xanchor[art.joint_id]
-    horizontal = [k for k in range(3) if abs(rot[2, k]) < 0.5]
-    width = max(horizontal, key=lambda k: half[k])  # the leaf's long horizontal axis
-    out = rot[:, width] * np.sign(float(np.dot(rot[:, width], center - anchor)))
-    point = center + out * (half[width] - 0.025)  # the fingers overlap the leaf by 2.5 cm
-    # Above the handle (a handle near the edge would be in the fingers' way), else below it.
-    up = max(range(3), key=lambda k: abs(rot[2, k]))
-    leaf_lo, leaf_hi = center[2] - half[up] + 0.05, center[2] + half[up] - 0.05
-    handle_lo, handle_hi = world_aabb(m, d, [art.handle_geom_id])
-    above, below = float(handle_hi[2]) + 0.06, float(handle_lo[2]) - 0.06
-    point[2] = above if above <= min(leaf_hi, 1.3) else max(below, leaf_lo)
-    x = -np.array([out[0], out[1], 0.0])
-    x /= np.linalg.norm(x)
-    y = np.cross([0.0, 0.0, 1.0], x)
-    return point, np.column_stack([x, y, np.cross(x, y)])
-
-
-def grip_frame(ctx: SkillContext, art: ArticulationBinding, site: int) -> tuple[np.ndarray, np.ndarray]:
-    """Where and how the gripper takes hold: a handle site, or the leaf's free edge (`EDGE`)."""
-    return edge_frame(ctx, art) if site == EDGE else handle_frame(ctx, art, site)
 
 
 def _handle_velocity(ctx: SkillContext, art: ArticulationBinding, site: int, sign: float) -> np.ndarray:
@@ -189,7 +141,7 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
             return [se3(p - r[:, 0] * ctx.config.pregrasp_offset, r), se3(p, r)]
 
         try:
-            position_for(ctx, handle_poses, lo[:2], hi[:2], near=pos, avoid=touch,
+            position_for(ctx, handle_poses, lo, hi, near=pos, avoid=touch,
                          what="the handle of {0}", host=node, facing=-rot[:, 0], max_path=limit)  # fmt: skip
             break
         except SkillFailure as failure:
@@ -211,7 +163,8 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
     if not (left and right):
         c.command_fingers(0.04)
         reach(ctx, se3(pre, rot), "retreat", near=pos, avoid=touch)
-        raise SkillFailure(FailureKind.GRASP_FAILED, "grasp", f"the gripper could not close on the {'edge' if site == EDGE else 'handle'} of {{0}}")
+        part = "edge" if site == EDGE else "handle"
+        raise SkillFailure(FailureKind.GRASP_FAILED, "grasp", f"the gripper could not close on the {part} of {{0}}")
     weld = ctx.attach(art.body_id) if ctx.config.assisted_grasp else -1
     ctx.ik.base_free = None  # the door moves: its own constraints keep the base off the leaf
     q_now = float(d.qpos[art.qpos_adr])

@@ -335,7 +335,7 @@ def position_for(
                 path = plan_path(grid, ctx.base_pose().xy, staging_point(grid, pose), ctx.config.nav, ctx.base_pose().yaw)
             except SkillFailure:
                 continue
-            if sum(float(np.linalg.norm(b - a)) for a, b in zip(path, path[1:])) > max_path:
+            if sum(float(np.linalg.norm(b - a)) for a, b in zip(path, path[1:], strict=False)) > max_path:
                 continue
             drive_base(ctx, pose, phase="reposition")
             solutions = c.timed_ik(ik.plan, c.q(), targets_at(ctx.base_pose().xy), near, avoid, orientation=orientation)

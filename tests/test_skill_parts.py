@@ -9,12 +9,12 @@ import pytest
 
 from embodied.physics.world import World
 from embodied.scene.draft import FACING, SceneDraft
+from embodied.state.readout import world_aabb
 from skills.actions import Action
 from skills.context import SkillContext
 from skills.grasping import top_rotation
+from skills.grips import edge_frame
 from skills.ik import pose_error, se3
-from embodied.state.readout import world_aabb
-from skills.articulation import edge_frame
 from skills.navigation import BasePose, NavConfig, escape_point, plan_path
 from skills.occupancy import OccupancyGrid
 from skills.results import FailureKind, SkillFailure
