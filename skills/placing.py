@@ -153,7 +153,7 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
     regions = [r for r in idx.regions_of(target) if r.kind == kind and (region_name is None or r.name == region_name)]
     held = held_geometry(ctx)
     site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
-    spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, ctx.base_pose().xy))
+    spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, _reach_from(ctx, region)))
     if not spots:
         raise SkillFailure(
             FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} {{node:{target}}} for {{0}}"
@@ -232,6 +232,16 @@ def _position_to_place(ctx: SkillContext, spot: Spot, site, held: HeldGeometry, 
             if failure.kind is not FailureKind.UNREACHABLE or k == len(drops) - 1:
                 raise
     raise AssertionError("no release height")
+
+
+def _reach_from(ctx: SkillContext, region: RegionBinding, standoff: float = 0.55) -> np.ndarray:
+    """(2,) where the base will reach into `region` from: in front of a closed-top interior (the
+    arm can only enter through its opening, so a long object turns that way), else where it stands.
+    `standoff` (m) is the distance from the region's front to the base centre."""
+    if region.kind != "interior" or ceiling_of(ctx, region) is None:
+        return ctx.base_pose().xy
+    center, rot = region_world(ctx, region)
+    return (center + rot[:, 1] * (float(region.half[1]) + standoff))[:2]
 
 
 def _refit_spot(ctx: SkillContext, regions, held: HeldGeometry, site: np.ndarray, spot: Spot, radius: float = 0.06) -> Spot | None:
@@ -375,7 +385,7 @@ def wipe(ctx: SkillContext, target: int, strokes: int = 2, stroke: float = 0.12)
     regions = [r for r in idx.regions_of(target) if r.kind == "surface"]
     held = held_geometry(ctx)
     site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
-    spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, ctx.base_pose().xy))
+    spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, _reach_from(ctx, region)))
     if not spots:
         raise SkillFailure(FailureKind.NO_SPACE, "plan", "there is no clear patch of {0} to wipe")
     spot = spots[0]

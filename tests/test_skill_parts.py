@@ -149,3 +149,25 @@ def test_door_edge_grip_sits_on_the_free_edge_clear_of_the_handle(world):
     finally:
         d.qpos[:] = saved
         mujoco.mj_forward(m, d)
+
+
+def test_long_objects_are_fitted_into_cabinets_as_reached_through_the_opening(world):
+    """A closed-top interior is reached through its front, so spots for a top-held object are
+    fitted with it turned for a reach from in front of the opening, wherever the base stands now;
+    an open surface is reached from where the base stands."""
+    from skills.placing import _reach_from, region_world
+
+    ctx = SkillContext(world)
+    idx = world.scene.index
+    fridge = next(n for n, info in idx.nodes.items() if info.class_name == "fridge")
+    m = world.model
+    _, hi = world_aabb(m, world.data, [g for g in range(m.ngeom) if m.geom_bodyid[g] == idx.nodes[fridge].body_id])
+    interiors = [r for r in idx.regions_of(fridge) if r.kind == "interior"]
+    assert interiors
+    for region in interiors:
+        center, _ = region_world(ctx, region)
+        at = _reach_from(ctx, region)
+        assert at[1] > hi[1] + 0.2 and abs(at[0] - center[0]) < 1e-6  # in front (the fridge faces +y), on its centre line
+    table = next(n for n, info in idx.nodes.items() if info.class_name == "kitchentable")
+    surface = next(r for r in idx.regions_of(table) if r.kind == "surface")
+    assert np.allclose(_reach_from(ctx, surface), ctx.base_pose().xy)

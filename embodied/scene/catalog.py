@@ -223,7 +223,8 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.6, 0.6, 0.86),
             "wall",
             WHITE,
-            {"closure": "door", "levels": 1, "control": "top", "top_surface": False},
+            # a front loader's drum sits well above the floor
+            {"closure": "door", "levels": 1, "plinth": 0.22, "control": "top", "top_surface": False},
             aliases=("washing_machine",),
         ),
         FixtureClass(
