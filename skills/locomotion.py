@@ -9,12 +9,15 @@ import math
 import numpy as np
 
 from embodied.state.readout import world_aabb
+from embodied.state.symbolic import neighbourhood
 from skills.context import SkillContext
 from skills.grasping import front_rotation, host_bounds
 from skills.ik import se3
 from skills.motion import drive_base, fold_arm, move_joints, reach
 from skills.navigation import BasePose, approach_poses, plan_path, staging_point, wrap
 from skills.results import FailureKind, SkillFailure
+
+CLOSE_MARGIN = 0.05  # m inside the CLOSE distance that a WALK keeps what it walked to
 
 
 def node_bounds(ctx: SkillContext, node: int) -> tuple[np.ndarray, np.ndarray]:
@@ -68,6 +71,9 @@ def walk_to_object(ctx: SkillContext, node: int, run: bool = False) -> None:
             hlo, hhi = host_bounds(ctx, mounted_on, [])
             lo, hi = np.minimum(lo, hlo), np.maximum(hi, hhi)
     poses = approach_poses(grid, lo[:2], hi[:2], ctx.config.nav, here, target=target)
+    neighbours, limit = _neighbour_boxes(ctx, node), ctx.world.reader.config.close_distance - CLOSE_MARGIN
+    # Poses from which all of it is CLOSE first (a stable sort: nearest the target still leads).
+    poses.sort(key=lambda pose: sum(float(np.linalg.norm(np.clip(pose.xy, a[:2], b[:2]) - pose.xy)) > limit for a, b in neighbours))
     for pose in poses[:12]:
         stage = staging_point(grid, pose)
         if stage is None:
@@ -79,6 +85,13 @@ def walk_to_object(ctx: SkillContext, node: int, run: bool = False) -> None:
         _drive(ctx, pose, run)
         return
     raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "no collision-free path leads to {0}")
+
+
+def _neighbour_boxes(ctx: SkillContext, node: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """World boxes of what a robot next to `node` counts as CLOSE to, as the symbolic WALK has it:
+    the node, what it stands on or in, and what stands on or in those."""
+    state = ctx.state()
+    return [node_bounds(ctx, n) for n in neighbourhood(state, node) if state.nodes[n].kind in ("prop", "fixture")]
 
 
 def _drive(ctx: SkillContext, goal: BasePose, run: bool) -> None:

@@ -20,7 +20,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from embodied.state.symbolic import Edge, NodeState, SymbolicState
+from embodied.state.symbolic import Edge, NodeState, SymbolicState, neighbourhood
 from skills.actions import Action
 from skills.arguments import check_arguments
 from skills.results import FailureKind, SkillFailure, SkillResult
@@ -94,26 +94,6 @@ def _set_room(edges: set[Edge], state: SymbolicState, node: int, room: int | Non
         edges.discard(e)
     if room is not None:
         edges.add(Edge(node, "INSIDE", room))
-
-
-def neighbourhood(state: SymbolicState, node: int) -> set[int]:
-    """What a robot standing at `node` is CLOSE to: the node, its hosts and its contents."""
-    out, frontier = {node}, [node]
-    while frontier:  # hosts, then their hosts (a plate on a table: the table)
-        n = frontier.pop()
-        for r in PLACED:
-            for h in state.targets(n, r):
-                if h not in out and state.nodes[h].kind not in ("room",):
-                    out.add(h)
-                    frontier.append(h)
-    frontier = list(out)
-    while frontier:  # contents of anything close
-        n = frontier.pop()
-        for e in state.edges:
-            if e.dst == n and e.relation in PLACED and e.src not in out:
-                out.add(e.src)
-                frontier.append(e.src)
-    return out
 
 
 def _walk(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:

@@ -24,6 +24,7 @@ from embodied.scene.regions import (
     fixture_footprint,
     fixture_size,
     front_zone,
+    open_leaves,
     region_frame,
     region_names,
 )
@@ -71,6 +72,7 @@ class GeneratorConfig:
     door_probability: float = 0.5  # doorway carries a hinged door
     door_open_probability: float = 0.8
     container_open_probability: float = 0.3
+    leaf_clearance: float = 0.12  # m kept between a fixture door left open and where the robot works at other fixtures
     switch_on_probability: float = 0.3
     dirty_probability: float = 0.3
     attempts: int = 40
@@ -107,6 +109,7 @@ class _House:
         self.props: list[PropSpec] = []
         self.footprints: list[Polygon] = []
         self.zones: list[Polygon] = []
+        self.work_zones: dict[int, Polygon] = {}  # fixture id -> the floor the robot stands on to use it
 
     def new_id(self) -> int:
         return next(self._ids)
@@ -186,6 +189,7 @@ class _House:
             if cls.placement == "center":
                 zones = [foot.buffer(self.cfg.approach_depth, join_style=2).difference(foot)]
             if self._fits(foot, zones, room_poly):
+                self.work_zones[fx.id] = zones[0] if cls.placement == "center" else front_zone(fx, self.cfg.approach_depth)
                 self.fixtures.append(fx)
                 self.footprints.append(foot)
                 self.zones.extend(zones)
@@ -267,9 +271,19 @@ class _House:
         for fx in self.fixtures:
             cls = fixture_class(fx.class_name)
             if "CAN_OPEN" in cls.properties:
-                fx.states.add("OPEN" if self.rng.random() < self.cfg.container_open_probability else "CLOSED")
+                is_open = self.rng.random() < self.cfg.container_open_probability
+                fx.states.add("OPEN" if is_open and not self.leaf_in_the_way(fx) else "CLOSED")
             if "HAS_SWITCH" in cls.properties:
                 fx.states.add("ON" if self.rng.random() < self.cfg.switch_on_probability else "OFF")
+
+    def leaf_in_the_way(self, fx: FixtureSpec) -> bool:
+        """Whether a door of `fx`, left open, would stand where the robot works at another fixture
+        or in a doorway's passage (such doors start closed; a task may still open them)."""
+        leaves = [leaf.buffer(self.cfg.leaf_clearance) for leaf in open_leaves(fx)] if fx.mounted_on is None else []
+        if not leaves:
+            return False
+        keep_clear = [zone for node, zone in self.work_zones.items() if node != fx.id] + list(self.clearances)
+        return any(leaf.intersection(zone).area > 1e-6 for leaf in leaves for zone in keep_clear)
 
     # ---- props ---------------------------------------------------------------------------------
     def place_props(self) -> None:

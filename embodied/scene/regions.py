@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from shapely.geometry import Polygon
+from shapely.geometry import LineString, Polygon
 from shapely.geometry import box as shapely_box
 
 from embodied.scene.catalog import fixture_class, prop_class
@@ -75,6 +75,21 @@ def fixture_footprint(fx: FixtureSpec) -> Polygon:
     w, d, _ = fixture_size(fx)
     corners = [rotate_xy(sx * 0.5 * w, sy * 0.5 * d, fx.yaw) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
     return Polygon([(fx.x + cx, fx.y + cy) for cx, cy in corners])
+
+
+def open_leaves(fx: FixtureSpec, fraction: float = OPEN_FRACTION_INITIAL) -> list[LineString]:
+    """World-xy segments, hinge to free edge, of the fixture's hinged doors opened by `fraction`
+    of their travel (the floor a swung-open leaf stands over)."""
+    leaves = []
+    for art in fixture_geometry(fx).articulations:
+        if art.joint != "hinge":
+            continue
+        angle = (art.closed + fraction * (art.open - art.closed)) * math.copysign(1.0, art.axis[2])
+        panel = art.boxes[0]
+        ex, ey = rotate_xy(2 * panel.center[0], 2 * panel.center[1], angle)  # the free edge, from the hinge
+        ends = [rotate_xy(art.anchor[0] + u, art.anchor[1] + v, fx.yaw) for u, v in ((0.0, 0.0), (ex, ey))]
+        leaves.append(LineString([(fx.x + cx, fx.y + cy) for cx, cy in ends]))
+    return leaves
 
 
 def front_zone(fx: FixtureSpec, depth: float) -> Polygon:

@@ -154,3 +154,23 @@ def disagreements(declared: SymbolicState, observed: SymbolicState) -> dict[str,
     """Facts only in `declared` ('missing') or only in `observed` ('extra'), for error messages."""
     a, b = declared.facts(), observed.facts()
     return {"missing": sorted(a - b, key=str), "extra": sorted(b - a, key=str)}
+
+
+def neighbourhood(state: SymbolicState, node: int) -> set[int]:
+    """What a robot standing at `node` is CLOSE to: the node, its hosts and its contents."""
+    out, frontier = {node}, [node]
+    while frontier:  # hosts, then their hosts (a plate on a table: the table)
+        n = frontier.pop()
+        for r in ("ON", "INSIDE"):
+            for h in state.targets(n, r):
+                if h not in out and state.nodes[h].kind not in ("room",):
+                    out.add(h)
+                    frontier.append(h)
+    frontier = list(out)
+    while frontier:  # contents of anything close
+        n = frontier.pop()
+        for e in state.edges:
+            if e.dst == n and e.relation in ("ON", "INSIDE") and e.src not in out:
+                out.add(e.src)
+                frontier.append(e.src)
+    return out
