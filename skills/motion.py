@@ -304,10 +304,12 @@ def position_for(
     c, ik = ctx.controller, ctx.ik
     q = c.q()
 
-    def good(xy: np.ndarray) -> bool:
+    def allowed(xy: np.ndarray) -> bool:
         side = facing is None or float(np.dot(xy - near[:2], np.asarray(facing[:2]))) > facing_margin
-        fresh = all(float(np.linalg.norm(xy - e[:2])) > 0.2 for e in exclude)
-        return side and fresh and _comfortable(xy, near)
+        return side and all(float(np.linalg.norm(xy - e[:2])) > 0.2 for e in exclude)
+
+    def good(xy: np.ndarray) -> bool:
+        return allowed(xy) and _comfortable(xy, near)
 
     targets_at = targets if callable(targets) else (lambda _xy: targets)
     here = ctx.base_pose()
@@ -320,11 +322,12 @@ def position_for(
             return _settle_base(ctx, solutions)
     grid = ctx.grid()
     posture = CARRY_POSTURE if ctx.held else STOW_ARM
-    poses = [p for p in approach_poses(grid, lo, hi, ctx.config.nav, ctx.base_pose(), target=near) if good(p.xy)]
+    poses = [p for p in approach_poses(grid, lo, hi, ctx.config.nav, ctx.base_pose(), target=near) if allowed(p.xy)]
     front = front_of(ctx, host)
-    if front is not None:  # furniture is used from its front: try those poses first
-        center, half = 0.5 * (lo + hi), 0.5 * float(np.abs(hi - lo) @ np.abs(front))
-        poses.sort(key=lambda p: float(np.dot(p.xy - center, front)) <= half)
+    center, half = 0.5 * (lo + hi), 0.5 * float(np.abs(hi - lo) @ np.abs(front)) if front is not None else 0.0
+    # Comfortable reach first, then (furniture is used from its front) poses in front; a pose at the
+    # edge of the arm's reach is still tried when nothing nearer is free: IK decides.
+    poses.sort(key=lambda p: (not _comfortable(p.xy, near), front is not None and float(np.dot(p.xy - center, front)) <= half))
     for pose in poses[:max_candidates]:
         trial = q.copy()
         trial[0:3] = (pose.x, pose.y, q[2] + wrap(pose.yaw - q[2]))

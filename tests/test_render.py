@@ -20,7 +20,9 @@ def test_camera_images(world, camera):
     with SceneRenderer(world.model, RenderConfig(160, 120)) as r:
         img = r.render(world.data, camera)
     assert img.shape == (120, 160, 3) and img.dtype == np.uint8
-    assert img.std() > 5  # not a blank frame
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 1  # not a blank frame (a robot camera may face a bare wall)
+    if not camera.startswith("robot/"):
+        assert img.std() > 5  # the scene cameras see the house
 
 
 def test_unknown_camera_names_the_valid_ones(world):

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from embodied.scene.catalog import PropClass, fixture_class, prop_class
-from embodied.scene.regions import RegionFrame, fixture_size
-from embodied.scene.spec import SceneSpec
+from embodied.scene.regions import OPEN_FRACTION_INITIAL, RegionFrame, fixture_geometry, fixture_size
+from embodied.scene.spec import FixtureSpec, SceneSpec
 
 
 @dataclass(frozen=True)
@@ -23,6 +23,7 @@ class PlacementConfig:
     surface_reach: float = 0.28  # m from the front edge of a wall fixture within which props go (the arm reaches them from above)
     interior_reach: float = 0.3  # m from the opening of a container within which props go
     palm_clearance: float = 0.09  # m kept free beside a prop in an interior (not drawers)
+    hand_clearance: float = 0.08  # m from a drawer prop's centre back to the carcass front (the hand grasps it from above)
     margin: float = 0.025  # m from the region's edges
     gap: float = 0.03  # m between props
     tries: int = 10
@@ -56,6 +57,17 @@ def occupied(scene: SceneSpec, frame: RegionFrame) -> list[tuple[float, float, f
     return out
 
 
+def _drawer_front_v(host: FixtureSpec, region: str) -> float:
+    """Where the carcass front lies in a drawer region's own frame (m along the slide, from the
+    region's centre) when the drawer is open by OPEN_FRACTION_INITIAL of its travel."""
+    for art in fixture_geometry(host).articulations:
+        for interior in art.interiors:
+            if interior.name == region:
+                shift = OPEN_FRACTION_INITIAL * (art.open - art.closed)
+                return 0.5 * fixture_size(host)[1] - (interior.center[1] + shift)
+    raise ValueError(f"{host.class_name} {host.id} has no drawer region {region!r}")
+
+
 def free_spot(
     scene: SceneSpec, frame: RegionFrame, cls: PropClass, rng: np.random.Generator, cfg: PlacementConfig | None = None
 ) -> tuple[float, float, float] | None:
@@ -75,8 +87,8 @@ def free_spot(
         lo_v = max(lo_v, frame.half[1] - cfg.interior_reach)
         if frame.name != "drawer":
             lo_u = max(lo_u, -frame.half[0] + hx + cfg.palm_clearance)  # leave room for the palm beside the prop
-        else:  # the back of an open drawer stays under the carcass: keep to its front part
-            lo_v = max(lo_v, -frame.half[1] + hy + 0.1)
+        else:  # the back of an open drawer stays under the carcass: keep the hand clear of its front
+            lo_v = max(lo_v, -frame.half[1] + hy + 0.1, _drawer_front_v(host, frame.name) + cfg.hand_clearance)
     if -lo_u < lo_u or frame.half[1] - hy - m < lo_v:
         return None
     taken = occupied(scene, frame)
