@@ -47,7 +47,7 @@ def top_rotation(closing_axis: np.ndarray) -> np.ndarray:
     x = np.array([0.0, 0.0, -1.0])
     y = np.array([closing_axis[0], closing_axis[1], 0.0])
     y /= np.linalg.norm(y)
-    return np.column_stack([x, y, np.cross(x, y)])
+    return np.column_stack([x, y, [y[1], -y[0], 0.0]])  # z = x cross y
 
 
 def front_rotation(direction: np.ndarray) -> np.ndarray:
@@ -55,7 +55,7 @@ def front_rotation(direction: np.ndarray) -> np.ndarray:
     x = np.array([direction[0], direction[1], 0.0])
     x /= np.linalg.norm(x)
     y = np.array([-x[1], x[0], 0.0])
-    return np.column_stack([x, y, np.cross(x, y)])
+    return np.column_stack([x, y, [0.0, 0.0, 1.0]])  # z = x cross y
 
 
 def support_geoms(ctx: SkillContext, host: int | None, height: float, tol: float = 0.03) -> frozenset[int]:

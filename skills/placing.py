@@ -30,6 +30,9 @@ PALM_MARGIN = 0.09  # m kept between an object and the side walls of a cabinet (
 COMFORT_HEIGHT = (0.45, 1.25)  # m: support heights the arm places at most reliably (others rank last)
 
 
+_CORNER_SIGNS = np.array([(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)])  # (4, 2) footprint corners, counter-clockwise
+
+
 @dataclass(frozen=True)
 class Spot:
     region: RegionBinding
@@ -84,7 +87,7 @@ def footprint(held: HeldGeometry, gripper: np.ndarray) -> tuple[np.ndarray, np.n
     footprint when the gripper has rotation `gripper`."""
     r = gripper @ held.rotation_in_site
     hx, hy = held.half_xy
-    corners = np.array([r[:2, 0] * sx * hx + r[:2, 1] * sy * hy for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+    corners = _CORNER_SIGNS @ np.stack([r[:2, 0] * hx, r[:2, 1] * hy])
     return corners, np.abs(corners).max(axis=0)
 
 
@@ -113,6 +116,8 @@ def free_spots(ctx: SkillContext, regions: list[RegionBinding], held: HeldGeomet
 
 def _spots_on_grid(ctx: SkillContext, regions, held: HeldGeometry, gripper_at, obstacles, base_xy: np.ndarray, step: float) -> list[Spot]:
     spots = []
+    obstacle_lo = np.array([o[0] for o in obstacles], float).reshape(-1, 3)  # (N, 3) world boxes, tested all at once
+    obstacle_hi = np.array([o[1] for o in obstacles], float).reshape(-1, 3)
     for region in regions:
         center, rot = region_world(ctx, region)
         if region.kind == "interior" and held.height > 2 * region.half[2] - 0.01:
@@ -130,7 +135,7 @@ def _spots_on_grid(ctx: SkillContext, regions, held: HeldGeometry, gripper_at, o
                     continue
                 lo = np.array([*(p[:2] - half - PLACE_CLEARANCE), p[2] + 0.002])
                 hi = np.array([*(p[:2] + half + PLACE_CLEARANCE), p[2] + held.height])
-                if any(np.all(lo < ohi) and np.all(olo < hi) for olo, ohi in obstacles):
+                if np.any(np.all(lo < obstacle_hi, axis=1) & np.all(obstacle_lo < hi, axis=1)):
                     continue
                 # Prefer the middle of the region's width, its front half, comfortable heights, then nearness.
                 score = (
