@@ -16,7 +16,7 @@ import numpy as np
 from scipy import ndimage
 
 from embodied.physics.world import World
-from embodied.state.readout import world_aabb
+from embodied.state.readout import geom_aabbs
 
 
 @dataclass(frozen=True)
@@ -42,19 +42,18 @@ class OccupancyGrid:
         self.shape = (int(np.ceil((ext.width + 0.4) / cfg.resolution)), int(np.ceil((ext.depth + 0.4) / cfg.resolution)))
         occupied = np.zeros(self.shape, dtype=bool)
         m, d, idx = world.model, world.data, world.scene.index
-        robot_bodies = idx.robot.body_ids
-        prop_bodies = {p.body_id for p in idx.props.values()}
-        for g in range(m.ngeom):
-            body = int(m.geom_bodyid[g])
-            if not (m.geom_contype[g] or m.geom_conaffinity[g]) or body in robot_bodies or body in ignore_bodies:
-                continue
-            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE:
-                continue
-            lo, hi = world_aabb(m, d, [g])
-            if lo[2] > cfg.max_height or (body in prop_bodies and lo[2] > cfg.prop_height):
-                continue
-            i0, j0 = self.to_cell(lo[:2])  # every cell the box touches (cell i spans (i -+ 0.5) * resolution)
-            i1, j1 = self.to_cell(hi[:2])
+        skip = np.zeros(m.nbody, dtype=bool)
+        skip[list(idx.robot.body_ids | ignore_bodies)] = True
+        is_prop = np.zeros(m.nbody, dtype=bool)
+        is_prop[[p.body_id for p in idx.props.values()]] = True
+        body = m.geom_bodyid
+        solid = ((m.geom_contype != 0) | (m.geom_conaffinity != 0)) & ~skip[body] & (m.geom_type != mujoco.mjtGeom.mjGEOM_PLANE)
+        geoms = np.flatnonzero(solid)
+        lo, hi = geom_aabbs(m, d, geoms)  # (n, 3) each, all geoms at once
+        low = (lo[:, 2] <= cfg.max_height) & ~(is_prop[body[geoms]] & (lo[:, 2] > cfg.prop_height))
+        cells_lo = np.round((lo[low, :2] - self.origin) / cfg.resolution).astype(int)  # every cell the box touches
+        cells_hi = np.round((hi[low, :2] - self.origin) / cfg.resolution).astype(int)  # (cell i spans (i -+ 0.5) * resolution)
+        for (i0, j0), (i1, j1) in zip(cells_lo.tolist(), cells_hi.tolist(), strict=True):
             occupied[max(i0, 0) : max(i1 + 1, 0), max(j0, 0) : max(j1 + 1, 0)] = True
         # Outside the house counts as occupied.
         inside = np.zeros(self.shape, dtype=bool)
