@@ -27,6 +27,7 @@ DROP_HEIGHT = 0.008  # m above the support at which the object is released
 DROP_HEIGHTS = (DROP_HEIGHT, 0.05)  # release heights tried in interiors, lowest first
 WRIST_ABOVE_SITE = 0.25  # m of gripper and wrist above the grasp site in a top grasp
 PALM_MARGIN = 0.09  # m kept between an object and the side walls of a cabinet (the palm is 0.17 m wide)
+BASIN_RELEASE_ABOVE_RIM = 0.02  # m between an open basin's rim and the bottom of an object let go into it from a level hand
 COMFORT_HEIGHT = (0.45, 1.25)  # m: support heights the arm places at most reliably (others rank last)
 
 
@@ -228,6 +229,10 @@ def _position_to_place(ctx: SkillContext, spot: Spot, site, held: HeldGeometry, 
     release height (m above the support). In an interior a little higher release is tried too:
     the floor of a low appliance can lie just beyond the arm's reach from above."""
     drops = DROP_HEIGHTS if spot.region.kind == "interior" else DROP_HEIGHTS[:1]
+    if ctx.held.mode == "front" and spot.region.kind == "interior" and ceiling_of(ctx, spot.region) is None:
+        # An open basin (a sink): a hand held level cannot go down inside it, so it lets go just above the rim.
+        rim = 2.0 * float(spot.region.half[2])  # m from the basin's floor (the spot) up to its open top
+        drops = (*drops, max(drops[-1], rim + BASIN_RELEASE_ABOVE_RIM))
     for k, drop in enumerate(drops):
         try:
             position_for(ctx, lambda xy, drop=drop: _listed(_place_poses(ctx, spot, site, held, xy, drop)), lo[:2], hi[:2], near=near,
