@@ -159,7 +159,8 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
     regions = [r for r in idx.regions_of(target) if r.kind == kind and (region_name is None or r.name == region_name)]
     held = held_geometry(ctx)
     site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
-    spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, _reach_from(ctx, region)))
+    reach_from = {region.name: _reach_from(ctx, region) for region in regions}  # once per region, not per candidate
+    spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, reach_from[region.name]))
     if not spots:
         raise SkillFailure(
             FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} {{node:{target}}} for {{0}}"
