@@ -3,11 +3,14 @@
 import dataclasses
 import math
 
+import numpy as np
 import pytest
 
+from embodied.scene.builder import build_scene
 from embodied.scene.catalog import fixture_class
+from embodied.scene.draft import SceneDraft
 from embodied.scene.generator import generate_house
-from embodied.scene.regions import fixture_footprint
+from embodied.scene.regions import fixture_footprint, front_zone, room_door_leaf
 from embodied.scene.validate import MIN_DOORWAY_WIDTH, validate_scene
 
 SEEDS = range(8)
@@ -87,3 +90,46 @@ def test_spec_exports_a_virtualhome_graph():
     fridge = next(f for f in spec.fixtures if f.class_name == "fridge")
     assert set(by_id[fridge.id]["properties"]) >= {"CAN_OPEN", "CONTAINERS"}
     assert set(by_id[fridge.id]["states"]) & {"OPEN", "CLOSED"}
+
+
+def _panel_midpoint(compiled, door_id: int):
+    data = compiled.make_data()
+    return data.geom_xpos[compiled.model.geom(f"door_{door_id}/door/panel").id][:2]
+
+
+@pytest.mark.parametrize("side", ["right", "left"])
+@pytest.mark.parametrize("into", [0, 1])
+def test_room_door_opens_where_the_spec_says(into, side):
+    """The built leaf stands where `room_door_leaf` draws it: in the room it opens into, hinged on
+    the named edge (seen from that room, the hinge of a "right" door is on the right)."""
+    draft = SceneDraft("doors", rooms=[("kitchen", 4.0, 4.0), ("bedroom", 4.0, 4.0)], door_between=True)
+    draft.place_robot(1.0, 1.0, 0.0)
+    spec = draft.finish()
+    doorway = spec.doorways[0]
+    doorway.opens_into, doorway.hinge_side = doorway.rooms[into], side
+    room = spec.room(doorway.opens_into).rect
+    leaf = room_door_leaf(doorway, room.center)
+    mid = _panel_midpoint(build_scene(spec), doorway.door_id)
+    assert math.dist(mid, leaf.interpolate(0.5, normalized=True).coords[0]) < 0.03
+    assert room.contains(*mid)
+    hinge = np.array(leaf.coords[0]) - np.array(doorway.center)
+    facing = np.array(doorway.center) - np.array(room.center)  # looking from the room at the door
+    right = np.cross(np.append(facing, 0.0), [0.0, 0.0, 1.0])[:2]
+    assert (float(np.dot(hinge, right)) > 0) == (side == "right")
+
+
+@pytest.mark.parametrize("seed", [12, 17])
+def test_generated_doors_open_out_of_the_way(seed):
+    """Each room door is hung so that, open, its leaf (as built) keeps clear of every fixture's
+    approach zone. In these houses the default hanging blocked a dishwasher, or a passage."""
+    spec = generate_house(seed)
+    for d in spec.doorways:
+        d.door_states = {"OPEN"}  # as tasks start them
+    compiled = build_scene(spec)
+    zones = [front_zone(fx, 0.6) for fx in spec.fixtures if fx.mounted_on is None and fixture_class(fx.class_name).placement != "center"]
+    for d in spec.doorways:
+        if d.door_id is None:
+            continue
+        leaf = room_door_leaf(d, spec.room(d.opens_into).rect.center)
+        assert math.dist(_panel_midpoint(compiled, d.door_id), leaf.interpolate(0.5, normalized=True).coords[0]) < 0.03
+        assert all(leaf.intersection(z).length < 1e-6 for z in zones), d

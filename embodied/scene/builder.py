@@ -27,7 +27,7 @@ from embodied.scene.bindings import (
 from embodied.scene.catalog import DOOR_CLASS, fixture_class, prop_class
 from embodied.scene.geometry import Articulation, Box, FixtureGeometry
 from embodied.scene.meshes import mesh_path
-from embodied.scene.regions import OPEN_FRACTION_INITIAL, fixture_geometry, fixture_world_z
+from embodied.scene.regions import OPEN_FRACTION_INITIAL, fixture_geometry, fixture_world_z, room_door_frame
 from embodied.scene.spec import DoorwaySpec, FixtureSpec, PropSpec, SceneSpec, yaw_to_quat
 from embodied.scene.validate import validate_scene
 
@@ -215,17 +215,14 @@ class _Builder:
     def door(self, doorway: DoorwaySpec) -> None:
         node_id = doorway.door_id
         assert node_id is not None
-        room_a = self.scene.room(doorway.rooms[0]).rect
+        into = self.scene.room(doorway.rooms[0] if doorway.opens_into is None else doorway.opens_into).rect
         cx, cy = doorway.center
-        if doorway.axis == "x":
-            yaw = math.pi if room_a.center[1] < cy else 0.0
-        else:
-            yaw = -math.pi / 2 if room_a.center[0] > cx else math.pi / 2
+        yaw, sign = room_door_frame(doorway, into.center)
         geom = DOOR_CLASS.geometry((doorway.width, 0.0, 2.05))
         name = f"door_{node_id}"
         body = self.spec.worldbody.add_body(name=name, pos=[cx, cy, 0.0], quat=list(yaw_to_quat(yaw)))
         self.nodes[node_id] = NodeInfo(node_id, "door", "door", DOOR_CLASS.category, DOOR_CLASS.properties, room_id=doorway.rooms[0])
-        self._articulated(node_id, name, body, geom, DOOR_CLASS.rgba, "OPEN" in doorway.door_states)
+        self._articulated(node_id, name, body, geom, DOOR_CLASS.rgba, "OPEN" in doorway.door_states, open_sign=sign)
 
     def fixture(self, fx: FixtureSpec) -> None:
         cls = fixture_class(fx.class_name)
@@ -277,7 +274,9 @@ class _Builder:
             self.switches.append((fx.id, name))
             self.initial_joint_q[f"{name}/switch"] = ROCKER_ON_Q if "ON" in fx.states else -ROCKER_ON_Q
 
-    def _articulated(self, node_id: int, name: str, body, geom: FixtureGeometry, rgba, is_open: bool) -> None:
+    def _articulated(self, node_id: int, name: str, body, geom: FixtureGeometry, rgba, is_open: bool, open_sign: float = 1.0) -> None:
+        """Jointed parts of a fixture; an open one starts at `OPEN_FRACTION_INITIAL` of its travel,
+        in the direction `open_sign` (-1 opens a double-acting room door the other way)."""
         for art in geom.articulations:
             part = body.add_body(name=f"{name}/{art.name}", pos=list(art.anchor))
             jtype = mujoco.mjtJoint.mjJNT_HINGE if art.joint == "hinge" else mujoco.mjtJoint.mjJNT_SLIDE
@@ -308,7 +307,8 @@ class _Builder:
             self.excludes.append((name, f"{name}/{art.name}"))
             self.articulations.append((node_id, name, art, f"{name}/{art.name}"))
             closed, opened = art.closed, art.open
-            self.initial_joint_q[f"{name}/{art.name}"] = closed + OPEN_FRACTION_INITIAL * (opened - closed) if is_open else closed
+            travel = open_sign * OPEN_FRACTION_INITIAL * (opened - closed)
+            self.initial_joint_q[f"{name}/{art.name}"] = closed + travel if is_open else closed
 
     # ---- props and robot -----------------------------------------------------------------
     def prop(self, p: PropSpec) -> None:

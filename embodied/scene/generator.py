@@ -27,6 +27,7 @@ from embodied.scene.regions import (
     open_leaves,
     region_frame,
     region_names,
+    room_door_leaf,
 )
 from embodied.scene.spec import FixtureSpec, PropSpec, RobotSpec, SceneSpec
 from embodied.scene.validate import validate_scene
@@ -129,6 +130,7 @@ class _House:
         for room in self.layout.rooms:
             self.furnish(room)
         self.check_reachable()
+        self.choose_door_swings()
         self.mount_appliances()
         self.draw_states()
         self.scene = self._spec(self._placeholder_robot())
@@ -236,6 +238,37 @@ class _House:
         if len(homes) != 1:
             raise _Retry
         self.free = parts[homes.pop()]
+
+    def choose_door_swings(self) -> None:
+        """Hang each room door so that, open, its leaf keeps out of the way: of all four ways (into
+        either room, hinged on either edge) take the first that leaves every approach zone reachable
+        and overlaps the least floor where the robot works at fixtures, furniture and the leaves
+        already hung. The draw order is the builder's default first, so ties keep it."""
+        r, pad = self.cfg.robot_radius, self.cfg.leaf_clearance
+        stands = [self.stand_point(fx) for fx in self.fixtures]
+        centers = {room.id: room.rect.center for room in self.layout.rooms}
+        taken: list[Polygon] = []  # leaves already hung, buffered by `leaf_clearance`
+        free = self.free
+        for d in self.layout.doorways:
+            if d.door_id is None:
+                continue
+            best = None
+            for into in d.rooms:
+                for side in ("right", "left"):
+                    d.opens_into, d.hinge_side = into, side
+                    leaf = room_door_leaf(d, centers[into])
+                    swept = leaf.buffer(pad)
+                    left = free.difference(leaf.buffer(r))
+                    parts = sorted(left.geoms if left.geom_type == "MultiPolygon" else [left], key=lambda p: -p.area)
+                    split = sum(1 for p in stands if not parts[0].buffer(0.02).contains(p))  # stands cut off
+                    overlap = sum(swept.intersection(z).area for z in self.work_zones.values())
+                    overlap += sum(swept.intersection(z).area for z in [*self.footprints, *taken])
+                    cost = (split, round(overlap, 4))
+                    if best is None or cost < best[0]:
+                        best = (cost, into, side, leaf)
+            _, d.opens_into, d.hinge_side, leaf = best
+            taken.append(leaf.buffer(pad))
+            free = free.difference(leaf.buffer(r))
 
     def stand_point(self, fx: FixtureSpec) -> Point:
         """Where the robot's base centre stands to use a fixture: in front, clear of its face."""

@@ -15,9 +15,9 @@ import numpy as np
 from shapely.geometry import LineString, Polygon
 from shapely.geometry import box as shapely_box
 
-from embodied.scene.catalog import fixture_class, prop_class
-from embodied.scene.geometry import FixtureGeometry
-from embodied.scene.spec import FixtureSpec, SceneSpec, rotate_xy
+from embodied.scene.catalog import DOOR_CLASS, fixture_class, prop_class
+from embodied.scene.geometry import Articulation, FixtureGeometry
+from embodied.scene.spec import DoorwaySpec, FixtureSpec, SceneSpec, rotate_xy
 
 OPEN_FRACTION_INITIAL = 0.8  # joint travel of an initially OPEN door or drawer
 
@@ -80,16 +80,42 @@ def fixture_footprint(fx: FixtureSpec) -> Polygon:
 def open_leaves(fx: FixtureSpec, fraction: float = OPEN_FRACTION_INITIAL) -> list[LineString]:
     """World-xy segments, hinge to free edge, of the fixture's hinged doors opened by `fraction`
     of their travel (the floor a swung-open leaf stands over)."""
-    leaves = []
-    for art in fixture_geometry(fx).articulations:
-        if art.joint != "hinge":
-            continue
-        angle = (art.closed + fraction * (art.open - art.closed)) * math.copysign(1.0, art.axis[2])
-        panel = art.boxes[0]
-        ex, ey = rotate_xy(2 * panel.center[0], 2 * panel.center[1], angle)  # the free edge, from the hinge
-        ends = [rotate_xy(art.anchor[0] + u, art.anchor[1] + v, fx.yaw) for u, v in ((0.0, 0.0), (ex, ey))]
-        leaves.append(LineString([(fx.x + cx, fx.y + cy) for cx, cy in ends]))
-    return leaves
+    return [
+        _leaf_segment(art, (fx.x, fx.y), fx.yaw, art.closed + fraction * (art.open - art.closed))
+        for art in fixture_geometry(fx).articulations
+        if art.joint == "hinge"
+    ]
+
+
+def room_door_frame(doorway: DoorwaySpec, into: tuple[float, float]) -> tuple[float, float]:
+    """(yaw, sign) of a room door: the yaw (rad) of its body at the doorway's centre, and the sign
+    of the joint angle that swings the leaf into the room whose centre is `into`, hinged on
+    `doorway.hinge_side` as seen from that room. The builder and the generator both use it."""
+    cx, cy = doorway.center
+    if doorway.axis == "x":
+        yaw = math.pi if into[1] < cy else 0.0
+    else:
+        yaw = -math.pi / 2 if into[0] > cx else math.pi / 2
+    if doorway.hinge_side == "left":  # the door turned round, opened the other way
+        return yaw + (math.pi if yaw <= 0.0 else -math.pi), -1.0
+    return yaw, 1.0
+
+
+def room_door_leaf(doorway: DoorwaySpec, into: tuple[float, float], fraction: float = OPEN_FRACTION_INITIAL) -> LineString:
+    """World-xy segment, hinge to free edge, of a room door opened by `fraction` into the room
+    whose centre is `into`."""
+    art = DOOR_CLASS.geometry((doorway.width, 0.0, 2.05)).articulations[0]
+    yaw, sign = room_door_frame(doorway, into)
+    return _leaf_segment(art, doorway.center, yaw, art.closed + sign * fraction * (art.open - art.closed))
+
+
+def _leaf_segment(art: Articulation, origin: tuple[float, float], yaw: float, q: float) -> LineString:
+    """Hinge-to-free-edge segment of a hinged leaf at joint angle `q` (rad) on a body at `origin`, `yaw`."""
+    angle = q * math.copysign(1.0, art.axis[2])
+    panel = art.boxes[0]
+    ex, ey = rotate_xy(2 * panel.center[0], 2 * panel.center[1], angle)  # the free edge, from the hinge
+    ends = [rotate_xy(art.anchor[0] + u, art.anchor[1] + v, yaw) for u, v in ((0.0, 0.0), (ex, ey))]
+    return LineString([(origin[0] + cx, origin[1] + cy) for cx, cy in ends])
 
 
 def front_zone(fx: FixtureSpec, depth: float) -> Polygon:

@@ -99,6 +99,8 @@ class DoorwaySpec:
     axis: Literal["x", "y"]
     door_id: int | None = None
     door_states: set[str] = field(default_factory=lambda: {"OPEN"})
+    opens_into: int | None = None  # room the leaf swings into when open (None: rooms[0])
+    hinge_side: Literal["left", "right"] = "right"  # the hinged edge, seen from the room it opens into
 
 
 @dataclass
