@@ -48,6 +48,7 @@ def _joint_path(ctx: SkillContext, art: ArticulationBinding, q_from: float, q_to
 
 
 CLOSE_STROKES = 3  # a hinged door that got stuck part-way shut is taken again from where it stopped
+OPEN_STROKES = 2  # a door left short of `open_success_fraction` (stuck, or swung back) is taken again
 STROKE_PROGRESS = 0.1  # fraction of the range a stroke must gain for another one to be worth it
 OPEN_SHORTFALL = 0.1  # a door opened to less than its target by this fraction of its range gets another stroke
 
@@ -55,13 +56,23 @@ OPEN_SHORTFALL = 0.1  # a door opened to less than its target by this fraction o
 def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) -> None:
     """Move the door or drawer of `node` to `target_fraction` of its range by its handle.
 
-    Closing a hinged door may take several strokes, the way people do it: a door swung open
-    against a wall can only be pulled from its exposed face, which pins the robot between leaf and
-    wall part-way; by then the other face has room, and the next stroke pushes it shut from there."""
+    A door that ends a stroke part-way open, short of the success fraction (stuck, or swung back
+    on release), gets a second stroke from where it stands. Closing a hinged door may take several
+    strokes, the way people do it: a door swung open against a wall can only be pulled from its
+    exposed face, which pins the robot between leaf and wall part-way; by then the other face has
+    room, and the next stroke pushes it shut from there."""
     art = ctx.world.scene.index.articulations[node][0]
     d = ctx.world.data
     if target_fraction > art.open_fraction(d.qpos):
-        _articulate_once(ctx, node, target_fraction, verb)
+        for stroke in range(OPEN_STROKES):
+            before = art.open_fraction(d.qpos)
+            try:
+                _articulate_once(ctx, node, target_fraction, verb)
+                break
+            except SkillFailure as failure:  # stuck, or swung back on release, short of the success fraction
+                gained = art.open_fraction(d.qpos) - before
+                if failure.kind is not FailureKind.BLOCKED or stroke == OPEN_STROKES - 1 or gained < STROKE_PROGRESS:
+                    raise
         return _finish_opening(ctx, node, art, target_fraction, verb)
     strokes = CLOSE_STROKES if art.kind == "hinge" else 1
     for stroke in range(strokes):
@@ -71,6 +82,22 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
         except SkillFailure as failure:
             gained = before - art.open_fraction(d.qpos)
             if failure.kind is not FailureKind.BLOCKED or stroke == strokes - 1 or gained < STROKE_PROGRESS:
+                raise
+
+
+RETREATS = ((0.15, True), (0.08, False), (0.05, False))  # (m back along the approach axis, keep orientation)
+
+
+def _let_go(ctx: SkillContext, pos: np.ndarray, rot: np.ndarray, touch: frozenset[int]) -> None:
+    """Back the open gripper off the handle along its approach axis, so that folding the arm does
+    not drag the leaf by the bar. A stretched arm may not make the full distance with the hand
+    held level: shorter, looser retreats follow. Where none is possible the arm folds from there."""
+    for distance, orientation in RETREATS:
+        try:
+            reach(ctx, se3(pos - rot[:, 0] * distance, rot), "retreat", near=pos, avoid=touch, orientation=orientation, tolerance=0.03)
+            return
+        except SkillFailure as failure:
+            if failure.kind is not FailureKind.UNREACHABLE:
                 raise
 
 
@@ -203,11 +230,7 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
         c.command_fingers(0.04)
         c.hold(0.25, "release")
     pos_after, rot_after = d.site_xpos[idx.robot.grasp_site_id].copy(), d.site_xmat[idx.robot.grasp_site_id].reshape(3, 3).copy()
-    try:  # back off the handle; where the door leaves no room, fold straight away
-        reach(ctx, se3(pos_after - rot_after[:, 0] * 0.15, rot_after), "retreat", near=pos_after, avoid=touch, tolerance=0.03)
-    except SkillFailure as failure:
-        if failure.kind is not FailureKind.UNREACHABLE:
-            raise
+    _let_go(ctx, pos_after, rot_after, touch)
     fold_arm(ctx)
     fraction = art.open_fraction(d.qpos)
     if opening and fraction < ctx.config.open_success_fraction:

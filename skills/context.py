@@ -33,8 +33,8 @@ class SkillConfig:
     approach_attempts: int = 2  # base poses tried when the arm is stopped on its way to a grasp or a placement
     open_success_fraction: float = 0.7
     budgets: tuple[tuple[str, float], ...] = (
-        ("navigate", 60.0), ("grab", 40.0), ("place", 45.0), ("articulate", 45.0), ("switch", 30.0), ("default", 30.0),
-    )  # fmt: skip
+        ("navigate", 90.0), ("grab", 60.0), ("place", 60.0), ("articulate", 60.0), ("switch", 45.0), ("default", 45.0),
+    )  # fmt: skip  # s of simulated time per skill; successful skills in the harness took up to 45 s
 
     def budget(self, kind: str) -> float:
         table = dict(self.budgets)

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from embodied.scene.builder import build_scene
-from embodied.scene.catalog import fixture_class
+from embodied.scene.catalog import FIXTURE_CLASSES, fixture_class
 from embodied.scene.draft import SceneDraft
 from embodied.scene.generator import generate_house
-from embodied.scene.regions import fixture_footprint, front_zone, room_door_leaf
+from embodied.scene.regions import fixture_footprint, front_zone, open_leaves, room_door_leaf
 from embodied.scene.validate import MIN_DOORWAY_WIDTH, validate_scene
 
 SEEDS = range(8)
@@ -133,3 +133,28 @@ def test_generated_doors_open_out_of_the_way(seed):
         leaf = room_door_leaf(d, spec.room(d.opens_into).rect.center)
         assert math.dist(_panel_midpoint(compiled, d.door_id), leaf.interpolate(0.5, normalized=True).coords[0]) < 0.03
         assert all(leaf.intersection(z).length < 1e-6 for z in zones), d
+
+
+HINGED = [n for n, c in FIXTURE_CLASSES.items() if any(a.joint == "hinge" for a in c.geometry().articulations)]
+
+
+@pytest.mark.parametrize("class_name", HINGED)
+def test_mirrored_fixture_door_hinges_on_the_other_edge_and_opens_outwards(class_name):
+    """A mirrored fixture's door, built and opened, stands where `open_leaves` draws it: hinged on
+    the other edge, swung out of the front (+y) into the room."""
+    for mirrored in (False, True):
+        draft = SceneDraft("mirror", rooms=[("kitchen", 5.0, 5.0)])
+        fx = draft.add_fixture(class_name, 2.5, 2.5, states={"OPEN"})
+        draft.place_robot(1.0, 1.0, 0.0)
+        spec = draft.finish()
+        spec.fixture(fx).mirrored = mirrored
+        compiled = build_scene(spec)
+        data = compiled.make_data()
+        art = compiled.index.articulations[fx][0]
+        (leaf,) = open_leaves(spec.fixture(fx))
+        hinge, tip = np.array(leaf.coords[0]), np.array(leaf.coords[1])
+        assert (hinge[0] > 2.5) == mirrored  # the class hinges its doors on the local -x edge
+        assert tip[1] > hinge[1] + 0.3  # swung out of the front
+        panel = data.geom_xpos[compiled.model.geom(f"{class_name}_{fx}/door/panel").id][:2]
+        assert math.dist(panel, 0.5 * (hinge + tip)) < 0.03
+        assert art.open_fraction(data.qpos) == pytest.approx(0.8, abs=0.02)

@@ -32,6 +32,8 @@ from embodied.scene.regions import (
 from embodied.scene.spec import FixtureSpec, PropSpec, RobotSpec, SceneSpec
 from embodied.scene.validate import validate_scene
 
+STAND_AREA = 0.02  # m^2 of floor where the base centre can stand, the least a fixture's front must keep
+
 # (class, min count, max count) per room category; required classes come first.
 ROOM_RECIPES: dict[str, list[tuple[str, int, int]]] = {
     "kitchen": [
@@ -74,6 +76,7 @@ class GeneratorConfig:
     door_open_probability: float = 0.8
     container_open_probability: float = 0.3
     leaf_clearance: float = 0.12  # m kept between a fixture door left open and where the robot works at other fixtures
+    task_open_fraction: float = 0.9  # of a door's travel: how far the OPEN skill opens it
     switch_on_probability: float = 0.3
     dirty_probability: float = 0.3
     attempts: int = 40
@@ -130,6 +133,7 @@ class _House:
         for room in self.layout.rooms:
             self.furnish(room)
         self.check_reachable()
+        self.choose_hinge_sides()
         self.choose_door_swings()
         self.mount_appliances()
         self.draw_states()
@@ -239,6 +243,24 @@ class _House:
             raise _Retry
         self.free = parts[homes.pop()]
 
+    def choose_hinge_sides(self) -> None:
+        """Hinge each fixture door on the edge from which, opened as far as tasks open it, it stands
+        clear of the neighbours: the floor where the robot works at other fixtures, their
+        footprints and the doorways. The class's own side wins ties."""
+        keep_clear = {fx.id: [z for k, z in self.work_zones.items() if k != fx.id] for fx in self.fixtures}
+        feet = dict(zip((fx.id for fx in self.fixtures), self.footprints, strict=True))
+        for fx in self.fixtures:
+            if fx.mounted_on is not None or not open_leaves(fx):
+                continue
+            others = keep_clear[fx.id] + [f for k, f in feet.items() if k != fx.id] + list(self.clearances)
+
+            def overlap(mirrored: bool, fx=fx, others=others) -> float:
+                fx.mirrored = mirrored
+                swept = [leaf.buffer(self.cfg.leaf_clearance) for leaf in open_leaves(fx, self.cfg.task_open_fraction)]
+                return sum(leaf.intersection(o).area for leaf in swept for o in others)
+
+            fx.mirrored = overlap(True) < overlap(False) - 1e-4
+
     def choose_door_swings(self) -> None:
         """Hang each room door so that, open, its leaf keeps out of the way: of all four ways (into
         either room, hinged on either edge) take the first that leaves every approach zone reachable
@@ -269,6 +291,7 @@ class _House:
             _, d.opens_into, d.hinge_side, leaf = best
             taken.append(leaf.buffer(pad))
             free = free.difference(leaf.buffer(r))
+        self.open_free = _largest(free)
 
     def stand_point(self, fx: FixtureSpec) -> Point:
         """Where the robot's base centre stands to use a fixture: in front, clear of its face."""
@@ -316,7 +339,20 @@ class _House:
         if not leaves:
             return False
         keep_clear = [zone for node, zone in self.work_zones.items() if node != fx.id] + list(self.clearances)
-        return any(leaf.intersection(zone).area > 1e-6 for leaf in leaves for zone in keep_clear)
+        if any(leaf.intersection(zone).area > 1e-6 for leaf in leaves for zone in keep_clear):
+            return True
+        return self.cuts_off(open_leaves(fx))
+
+    def cuts_off(self, leaves: list) -> bool:
+        """Whether these open leaves would leave some fixture (this one included: a fridge door swung
+        out between its neighbours) without floor, reachable from the rest of the house, where the
+        robot's base can stand in front of it. Doors that pass are kept in `open_free`."""
+        after = _largest(self.open_free.difference(unary_union([leaf.buffer(self.cfg.robot_radius) for leaf in leaves])))
+        for zone in self.work_zones.values():
+            if self.open_free.intersection(zone).area > STAND_AREA and after.intersection(zone).area <= STAND_AREA:
+                return True
+        self.open_free = after
+        return False
 
     # ---- props ---------------------------------------------------------------------------------
     def place_props(self) -> None:
@@ -367,6 +403,12 @@ class _House:
             if region.contains(p):
                 return RobotSpec(1, room.id, float(p.x), float(p.y), float(self.rng.uniform(-math.pi, math.pi)))
         raise _Retry
+
+
+def _largest(region) -> Polygon:
+    """The largest connected part of a (multi)polygon."""
+    parts = list(region.geoms) if region.geom_type == "MultiPolygon" else [region]
+    return max(parts, key=lambda p: p.area)
 
 
 def _rect_poly(r) -> Polygon:

@@ -8,7 +8,7 @@ the joint anchor.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 Vec3 = tuple[float, float, float]
@@ -116,3 +116,39 @@ class FixtureGeometry:
         for art in self.articulations:
             names += [i.name for i in art.interiors]
         return names
+
+
+def _flip(v: Vec3) -> Vec3:
+    return (-v[0], v[1], v[2])
+
+
+def _flip_box(b: Box) -> Box:
+    return replace(b, center=_flip(b.center))
+
+
+def mirror_geometry(g: FixtureGeometry) -> FixtureGeometry:
+    """`g` mirrored left to right (local x -> -x): doors hinged on the other edge, swinging the
+    other way. A hinge axis `a` becomes (a_x, -a_y, -a_z), so a positive angle still opens the
+    door outwards; a slide axis becomes (-a_x, a_y, a_z)."""
+
+    def art(a: Articulation) -> Articulation:
+        axis = (a.axis[0], -a.axis[1], -a.axis[2]) if a.joint == "hinge" else _flip(a.axis)
+        return replace(
+            a,
+            anchor=_flip(a.anchor),
+            axis=axis,
+            boxes=tuple(_flip_box(b) for b in a.boxes),
+            handle=_flip_box(a.handle),
+            back_handle=None if a.back_handle is None else _flip_box(a.back_handle),
+            interiors=tuple(replace(i, center=_flip(i.center)) for i in a.interiors),
+        )
+
+    return replace(
+        g,
+        boxes=tuple(_flip_box(b) for b in g.boxes),
+        surfaces=tuple(replace(s, center=_flip(s.center)) for s in g.surfaces),
+        interiors=tuple(replace(i, center=_flip(i.center)) for i in g.interiors),
+        articulations=tuple(art(a) for a in g.articulations),
+        rocker=None if g.rocker is None else replace(g.rocker, anchor=_flip(g.rocker.anchor)),
+        decorations=tuple(replace(c, center=_flip(c.center)) for c in g.decorations),
+    )

@@ -16,7 +16,7 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry import box as shapely_box
 
 from embodied.scene.catalog import DOOR_CLASS, fixture_class, prop_class
-from embodied.scene.geometry import Articulation, FixtureGeometry
+from embodied.scene.geometry import Articulation, FixtureGeometry, mirror_geometry
 from embodied.scene.spec import DoorwaySpec, FixtureSpec, SceneSpec, rotate_xy
 
 OPEN_FRACTION_INITIAL = 0.8  # joint travel of an initially OPEN door or drawer
@@ -56,7 +56,10 @@ class RegionFrame:
 
 
 def fixture_geometry(fx: FixtureSpec) -> FixtureGeometry:
-    return fixture_class(fx.class_name).geometry(fx.size)
+    """The fixture's geometry in its local frame: its class's template at its size, mirrored
+    left to right when `fx.mirrored` (doors hinged on the other edge)."""
+    g = fixture_class(fx.class_name).geometry(fx.size)
+    return mirror_geometry(g) if fx.mirrored else g
 
 
 def fixture_size(fx: FixtureSpec) -> tuple[float, float, float]:
