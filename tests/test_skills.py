@@ -10,6 +10,7 @@ import pytest
 from embodied.bench.skill_trials import HAND_BUILT
 from embodied.physics.world import World
 from embodied.scene.draft import FACING, SceneDraft
+from embodied.state.symbolic import neighbourhood
 from skills.actions import Action
 from skills.context import SkillConfig
 from skills.executor import SkillExecutor
@@ -184,6 +185,19 @@ def test_infeasible_hand_built_scenes(name):
         assert ex.execute(a).success
     result = ex.execute(hb.action)
     assert result.kind.value == hb.expected, result.message
+
+
+@pytest.mark.parametrize("node", ["towel", "cup", "milk"])
+def test_walk_brings_the_symbolic_neighbourhood_within_reach(node):
+    """After WALK to a prop, the robot is physically CLOSE to everything the symbolic WALK makes it
+    CLOSE to: the prop, what it stands on or in, and the other things there (a towel at one end of a
+    long counter with a microwave at the other; a cup among other props; milk inside a fridge)."""
+    world, results = _run([Action("WALK", (IDS[node],))])
+    assert results[-1].success, results[-1].message
+    state = world.state()
+    near = [n for n in neighbourhood(state, IDS[node]) if state.nodes[n].kind in ("prop", "fixture")]
+    assert len(near) >= 2
+    assert [n for n in near if not state.has(ROBOT, "CLOSE", n)] == []
 
 
 def test_path_blocked_behind_a_closed_door():

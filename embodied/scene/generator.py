@@ -77,6 +77,8 @@ class GeneratorConfig:
     container_open_probability: float = 0.3
     leaf_clearance: float = 0.12  # m kept between a fixture door left open and where the robot works at other fixtures
     task_open_fraction: float = 0.9  # of a door's travel: how far the OPEN skill opens it
+    hinge_conflict_area: float = 0.02  # m^2 of neighbours' floor an open door may cover before it is hinged the other way...
+    hinge_clear_area: float = 0.01  # ...where, hinged the other way, it covers no more than this
     switch_on_probability: float = 0.3
     dirty_probability: float = 0.3
     attempts: int = 40
@@ -133,9 +135,9 @@ class _House:
         for room in self.layout.rooms:
             self.furnish(room)
         self.check_reachable()
-        self.choose_hinge_sides()
         self.choose_door_swings()
         self.mount_appliances()
+        self.choose_hinge_sides()
         self.draw_states()
         self.scene = self._spec(self._placeholder_robot())
         self.place_props()
@@ -245,21 +247,31 @@ class _House:
 
     def choose_hinge_sides(self) -> None:
         """Hinge each fixture door on the edge from which, opened as far as tasks open it, it stands
-        clear of the neighbours: the floor where the robot works at other fixtures, their
-        footprints and the doorways. The class's own side wins ties."""
-        keep_clear = {fx.id: [z for k, z in self.work_zones.items() if k != fx.id] for fx in self.fixtures}
-        feet = dict(zip((fx.id for fx in self.fixtures), self.footprints, strict=True))
+        clear of the neighbours. A door on the floor keeps off the floor where the robot works at
+        other fixtures, their footprints and the doorways; an appliance's door on a counter keeps
+        off the walls and the other things standing there. A door is hinged the other way only where
+        that clears it (`hinge_conflict_area`, `hinge_clear_area`)."""
+        floor = [fx for fx in self.fixtures if fx.mounted_on is None]
+        feet = {fx.id: fixture_footprint(fx) for fx in self.fixtures}
+        rooms = {room.id: _rect_poly(room.rect) for room in self.layout.rooms}
         for fx in self.fixtures:
-            if fx.mounted_on is not None or not open_leaves(fx):
+            if not open_leaves(fx):
                 continue
-            others = keep_clear[fx.id] + [f for k, f in feet.items() if k != fx.id] + list(self.clearances)
+            if fx.mounted_on is None:
+                others = [z for k, z in self.work_zones.items() if k != fx.id] + list(self.clearances)
+                others += [feet[o.id] for o in floor if o.id != fx.id]
+            else:
+                room = rooms[fx.room_id]
+                others = [room.buffer(2.0).difference(room)] + [feet[o.id] for o in self.fixtures if o.id not in (fx.id, fx.mounted_on)]
 
             def overlap(mirrored: bool, fx=fx, others=others) -> float:
                 fx.mirrored = mirrored
                 swept = [leaf.buffer(self.cfg.leaf_clearance) for leaf in open_leaves(fx, self.cfg.task_open_fraction)]
                 return sum(leaf.intersection(o).area for leaf in swept for o in others)
 
-            fx.mirrored = overlap(True) < overlap(False) - 1e-4
+            # Only a clear win: where both sides stand in the way, the class's side is kept (the
+            # robot may already work around it, and mirrored it would block another neighbour).
+            fx.mirrored = overlap(False) > self.cfg.hinge_conflict_area and overlap(True) <= self.cfg.hinge_clear_area
 
     def choose_door_swings(self) -> None:
         """Hang each room door so that, open, its leaf keeps out of the way: of all four ways (into
