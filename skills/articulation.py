@@ -64,15 +64,19 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
     art = ctx.world.scene.index.articulations[node][0]
     d = ctx.world.data
     if target_fraction > art.open_fraction(d.qpos):
+        stuck: SkillFailure | None = None
         for stroke in range(OPEN_STROKES):
             before = art.open_fraction(d.qpos)
             try:
                 _articulate_once(ctx, node, target_fraction, verb)
                 break
             except SkillFailure as failure:  # stuck, or swung back on release, short of the success fraction
+                if stuck is not None and failure.kind is not FailureKind.BLOCKED:
+                    raise stuck from failure  # the door being stuck is what explains it
                 gained = art.open_fraction(d.qpos) - before
                 if failure.kind is not FailureKind.BLOCKED or stroke == OPEN_STROKES - 1 or gained < STROKE_PROGRESS:
                     raise
+                stuck = failure
         return _finish_opening(ctx, node, art, target_fraction, verb)
     strokes = CLOSE_STROKES if art.kind == "hinge" else 1
     for stroke in range(strokes):
