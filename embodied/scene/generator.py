@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from shapely.geometry import Point, Polygon
@@ -265,13 +265,13 @@ class _House:
                 others = [room.buffer(2.0).difference(room)] + [feet[o.id] for o in self.fixtures if o.id not in (fx.id, fx.mounted_on)]
 
             def overlap(mirrored: bool, fx=fx, others=others) -> float:
-                fx.mirrored = mirrored
-                swept = [leaf.buffer(self.cfg.leaf_clearance) for leaf in open_leaves(fx, self.cfg.task_open_fraction)]
-                return sum(leaf.intersection(o).area for leaf in swept for o in others)
+                leaves = open_leaves(replace(fx, mirrored=mirrored), self.cfg.task_open_fraction)
+                return sum(leaf.buffer(self.cfg.leaf_clearance).intersection(o).area for leaf in leaves for o in others)
 
             # Only a clear win: where both sides stand in the way, the class's side is kept (the
             # robot may already work around it, and mirrored it would block another neighbour).
-            fx.mirrored = overlap(False) > self.cfg.hinge_conflict_area and overlap(True) <= self.cfg.hinge_clear_area
+            as_drawn, mirrored = overlap(False), overlap(True)
+            fx.mirrored = as_drawn > self.cfg.hinge_conflict_area and mirrored <= self.cfg.hinge_clear_area
 
     def choose_door_swings(self) -> None:
         """Hang each room door so that, open, its leaf keeps out of the way: of all four ways (into

@@ -144,7 +144,6 @@ class PropSpec:
     states: set[str] = field(default_factory=set)
     properties: tuple[str, ...] | None = None
     prefab_name: str | None = None
-    mirrored: bool = False  # the class's geometry mirrored left to right: doors hinged on the other edge
 
 
 @dataclass
