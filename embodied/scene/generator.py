@@ -32,8 +32,6 @@ from embodied.scene.regions import (
 from embodied.scene.spec import FixtureSpec, PropSpec, RobotSpec, SceneSpec
 from embodied.scene.validate import validate_scene
 
-STAND_AREA = 0.02  # m^2 of floor where the base centre can stand, the least a fixture's front must keep
-
 # (class, min count, max count) per room category; required classes come first.
 ROOM_RECIPES: dict[str, list[tuple[str, int, int]]] = {
     "kitchen": [
@@ -303,7 +301,6 @@ class _House:
             _, d.opens_into, d.hinge_side, leaf = best
             taken.append(leaf.buffer(pad))
             free = free.difference(leaf.buffer(r))
-        self.open_free = _largest(free)
 
     def stand_point(self, fx: FixtureSpec) -> Point:
         """Where the robot's base centre stands to use a fixture: in front, clear of its face."""
@@ -351,20 +348,7 @@ class _House:
         if not leaves:
             return False
         keep_clear = [zone for node, zone in self.work_zones.items() if node != fx.id] + list(self.clearances)
-        if any(leaf.intersection(zone).area > 1e-6 for leaf in leaves for zone in keep_clear):
-            return True
-        return self.cuts_off(open_leaves(fx))
-
-    def cuts_off(self, leaves: list) -> bool:
-        """Whether these open leaves would leave some fixture (this one included: a fridge door swung
-        out between its neighbours) without floor, reachable from the rest of the house, where the
-        robot's base can stand in front of it. Doors that pass are kept in `open_free`."""
-        after = _largest(self.open_free.difference(unary_union([leaf.buffer(self.cfg.robot_radius) for leaf in leaves])))
-        for zone in self.work_zones.values():
-            if self.open_free.intersection(zone).area > STAND_AREA and after.intersection(zone).area <= STAND_AREA:
-                return True
-        self.open_free = after
-        return False
+        return any(leaf.intersection(zone).area > 1e-6 for leaf in leaves for zone in keep_clear)
 
     # ---- props ---------------------------------------------------------------------------------
     def place_props(self) -> None:
@@ -415,12 +399,6 @@ class _House:
             if region.contains(p):
                 return RobotSpec(1, room.id, float(p.x), float(p.y), float(self.rng.uniform(-math.pi, math.pi)))
         raise _Retry
-
-
-def _largest(region) -> Polygon:
-    """The largest connected part of a (multi)polygon."""
-    parts = list(region.geoms) if region.geom_type == "MultiPolygon" else [region]
-    return max(parts, key=lambda p: p.area)
 
 
 def _rect_poly(r) -> Polygon:
