@@ -47,6 +47,7 @@ class HeldObject:
     weld_id: int
     mode: str  # 'top' or 'front'
     source: tuple[int, str] | None  # (host node, region) it was taken from, for PUTOBJBACK
+    tilt: float = 0.0  # rad a top grasp's gripper leans from vertical, away from the robot
 
 
 class SkillContext:

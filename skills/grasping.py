@@ -1,9 +1,11 @@
 """GRAB: approach, close the fingers physically, assist with a weld only once both fingers touch
 the object and it lies between them, lift, and verify the hold.
 
-Two grasp modes. `top`: the gripper points down and closes across the prop's narrow horizontal
-axis (props on surfaces and in drawers). `front`: the gripper points horizontally into a cabinet,
-fridge or microwave and closes across the prop from the side.
+Three grasp modes. `top`: the gripper points down and closes across the prop's narrow horizontal
+axis (props on surfaces and in drawers). `tilted`: the same, with the gripper leaning
+`TILTED_GRASP` away from the robot, for props at the edge of the arm's reach; the object is held,
+carried and placed as in a top grasp, leaning the same way. `front`: the gripper points
+horizontally into a cabinet, fridge or microwave and closes across the prop from the side.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import mink
 import numpy as np
 
 from embodied.scene.catalog import prop_class
+from embodied.scene.validate import MAX_GRASP_WIDTH
 from embodied.state.readout import world_aabb
 from skills.context import HeldObject, SkillContext
 from skills.control import FINGER_OPEN
@@ -27,11 +30,13 @@ FINGER_HALF_HEIGHT = 0.014  # m, finger thickness / 2 across the gripper's z axi
 PALM_BEHIND_SITE = 0.065  # m from the grasp site back to the palm's face
 TOP_GRASP_HEADROOM = 0.28  # m above a prop needed to grasp it from above (gripper and wrist)
 FLAT_PROP_HEIGHT = 0.04  # m; flatter props are grasped from above wherever there is headroom
+TILTED_GRASP = 0.5  # rad from vertical: a `tilted` top grasp leans the gripper away from the robot,
+# which brings the wrist 8 cm nearer and lower (props at the back of a deep counter or a low seat)
 
 
 @dataclass(frozen=True)
 class GraspPlan:
-    mode: str
+    mode: str  # 'top' or 'front' (a tilted grasp is a top grasp with `tilt` > 0)
     entry: mink.SE3  # outside the furniture, level with `pre`
     pre: mink.SE3
     pinch: mink.SE3
@@ -40,14 +45,19 @@ class GraspPlan:
     opening: float  # per finger, m
     closing_axis: np.ndarray  # (3,) world direction the fingers close along
     avoid: frozenset[int]  # scene geoms excluded from IK collision avoidance (the support)
+    tilt: float = 0.0  # rad the gripper leans from vertical in a top grasp
 
 
-def top_rotation(closing_axis: np.ndarray) -> np.ndarray:
-    """Gripper frame pointing down (x = -z) with the fingers closing along `closing_axis`."""
-    x = np.array([0.0, 0.0, -1.0])
+def top_rotation(closing_axis: np.ndarray, tilt: float = 0.0, away: np.ndarray | None = None) -> np.ndarray:
+    """Gripper frame pointing down (x = -z) with the fingers closing along `closing_axis`; with
+    `tilt` (rad), leaning about the closing axis so that it points down and towards `away` (xy)."""
     y = np.array([closing_axis[0], closing_axis[1], 0.0])
     y /= np.linalg.norm(y)
-    return np.column_stack([x, y, [y[1], -y[0], 0.0]])  # z = x cross y
+    w = np.array([-y[1], y[0], 0.0])  # horizontal, across the closing axis
+    if away is not None and float(np.dot(w[:2], away[:2])) < 0:
+        w = -w
+    x = np.array([0.0, 0.0, -math.cos(tilt)]) + math.sin(tilt) * w
+    return np.column_stack([x, y, np.cross(x, y)])
 
 
 def front_rotation(direction: np.ndarray) -> np.ndarray:
@@ -114,6 +124,77 @@ def host_top_near(ctx: SkillContext, host: int | None, xy: np.ndarray, radius: f
     return top
 
 
+def gripper_sweep(center: np.ndarray, closing_axis: np.ndarray, opening: float, entry: np.ndarray, step: float = 0.01) -> np.ndarray:
+    """World xy points (N, 2) under a top-down gripper as it crosses at one height from `entry`
+    to above `center`: its footprint (open fingers along `closing_axis`, the palm's thickness
+    across it) swept along the way."""
+    u = np.asarray(closing_axis[:2], float) / max(float(np.linalg.norm(closing_axis[:2])), 1e-9)
+    v = np.array([-u[1], u[0]])
+    a, b = np.meshgrid(np.arange(-opening - 0.012, opening + 0.012 + 1e-9, step), np.arange(-0.035, 0.035 + 1e-9, step))
+    footprint = a.reshape(-1, 1) * u + b.reshape(-1, 1) * v
+    span = np.asarray(entry[:2], float) - center[:2]
+    length = float(np.linalg.norm(span))
+    shifts = [center[:2] + span * (t / length) for t in np.arange(0.0, length, 2 * step)] if length > 1e-6 else []
+    return np.concatenate([footprint + c for c in [center[:2], *shifts]])
+
+
+FINGER_SPAN = (0.001, 0.018)  # m from the finger's opening to its inner and outer faces, along the closing axis
+
+
+def fit_fingers(
+    ctx: SkillContext, prop: int, center: np.ndarray, closing_axis: np.ndarray, width: float, tip_z: float
+) -> tuple[float, float]:
+    """(shift along `closing_axis`, opening per finger), both m, for a top grasp whose fingers come
+    down to `tip_z` beside `prop` without landing on a neighbouring prop: the widest opening
+    that keeps both fingers off the props around it, then, if none does, the grasp centre moved
+    up to 2 cm away from them. The default (0, widest opening) when nothing fits either."""
+    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
+    u = np.asarray(closing_axis[:2], float) / max(float(np.linalg.norm(closing_axis[:2])), 1e-9)
+    v = np.array([-u[1], u[0]])
+    others = []
+    for pid, binding in idx.props.items():
+        if pid == prop or (ctx.held is not None and pid == ctx.held.node_id):
+            continue
+        lo, hi = world_aabb(m, d, binding.geom_ids)
+        near = float(np.linalg.norm(np.clip(center[:2], lo[:2], hi[:2]) - center[:2])) < 0.15
+        if near and hi[2] > tip_z + 0.005 and lo[2] < tip_z + 0.15:  # its top is above where the fingertips go
+            others.append((lo[:2], hi[:2]))
+    widest = min(FINGER_OPEN, 0.5 * width + 0.025)
+    if not others:
+        return 0.0, widest
+
+    def clear(shift: float, opening: float) -> bool:
+        a, b = np.meshgrid(np.linspace(opening + FINGER_SPAN[0], opening + FINGER_SPAN[1], 5), np.linspace(-0.014, 0.014, 5))
+        pts = np.concatenate([center[:2] + (side * a.reshape(-1, 1) + shift) * u + b.reshape(-1, 1) * v for side in (-1.0, 1.0)])
+        return not any(np.any(np.all((pts >= lo - 0.003) & (pts <= hi + 0.003), axis=1)) for lo, hi in others)
+
+    openings = np.arange(widest, 0.5 * width + 0.008 - 1e-9, -0.004)
+    for opening in openings:
+        if clear(0.0, float(opening)):
+            return 0.0, float(opening)
+    narrow = float(openings[-1])
+    for shift in np.arange(0.004, min(0.02, narrow - 0.5 * width - 0.003) + 1e-9, 0.004):
+        for signed in (shift, -shift):
+            if clear(float(signed), narrow):
+                return float(signed), narrow
+    return 0.0, widest
+
+
+def host_top_under(ctx: SkillContext, host: int | None, points: np.ndarray) -> float:
+    """Highest point (m) of the host's geometry above any of the world xy `points` (N, 2); -inf if none."""
+    if host is None:
+        return -float("inf")
+    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
+    top = -float("inf")
+    for g in range(m.ngeom):
+        if idx.body_owner.get(int(m.geom_bodyid[g])) != host or not m.geom_contype[g]:
+            continue
+        lo, hi = world_aabb(m, d, [g])
+        if hi[2] > top and np.any(np.all((points >= lo[:2]) & (points <= hi[:2]), axis=1)):
+            top = float(hi[2])
+    return top
+
+
 def plan_grasp(
     ctx: SkillContext, prop: int, host: int | None, mode: str, part: int | None = None, region=None, base_xy: np.ndarray | None = None
 ) -> GraspPlan:
@@ -131,17 +212,21 @@ def plan_grasp(
     to_prop = center[:2] - robot_xy
     to_prop /= max(np.linalg.norm(to_prop), 1e-9)
     width = 2 * min(hx, hy)
-    if cls.shape == "cylinder":
+    if cls.shape == "cylinder" or (cls.shape == "mesh" and abs(hx - hy) < 1e-3):  # round: close across the reach
         narrow = np.array([-to_prop[1], to_prop[0], 0.0])
-    if mode == "top":
+    tilt = TILTED_GRASP if mode == "tilted" else 0.0
+    if mode in ("top", "tilted"):
         if float(np.dot(narrow[:2], [-to_prop[1], to_prop[0]])) < 0:
             narrow = -narrow
-        rotation = top_rotation(narrow)
+        rotation = top_rotation(narrow, tilt, to_prop)
         z = bottom + max(TIP_BEYOND_SITE + 0.004, 0.5 * height, height - PALM_BEHIND_SITE + 0.015)
-        pinch = np.array([center[0], center[1], z])
+        shift, opening = fit_fingers(ctx, prop, center, narrow, width, z - TIP_BEYOND_SITE)
+        pinch = np.array([center[0], center[1], z]) + shift * np.array([narrow[0], narrow[1], 0.0]) / np.linalg.norm(narrow[:2])
         clear_top = float(hi[2]) - z + TIP_BEYOND_SITE + 0.03  # fingertips above the prop's top
-        if headroom(ctx, region, float(hi[2])) == float("inf"):  # open above: also clear the host's rim
-            clear_top = max(clear_top, host_top_near(ctx, host, center[:2]) - z + TIP_BEYOND_SITE + 0.02)
+        if headroom(ctx, region, float(hi[2])) == float("inf"):  # open above: also clear the rim the gripper crosses
+            hlo, hhi = host_bounds(ctx, host, list(binding.geom_ids), part)
+            sweep = gripper_sweep(pinch, narrow, opening, outside(pinch, robot_xy, hlo, hhi))
+            clear_top = max(clear_top, host_top_under(ctx, host, sweep) - z + TIP_BEYOND_SITE + 0.02)
         rise = max(ctx.config.pregrasp_offset, clear_top)
         pre = pinch + [0, 0, rise]
         lift = pinch + [0, 0, max(ctx.config.lift_height, rise)]  # back out over the rim it came in over
@@ -150,8 +235,8 @@ def plan_grasp(
         if cls.shape != "cylinder":  # approach along the prop axis whose perpendicular extent fits
             axes = [rot[:2, 0], -rot[:2, 0], rot[:2, 1], -rot[:2, 1]]
             widths = [2 * hy, 2 * hy, 2 * hx, 2 * hx]
-            ok = [(float(np.dot(a, to_prop)), a) for a, w in zip(axes, widths, strict=True) if w <= 0.13]
-            direction = max(ok, key=lambda t: t[0])[1]
+            ok = [(float(np.dot(a, to_prop)), a) for a, w in zip(axes, widths, strict=True) if w <= MAX_GRASP_WIDTH]
+            direction = max(ok or [(float(np.dot(a, to_prop)), a) for a in axes], key=lambda t: t[0])[1]  # too wide: try anyway
             width = 2 * hy if abs(np.dot(direction, rot[:2, 0])) > 0.7 else 2 * hx
         rotation = front_rotation(direction)
         x = rotation[:, 0]
@@ -160,13 +245,14 @@ def plan_grasp(
         pinch = np.array([center[0], center[1], z]) - x * max(0.0, 0.5 * depth - PALM_BEHIND_SITE + 0.015)
         pre = pinch - x * ctx.config.pregrasp_offset
         lift = pinch + [0, 0, 0.03]
-    opening = min(FINGER_OPEN, 0.5 * width + 0.025)
+        opening = min(FINGER_OPEN, 0.5 * width + 0.025)
     avoid = support_geoms(ctx, host, bottom)
     hlo, hhi = host_bounds(ctx, host, list(binding.geom_ids), part)
     entry = outside(pre, robot_xy, hlo, hhi)
     exit_ = outside(lift, robot_xy, hlo, hhi)
     pose = lambda p: se3(p, rotation)  # noqa: E731
-    return GraspPlan(mode, pose(entry), pose(pre), pose(pinch), pose(lift), pose(exit_), opening, rotation[:, 1], avoid)
+    mode = "front" if mode == "front" else "top"
+    return GraspPlan(mode, pose(entry), pose(pre), pose(pinch), pose(lift), pose(exit_), opening, rotation[:, 1], avoid, tilt)
 
 
 def close_on(ctx: SkillContext, prop: int, plan: GraspPlan) -> None:
@@ -219,12 +305,12 @@ def headroom(ctx: SkillContext, region, top_z: float) -> float:
 
 
 def grasp_modes(ctx: SkillContext, prop: int, region) -> list[str]:
-    """Grasp modes to try, best first: 'top' for props open above; inside furniture closed above,
-    'front' first (the forearm stays level), then 'top' when there is headroom for it."""
+    """Grasp modes to try, best first: 'top', then 'tilted', for props open above; inside furniture
+    closed above, 'front' first (the forearm stays level), then 'top' when there is headroom for it."""
     lo, hi = world_aabb(ctx.world.model, ctx.world.data, ctx.world.scene.index.props[prop].geom_ids)
     room = headroom(ctx, region, float(hi[2]))
     if room == float("inf"):
-        return ["top"]
+        return ["top", "tilted"]
     if room < TOP_GRASP_HEADROOM:
         return ["front"]
     flat = float(hi[2] - lo[2]) < FLAT_PROP_HEIGHT  # a plate: fingers level with it would scrape the floor of the interior
@@ -269,7 +355,7 @@ def grab(ctx: SkillContext, prop: int) -> None:
     ctx.track_held(prop)
     z0 = float(d.xpos[body][2])
     source = (host, placement.name) if placement is not None else None
-    ctx.held = HeldObject(prop, weld, mode, source)
+    ctx.held = HeldObject(prop, weld, plan.mode, source, plan.tilt)
     reach(ctx, plan.lift, "lift", speed=ctx.config.fine_speed, near=near, avoid=plan.avoid)
     reach(ctx, plan.exit, "lift", speed=ctx.config.fine_speed, near=near, avoid=plan.avoid)
     left, right = ctx.finger_contacts(body)

@@ -281,11 +281,12 @@ def _gripper_rotation(
     ctx: SkillContext, region: RegionBinding, position: np.ndarray, site_rot: np.ndarray, base_xy: np.ndarray
 ) -> np.ndarray:
     """Gripper rotation for placing at `position` from a robot at `base_xy`: top grasps close
-    across the reach direction (as when the object was grasped); front grasps point into the region."""
+    across the reach direction, leaning as far as when the object was grasped (so it is put down as
+    upright as it was picked up); front grasps point into the region."""
     if ctx.held.mode == "top":
         reach_dir = position[:2] - base_xy
         lateral = np.array([-reach_dir[1], reach_dir[0], 0.0]) / max(float(np.linalg.norm(reach_dir)), 1e-9)
-        return top_rotation(lateral if float(np.dot(lateral, site_rot[:, 1])) >= 0 else -lateral)
+        return top_rotation(lateral if float(np.dot(lateral, site_rot[:, 1])) >= 0 else -lateral, ctx.held.tilt, reach_dir)
     _, rot = region_world(ctx, region)
     inward = -rot[:, 1] if region.kind == "interior" else (position[:2] - base_xy)
     return front_rotation(np.asarray(inward[:2], float))

@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 
 from embodied.scene.builder import build_scene
-from embodied.scene.catalog import FIXTURE_CLASSES, fixture_class
+from embodied.scene.catalog import FIXTURE_CLASSES, fixture_class, prop_class
 from embodied.scene.draft import SceneDraft
 from embodied.scene.generator import generate_house
-from embodied.scene.regions import fixture_footprint, front_zone, open_leaves, room_door_leaf
-from embodied.scene.validate import MIN_DOORWAY_WIDTH, validate_scene
+from embodied.scene.placement import free_spot
+from embodied.scene.regions import fixture_footprint, front_zone, open_leaves, region_frame, region_names, room_door_leaf
+from embodied.scene.validate import MAX_GRASP_WIDTH, MIN_DOORWAY_WIDTH, validate_scene
 
 SEEDS = range(8)
 
@@ -158,3 +159,37 @@ def test_mirrored_fixture_door_hinges_on_the_other_edge_and_opens_outwards(class
         panel = data.geom_xpos[compiled.model.geom(f"{class_name}_{fx}/door/panel").id][:2]
         assert math.dist(panel, 0.5 * (hinge + tip)) < 0.03
         assert art.open_fraction(data.qpos) == pytest.approx(0.8, abs=0.02)
+
+
+def _interior_cases() -> list[tuple[str, str]]:
+    """(prop class, host class) for every prop that may go inside a fixture with a non-drawer interior."""
+    from embodied.scene.catalog import PROP_CLASSES
+
+    hosts = {}
+    for name in FIXTURE_CLASSES:
+        d = SceneDraft("probe", rooms=[("kitchen", 4.0, 4.0)])
+        fid = d.add_fixture(name, 2.0, 2.0)
+        spec = d.finish()
+        if any(k == "interior" and n != "drawer" for n, k in region_names(spec, fid)):
+            hosts[name] = True
+    return [(p.name, h) for p in PROP_CLASSES.values() for h in p.hosts if h in hosts and min(p.half_xy) * 2 <= MAX_GRASP_WIDTH]
+
+
+@pytest.mark.parametrize(("prop", "host"), _interior_cases())
+def test_props_inside_furniture_face_the_opening_with_a_side_the_gripper_spans(prop, host):
+    """A prop inside a cabinet or on a shelf is grasped from the front, across the opening: the
+    placement turns it so that side fits between the fingers, whatever the random draw."""
+    d = SceneDraft("inside", rooms=[("kitchen", 4.0, 4.0)])
+    fid = d.add_fixture(host, 2.0, 2.0)
+    spec = d.finish()
+    for name, kind in region_names(spec, fid):
+        if kind != "interior" or name == "drawer":
+            continue
+        frame = region_frame(spec, fid, name)
+        for seed in range(8):
+            spot = free_spot(spec, frame, prop_class(prop), np.random.default_rng(seed))
+            if spot is None:
+                continue
+            turn = abs(math.remainder(spot[2] - frame.yaw, math.pi)) > 0.1
+            across = prop_class(prop).half_xy[1 if turn else 0]
+            assert 2 * across <= MAX_GRASP_WIDTH + 1e-9, (name, seed, spot)

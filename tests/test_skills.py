@@ -14,6 +14,7 @@ from embodied.state.symbolic import neighbourhood
 from skills.actions import Action
 from skills.context import SkillConfig
 from skills.executor import SkillExecutor
+from skills.grasping import TILTED_GRASP
 from skills.registry import SKILLS
 from skills.results import FailureKind
 
@@ -228,3 +229,27 @@ def test_same_seed_same_result():
     assert ra[-1].success and rb[-1].success
     assert np.array_equal(a.data.qpos, b.data.qpos)
     assert ra[-1].sim_steps == rb[-1].sim_steps
+
+
+def test_prop_at_the_back_of_a_counter_is_grasped_leaning_and_put_down_upright():
+    """A pear 0.45 m deep on a counter is out of a level top grasp's reach: GRAB leans the gripper
+    away from the robot, and PUTBACK leans it the same way, so the pear stands as it stood."""
+    d = SceneDraft("deep_counter", rooms=[("kitchen", 4.0, 4.0)])
+    counter = d.add_fixture("kitchencounter", 2.0, 0.36, FACING["+y"])
+    table = d.add_fixture("kitchentable", 2.0, 2.6)
+    pear = d.add_prop("pear", on=counter, at=(0.0, -0.15))
+    d.place_robot(2.0, 1.5, -math.pi / 2)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    depth = 0.66 - float(world.data.xpos[world.scene.index.props[pear].body_id][1])
+    assert depth > 0.4
+    for action in (Action("WALK", (pear,)), Action("GRAB", (pear,))):
+        result = ex.execute(action)
+        assert result.success, result.message
+    assert ex.ctx.held.tilt == pytest.approx(TILTED_GRASP)
+    for action in (Action("WALK", (table,)), Action("PUTBACK", (pear, table))):
+        result = ex.execute(action)
+        assert result.success, result.message
+    up = world.data.xmat[world.scene.index.props[pear].body_id].reshape(3, 3)[:, 2]
+    assert up[2] > math.cos(math.radians(15)), up
+    assert world.state().has(pear, "ON", table)

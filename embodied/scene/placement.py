@@ -3,7 +3,8 @@
 A spot keeps `margin` from the region's edges and 3 cm from every prop or mounted appliance already
 there; on a wall fixture's surface it lies within `surface_reach` of the front edge, and in an
 interior within `interior_reach` of the opening (with room for the palm beside it), where the arm
-reaches. Deterministic given the generator state.
+reaches, and turned so that the side facing the opening fits between the fingers. Deterministic
+given the generator state.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 from embodied.scene.catalog import PropClass, fixture_class, prop_class
 from embodied.scene.regions import OPEN_FRACTION_INITIAL, RegionFrame, fixture_geometry, fixture_size
 from embodied.scene.spec import FixtureSpec, SceneSpec
+from embodied.scene.validate import MAX_GRASP_WIDTH
 
 
 @dataclass(frozen=True)
@@ -77,6 +79,10 @@ def free_spot(
         return None
     host = scene.fixture(frame.node_id)
     quarter = float(rng.choice([0.0, math.pi / 2]))
+    if frame.kind == "interior" and frame.name != "drawer":  # grasped from the front: the side across the opening must fit the gripper
+        fits = [q for q, across in ((0.0, cls.half_xy[0]), (math.pi / 2, cls.half_xy[1])) if 2 * across <= MAX_GRASP_WIDTH]
+        if fits and quarter not in fits:
+            quarter = fits[0]
     hx, hy = cls.half_xy if quarter == 0.0 else cls.half_xy[::-1]
     m = cfg.margin
     lo_v = -frame.half[1] + hy + m
