@@ -120,7 +120,9 @@ def _print_episode(record: dict) -> None:
         for s in rnd["steps"]:
             mark = "ok " if s["success"] else "FAIL"
             print(f"  [{mark}] {s['message']}  ({s['sim_seconds']:.1f} s sim, {s['wall_seconds']:.2f} s wall)")
-        if rnd["failure"] and rnd is not record["rounds"][-1]:
+        if rnd.get("goal_unmet"):
+            print(f"  script done; goal not reached: {'; '.join(rnd['goal_unmet'])}")
+        if (rnd["failure"] or rnd.get("goal_unmet")) and rnd is not record["rounds"][-1]:
             print("  -> feedback to the planner; re-planning")
     for g in record["goal"]:
         print(f"  goal {'met    ' if g['holds'] else 'NOT met'}: {g['condition']}")
@@ -130,7 +132,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     from embodied.episodes.runner import EpisodeConfig
     from embodied.evaluation.evaluate import EvalConfig, evaluate
 
-    ep = EpisodeConfig(symbolic=args.symbolic, feedback=args.feedback, max_corrections=args.max_corrections)
+    ep = EpisodeConfig(symbolic=args.symbolic, feedback=args.feedback, max_corrections=args.max_corrections,
+                       goal_feedback=args.goal_feedback)  # fmt: skip
     cfg = EvalConfig(planner=args.planner, split=args.split, episodes=args.episodes, dataset=args.dataset, episode=ep,
                      videos=args.videos, workers=args.workers, backend=args.backend, seed=args.seed)  # fmt: skip
     summary = evaluate(cfg, Path(args.json))
@@ -226,6 +229,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--symbolic", action="store_true", help="execute in the symbolic executor instead of physics")
     p.add_argument("--feedback", choices=FEEDBACK_MODES, default="none")
     p.add_argument("--max-corrections", type=int, default=0)
+    p.add_argument(
+        "--goal-feedback",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="tell the planner which goal conditions are unmet when its script ran to the end (default: on)",
+    )
     p.add_argument("--videos", default=None, help="folder for one MP4 per episode")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--backend", choices=BACKENDS, default="local")

@@ -69,6 +69,27 @@ def test_feedback_goes_back_and_the_planner_corrects():
     assert f"({IDS['apple']})" in second.scene_text  # the planner sees the state it must continue from
 
 
+@pytest.mark.parametrize("goal_feedback", [True, False])
+def test_a_script_that_ends_short_of_the_goal_gets_feedback_naming_what_is_unmet(goal_feedback):
+    """The apple is put on the table, not in the cabinet: every step succeeds. With goal feedback
+    the planner is told which condition does not hold and finishes the job; without, the episode
+    ends executed but unsuccessful."""
+    task = kitchen_task()
+    short = [f"[WALK] <apple> ({IDS['apple']})", f"[GRAB] <apple> ({IDS['apple']})"]
+    rest = [f"[WALK] <kitchencabinet> ({IDS['cabinet']})", f"[PUTIN] <apple> ({IDS['apple']}) <kitchencabinet> ({IDS['cabinet']})"]
+    planner = ScriptedPlanner(short, rest)
+    cfg = EpisodeConfig(symbolic=True, feedback="env", max_corrections=2, goal_feedback=goal_feedback)
+    r = run_episode(task, planner, cfg, scene=SPEC)
+    assert r["rounds"][0]["failure"] is None
+    assert r["rounds"][0]["goal_unmet"] == [f"<apple> ({IDS['apple']}) is INSIDE <kitchencabinet> ({IDS['cabinet']})"]
+    if goal_feedback:
+        assert (r["sr"], r["exec"], r["corrections"]) == (1.0, 1.0, 1)
+        assert "not done" in planner.inputs[1].feedback[0] and r["rounds"][0]["goal_unmet"][0] in planner.inputs[1].feedback[0]
+        assert r["rounds"][1]["goal_unmet"] == []
+    else:
+        assert (r["sr"], r["exec"], r["corrections"]) == (0.0, 1.0, 0)
+
+
 def test_correction_budget_is_respected():
     planner = ScriptedPlanner(["[FLY] <apple> (3)"])
     r = run_episode(kitchen_task(), planner, EpisodeConfig(symbolic=True, feedback="env", max_corrections=2), scene=SPEC)

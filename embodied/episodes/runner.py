@@ -7,6 +7,11 @@ is valid. With `feedback="env"` and `max_corrections=K`, the failure sentence go
 planner and it re-plans from the state the world is in now, at most K times; with "none" the
 first failure ends the episode. A physics blow-up or an internal error always ends it.
 
+A script that runs to the end with goal conditions still unmet (a step that succeeded bumped a
+closed door open again) is reported the same way, with `goal_feedback` (the default): the sentence
+names the conditions that do not hold, and the planner may re-plan. Such a round counts as
+executed, and the episode's metrics are taken from the final state as always.
+
 Alongside every physical episode the expert plan's symbolic verdict is recorded
 (`symbolic_reference`), so symbolic/physical agreement on expert plans can be measured.
 """
@@ -38,6 +43,7 @@ class EpisodeConfig:
     feedback: str = "none"  # none | env (wm and env+wm need a world model: the planner issue)
     max_corrections: int = 0  # re-plans allowed after failures (with feedback)
     max_steps: int = 80  # executed lines per episode, over all rounds
+    goal_feedback: bool = True  # a script that ran to the end with unmet goal conditions gets feedback naming them
 
     def __post_init__(self) -> None:
         if self.feedback not in FEEDBACK_MODES:
@@ -67,6 +73,11 @@ class StepRecord:
     def from_result(cls, rnd: int, i: int, line: str, r: SkillResult, changes: dict) -> StepRecord:
         return cls(rnd, i, line, r.success, r.kind.value, r.phase, r.message, r.action.verb, r.symbolic, r.sim_steps, r.sim_seconds,
                    r.wall_seconds, r.ik_seconds, changes)  # fmt: skip
+
+
+def unmet_goal_sentence(unmet, names: dict[int, str]) -> str:
+    """Feedback for a script that ran to the end without reaching the goal."""
+    return "The script ran to the end, but the task is not done: " + "; ".join(f"{g.describe(names)} does not hold" for g in unmet) + "."
 
 
 def fact_changes(before, after) -> dict[str, list[list]]:
@@ -148,11 +159,16 @@ def run_episode(
                 if not result.success:
                     failure = steps[-1]
                     break
+            now = backend.state()
+            unmet = [g for g in task.goal if not g.holds(now)] if failure is None else []
             rounds.append({"plan": list(lines), "steps": [s.__dict__ for s in steps], "failure": failure.message if failure else None,
-                           "failure_kind": failure.kind if failure else None,
-                           "gcr_after": scores(task.goal, backend.state(), failure is None)["gcr"]})  # fmt: skip
+                           "failure_kind": failure.kind if failure else None, "gcr_after": scores(task.goal, now, failure is None)["gcr"],
+                           "goal_unmet": [g.describe(names) for g in unmet]})  # fmt: skip
             if failure is None:
-                break
+                if not (cfg.goal_feedback and unmet and steps):
+                    break
+                feedback.append(unmet_goal_sentence(unmet, names))
+                continue
             if failure.kind in ENDS_EPISODE or failure.phase == "episode":
                 ended = True
                 break
