@@ -13,7 +13,7 @@ from embodied.scene.builder import STOW_LIFT, STOW_POSTURE
 from skills.context import SkillContext
 from skills.control import ROBOT_JOINTS
 from skills.ik import pose_error
-from skills.navigation import BasePose, approach_poses, plan_path, staging_point, time_parameterize, wrap
+from skills.navigation import BasePose, approach_poses, leg_fits, plan_path, staging_point, time_parameterize, turn_is_free, wrap
 from skills.results import FailureKind, SkillFailure
 
 # Arm folded with the gripper pointing down just ahead of the base: a held object stays above
@@ -160,7 +160,10 @@ def drive_base(ctx: SkillContext, goal: BasePose, phase: str = "navigate", face_
                 c.command(q)
                 c.step(phase)
             waypoints = waypoints[1:]
-        for x, y, yaw in time_parameterize(waypoints, start.yaw, goal.yaw if face_goal else None, cfg.nav, c.config.control_dt):
+        can_turn = lambda xy, a, b: turn_is_free(grid, xy, a, b)  # noqa: E731
+        fits = lambda a, b, yaw: leg_fits(grid, a, b, yaw)  # noqa: E731
+        goal_yaw = goal.yaw if face_goal else None
+        for x, y, yaw in time_parameterize(waypoints, start.yaw, goal_yaw, cfg.nav, c.config.control_dt, can_turn, fits):
             q = c.targets()
             q[0:3] = (x, y, yaw)
             c.command(q)

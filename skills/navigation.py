@@ -183,27 +183,68 @@ def staging_point(grid: OccupancyGrid, pose: BasePose, max_back: float = 0.6, sq
     return None
 
 
-def time_parameterize(waypoints: list[np.ndarray], yaw0: float, yaw_goal: float | None, config: NavConfig, dt: float):
-    """Yield (x, y, yaw) references every `dt` s: turn towards each leg, drive it, turn to the goal yaw."""
+def time_parameterize(
+    waypoints: list[np.ndarray], yaw0: float, yaw_goal: float | None, config: NavConfig, dt: float, can_turn=None, fits=None
+):
+    """Yield (x, y, yaw) references every `dt` s: turn towards each leg, drive it, turn to the goal yaw.
+
+    `can_turn(xy, yaw_from, yaw_to)` says whether the base may turn in place there (its corners
+    sweep a circle). Where it may not, beside a wall in a narrow passage, the leg is driven
+    sideways without turning (the base is holonomic); and when it may not turn to `yaw_goal` at
+    the goal, it turns at the last waypoint from which `fits(a, b, yaw)` says the rest of the way
+    can be driven at the goal's heading."""
+    pts = [np.asarray(p, float) for p in waypoints]
+    headings = _leg_headings(pts, yaw0, can_turn)
+    early = None  # index of the waypoint where the base turns to the goal heading, when not at the goal
+    if yaw_goal is not None and can_turn is not None and fits is not None and not can_turn(pts[-1], headings[-1], yaw_goal):
+        for k in range(len(pts) - 2, -1, -1):
+            if can_turn(pts[k], headings[k], yaw_goal) and all(fits(a, b, yaw_goal) for a, b in zip(pts[k:], pts[k + 1 :], strict=False)):
+                early = k
+                break
     yaw = yaw0
-    pos = np.asarray(waypoints[0], float)
-    for nxt in waypoints[1:]:
-        nxt = np.asarray(nxt, float)
+    for k, (pos, nxt) in enumerate(zip(pts, pts[1:], strict=False)):
+        if k == early:
+            yield from _turn(pos, yaw, yaw_goal, config, dt)
+            yaw = yaw + wrap(yaw_goal - yaw)
+        elif (early is None or k < early) and abs(wrap(headings[k + 1] - yaw)) > 1e-9:
+            yield from _turn(pos, yaw, headings[k + 1], config, dt)
+            yaw = yaw + wrap(headings[k + 1] - yaw)
+        leg = nxt - pos
+        n = max(1, int(math.ceil(float(np.linalg.norm(leg)) / (config.speed * dt))))
+        for i in range(1, n + 1):
+            p = pos + leg * (i / n)
+            yield (float(p[0]), float(p[1]), yaw)
+    if yaw_goal is not None:
+        yield from _turn(pts[-1], yaw, yaw_goal, config, dt)
+
+
+def _leg_headings(pts: list[np.ndarray], yaw0: float, can_turn) -> list[float]:
+    """The base's heading on arriving at each waypoint: it turns to face legs longer than 0.6 m
+    where it can turn, and strafes the others."""
+    out, yaw = [yaw0], yaw0
+    for pos, nxt in zip(pts, pts[1:], strict=False):
         leg = nxt - pos
         dist = float(np.linalg.norm(leg))
-        if dist < 1e-6:
-            continue
-        heading = math.atan2(leg[1], leg[0])
-        if dist > 0.6:  # turn to face long legs; strafe short ones
-            yield from _turn(pos, yaw, heading, config, dt)
-            yaw = yaw + wrap(heading - yaw)
-        n = max(1, int(math.ceil(dist / (config.speed * dt))))
-        for k in range(1, n + 1):
-            p = pos + leg * (k / n)
-            yield (float(p[0]), float(p[1]), yaw)
-        pos = nxt
-    if yaw_goal is not None:
-        yield from _turn(pos, yaw, yaw_goal, config, dt)
+        if dist > 0.6:
+            heading = math.atan2(leg[1], leg[0])
+            if can_turn is None or can_turn(pos, yaw, heading):
+                yaw = yaw + wrap(heading - yaw)
+        out.append(yaw)
+    return out
+
+
+def leg_fits(grid: OccupancyGrid, a, b, yaw: float, step: float = 0.05) -> bool:
+    """Whether the bare base (`base_half_tight`), held at `yaw`, stays clear along the straight leg a -> b."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    n = max(1, int(math.ceil(float(np.linalg.norm(b - a)) / step)))
+    return all(grid.footprint_free(*(a + (b - a) * (i / n)), yaw, grid.config.base_half_tight) for i in range(n + 1))
+
+
+def turn_is_free(grid: OccupancyGrid, xy, yaw_from: float, yaw_to: float, step: float = 0.15) -> bool:
+    """Whether the base's footprint stays clear of obstacles while it turns in place at `xy`."""
+    delta = wrap(yaw_to - yaw_from)
+    n = max(1, int(math.ceil(abs(delta) / step)))
+    return all(grid.footprint_free(float(xy[0]), float(xy[1]), yaw_from + delta * k / n, grid.config.base_half) for k in range(1, n + 1))
 
 
 def _turn(pos, yaw: float, target: float, config: NavConfig, dt: float):

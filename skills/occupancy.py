@@ -24,6 +24,7 @@ class GridConfig:
     resolution: float = 0.05  # m per cell
     robot_radius: float = 0.34  # m: the base's circumscribed radius (0.30) plus grid-rounding margin
     base_half: tuple[float, float] = (0.25, 0.22)  # m, base half extents plus a margin, for docking
+    base_half_tight: tuple[float, float] = (0.235, 0.205)  # m, the bare base plus 1 cm: legs driven at one heading through a gap
     clearance_weight: float = 4.0  # extra cost near obstacles
     clearance_scale: float = 0.25  # m, decay length of that extra cost
     max_height: float = 1.9  # m, geoms entirely above this do not block the base

@@ -171,3 +171,22 @@ def test_long_objects_are_fitted_into_cabinets_as_reached_through_the_opening(wo
     table = next(n for n, info in idx.nodes.items() if info.class_name == "kitchentable")
     surface = next(r for r in idx.regions_of(table) if r.kind == "surface")
     assert np.allclose(_reach_from(ctx, surface), ctx.base_pose().xy)
+
+
+def test_base_strafes_where_it_cannot_turn_and_turns_early_for_a_cramped_goal():
+    """Legs start with a turn to face them, except where the base has no room to turn (it then
+    drives sideways); a goal heading that cannot be turned to at the goal is taken at the last
+    waypoint from which the rest of the way fits at that heading."""
+    from skills.navigation import time_parameterize
+
+    cfg, dt = NavConfig(), 0.02
+    pts = [np.array([0.0, 0.0]), np.array([2.0, 0.0]), np.array([2.0, -1.0])]
+    free = list(time_parameterize(pts, 0.0, math.pi / 2, cfg, dt))
+    assert any(abs(yaw + math.pi / 2) < 1e-6 for _, _, yaw in free)  # turned to face the second leg
+    cramped = lambda xy, a, b: float(xy[0]) < 1.0  # noqa: E731  (no room to turn past x = 1)
+    refs = list(time_parameterize(pts, 0.0, math.pi / 2, cfg, dt, cramped, lambda a, b, yaw: True))
+    second_leg = [r for r in refs if abs(r[0] - 2.0) < 1e-9 and r[1] < -1e-6]
+    assert second_leg and all(abs(yaw - math.pi / 2) < 1e-6 for _, _, yaw in second_leg)  # turned at the start, then strafed
+    assert abs(refs[-1][2] - math.pi / 2) < 1e-6 and np.allclose(refs[-1][:2], pts[-1])
+    stuck = list(time_parameterize(pts, 0.0, math.pi / 2, cfg, dt, cramped, lambda a, b, yaw: False))
+    assert all(abs(yaw) < 1e-6 for x, _, yaw in stuck if x < 1.0)  # nowhere fits: it keeps its heading and turns at the goal
