@@ -9,7 +9,7 @@ import pytest
 from embodied.scene.builder import build_scene
 from embodied.scene.catalog import FIXTURE_CLASSES, fixture_class, prop_class
 from embodied.scene.draft import SceneDraft
-from embodied.scene.generator import generate_house
+from embodied.scene.generator import GeneratorConfig, generate_house
 from embodied.scene.placement import free_spot
 from embodied.scene.regions import fixture_footprint, front_zone, open_leaves, region_frame, region_names, room_door_leaf
 from embodied.scene.validate import MAX_GRASP_WIDTH, MIN_DOORWAY_WIDTH, validate_scene
@@ -193,3 +193,23 @@ def test_props_inside_furniture_face_the_opening_with_a_side_the_gripper_spans(p
             turn = abs(math.remainder(spot[2] - frame.yaw, math.pi)) > 0.1
             across = prop_class(prop).half_xy[1 if turn else 0]
             assert 2 * across <= MAX_GRASP_WIDTH + 1e-9, (name, seed, spot)
+
+
+@pytest.mark.parametrize("seed", [*SEEDS, 12, 19])
+def test_open_fixture_doors_leave_the_neighbours_fronts_free(seed):
+    """A hinged fixture door opened as far as tasks open it never walls off where the robot works
+    at another fixture (two fixtures at right angles in a corner used to)."""
+    cfg = GeneratorConfig()
+    scene = generate_house(seed)
+    floor = [f for f in scene.fixtures if f.mounted_on is None]
+    for f in floor:
+        for other in floor:
+            if other.id == f.id:
+                continue
+            if fixture_class(other.class_name).placement == "center":
+                foot = fixture_footprint(other)
+                zone = foot.buffer(cfg.approach_depth, join_style=2).difference(foot)
+            else:
+                zone = front_zone(other, cfg.approach_depth)
+            covered = sum(leaf.buffer(cfg.leaf_clearance).intersection(zone).area for leaf in open_leaves(f, cfg.task_open_fraction))
+            assert covered <= cfg.hinge_conflict_area, (f.class_name, f.id, other.class_name, other.id, covered)

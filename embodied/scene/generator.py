@@ -136,6 +136,8 @@ class _House:
         self.choose_door_swings()
         self.mount_appliances()
         self.choose_hinge_sides()
+        if any(self.door_covers_zone(fx) for fx in self.fixtures):  # the hinge chosen for other neighbours walls one off
+            raise _Retry
         self.draw_states()
         self.scene = self._spec(self._placeholder_robot())
         self.place_props()
@@ -194,13 +196,45 @@ class _House:
             zones = [front_zone(fx, self.front_depth(cls))]
             if cls.placement == "center":
                 zones = [foot.buffer(self.cfg.approach_depth, join_style=2).difference(foot)]
-            if self._fits(foot, zones, room_poly):
-                self.work_zones[fx.id] = zones[0] if cls.placement == "center" else front_zone(fx, self.cfg.approach_depth)
+            work_zone = zones[0] if cls.placement == "center" else front_zone(fx, self.cfg.approach_depth)
+            if self._fits(foot, zones, room_poly) and not self.door_conflict(fx, work_zone):
+                self.work_zones[fx.id] = work_zone
                 self.fixtures.append(fx)
                 self.footprints.append(foot)
                 self.zones.extend(zones)
                 return True
         return False
+
+    def door_conflict(self, fx: FixtureSpec, zone: Polygon) -> bool:
+        """Whether a hinged door, of `fx` or of a fixture already placed, opened as far as tasks
+        open it, would stand on the floor where the robot works at the other, on whichever edge
+        it hangs (`hinge_conflict_area`). Two fixtures at right angles in a corner are the case:
+        the one's open door would wall off the other's front."""
+
+        def blocks(f: FixtureSpec, zones: list[Polygon]) -> bool:  # the rule `choose_hinge_sides` applies
+            cover = [
+                sum(
+                    leaf.buffer(self.cfg.leaf_clearance).intersection(z).area
+                    for leaf in open_leaves(replace(f, mirrored=m), self.cfg.task_open_fraction)
+                    for z in zones
+                )  # fmt: skip
+                for m in (False, True)
+            ]
+            return cover[0] > self.cfg.hinge_conflict_area and cover[1] > self.cfg.hinge_clear_area
+
+        if open_leaves(fx) and blocks(fx, list(self.work_zones.values())):
+            return True
+        return any(o.mounted_on is None and open_leaves(o) and blocks(o, [zone]) for o in self.fixtures)
+
+    def door_covers_zone(self, fx: FixtureSpec) -> bool:
+        """Whether a door of floor fixture `fx`, hung as chosen and opened as far as tasks open it,
+        covers more than `hinge_conflict_area` of the floor where the robot works at another fixture."""
+        if fx.mounted_on is not None:
+            return False
+        zones = [z for k, z in self.work_zones.items() if k != fx.id]
+        leaves = open_leaves(fx, self.cfg.task_open_fraction)
+        covered = sum(leaf.buffer(self.cfg.leaf_clearance).intersection(z).area for leaf in leaves for z in zones)
+        return covered > self.cfg.hinge_conflict_area
 
     def front_depth(self, cls) -> float:
         """Free floor in front of a fixture: the approach depth, or more for a hinged door that
