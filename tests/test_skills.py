@@ -14,7 +14,7 @@ from embodied.state.symbolic import neighbourhood
 from skills.actions import Action
 from skills.context import SkillConfig
 from skills.executor import SkillExecutor
-from skills.grasping import TILTED_GRASP
+from skills.grasping import TILTED_GRASP, plan_grasp
 from skills.registry import SKILLS
 from skills.results import FailureKind
 
@@ -253,3 +253,25 @@ def test_prop_at_the_back_of_a_counter_is_grasped_leaning_and_put_down_upright()
     up = world.data.xmat[world.scene.index.props[pear].body_id].reshape(3, 3)[:, 2]
     assert up[2] > math.cos(math.radians(15)), up
     assert world.state().has(pear, "ON", table)
+
+
+def test_fingers_open_only_as_wide_as_the_neighbouring_prop_allows():
+    """A candy bar 4 cm from a book, side by side along the way the fingers close: opened as wide
+    as usual, a finger would come down on the book. GRAB narrows the opening, takes the bar and
+    leaves the book where it lay."""
+    d = SceneDraft("neighbours", rooms=[("kitchen", 4.0, 4.0)])
+    table = d.add_fixture("kitchentable", 2.0, 2.0)
+    bar = d.add_prop("candybar", on=table, at=(0.0, -0.2))
+    book = d.add_prop("book", on=table, at=(0.118, -0.2))
+    d.place_robot(2.0, 1.0, math.pi / 2)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    assert ex.execute(Action("WALK", (bar,))).success
+    placement = world.reader.placement_of(world.data, bar)
+    plan = plan_grasp(ex.ctx, bar, table, "top", placement.body_id, placement)
+    assert plan.opening < 0.5 * 0.036 + 0.025 - 1e-6  # narrower than the default opening
+    book_at = world.data.xpos[world.scene.index.props[book].body_id].copy()
+    result = ex.execute(Action("GRAB", (bar,)))
+    assert result.success, result.message
+    assert bar in world.state().held()
+    assert float(np.linalg.norm(world.data.xpos[world.scene.index.props[book].body_id] - book_at)) < 0.01
