@@ -30,6 +30,7 @@ FINGER_HALF_HEIGHT = 0.014  # m, finger thickness / 2 across the gripper's z axi
 PALM_BEHIND_SITE = 0.065  # m from the grasp site back to the palm's face
 TOP_GRASP_HEADROOM = 0.28  # m above a prop needed to grasp it from above (gripper and wrist)
 FLAT_PROP_HEIGHT = 0.04  # m; flatter props are grasped from above wherever there is headroom
+FINGER_SPAN = (0.001, 0.018)  # m from a finger's opening to its inner and outer faces, along the closing axis
 TILTED_GRASP = 0.5  # rad from vertical: a `tilted` top grasp leans the gripper away from the robot,
 # which brings the wrist 8 cm nearer and lower (props at the back of a deep counter or a low seat)
 
@@ -138,9 +139,6 @@ def gripper_sweep(center: np.ndarray, closing_axis: np.ndarray, opening: float, 
     return np.concatenate([footprint + c for c in [center[:2], *shifts]])
 
 
-FINGER_SPAN = (0.001, 0.018)  # m from the finger's opening to its inner and outer faces, along the closing axis
-
-
 def fit_fingers(
     ctx: SkillContext, prop: int, center: np.ndarray, closing_axis: np.ndarray, width: float, tip_z: float
 ) -> tuple[float, float]:
@@ -164,7 +162,8 @@ def fit_fingers(
         return 0.0, widest
 
     def clear(shift: float, opening: float) -> bool:
-        a, b = np.meshgrid(np.linspace(opening + FINGER_SPAN[0], opening + FINGER_SPAN[1], 5), np.linspace(-0.014, 0.014, 5))
+        across = np.linspace(opening + FINGER_SPAN[0], opening + FINGER_SPAN[1], 5)
+        a, b = np.meshgrid(across, np.linspace(-FINGER_HALF_HEIGHT, FINGER_HALF_HEIGHT, 5))
         pts = np.concatenate([center[:2] + (side * a.reshape(-1, 1) + shift) * u + b.reshape(-1, 1) * v for side in (-1.0, 1.0)])
         return not any(np.any(np.all((pts >= lo - 0.003) & (pts <= hi + 0.003), axis=1)) for lo, hi in others)
 
@@ -215,6 +214,7 @@ def plan_grasp(
     if cls.shape == "cylinder" or (cls.shape == "mesh" and abs(hx - hy) < 1e-3):  # round: close across the reach
         narrow = np.array([-to_prop[1], to_prop[0], 0.0])
     tilt = TILTED_GRASP if mode == "tilted" else 0.0
+    hlo, hhi = host_bounds(ctx, host, list(binding.geom_ids), part)
     if mode in ("top", "tilted"):
         if float(np.dot(narrow[:2], [-to_prop[1], to_prop[0]])) < 0:
             narrow = -narrow
@@ -224,7 +224,6 @@ def plan_grasp(
         pinch = np.array([center[0], center[1], z]) + shift * np.array([narrow[0], narrow[1], 0.0]) / np.linalg.norm(narrow[:2])
         clear_top = float(hi[2]) - z + TIP_BEYOND_SITE + 0.03  # fingertips above the prop's top
         if headroom(ctx, region, float(hi[2])) == float("inf"):  # open above: also clear the rim the gripper crosses
-            hlo, hhi = host_bounds(ctx, host, list(binding.geom_ids), part)
             sweep = gripper_sweep(pinch, narrow, opening, outside(pinch, robot_xy, hlo, hhi))
             clear_top = max(clear_top, host_top_under(ctx, host, sweep) - z + TIP_BEYOND_SITE + 0.02)
         rise = max(ctx.config.pregrasp_offset, clear_top)
@@ -247,7 +246,6 @@ def plan_grasp(
         lift = pinch + [0, 0, 0.03]
         opening = min(FINGER_OPEN, 0.5 * width + 0.025)
     avoid = support_geoms(ctx, host, bottom)
-    hlo, hhi = host_bounds(ctx, host, list(binding.geom_ids), part)
     entry = outside(pre, robot_xy, hlo, hhi)
     exit_ = outside(lift, robot_xy, hlo, hhi)
     pose = lambda p: se3(p, rotation)  # noqa: E731
