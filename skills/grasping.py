@@ -158,7 +158,8 @@ def fit_fingers(
         if near and hi[2] > tip_z + 0.005 and lo[2] < tip_z + 0.15:  # its top is above where the fingertips go
             others.append((lo[:2], hi[:2]))
     widest = min(FINGER_OPEN, 0.5 * width + 0.025)
-    if not others:
+    openings = np.arange(widest, 0.5 * width + 0.008 - 1e-9, -0.004)
+    if not others or len(openings) == 0:  # nothing in the way, or no room to narrow (the prop is as wide as the gripper opens)
         return 0.0, widest
 
     def clear(shift: float, opening: float) -> bool:
@@ -167,7 +168,6 @@ def fit_fingers(
         pts = np.concatenate([center[:2] + (side * a.reshape(-1, 1) + shift) * u + b.reshape(-1, 1) * v for side in (-1.0, 1.0)])
         return not any(np.any(np.all((pts >= lo - 0.003) & (pts <= hi + 0.003), axis=1)) for lo, hi in others)
 
-    openings = np.arange(widest, 0.5 * width + 0.008 - 1e-9, -0.004)
     for opening in openings:
         if clear(0.0, float(opening)):
             return 0.0, float(opening)

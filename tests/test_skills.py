@@ -275,3 +275,19 @@ def test_fingers_open_only_as_wide_as_the_neighbouring_prop_allows():
     assert result.success, result.message
     assert bar in world.state().held()
     assert float(np.linalg.norm(world.data.xpos[world.scene.index.props[book].body_id] - book_at)) < 0.01
+
+
+def test_a_prop_as_wide_as_the_gripper_opens_is_grasped_beside_a_neighbour():
+    """A plate with a cup beside it: the fingers cannot open any narrower round the plate, so the
+    neighbour leaves the opening as it is (before, `fit_fingers` raised IndexError here)."""
+    d = SceneDraft("wide_neighbour", rooms=[("kitchen", 4.0, 4.0)])
+    table = d.add_fixture("kitchentable", 2.0, 2.0)
+    plate = d.add_prop("plate", on=table, at=(0.0, -0.2))
+    d.add_prop("cup", on=table, at=(0.12, -0.2))
+    d.place_robot(2.0, 1.0, math.pi / 2)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    assert ex.execute(Action("WALK", (plate,))).success
+    result = ex.execute(Action("GRAB", (plate,)))
+    assert result.success, result.message
+    assert plate in world.state().held()
