@@ -11,7 +11,7 @@ from embodied.scene.catalog import FIXTURE_CLASSES, fixture_class, prop_class
 from embodied.scene.draft import SceneDraft
 from embodied.scene.generator import GeneratorConfig, generate_house
 from embodied.scene.placement import free_spot
-from embodied.scene.regions import fixture_footprint, front_zone, open_leaves, region_frame, region_names, room_door_leaf
+from embodied.scene.regions import OPEN_FRACTION_INITIAL, fixture_footprint, fixture_size, front_zone, open_leaves, region_frame, region_names, room_door_leaf
 from embodied.scene.validate import MAX_GRASP_WIDTH, MIN_DOORWAY_WIDTH, validate_scene
 
 SEEDS = range(8)
@@ -158,7 +158,7 @@ def test_mirrored_fixture_door_hinges_on_the_other_edge_and_opens_outwards(class
         assert tip[1] > hinge[1] + 0.3  # swung out of the front
         panel = data.geom_xpos[compiled.model.geom(f"{class_name}_{fx}/door/panel").id][:2]
         assert math.dist(panel, 0.5 * (hinge + tip)) < 0.03
-        assert art.open_fraction(data.qpos) == pytest.approx(0.8, abs=0.02)
+        assert art.open_fraction(data.qpos) == pytest.approx(OPEN_FRACTION_INITIAL, abs=0.02)
 
 
 def _interior_cases() -> list[tuple[str, str]]:
@@ -213,3 +213,24 @@ def test_open_fixture_doors_leave_the_neighbours_fronts_free(seed):
                 zone = front_zone(other, cfg.approach_depth)
             covered = sum(leaf.buffer(cfg.leaf_clearance).intersection(zone).area for leaf in open_leaves(f, cfg.task_open_fraction))
             assert covered <= cfg.hinge_conflict_area, (f.class_name, f.id, other.class_name, other.id, covered)
+
+
+
+@pytest.mark.parametrize("cabinet_x, mirrored, crowded", [(1.27, False, True), (0.3, False, False), (1.27, True, False)])
+def test_a_door_that_cuts_off_its_own_front_is_caught(cabinet_x, mirrored, crowded):
+    """A dishwasher on the east wall whose door, swung open, leaves only a pocket between itself
+    and a cabinet on the north wall (house 106 of the previous generator). Moving the cabinet
+    away, or hanging the door on the other edge, gives the robot floor in front again."""
+    from shapely.geometry import box
+    from shapely.ops import unary_union
+
+    from embodied.scene.generator import _House
+    from embodied.scene.spec import FixtureSpec
+
+    cfg = GeneratorConfig()
+    house = _House(np.random.default_rng(0), cfg, 0)
+    dishwasher = FixtureSpec(id=2, class_name="dishwasher", room_id=1, x=2.7, y=1.5, yaw=math.pi / 2, mirrored=mirrored)
+    cabinet = box(cabinet_x, 1.77, cabinet_x + 0.8, 2.4)  # footprint on the north wall
+    obstacles = unary_union([fixture_footprint(dishwasher), cabinet]).buffer(cfg.robot_radius)
+    house.free = box(-2.0, -1.0, 3.0, 2.4).buffer(-cfg.robot_radius).difference(obstacles)
+    assert house.front_is_crowded(dishwasher) is crowded

@@ -27,7 +27,7 @@ from embodied.scene.bindings import (
 from embodied.scene.catalog import DOOR_CLASS, fixture_class, prop_class
 from embodied.scene.geometry import Articulation, Box, FixtureGeometry
 from embodied.scene.meshes import mesh_path
-from embodied.scene.regions import OPEN_FRACTION_INITIAL, fixture_geometry, fixture_world_z, room_door_frame
+from embodied.scene.regions import OPEN_FRACTION_INITIAL, ROOM_DOOR_OPEN_FRACTION, fixture_geometry, fixture_world_z, room_door_frame
 from embodied.scene.spec import DoorwaySpec, FixtureSpec, PropSpec, SceneSpec, yaw_to_quat
 from embodied.scene.validate import validate_scene
 
@@ -222,7 +222,7 @@ class _Builder:
         name = f"door_{node_id}"
         body = self.spec.worldbody.add_body(name=name, pos=[cx, cy, 0.0], quat=list(yaw_to_quat(yaw)))
         self.nodes[node_id] = NodeInfo(node_id, "door", "door", DOOR_CLASS.category, DOOR_CLASS.properties, room_id=doorway.rooms[0])
-        self._articulated(node_id, name, body, geom, DOOR_CLASS.rgba, "OPEN" in doorway.door_states, open_sign=sign)
+        self._articulated(node_id, name, body, geom, DOOR_CLASS.rgba, "OPEN" in doorway.door_states, open_sign=sign, fraction=ROOM_DOOR_OPEN_FRACTION)
 
     def fixture(self, fx: FixtureSpec) -> None:
         cls = fixture_class(fx.class_name)
@@ -274,9 +274,12 @@ class _Builder:
             self.switches.append((fx.id, name))
             self.initial_joint_q[f"{name}/switch"] = ROCKER_ON_Q if "ON" in fx.states else -ROCKER_ON_Q
 
-    def _articulated(self, node_id: int, name: str, body, geom: FixtureGeometry, rgba, is_open: bool, open_sign: float = 1.0) -> None:
-        """Jointed parts of a fixture; an open one starts at `OPEN_FRACTION_INITIAL` of its travel,
-        in the direction `open_sign` (-1 opens a double-acting room door the other way)."""
+    def _articulated(
+        self, node_id: int, name: str, body, geom: FixtureGeometry, rgba, is_open: bool, open_sign: float = 1.0,
+        fraction: float = OPEN_FRACTION_INITIAL,
+    ) -> None:  # fmt: skip
+        """Jointed parts of a fixture; an open one starts at `fraction` of its travel, in the
+        direction `open_sign` (-1 opens a double-acting room door the other way)."""
         for art in geom.articulations:
             part = body.add_body(name=f"{name}/{art.name}", pos=list(art.anchor))
             jtype = mujoco.mjtJoint.mjJNT_HINGE if art.joint == "hinge" else mujoco.mjtJoint.mjJNT_SLIDE
@@ -307,7 +310,7 @@ class _Builder:
             self.excludes.append((name, f"{name}/{art.name}"))
             self.articulations.append((node_id, name, art, f"{name}/{art.name}"))
             closed, opened = art.closed, art.open
-            travel = open_sign * OPEN_FRACTION_INITIAL * (opened - closed)
+            travel = open_sign * fraction * (opened - closed)
             self.initial_joint_q[f"{name}/{art.name}"] = closed + travel if is_open else closed
 
     # ---- props and robot -----------------------------------------------------------------

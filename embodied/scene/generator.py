@@ -138,6 +138,8 @@ class _House:
         self.choose_hinge_sides()
         if any(self.door_covers_zone(fx) for fx in self.fixtures):  # the hinge chosen for other neighbours walls one off
             raise _Retry
+        if any(self.front_is_crowded(fx) for fx in self.fixtures):
+            raise _Retry
         self.draw_states()
         self.scene = self._spec(self._placeholder_robot())
         self.place_props()
@@ -235,6 +237,23 @@ class _House:
         leaves = open_leaves(fx, self.cfg.task_open_fraction)
         covered = sum(leaf.buffer(self.cfg.leaf_clearance).intersection(z).area for leaf in leaves for z in zones)
         return covered > self.cfg.hinge_conflict_area
+
+    def front_is_crowded(self, fx: FixtureSpec) -> bool:
+        """Whether the robot finds nowhere to stand in front of floor fixture `fx` once its own
+        doors are open as far as tasks open them: every point of the line its base centre stands
+        on (`stand_point`, slid along the face by up to half the fixture's width) lies within
+        `robot_radius` of a leaf, off the free floor, or in a pocket the leaves cut off from the
+        rest of the house. A narrow appliance in a corner, its door swung open towards the
+        neighbour on the other wall, is the case."""
+        leaves = open_leaves(fx, self.cfg.task_open_fraction)
+        if fx.mounted_on is not None or not leaves:
+            return False
+        free = self.free.difference(unary_union(leaves).buffer(self.cfg.robot_radius))
+        parts = list(free.geoms) if free.geom_type == "MultiPolygon" else [free]
+        floor = max(parts, key=lambda part: part.area).buffer(0.02)  # the house, less what the leaves cut off
+        width, _, _ = fixture_size(fx)
+        centre, along = self.stand_point(fx), (math.cos(fx.yaw), math.sin(fx.yaw))
+        return not any(floor.contains(Point(centre.x + s * along[0], centre.y + s * along[1])) for s in np.linspace(-0.5 * width, 0.5 * width, 9))
 
     def front_depth(self, cls) -> float:
         """Free floor in front of a fixture: the approach depth, or more for a hinged door that

@@ -19,7 +19,8 @@ from embodied.scene.catalog import DOOR_CLASS, fixture_class, prop_class
 from embodied.scene.geometry import Articulation, FixtureGeometry, mirror_geometry
 from embodied.scene.spec import DoorwaySpec, FixtureSpec, SceneSpec, rotate_xy
 
-OPEN_FRACTION_INITIAL = 0.8  # joint travel of an initially OPEN door or drawer
+OPEN_FRACTION_INITIAL = 0.9  # joint travel of an initially OPEN fixture door or drawer: where the OPEN skill leaves one
+ROOM_DOOR_OPEN_FRACTION = 0.8  # joint travel of an open room door
 
 
 @dataclass(frozen=True)
@@ -104,7 +105,7 @@ def room_door_frame(doorway: DoorwaySpec, into: tuple[float, float]) -> tuple[fl
     return yaw, 1.0
 
 
-def room_door_leaf(doorway: DoorwaySpec, into: tuple[float, float], fraction: float = OPEN_FRACTION_INITIAL) -> LineString:
+def room_door_leaf(doorway: DoorwaySpec, into: tuple[float, float], fraction: float = ROOM_DOOR_OPEN_FRACTION) -> LineString:
     """World-xy segment, hinge to free edge, of a room door opened by `fraction` into the room
     whose centre is `into`."""
     art = DOOR_CLASS.geometry((doorway.width, 0.0, 2.05)).articulations[0]
