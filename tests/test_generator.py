@@ -11,7 +11,15 @@ from embodied.scene.catalog import FIXTURE_CLASSES, fixture_class, prop_class
 from embodied.scene.draft import SceneDraft
 from embodied.scene.generator import GeneratorConfig, generate_house
 from embodied.scene.placement import free_spot
-from embodied.scene.regions import OPEN_FRACTION_INITIAL, fixture_footprint, fixture_size, front_zone, open_leaves, region_frame, region_names, room_door_leaf
+from embodied.scene.regions import (
+    OPEN_FRACTION_INITIAL,
+    fixture_footprint,
+    front_zone,
+    open_leaves,
+    region_frame,
+    region_names,
+    room_door_leaf,
+)
 from embodied.scene.validate import MAX_GRASP_WIDTH, MIN_DOORWAY_WIDTH, validate_scene
 
 SEEDS = range(8)
@@ -213,7 +221,6 @@ def test_open_fixture_doors_leave_the_neighbours_fronts_free(seed):
                 zone = front_zone(other, cfg.approach_depth)
             covered = sum(leaf.buffer(cfg.leaf_clearance).intersection(zone).area for leaf in open_leaves(f, cfg.task_open_fraction))
             assert covered <= cfg.hinge_conflict_area, (f.class_name, f.id, other.class_name, other.id, covered)
-
 
 
 @pytest.mark.parametrize("cabinet_x, mirrored, crowded", [(1.27, False, True), (0.3, False, False), (1.27, True, False)])

@@ -222,7 +222,8 @@ class _Builder:
         name = f"door_{node_id}"
         body = self.spec.worldbody.add_body(name=name, pos=[cx, cy, 0.0], quat=list(yaw_to_quat(yaw)))
         self.nodes[node_id] = NodeInfo(node_id, "door", "door", DOOR_CLASS.category, DOOR_CLASS.properties, room_id=doorway.rooms[0])
-        self._articulated(node_id, name, body, geom, DOOR_CLASS.rgba, "OPEN" in doorway.door_states, open_sign=sign, fraction=ROOM_DOOR_OPEN_FRACTION)
+        is_open = "OPEN" in doorway.door_states
+        self._articulated(node_id, name, body, geom, DOOR_CLASS.rgba, is_open, open_sign=sign, fraction=ROOM_DOOR_OPEN_FRACTION)
 
     def fixture(self, fx: FixtureSpec) -> None:
         cls = fixture_class(fx.class_name)

@@ -253,7 +253,8 @@ class _House:
         floor = max(parts, key=lambda part: part.area).buffer(0.02)  # the house, less what the leaves cut off
         width, _, _ = fixture_size(fx)
         centre, along = self.stand_point(fx), (math.cos(fx.yaw), math.sin(fx.yaw))
-        return not any(floor.contains(Point(centre.x + s * along[0], centre.y + s * along[1])) for s in np.linspace(-0.5 * width, 0.5 * width, 9))
+        stands = [Point(centre.x + s * along[0], centre.y + s * along[1]) for s in np.linspace(-0.5 * width, 0.5 * width, 9)]
+        return not any(floor.contains(p) for p in stands)
 
     def front_depth(self, cls) -> float:
         """Free floor in front of a fixture: the approach depth, or more for a hinged door that
