@@ -14,7 +14,7 @@ from skills.context import SkillContext
 from skills.grasping import front_rotation, host_bounds
 from skills.ik import se3
 from skills.motion import drive_base, fold_arm, move_joints, reach
-from skills.navigation import BasePose, approach_poses, plan_path, staging_point, wrap
+from skills.navigation import BasePose, approach_poses, can_dock_from, plan_path, reachable_region, staging_point, wrap
 from skills.results import FailureKind, SkillFailure
 
 CLOSE_MARGIN = 0.05  # m inside the CLOSE distance that a WALK keeps what it walked to
@@ -70,7 +70,8 @@ def walk_to_object(ctx: SkillContext, node: int, run: bool = False) -> None:
         if mounted_on is not None:
             hlo, hhi = host_bounds(ctx, mounted_on, [])
             lo, hi = np.minimum(lo, hlo), np.maximum(hi, hhi)
-    poses = approach_poses(grid, lo[:2], hi[:2], ctx.config.nav, here, target=target)
+    region = reachable_region(grid, here.xy, ctx.config.nav, here.yaw)
+    poses = [p for p in approach_poses(grid, lo[:2], hi[:2], ctx.config.nav, here, target=target) if can_dock_from(region, grid, p)]
     neighbours, limit = _neighbour_boxes(ctx, node), ctx.world.reader.config.close_distance - CLOSE_MARGIN
     # Poses from which all of it is CLOSE first (a stable sort: nearest the target still leads).
     poses.sort(key=lambda pose: sum(float(np.linalg.norm(np.clip(pose.xy, a[:2], b[:2]) - pose.xy)) > limit for a, b in neighbours))

@@ -13,7 +13,18 @@ from embodied.scene.builder import STOW_LIFT, STOW_POSTURE
 from skills.context import SkillContext
 from skills.control import ROBOT_JOINTS
 from skills.ik import pose_error
-from skills.navigation import BasePose, approach_poses, leg_fits, plan_path, staging_point, time_parameterize, turn_is_free, wrap
+from skills.navigation import (
+    BasePose,
+    approach_poses,
+    can_dock_from,
+    leg_fits,
+    plan_path,
+    reachable_region,
+    staging_point,
+    time_parameterize,
+    turn_is_free,
+    wrap,
+)
 from skills.results import FailureKind, SkillFailure
 
 # Arm folded with the gripper pointing down just ahead of the base: a held object stays above
@@ -325,7 +336,8 @@ def position_for(
             return _settle_base(ctx, solutions)
     grid = ctx.grid()
     posture = CARRY_POSTURE if ctx.held else STOW_ARM
-    poses = [p for p in approach_poses(grid, lo, hi, ctx.config.nav, ctx.base_pose(), target=near) if allowed(p.xy)]
+    region = reachable_region(grid, here.xy, ctx.config.nav, here.yaw)  # poses in pockets cut off from the robot are dropped
+    poses = [p for p in approach_poses(grid, lo, hi, ctx.config.nav, here, target=near) if allowed(p.xy) and can_dock_from(region, grid, p)]
     front = front_of(ctx, host)
     center, half = 0.5 * (lo + hi), 0.5 * float(np.abs(hi - lo) @ np.abs(front)) if front is not None else 0.0
     # Comfortable reach first, then (furniture is used from its front) poses in front; a pose at the

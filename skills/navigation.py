@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 from skimage.graph import route_through_array
 
 from skills.occupancy import OccupancyGrid
@@ -87,7 +88,20 @@ def plan_path(grid: OccupancyGrid, start, goal, config: NavConfig, start_yaw: fl
     A start off the free floor (close to furniture) is left first by a straight slide to
     `escape_point` when `start_yaw` is known, else to the nearest free cell.
     When the grid inflated by the robot's full radius has no route, a second search uses the
-    tighter `tight_radius` (the base then squeezes past open doors; contact is still monitored)."""
+    tighter `tight_radius` (the base then squeezes past open doors; contact is still monitored).
+    When the robot stands in a pocket cut off from the rest of the house even at that radius
+    (a door it has just pulled open walled it in), a last search at `pocket_radius` leads out of
+    it, to a goal in the rest of the house only (`pocket_exit`)."""
+    try:
+        return _plan_path(grid, start, goal, config, start_yaw)
+    except SkillFailure:
+        out = pocket_exit(grid, start, config, start_yaw)
+        if out is None or not out.house[grid.to_cell(goal)]:
+            raise
+        return _plan_path(out.grid, start, goal, config, start_yaw)
+
+
+def _plan_path(grid: OccupancyGrid, start, goal, config: NavConfig, start_yaw: float | None = None) -> list[np.ndarray]:
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     s = start if grid.is_free(start) else None
     if s is None and start_yaw is not None:
@@ -98,7 +112,7 @@ def plan_path(grid: OccupancyGrid, start, goal, config: NavConfig, start_yaw: fl
         raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "the robot is boxed in and cannot move its base")
     if not grid.is_free(goal):
         if grid.config.robot_radius > grid.config.tight_radius and grid.relaxed(grid.config.tight_radius).is_free(goal):
-            return plan_path(grid.relaxed(grid.config.tight_radius), start, goal, config, start_yaw)  # into a narrow gap
+            return _plan_path(grid.relaxed(grid.config.tight_radius), start, goal, config, start_yaw)  # into a narrow gap
         raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "no free floor at the goal")
     if grid.segment_free(s, goal):
         pts = [s, goal]
@@ -110,10 +124,82 @@ def plan_path(grid: OccupancyGrid, start, goal, config: NavConfig, start_yaw: fl
         if not np.isfinite(cost):
             tight = grid.relaxed(grid.config.tight_radius)
             if grid.config.robot_radius > grid.config.tight_radius and tight.is_free(goal):  # squeeze through (open doors)
-                return plan_path(tight, start, goal, config, start_yaw)
+                return _plan_path(tight, start, goal, config, start_yaw)
             raise SkillFailure(FailureKind.PATH_BLOCKED, "navigate", "no collision-free path leads there")
         pts = _shortcut(grid, [s, *(grid.to_world(p) for p in path[1:-1]), goal])
     return pts if np.allclose(s, start) else [start, *pts]
+
+
+def start_cell(grid: OccupancyGrid, start, config: NavConfig, start_yaw: float | None = None) -> np.ndarray | None:
+    """Where `plan_path` sets out from (world xy): `start` itself when free, else the point the
+    base slides or steps to first; None when the robot is boxed in."""
+    start = np.asarray(start, float)
+    if grid.is_free(start):
+        return start
+    s = escape_point(grid, BasePose(float(start[0]), float(start[1]), start_yaw)) if start_yaw is not None else None
+    return s if s is not None else nearest_free(grid, start, config.escape_radius)
+
+
+def _tight(grid: OccupancyGrid) -> OccupancyGrid:
+    return grid.relaxed(grid.config.tight_radius) if grid.config.robot_radius > grid.config.tight_radius else grid
+
+
+def _components(grid: OccupancyGrid) -> np.ndarray:
+    """Labels (int array over the grid, 0 = occupied) of the 8-connected free floor, as the path search moves."""
+    return ndimage.label(grid.free, structure=np.ones((3, 3), dtype=bool))[0]
+
+
+def _start_labels(labels: np.ndarray, grids: list[OccupancyGrid], start, config: NavConfig, start_yaw: float | None) -> set[int]:
+    starts = [(g, start_cell(g, start, config, start_yaw)) for g in grids]
+    return {int(labels[g.to_cell(s)]) for g, s in starts if s is not None} - {0}
+
+
+@dataclass(frozen=True)
+class PocketExit:
+    grid: OccupancyGrid  # the grid at `pocket_radius`, to plan the way out on
+    house: np.ndarray  # bool mask: the floor, free at `tight_radius`, of the rest of the house
+
+
+def pocket_exit(grid: OccupancyGrid, start, config: NavConfig, start_yaw: float | None = None) -> PocketExit | None:
+    """The way out of a pocket: when the robot stands on floor cut off, at `tight_radius`, from
+    the largest free region of the house (the rest of the house), but joined to it at the grid's
+    `pocket_radius` (a gap the base passes lengthwise). None when it stands in the house already,
+    or no such gap leads out."""
+    tight = _tight(grid)
+    labels = _components(tight)
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    house = int(np.argmax(sizes))
+    if house == 0 or house in _start_labels(labels, [grid, tight], start, config, start_yaw):
+        return None
+    narrow = grid.relaxed(min(grid.config.pocket_radius, tight.config.robot_radius))
+    wide = _components(narrow)
+    joined = set(np.unique(wide[labels == house])) - {0}
+    if not joined & _start_labels(wide, [narrow], start, config, start_yaw):
+        return None
+    return PocketExit(narrow, labels == house)
+
+
+def reachable_region(grid: OccupancyGrid, start, config: NavConfig, start_yaw: float | None = None) -> np.ndarray | None:
+    """Boolean mask over the grid of the cells joined to where the robot sets out, through floor
+    free at the grid's `tight_radius` (and the rest of the house, when `pocket_exit` leads there):
+    every goal `plan_path` can reach lies in it, so poses in a pocket cut off from the robot
+    (behind an open door, say) can be dropped before any is tried. None when the robot is boxed
+    in (then nothing is dropped)."""
+    tight = _tight(grid)
+    labels = _components(tight)
+    seeds = _start_labels(labels, [grid, tight], start, config, start_yaw)
+    if not seeds:
+        return None
+    region = np.isin(labels, list(seeds))
+    out = pocket_exit(grid, start, config, start_yaw)
+    return region | out.house if out is not None else region
+
+
+def can_dock_from(region: np.ndarray | None, grid: OccupancyGrid, pose: BasePose) -> bool:
+    """Whether `pose` has a staging point (`staging_point`) inside `region` (any, when None)."""
+    stage = staging_point(grid, pose)
+    return stage is not None and (region is None or bool(region[grid.to_cell(stage)]))
 
 
 def _shortcut(grid: OccupancyGrid, pts: list[np.ndarray]) -> list[np.ndarray]:

@@ -30,6 +30,7 @@ class GridConfig:
     max_height: float = 1.9  # m, geoms entirely above this do not block the base
     prop_height: float = 0.3  # m, props lower than this (on the floor) block the base
     tight_radius: float = 0.27  # m, the clearance of a second path search through gaps too narrow for `robot_radius`
+    pocket_radius: float = 0.245  # m, the clearance of a last search that only leads out of a pocket the robot stands in
 
 
 class OccupancyGrid:

@@ -1,11 +1,13 @@
 """Pieces of the skills: IK convergence, the occupancy grid and path planner, the verbaliser."""
 
+import copy
 import math
 
 import mink
 import mujoco
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from embodied.physics.world import World
 from embodied.scene.draft import FACING, SceneDraft
@@ -15,7 +17,7 @@ from skills.context import SkillContext
 from skills.grasping import top_rotation
 from skills.grips import edge_frame
 from skills.ik import pose_error, se3
-from skills.navigation import BasePose, NavConfig, escape_point, plan_path
+from skills.navigation import BasePose, NavConfig, escape_point, plan_path, pocket_exit, reachable_region
 from skills.occupancy import OccupancyGrid
 from skills.results import FailureKind, SkillFailure
 from skills.verbalize import failure_sentence, success_sentence
@@ -125,6 +127,46 @@ def test_boxed_in_base_slides_out_to_free_floor(world):
         assert grid.footprint_free(*(pose.xy + direction * s), pose.yaw, grid.config.base_half)
     path = plan_path(grid, pose.xy, (2.5, 1.0), NavConfig(), start_yaw=pose.yaw)
     assert np.allclose(path[0], pose.xy) and np.allclose(path[1], out)
+
+
+def _with_pocket(grid: OccupancyGrid, gap: float) -> OccupancyGrid:
+    """`grid` with a 1.1 m square pen round (7.0, 2.0) in the living room, open by `gap` (m) in its north side."""
+    out = copy.copy(grid)
+    occupied = grid.occupied.copy()
+    bars = [(6.4, 1.4, 6.45, 2.6), (7.55, 1.4, 7.6, 2.6), (6.4, 1.4, 7.6, 1.45)]  # west, east, south
+    bars += [(6.4, 2.55, 7.0 - gap / 2, 2.6), (7.0 + gap / 2, 2.55, 7.6, 2.6)]  # north, either side of the gap
+    for x0, y0, x1, y1 in bars:
+        (i0, j0), (i1, j1) = grid.to_cell((x0, y0)), grid.to_cell((x1, y1))
+        occupied[i0 : i1 + 1, j0 : j1 + 1] = True
+    out.occupied = occupied
+    out.clearance = ndimage.distance_transform_edt(~occupied) * grid.config.resolution
+    out.free = out.clearance > grid.config.robot_radius
+    return out
+
+
+def test_the_robot_squeezes_out_of_a_pocket_but_never_into_one(world):
+    """A pen whose opening (0.52 m) is narrower than the tight search allows, but wider than the
+    last, pocket-leaving one: the robot inside finds a way out, a robot outside finds no way in,
+    and the region it can reach says the same. Shut the pen, and there is no way out either."""
+    grid = _with_pocket(OccupancyGrid(world), 0.52)
+    inside, outside = np.array([7.0, 2.0]), np.array([2.5, 1.0])
+    assert grid.is_free(inside) and not grid.relaxed(grid.config.tight_radius).is_free((7.0, 2.575))
+    path = plan_path(grid, inside, outside, NavConfig())
+    assert np.allclose(path[0], inside) and np.allclose(path[-1], outside)
+    pairs = zip(path, path[1:], strict=False)
+    crossings = [a[0] + (b[0] - a[0]) * (2.575 - a[1]) / (b[1] - a[1]) for a, b in pairs if (a[1] - 2.575) * (b[1] - 2.575) < 0]
+    over_the_pen = [x for x in crossings if 6.4 <= x <= 7.6]
+    assert over_the_pen and all(abs(x - 7.0) < 0.26 for x in over_the_pen)  # out through the gap
+    with pytest.raises(SkillFailure):
+        plan_path(grid, outside, inside, NavConfig())
+    assert pocket_exit(grid, outside, NavConfig()) is None
+    from_inside, from_outside = reachable_region(grid, inside, NavConfig()), reachable_region(grid, outside, NavConfig())
+    assert from_inside[grid.to_cell(outside)] and from_inside[grid.to_cell(inside)]
+    assert from_outside[grid.to_cell(outside)] and not from_outside[grid.to_cell(inside)]
+    shut = _with_pocket(OccupancyGrid(world), 0.0)
+    with pytest.raises(SkillFailure):
+        plan_path(shut, inside, outside, NavConfig())
+    assert not reachable_region(shut, inside, NavConfig())[shut.to_cell(outside)]
 
 
 def test_door_edge_grip_sits_on_the_free_edge_clear_of_the_handle(world):
