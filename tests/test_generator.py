@@ -241,3 +241,22 @@ def test_a_door_that_cuts_off_its_own_front_is_caught(cabinet_x, mirrored, crowd
     obstacles = unary_union([fixture_footprint(dishwasher), cabinet]).buffer(cfg.robot_radius)
     house.free = box(-2.0, -1.0, 3.0, 2.4).buffer(-cfg.robot_radius).difference(obstacles)
     assert house.front_is_crowded(dishwasher) is crowded
+
+
+@pytest.mark.parametrize("counter, mirrored, walled_in", [(True, False, True), (False, False, False), (True, True, False)])
+def test_a_door_that_walls_in_the_robot_pulling_it_is_caught(counter, mirrored, walled_in):
+    """A fridge on the south wall hinged on its west edge, a counter on the west wall beside it:
+    pulled open, the door leaves the robot in the gap between its leaf, the wall and the
+    counter. Without the counter, or hinged on the east edge, the robot stands in the open room."""
+    from shapely.geometry import box
+    from shapely.ops import unary_union
+
+    from embodied.scene.generator import _House
+    from embodied.scene.spec import FixtureSpec
+
+    cfg = GeneratorConfig()
+    house = _House(np.random.default_rng(0), cfg, 0)
+    fridge = FixtureSpec(id=2, class_name="fridge", room_id=1, x=6.03, y=0.41, yaw=0.0, mirrored=mirrored)
+    feet = [fixture_footprint(fridge)] + ([box(4.5, 1.91, 5.70, 2.67)] if counter else [])
+    house.free = box(4.5, 0.05, 8.9, 4.3).buffer(-cfg.robot_radius).difference(unary_union(feet).buffer(cfg.robot_radius))
+    assert house.pull_walls_in(fridge) is walled_in

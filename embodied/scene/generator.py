@@ -75,6 +75,7 @@ class GeneratorConfig:
     container_open_probability: float = 0.3
     leaf_clearance: float = 0.12  # m kept between a fixture door left open and where the robot works at other fixtures
     task_open_fraction: float = 0.9  # of a door's travel: how far the OPEN skill opens it
+    pull_standoff: float = 0.5  # m from a door's outer face to the base centre when the robot has pulled it open
     hinge_conflict_area: float = 0.02  # m^2 of neighbours' floor an open door may cover before it is hinged the other way...
     hinge_clear_area: float = 0.01  # ...where, hinged the other way, it covers no more than this
     switch_on_probability: float = 0.3
@@ -138,7 +139,7 @@ class _House:
         self.choose_hinge_sides()
         if any(self.door_covers_zone(fx) for fx in self.fixtures):  # the hinge chosen for other neighbours walls one off
             raise _Retry
-        if any(self.front_is_crowded(fx) for fx in self.fixtures):
+        if any(self.front_is_crowded(fx) or self.pull_walls_in(fx) for fx in self.fixtures):
             raise _Retry
         self.draw_states()
         self.scene = self._spec(self._placeholder_robot())
@@ -248,13 +249,39 @@ class _House:
         leaves = open_leaves(fx, self.cfg.task_open_fraction)
         if fx.mounted_on is not None or not leaves:
             return False
-        free = self.free.difference(unary_union(leaves).buffer(self.cfg.robot_radius))
-        parts = list(free.geoms) if free.geom_type == "MultiPolygon" else [free]
-        floor = max(parts, key=lambda part: part.area).buffer(0.02)  # the house, less what the leaves cut off
+        floor = self._floor_beside(leaves)
         width, _, _ = fixture_size(fx)
         centre, along = self.stand_point(fx), (math.cos(fx.yaw), math.sin(fx.yaw))
         stands = [Point(centre.x + s * along[0], centre.y + s * along[1]) for s in np.linspace(-0.5 * width, 0.5 * width, 9)]
         return not any(floor.contains(p) for p in stands)
+
+    def pull_walls_in(self, fx: FixtureSpec) -> bool:
+        """Whether pulling a door of floor fixture `fx` open walls the robot in: where its base
+        ends the pull (`pull_standoff` out from the leaf's outer face, by the handle at its tip)
+        is free floor that the open leaves cut off from the rest of the house. A fridge hinged
+        next to a counter, its door pulled open into the gap between them, is the case. (Where
+        that point lies off the free floor, by a wall, the robot pulls from elsewhere, and the
+        rule does not judge.)"""
+        leaves = open_leaves(fx, self.cfg.task_open_fraction)
+        if fx.mounted_on is not None or not leaves:
+            return False
+        floor = self._floor_beside(leaves)
+        for leaf in leaves:
+            hinge, tip = (np.array(c) for c in leaf.coords)
+            along = (tip - hinge) / max(float(np.linalg.norm(tip - hinge)), 1e-9)
+            out = np.array([-along[1], along[0]])
+            if float(np.dot(out, np.array([fx.x, fx.y]) - hinge)) > 0:  # the outer face looks away from the body
+                out = -out
+            stand = Point(*(tip - 0.1 * along + self.cfg.pull_standoff * out))
+            if self.free.contains(stand) and not floor.contains(stand):
+                return True
+        return False
+
+    def _floor_beside(self, leaves) -> Polygon:
+        """The free floor of the house (`self.free`) less what open `leaves` stand on or cut off."""
+        free = self.free.difference(unary_union(leaves).buffer(self.cfg.robot_radius))
+        parts = list(free.geoms) if free.geom_type == "MultiPolygon" else [free]
+        return max(parts, key=lambda part: part.area).buffer(0.02)
 
     def front_depth(self, cls) -> float:
         """Free floor in front of a fixture: the approach depth, or more for a hinged door that
