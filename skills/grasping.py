@@ -179,6 +179,22 @@ def fit_fingers(
     return 0.0, widest
 
 
+def props_top_under(ctx: SkillContext, points: np.ndarray, skip: int) -> float:
+    """Highest top (m) of the props other than `skip` and the held one above any of the world xy
+    `points` (N, 2), within 1 cm; -inf if none. A tall box between the robot and a small prop
+    would otherwise be knocked over by the fingers crossing to it."""
+    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
+    held = ctx.held.node_id if ctx.held is not None else None
+    top = -float("inf")
+    for pid, binding in idx.props.items():
+        if pid in (skip, held):
+            continue
+        lo, hi = world_aabb(m, d, binding.geom_ids)
+        if hi[2] > top and np.any(np.all((points >= lo[:2] - 0.01) & (points <= hi[:2] + 0.01), axis=1)):
+            top = float(hi[2])
+    return top
+
+
 def host_top_under(ctx: SkillContext, host: int | None, points: np.ndarray) -> float:
     """Highest point (m) of the host's geometry above any of the world xy `points` (N, 2); -inf if none."""
     if host is None:
@@ -223,9 +239,10 @@ def plan_grasp(
         shift, opening = fit_fingers(ctx, prop, center, narrow, width, z - TIP_BEYOND_SITE)
         pinch = np.array([center[0], center[1], z]) + shift * np.array([narrow[0], narrow[1], 0.0]) / np.linalg.norm(narrow[:2])
         clear_top = float(hi[2]) - z + TIP_BEYOND_SITE + 0.03  # fingertips above the prop's top
-        if headroom(ctx, region, float(hi[2])) == float("inf"):  # open above: also clear the rim the gripper crosses
+        if headroom(ctx, region, float(hi[2])) == float("inf"):  # open above: also clear the rim and the props the gripper crosses
             sweep = gripper_sweep(pinch, narrow, opening, outside(pinch, robot_xy, hlo, hhi))
-            clear_top = max(clear_top, host_top_under(ctx, host, sweep) - z + TIP_BEYOND_SITE + 0.02)
+            crossed = max(host_top_under(ctx, host, sweep), props_top_under(ctx, sweep, prop))
+            clear_top = max(clear_top, crossed - z + TIP_BEYOND_SITE + 0.02)
         rise = max(ctx.config.pregrasp_offset, clear_top)
         pre = pinch + [0, 0, rise]
         lift = pinch + [0, 0, max(ctx.config.lift_height, rise)]  # back out over the rim it came in over

@@ -277,6 +277,28 @@ def test_fingers_open_only_as_wide_as_the_neighbouring_prop_allows():
     assert float(np.linalg.norm(world.data.xpos[world.scene.index.props[book].body_id] - book_at)) < 0.01
 
 
+def test_the_gripper_crosses_above_a_taller_prop_on_its_way_to_the_grasp():
+    """A cupcake behind a box of crackers, seen from the robot: crossing to it at the height that
+    clears only the cupcake, a finger would tip the crackers onto it and the cupcake would be
+    taken lying on its side (it then rolled out of a fridge). GRAB crosses above the crackers."""
+    d = SceneDraft("tall_neighbour", rooms=[("kitchen", 4.0, 4.0)])
+    table = d.add_fixture("kitchentable", 2.0, 2.0)
+    d.place_robot(2.0, 1.0, math.pi / 2)
+    cupcake = d.add_prop("cupcake", on=table, at=(0.0, 0.05))
+    crackers = d.add_prop("crackers", on=table, at=(-0.04, 0.21))  # on the side WALK approaches from
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    crackers_body = world.scene.index.props[crackers].body_id
+    crackers_at = world.data.xpos[crackers_body].copy()
+    for action in (Action("WALK", (cupcake,)), Action("GRAB", (cupcake,))):
+        result = ex.execute(action)
+        assert result.success, result.message
+    up = world.data.xmat[world.scene.index.props[cupcake].body_id].reshape(3, 3)[:, 2]
+    assert up[2] > math.cos(math.radians(15)), up  # held upright
+    assert float(np.linalg.norm(world.data.xpos[crackers_body] - crackers_at)) < 0.01
+    assert world.data.xmat[crackers_body].reshape(3, 3)[2, 2] > math.cos(math.radians(10))  # still standing
+
+
 def test_a_prop_as_wide_as_the_gripper_opens_is_grasped_beside_a_neighbour():
     """A plate with a cup beside it: the fingers cannot open any narrower round the plate, so the
     neighbour leaves the opening as it is (before, `fit_fingers` raised IndexError here)."""
