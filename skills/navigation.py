@@ -280,7 +280,7 @@ def time_parameterize(
     the goal, it turns at the last waypoint from which `fits(a, b, yaw)` says the rest of the way
     can be driven at the goal's heading."""
     pts = [np.asarray(p, float) for p in waypoints]
-    headings = _leg_headings(pts, yaw0, can_turn)
+    headings = _leg_headings(pts, yaw0, can_turn, fits)
     early = None  # index of the waypoint where the base turns to the goal heading, when not at the goal
     if yaw_goal is not None and can_turn is not None and fits is not None and not can_turn(pts[-1], headings[-1], yaw_goal):
         for k in range(len(pts) - 2, -1, -1):
@@ -304,17 +304,21 @@ def time_parameterize(
         yield from _turn(pts[-1], yaw, yaw_goal, config, dt)
 
 
-def _leg_headings(pts: list[np.ndarray], yaw0: float, can_turn) -> list[float]:
+def _leg_headings(pts: list[np.ndarray], yaw0: float, can_turn, fits=None) -> list[float]:
     """The base's heading on arriving at each waypoint: it turns to face legs longer than 0.6 m
-    where it can turn, and strafes the others."""
+    where it can turn, and strafes the others. Where `fits(a, b, yaw)` says the base would not
+    fit along a leg at that heading (a leg through a gap, strafed diagonally, sweeps the base's
+    corners wider), it turns to the nearest of the leg's four axis headings at which it fits."""
     out, yaw = [yaw0], yaw0
     for pos, nxt in zip(pts, pts[1:], strict=False):
         leg = nxt - pos
         dist = float(np.linalg.norm(leg))
-        if dist > 0.6:
-            heading = math.atan2(leg[1], leg[0])
-            if can_turn is None or can_turn(pos, yaw, heading):
-                yaw = yaw + wrap(heading - yaw)
+        heading = math.atan2(leg[1], leg[0])
+        if dist > 0.6 and (can_turn is None or can_turn(pos, yaw, heading)):
+            yaw = yaw + wrap(heading - yaw)
+        if fits is not None and can_turn is not None and dist > 1e-6 and not fits(pos, nxt, yaw):
+            axes = sorted((yaw + wrap(heading + k * math.pi / 2 - yaw) for k in range(4)), key=lambda a: abs(a - yaw))
+            yaw = next((a for a in axes if can_turn(pos, yaw, a) and fits(pos, nxt, a)), yaw)
         out.append(yaw)
     return out
 

@@ -232,3 +232,23 @@ def test_base_strafes_where_it_cannot_turn_and_turns_early_for_a_cramped_goal():
     assert abs(refs[-1][2] - math.pi / 2) < 1e-6 and np.allclose(refs[-1][:2], pts[-1])
     stuck = list(time_parameterize(pts, 0.0, math.pi / 2, cfg, dt, cramped, lambda a, b, yaw: False))
     assert all(abs(yaw) < 1e-6 for x, _, yaw in stuck if x < 1.0)  # nowhere fits: it keeps its heading and turns at the goal
+
+
+def test_base_turns_to_an_axis_of_a_leg_it_would_not_fit_along_at_its_heading():
+    """A diagonal leg through a gap: strafed at the base's heading its corners would sweep into
+    furniture (house 17's kitchen cabinet), and turning the short way to face the leg is blocked,
+    so the base turns the other way round, to the leg's axis, and drives it backwards."""
+    from skills.navigation import time_parameterize, wrap
+
+    cfg, dt = NavConfig(), 0.02
+    pts = [np.array([0.0, 0.0]), np.array([-0.5, 0.5])]
+    along = 3 * math.pi / 4
+    clockwise_only = lambda xy, a, b: wrap(b - a) <= 1e-9  # noqa: E731
+    fits_along = lambda a, b, yaw: abs(math.sin(yaw - along)) < 1e-6  # noqa: E731
+    refs = list(time_parameterize(pts, math.pi / 2, None, cfg, dt, clockwise_only, fits_along))
+    moving = [r for r in refs if np.linalg.norm(r[:2]) > 1e-6]
+    assert moving and all(abs(wrap(yaw + math.pi / 4)) < 1e-6 for _, _, yaw in moving)
+    turns = [b - a for (_, _, a), (_, _, b) in zip(refs, refs[1:], strict=False)]
+    assert all(t <= 1e-9 for t in turns)  # only clockwise
+    plain = list(time_parameterize(pts, math.pi / 2, None, cfg, dt, clockwise_only, lambda a, b, yaw: True))
+    assert all(abs(yaw - math.pi / 2) < 1e-6 for _, _, yaw in plain)  # where it fits, it strafes as before
