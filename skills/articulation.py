@@ -21,6 +21,7 @@ HANDLE_SPEED = 0.15  # m/s of the handle along its path
 CLOSED_FRACTION = 0.1  # at or below this a door or drawer reads CLOSED (see ReadoutConfig)
 DETOUR_LIMIT = 3.0  # m of driving to a handle before the other handle is tried
 LAG_LIMIT = 0.12  # rad (hinge) or m/4 (slide) the joint may trail its reference before it counts as BLOCKED
+GRIP_ATTEMPTS = 2  # closings on a handle or edge; a finger that pushed the part first gets another, aimed where it stopped
 
 
 def _handle_velocity(ctx: SkillContext, art: ArticulationBinding, site: int, sign: float) -> np.ndarray:
@@ -187,15 +188,23 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
     if float(np.linalg.norm(pos - rot[:, 0] * ctx.config.pregrasp_offset - pre)) > 0.01:
         pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
         reach(ctx, se3(pre, rot), "approach", near=pos, avoid=touch)
-    reach(ctx, se3(pos, rot), "approach", speed=ctx.config.fine_speed, near=pos, avoid=touch, tolerance=0.015)
-    c.command_fingers(0.0)
-    c.hold(0.4, "grasp")
-    left, right = ctx.finger_contacts(art.body_id)
-    if not (left and right):
+    for attempt in range(GRIP_ATTEMPTS):
+        reach(ctx, se3(pos, rot), "approach", speed=ctx.config.fine_speed, near=pos, avoid=touch, tolerance=0.015)
+        c.command_fingers(0.0)
+        c.hold(0.4, "grasp")
+        left, right = ctx.finger_contacts(art.body_id)
+        if left and right:
+            break
         c.command_fingers(0.04)
         reach(ctx, se3(pre, rot), "retreat", near=pos, avoid=touch)
-        part = "edge" if site == EDGE else "handle"
-        raise SkillFailure(FailureKind.GRASP_FAILED, "grasp", f"the gripper could not close on the {part} of {{0}}")
+        if attempt == GRIP_ATTEMPTS - 1:
+            part = "edge" if site == EDGE else "handle"
+            raise SkillFailure(FailureKind.GRASP_FAILED, "grasp", f"the gripper could not close on the {part} of {{0}}")
+        # One finger met the part first and pushed it (a free leaf swings on): aim again where it came to rest.
+        _wait_at_rest(ctx, art)
+        pos, rot = grip_frame(ctx, art, site)
+        pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
+        reach(ctx, se3(pre, rot), "approach", near=pos, avoid=touch)
     weld = ctx.attach(art.body_id) if ctx.config.assisted_grasp else -1
     ctx.ik.base_free = None  # the door moves: its own constraints keep the base off the leaf
     q_now = float(d.qpos[art.qpos_adr])

@@ -331,3 +331,21 @@ def test_turning_the_gripper_down_before_an_approach_leaves_the_base_in_place():
         result = ex.execute(action)
         assert result.success, result.message
     assert phone in world.state().held()
+
+
+def test_a_door_a_finger_pushed_while_the_gripper_closed_on_it_is_taken_again():
+    """House 11's microwave, open, its handle out of reach: closing on the door's free edge, one
+    finger meets the leaf first and swings it from 90 % to fully open, out of the other finger's
+    reach. CLOSE takes the edge again where the door came to rest, and shuts it."""
+    from embodied.scene.generator import generate_house
+    from embodied.tasks.spec import StateEdit, apply_edits
+
+    microwave = 84
+    world = World.from_spec(apply_edits(generate_house(11), (StateEdit(microwave, "OPEN"),)))
+    world.settle(1.0)
+    assert world.scene.index.nodes[microwave].class_name == "microwave"
+    ex = SkillExecutor(world)
+    for action in (Action("WALK", (microwave,)), Action("CLOSE", (microwave,))):
+        result = ex.execute(action)
+        assert result.success, result.message
+    assert "CLOSED" in world.state().nodes[microwave].states
