@@ -354,7 +354,7 @@ def grab(ctx: SkillContext, prop: int) -> None:
             raise
         plan = plan_grasp(ctx, prop, host, mode, part, placement)  # the base may have moved: entry and exit face the robot
         try:
-            transfer(ctx, plan.entry, "approach", near=near, avoid=plan.avoid, fingers=plan.opening, hold_base=True)
+            transfer(ctx, plan.entry, "approach", near=near, avoid=plan.avoid, fingers=plan.opening)
             reach(ctx, plan.pre, "approach", near=near, avoid=plan.avoid)
             reach(ctx, plan.pinch, "approach", speed=ctx.config.fine_speed, near=near, avoid=plan.avoid)
             break

@@ -97,24 +97,19 @@ def transfer(
     avoid: frozenset[int] = frozenset(),
     fingers: float | None = None,
     orientation: bool = True,
-    hold_base: bool = False,
 ) -> None:
     """Free-space move of the gripper to `target`: straight up (or down) to the target's height
-    where the gripper is, then straight across, so the arm never sweeps through furniture below.
-
-    With `hold_base` the gripper is first lifted and turned with the base held within
-    `VIA_BASE_SCALE` of its IK window (then, if that fails, with all of it): one-iteration IK
-    would otherwise turn a folded gripper partly by driving the base tens of cm."""
+    where the gripper is, then straight across, so the arm never sweeps through furniture below."""
     here = ctx.world.data.site_xpos[ctx.world.scene.index.robot.grasp_site_id].copy()
     goal = target.translation()
     via = np.array([here[0], here[1], max(goal[2], here[2]) + 0.03])
     if fingers is not None:
         ctx.controller.command_fingers(fingers)
     lifted = mink.SE3.from_rotation_and_translation(target.rotation(), via)
-    try:
-        reach(ctx, lifted, phase, near=near, avoid=avoid, orientation=orientation, base_scale=VIA_BASE_SCALE if hold_base else 1.0)
+    try:  # turning the gripper where it is needs no base motion: one-iteration IK would drift the base tens of cm
+        reach(ctx, lifted, phase, near=near, avoid=avoid, orientation=orientation, base_scale=VIA_BASE_SCALE)
     except SkillFailure as failure:
-        if not hold_base or failure.kind is not FailureKind.UNREACHABLE:
+        if failure.kind is not FailureKind.UNREACHABLE:
             raise
         reach(ctx, lifted, phase, near=near, avoid=avoid, orientation=orientation)
     reach(ctx, target, phase, near=near, avoid=avoid, orientation=orientation)
