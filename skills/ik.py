@@ -136,12 +136,8 @@ class WholeBodyIK:
         near: np.ndarray | None = None,
         avoid: frozenset[int] = frozenset(),
         base_only: frozenset[int] = frozenset(),
-        base_scale: float = 1.0,
     ) -> None:
         """Start from measured joints `q_robot`; confine the base around it; avoid furniture near `near`.
-
-        `base_scale` shrinks the base's window (`base_window`, `base_yaw_window`) for moves that
-        should not need the base at all.
 
         `avoid` holds scene geom ids the arm may touch (the support under a prop, a grasped handle);
         `base_only` holds geoms only the base must keep clear of (the door leaf being pulled).
@@ -151,9 +147,9 @@ class WholeBodyIK:
         q[self.qadr] = q_robot
         m = self.model
         windows = (
-            ("base_x", cfg.base_window * base_scale),
-            ("base_y", cfg.base_window * base_scale),
-            ("base_yaw", cfg.base_yaw_window * base_scale),
+            ("base_x", cfg.base_window),
+            ("base_y", cfg.base_window),
+            ("base_yaw", cfg.base_yaw_window),
             ("left_finger", 1e-4),
             ("right_finger", 1e-4),
         )  # fingers are frozen: commanded directly

@@ -38,7 +38,6 @@ JOINT_SPEED = {"torso_lift": 0.3, "default": 1.2}  # m/s, rad/s for joint-space 
 
 
 IK_EVERY = 2  # control steps per IK update while following a straight gripper path
-VIA_BASE_SCALE = 0.1  # share of the IK base window allowed while `transfer` lifts and turns the gripper in place
 COMFORT_REACH = (0.3, 0.75)  # m, horizontal base-centre-to-target distances the arm works well at
 
 
@@ -105,13 +104,7 @@ def transfer(
     via = np.array([here[0], here[1], max(goal[2], here[2]) + 0.03])
     if fingers is not None:
         ctx.controller.command_fingers(fingers)
-    lifted = mink.SE3.from_rotation_and_translation(target.rotation(), via)
-    try:  # turning the gripper where it is needs no base motion: one-iteration IK would drift the base tens of cm
-        reach(ctx, lifted, phase, near=near, avoid=avoid, orientation=orientation, base_scale=VIA_BASE_SCALE)
-    except SkillFailure as failure:
-        if failure.kind is not FailureKind.UNREACHABLE:
-            raise
-        reach(ctx, lifted, phase, near=near, avoid=avoid, orientation=orientation)
+    reach(ctx, mink.SE3.from_rotation_and_translation(target.rotation(), via), phase, near=near, avoid=avoid, orientation=orientation)
     reach(ctx, target, phase, near=near, avoid=avoid, orientation=orientation)
 
 
@@ -221,17 +214,15 @@ def reach(
     track_tolerance: float = 0.025,
     fingers: float | None = None,
     tolerance: float | None = None,
-    base_scale: float = 1.0,
 ) -> None:
     """Move the grasp site along a straight line to `target` with whole-body IK under physics.
 
     Raises UNREACHABLE when IK cannot converge within tolerance or the arm cannot follow it.
-    `base_scale` shrinks how far IK may move the base (see `WholeBodyIK.begin`).
     """
     c, ik, cfg = ctx.controller, ctx.ik, ctx.config
     speed = speed or cfg.reach_speed
     dt = c.config.control_dt
-    c.timed_ik(ik.begin, c.q(), near, avoid, base_scale=base_scale)
+    c.timed_ik(ik.begin, c.q(), near, avoid)
     start = ik.site_pose()
     dist, rot = pose_error(start, target)
     n = max(1, int(math.ceil(max(dist / speed, rot / 1.2) / dt)))
@@ -249,8 +240,7 @@ def reach(
         c.step(phase)
         if ik.converged(target, orientation, tolerance) and site_error(ctx, target) < track_tolerance:
             return
-    if not ik.converged(target, orientation, tolerance) and not _solve_offline(ctx, target, phase, orientation, near, avoid, tolerance,
-                                                                              base_scale):  # fmt: skip
+    if not ik.converged(target, orientation, tolerance) and not _solve_offline(ctx, target, phase, orientation, near, avoid, tolerance):
         pos, ang = pose_error(ik.site_pose(), target)
         raise SkillFailure(FailureKind.UNREACHABLE, phase, "the arm cannot reach the required pose", ik_error_m=pos, ik_error_rad=ang)
     if site_error(ctx, target) < track_tolerance:
@@ -264,13 +254,11 @@ def reach(
     )  # fmt: skip
 
 
-def _solve_offline(
-    ctx: SkillContext, target: mink.SE3, phase: str, orientation: bool, near, avoid, tolerance, base_scale: float = 1.0
-) -> bool:
+def _solve_offline(ctx: SkillContext, target: mink.SE3, phase: str, orientation: bool, near, avoid, tolerance) -> bool:
     """The online IK (one iteration per step) got stuck: solve from the current state with many
     iterations, then move the joints there in joint space. True when the arm got there."""
     c, ik = ctx.controller, ctx.ik
-    c.timed_ik(ik.begin, c.q(), near, avoid, base_scale=base_scale)
+    c.timed_ik(ik.begin, c.q(), near, avoid)
     for _ in range(40):
         c.timed_ik(ik.solve, target, 0.05, 10, orientation)
         if ik.converged(target, orientation, tolerance):

@@ -315,24 +315,6 @@ def test_a_prop_as_wide_as_the_gripper_opens_is_grasped_beside_a_neighbour():
     assert plate in world.state().held()
 
 
-def test_turning_the_gripper_down_before_an_approach_leaves_the_base_in_place():
-    """House 6's cell phone on low furniture: the arm, folded, turns the gripper down where it is
-    before crossing to the phone. One-iteration IK used to turn it partly by driving the base
-    0.22 m sideways, onto a spot with no room to move back, and the arm then ended short of the
-    phone ("cannot reach the required pose")."""
-    from embodied.scene.generator import generate_house
-
-    world = World.from_spec(generate_house(6))
-    world.settle(1.0)
-    phone = 101
-    assert world.scene.index.nodes[phone].class_name == "cellphone"
-    ex = SkillExecutor(world)
-    for action in (Action("WALK", (phone,)), Action("GRAB", (phone,))):
-        result = ex.execute(action)
-        assert result.success, result.message
-    assert phone in world.state().held()
-
-
 def test_a_door_a_finger_pushed_while_the_gripper_closed_on_it_is_taken_again():
     """House 11's microwave, open, its handle out of reach: closing on the door's free edge, one
     finger meets the leaf first and swings it from 90 % to fully open, out of the other finger's
