@@ -27,6 +27,9 @@ DROP_HEIGHT = 0.008  # m above the support at which the object is released
 DROP_HEIGHTS = (DROP_HEIGHT, 0.05)  # release heights tried in interiors, lowest first
 WRIST_ABOVE_SITE = 0.25  # m of gripper and wrist above the grasp site in a top grasp
 PALM_MARGIN = 0.09  # m kept between an object and the side walls of a cabinet (the palm is 0.17 m wide)
+PALM_WIDTH = 0.17  # m, across the palm
+PALM_BAND = 0.05  # m above and below the grasp height that a level hand and its wrist fill
+LANE_BLOCKED_PENALTY = 10.0  # spot score added where a prop stands between the spot and the opening
 BASIN_RELEASE_ABOVE_RIM = 0.02  # m between an open basin's rim and the bottom of an object let go into it from a level hand
 COMFORT_HEIGHT = (0.45, 1.25)  # m: support heights the arm places at most reliably (others rank last)
 
@@ -126,6 +129,7 @@ def _spots_on_grid(ctx: SkillContext, regions, held: HeldGeometry, gripper_at, o
         support_z = center[2] - region.half[2] if region.kind == "interior" else center[2]
         hx, hy = float(region.half[0]), float(region.half[1])
         side = PALM_MARGIN if ceiling_of(ctx, region) is not None else 0.005  # room for the palm between side walls
+        band = _lane_band(ctx, region, held, gripper_at(region, center), support_z) if ctx.held is not None else None
         for u in np.arange(-hx, hx + 1e-9, step):
             for v in np.arange(-hy, hy + 1e-9, step):
                 p = center + rot[:, 0] * u + rot[:, 1] * v
@@ -138,6 +142,9 @@ def _spots_on_grid(ctx: SkillContext, regions, held: HeldGeometry, gripper_at, o
                 hi = np.array([*(p[:2] + half + PLACE_CLEARANCE), p[2] + held.height])
                 if np.any(np.all(lo < obstacle_hi, axis=1) & np.all(obstacle_lo < hi, axis=1)):
                     continue
+                lane_blocked = band is not None and _lane_blocked(
+                    p, float(half @ np.abs(rot[:2, 1])), center, rot, region, band, obstacle_lo, obstacle_hi
+                )
                 # Prefer the middle of the region's width, its front half, comfortable heights, then nearness.
                 score = (
                     abs(u)
@@ -145,22 +152,72 @@ def _spots_on_grid(ctx: SkillContext, regions, held: HeldGeometry, gripper_at, o
                     + 2.0 * max(0.0, COMFORT_HEIGHT[0] - support_z)
                     + 2.0 * max(0.0, support_z - COMFORT_HEIGHT[1])
                     + 0.2 * float(np.linalg.norm(p[:2] - base_xy))
+                    + LANE_BLOCKED_PENALTY * lane_blocked  # behind another prop: tried only when nothing else is free
                 )
                 spots.append(Spot(region, p, score))
     spots.sort(key=lambda s: s.score)
     return spots
 
 
+def _lane_band(
+    ctx: SkillContext, region: RegionBinding, held: HeldGeometry, gripper: np.ndarray, support_z: float
+) -> tuple[float, float] | None:
+    """(low, high) heights (m, world) that the hand and the held object fill while they come in
+    through the front of a closed-top interior to a spot on its floor at `support_z`, or None where
+    the hand comes from above. A level hand (front grasp) fills PALM_BAND either side of the grasp
+    height; a hand pointing down carries the object in at the approach height below the ceiling
+    (as `_place_poses` lifts it) and everything above that."""
+    ceiling = ceiling_of(ctx, region)
+    if ceiling is None:
+        return None
+    site_above_bottom = -float((gripper @ held.bottom_in_site)[2])
+    if ctx.held.mode == "front":
+        grip_z = support_z + site_above_bottom
+        return grip_z - PALM_BAND, grip_z + PALM_BAND
+    site_z = support_z + DROP_HEIGHT + site_above_bottom
+    up = float(np.clip(ceiling - site_z - WRIST_ABOVE_SITE - max(0.0, site_above_bottom), 0.02, ctx.config.pregrasp_offset))
+    return support_z + DROP_HEIGHT + up, math.inf
+
+
+def _lane_blocked(
+    p: np.ndarray, depth: float, center: np.ndarray, rot: np.ndarray, region: RegionBinding, band, obstacle_lo, obstacle_hi
+) -> bool:
+    """True when a prop stands in the lane from a spot `p` (3,) to the front of its interior, the
+    palm's width across and within the heights `band`: the hand would push it over on its way in.
+    `depth` (m) is how far the object reaches from `p` towards the front."""
+    u, v = float((p - center) @ rot[:, 0]), float((p - center) @ rot[:, 1])
+    corners = [
+        center + rot[:, 0] * (u + du) + rot[:, 1] * w
+        for du in (-0.5 * PALM_WIDTH, 0.5 * PALM_WIDTH)
+        for w in (v + depth, float(region.half[1]))
+    ]
+    lane_lo = np.array([*np.min(corners, axis=0)[:2], band[0]])
+    lane_hi = np.array([*np.max(corners, axis=0)[:2], band[1]])
+    return bool(np.any(np.all(lane_lo < obstacle_hi, axis=1) & np.all(obstacle_lo < lane_hi, axis=1)))
+
+
+def target_regions(ctx: SkillContext, target: int, relation: str, region_name: str | None = None) -> list[RegionBinding]:
+    """The surfaces (relation ON) or interiors (INSIDE) of node `target`, or just `region_name`."""
+    kind = "surface" if relation == "ON" else "interior"
+    return [r for r in ctx.world.scene.index.regions_of(target) if r.kind == kind and (region_name is None or r.name == region_name)]
+
+
+def placement_spots(ctx: SkillContext, regions: list[RegionBinding], held: HeldGeometry, reach_from: dict[str, np.ndarray]) -> list[Spot]:
+    """Free spots for the held object, best first, held as the arm would place it reaching from
+    `reach_from[region.name]` (world xy)."""
+    site = ctx.world.data.site_xmat[ctx.world.scene.index.robot.grasp_site_id].reshape(3, 3)
+    return free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, reach_from[region.name]))
+
+
 def place(ctx: SkillContext, target: int, relation: str, region_name: str | None = None) -> None:
     """Put the held object ON a surface or INSIDE a container of node `target`."""
     assert ctx.held is not None
     idx = ctx.world.scene.index
-    kind = "surface" if relation == "ON" else "interior"
-    regions = [r for r in idx.regions_of(target) if r.kind == kind and (region_name is None or r.name == region_name)]
+    regions = target_regions(ctx, target, relation, region_name)
     held = held_geometry(ctx)
     site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
     reach_from = {region.name: _reach_from(ctx, region) for region in regions}  # once per region, not per candidate
-    spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, reach_from[region.name]))
+    spots = placement_spots(ctx, regions, held, reach_from)
     if not spots:
         raise SkillFailure(
             FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} {{node:{target}}} for {{0}}"
@@ -190,12 +247,18 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
             last = failure
             continue
         refit = _refit_spot(ctx, regions, held, site, spot)  # the object turns with the base: re-check its footprint
-        if refit is None:
+        aim_from = None
+        if refit is None and ctx.held.mode == "top" and ceiling_of(ctx, spot.region) is not None:
+            # Nothing fits turned across this reach (a full cabinet): keep the object turned as it was when the
+            # spot was chosen, square to the opening, and let the wrist make up the rest (IK decides).
+            aim_from = reach_from[spot.region.name]
+        elif refit is None:
             last = SkillFailure(FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} "
                                 f"{{node:{target}}} for {{0}}, held the way the arm can reach from there")  # fmt: skip
             continue
-        spot = refit
-        poses = _place_poses(ctx, spot, site, held, drop=drop)  # re-aim from the new base pose
+        else:
+            spot = refit
+        poses = _place_poses(ctx, spot, site, held, drop=drop, aim_from=aim_from)  # re-aim from the new base pose
         prop = ctx.held.node_id
         try:
             _move_to_place(ctx, poses, near, avoid)
@@ -293,13 +356,20 @@ def _gripper_rotation(
 
 
 def _place_poses(
-    ctx: SkillContext, spot: Spot, site_rot: np.ndarray, held: HeldGeometry, base_xy: np.ndarray | None = None, drop: float = DROP_HEIGHT
+    ctx: SkillContext,
+    spot: Spot,
+    site_rot: np.ndarray,
+    held: HeldGeometry,
+    base_xy: np.ndarray | None = None,
+    drop: float = DROP_HEIGHT,
+    aim_from: np.ndarray | None = None,
 ) -> dict[str, mink.SE3]:
     """Gripper poses that put the held object's bottom centre `drop` (m) above `spot`, for a
-    robot standing at `base_xy` (default: where it stands now)."""
+    robot standing at `base_xy` (default: where it stands now), with the gripper turned as for a
+    reach from `aim_from` (world xy; default `base_xy`)."""
     mode = ctx.held.mode
     base_xy = ctx.base_pose().xy if base_xy is None else np.asarray(base_xy, float)
-    rotation = _gripper_rotation(ctx, spot.region, spot.position, site_rot, base_xy)
+    rotation = _gripper_rotation(ctx, spot.region, spot.position, site_rot, base_xy if aim_from is None else aim_from)
     bottom_in_site = held.bottom_in_site
     target_bottom = spot.position + [0, 0, drop]
     place_site = target_bottom - rotation @ bottom_in_site

@@ -331,3 +331,55 @@ def test_a_door_a_finger_pushed_while_the_gripper_closed_on_it_is_taken_again():
         result = ex.execute(action)
         assert result.success, result.message
     assert "CLOSED" in world.state().nodes[microwave].states
+
+
+def test_a_full_cabinet_takes_an_object_held_as_the_free_spot_assumed():
+    """House 18's bathroom cabinet, with a face cream added to its three props: the base stops
+    beside the opening, and held across that diagonal reach the bar of soap fits nowhere. PUTIN
+    keeps it turned square to the opening, as the free spot was found, and the wrist makes up the
+    rest (before, the skill gave NO_SPACE)."""
+    from embodied.scene.generator import generate_house
+    from embodied.tasks.spec import AddProp, StateEdit, apply_edits
+
+    door, cabinet, soap = 15, 37, 170
+    world = World.from_spec(apply_edits(generate_house(18), (StateEdit(door, "OPEN"), AddProp(900, "facecream", cabinet, "INSIDE"))))
+    world.settle(1.0)
+    assert world.scene.index.nodes[cabinet].class_name == "bathroomcabinet"
+    ex = SkillExecutor(world)
+    for action in (Action("WALK", (cabinet,)), Action("OPEN", (cabinet,)), Action("WALK", (soap,)), Action("GRAB", (soap,)),
+                   Action("WALK", (cabinet,)), Action("PUTIN", (soap, cabinet))):  # fmt: skip
+        result = ex.execute(action)
+        assert result.success, result.message
+    assert world.state().has(soap, "INSIDE", cabinet)
+
+
+def test_spots_behind_a_standing_prop_rank_after_those_with_a_clear_way_in():
+    """A milk carton at the front of an open cabinet, a wine glass held from above: the glass
+    would pass the carton's top by less than nothing on its way to a spot behind it (in house 17
+    a bowl knocked a glass out of a cabinet that way). Spots in that lane rank last."""
+    from skills.placing import MAX_SPOTS, SPOT_SPACING, held_geometry, placement_spots, target_regions
+
+    d = SceneDraft("lane", rooms=[("kitchen", 4.0, 4.0)])
+    table = d.add_fixture("kitchentable", 2.0, 2.6)
+    cabinet = d.add_fixture("kitchencabinet", 2.0, 0.34, FACING["+y"], states={"OPEN"})
+    milk = d.add_prop("milk", inside=cabinet, at=(0.0, 0.2))  # its front edge 2.7 cm behind the opening
+    glass = d.add_prop("wineglass", on=table, at=(0.0, -0.25))
+    d.place_robot(2.0, 1.4, math.pi / 2)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    for action in (Action("WALK", (glass,)), Action("GRAB", (glass,)), Action("WALK", (cabinet,))):
+        assert ex.execute(action).success
+    ctx = ex.ctx
+    regions = target_regions(ctx, cabinet, "INSIDE")
+    spots = placement_spots(ctx, regions, held_geometry(ctx), {r.name: ctx.base_pose().xy for r in regions})
+    milk_xy = world.data.xpos[world.scene.index.props[milk].body_id][:2]
+
+    def behind(xy) -> bool:  # the front is +y: directly behind the carton, overlapping it across the lane
+        return abs(float(xy[0] - milk_xy[0])) < 0.035 + 0.035 and float(xy[1] - milk_xy[1]) < -0.05
+
+    assert any(behind(s.position) for s in spots)  # there is room behind it
+    tried: list[np.ndarray] = []  # the spots PUTIN tries, in order
+    for s in spots:
+        if len(tried) < MAX_SPOTS and all(float(np.linalg.norm(s.position - t)) >= SPOT_SPACING for t in tried):
+            tried.append(s.position)
+    assert not any(behind(p) for p in tried), tried
