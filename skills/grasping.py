@@ -179,6 +179,31 @@ def fit_fingers(
     return 0.0, widest
 
 
+def fingers_land_on_host(
+    ctx: SkillContext, host: int | None, part: int | None, center: np.ndarray, closing_axis: np.ndarray, opening: float, tip_z: float
+) -> bool:
+    """True when a top grasp's fingers, opened `opening` (m) each side of `center` along
+    `closing_axis`, would come down to `tip_z` on the host's own geometry (a drawer's side wall
+    a few cm from the prop) instead of beside the prop."""
+    if host is None or ctx.world.scene.index.nodes[host].kind != "fixture":
+        return False
+    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
+    u = np.asarray(closing_axis[:2], float) / max(float(np.linalg.norm(closing_axis[:2])), 1e-9)
+    v = np.array([-u[1], u[0]])
+    a, b = np.meshgrid(
+        np.linspace(opening + FINGER_SPAN[0], opening + FINGER_SPAN[1], 5), np.linspace(-FINGER_HALF_HEIGHT, FINGER_HALF_HEIGHT, 5)
+    )
+    pts = np.concatenate([center[:2] + side * a.reshape(-1, 1) * u + b.reshape(-1, 1) * v for side in (-1.0, 1.0)])  # (50, 2)
+    for g in range(m.ngeom):
+        body = int(m.geom_bodyid[g])
+        if idx.body_owner.get(body) != host or not m.geom_contype[g] or (m.body_weldid[body] != 0 and body != part):
+            continue
+        lo, hi = world_aabb(m, d, [g])
+        if hi[2] > tip_z + 0.005 and np.any(np.all((pts >= lo[:2] - 0.003) & (pts <= hi[:2] + 0.003), axis=1)):
+            return True
+    return False
+
+
 def props_top_under(ctx: SkillContext, points: np.ndarray, skip: int) -> float:
     """Highest top (m) of the props other than `skip` and the held one above any of the world xy
     `points` (N, 2), within 1 cm; -inf if none. A tall box between the robot and a small prop
@@ -227,15 +252,21 @@ def plan_grasp(
     to_prop = center[:2] - robot_xy
     to_prop /= max(np.linalg.norm(to_prop), 1e-9)
     width = 2 * min(hx, hy)
+    z = bottom + max(TIP_BEYOND_SITE + 0.004, 0.5 * height, height - PALM_BEHIND_SITE + 0.015)  # top grasp site height
     if cls.shape == "cylinder" or (cls.shape == "mesh" and abs(hx - hy) < 1e-3):  # round: close across the reach
         narrow = np.array([-to_prop[1], to_prop[0], 0.0])
+        widest = min(FINGER_OPEN, 0.5 * width + 0.025)
+        tip_z = z - TIP_BEYOND_SITE
+        if mode == "top" and fingers_land_on_host(ctx, host, part, center, narrow, widest, tip_z):
+            along = np.array([to_prop[0], to_prop[1], 0.0])  # a wall beside it: close along the reach instead, if that is clear
+            if not fingers_land_on_host(ctx, host, part, center, along, widest, tip_z):
+                narrow = along
     tilt = TILTED_GRASP if mode == "tilted" else 0.0
     hlo, hhi = host_bounds(ctx, host, list(binding.geom_ids), part)
     if mode in ("top", "tilted"):
         if float(np.dot(narrow[:2], [-to_prop[1], to_prop[0]])) < 0:
             narrow = -narrow
         rotation = top_rotation(narrow, tilt, to_prop)
-        z = bottom + max(TIP_BEYOND_SITE + 0.004, 0.5 * height, height - PALM_BEHIND_SITE + 0.015)
         shift, opening = fit_fingers(ctx, prop, center, narrow, width, z - TIP_BEYOND_SITE)
         pinch = np.array([center[0], center[1], z]) + shift * np.array([narrow[0], narrow[1], 0.0]) / np.linalg.norm(narrow[:2])
         clear_top = float(hi[2]) - z + TIP_BEYOND_SITE + 0.03  # fingertips above the prop's top

@@ -383,3 +383,19 @@ def test_spots_behind_a_standing_prop_rank_after_those_with_a_clear_way_in():
         if len(tried) < MAX_SPOTS and all(float(np.linalg.norm(s.position - t)) >= SPOT_SPACING for t in tried):
             tried.append(s.position)
     assert not any(behind(p) for p in tried), tried
+
+
+def test_a_round_prop_beside_a_drawer_wall_is_taken_with_the_fingers_along_the_reach():
+    """A face cream jar 2.7 cm from the side wall of an open nightstand drawer: closing across the
+    reach, one finger comes down on the wall and the arm is stopped (in house 19, 9 cm above the
+    jar). GRAB closes along the reach instead, where both fingers come down clear."""
+    d = SceneDraft("drawer_wall", rooms=[("bedroom", 4.0, 4.0)])
+    nightstand = d.add_fixture("nightstand", 2.0, 0.27, FACING["+y"], states={"OPEN"})
+    jar = d.add_prop("facecream", inside=nightstand, region="drawer", at=(-0.145, 0.0))  # 2.7 cm from the wall
+    d.place_robot(2.0, 1.4, -math.pi / 2)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    for action in (Action("WALK", (jar,)), Action("GRAB", (jar,))):
+        result = ex.execute(action)
+        assert result.success, result.message
+    assert jar in world.state().held()
