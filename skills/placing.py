@@ -3,6 +3,7 @@ wait for rest, and verify ON / INSIDE from physics."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -42,6 +43,7 @@ class Spot:
     region: RegionBinding
     position: np.ndarray  # (3,) object bottom centre, world
     score: float
+    turned: bool = False  # held from above and put down a quarter turn round: the fingers close along the reach
 
 
 def region_world(ctx: SkillContext, region: RegionBinding) -> tuple[np.ndarray, np.ndarray]:
@@ -202,11 +204,14 @@ def target_regions(ctx: SkillContext, target: int, relation: str, region_name: s
     return [r for r in ctx.world.scene.index.regions_of(target) if r.kind == kind and (region_name is None or r.name == region_name)]
 
 
-def placement_spots(ctx: SkillContext, regions: list[RegionBinding], held: HeldGeometry, reach_from: dict[str, np.ndarray]) -> list[Spot]:
+def placement_spots(
+    ctx: SkillContext, regions: list[RegionBinding], held: HeldGeometry, reach_from: dict[str, np.ndarray], turned: bool = False
+) -> list[Spot]:
     """Free spots for the held object, best first, held as the arm would place it reaching from
-    `reach_from[region.name]` (world xy)."""
+    `reach_from[region.name]` (world xy), a quarter turn round if `turned`."""
     site = ctx.world.data.site_xmat[ctx.world.scene.index.robot.grasp_site_id].reshape(3, 3)
-    return free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, reach_from[region.name]))
+    spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, reach_from[region.name], turned))
+    return [dataclasses.replace(spot, turned=True) for spot in spots] if turned else spots
 
 
 def place(ctx: SkillContext, target: int, relation: str, region_name: str | None = None) -> None:
@@ -218,6 +223,9 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
     site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
     reach_from = {region.name: _reach_from(ctx, region) for region in regions}  # once per region, not per candidate
     spots = placement_spots(ctx, regions, held, reach_from)
+    if not spots and ctx.held.mode == "top" and ctx.held.tilt == 0.0:
+        # Nothing fits with the object along the reach (a toothbrush in a shallow, half-full cabinet): try it across.
+        spots = placement_spots(ctx, regions, held, reach_from, turned=True)
     if not spots:
         raise SkillFailure(
             FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} {{node:{target}}} for {{0}}"
@@ -322,9 +330,10 @@ def _refit_spot(ctx: SkillContext, regions, held: HeldGeometry, site: np.ndarray
     """The free spot nearest `spot` (within `radius` m, same region) for the object as it would be
     turned when placed from where the base stands now, or None. Spots are chosen before the base
     moves, and a long object placed from above turns with the reach direction."""
-    fresh = free_spots(ctx, [spot.region], held, lambda region, p: _gripper_rotation(ctx, region, p, site, ctx.base_pose().xy))
+    fresh = free_spots(ctx, [spot.region], held, lambda region, p: _gripper_rotation(ctx, region, p, site, ctx.base_pose().xy, spot.turned))
     near = [s for s in fresh if float(np.linalg.norm(s.position - spot.position)) <= radius]
-    return min(near, key=lambda s: float(np.linalg.norm(s.position - spot.position))) if near else None
+    best = min(near, key=lambda s: float(np.linalg.norm(s.position - spot.position))) if near else None
+    return dataclasses.replace(best, turned=spot.turned) if best is not None else None
 
 
 def _move_to_place(ctx: SkillContext, poses: dict[str, mink.SE3], near: np.ndarray, avoid: frozenset[int]) -> None:
@@ -341,15 +350,16 @@ def _move_to_place(ctx: SkillContext, poses: dict[str, mink.SE3], near: np.ndarr
 
 
 def _gripper_rotation(
-    ctx: SkillContext, region: RegionBinding, position: np.ndarray, site_rot: np.ndarray, base_xy: np.ndarray
+    ctx: SkillContext, region: RegionBinding, position: np.ndarray, site_rot: np.ndarray, base_xy: np.ndarray, turned: bool = False
 ) -> np.ndarray:
     """Gripper rotation for placing at `position` from a robot at `base_xy`: top grasps close
-    across the reach direction, leaning as far as when the object was grasped (so it is put down as
-    upright as it was picked up); front grasps point into the region."""
+    across the reach direction (along it if `turned`), leaning as far as when the object was
+    grasped (so it is put down as upright as it was picked up); front grasps point into the region."""
     if ctx.held.mode == "top":
         reach_dir = position[:2] - base_xy
         lateral = np.array([-reach_dir[1], reach_dir[0], 0.0]) / max(float(np.linalg.norm(reach_dir)), 1e-9)
-        return top_rotation(lateral if float(np.dot(lateral, site_rot[:, 1])) >= 0 else -lateral, ctx.held.tilt, reach_dir)
+        closing = np.array([reach_dir[0], reach_dir[1], 0.0]) / max(float(np.linalg.norm(reach_dir)), 1e-9) if turned else lateral
+        return top_rotation(closing if float(np.dot(closing, site_rot[:, 1])) >= 0 else -closing, ctx.held.tilt, reach_dir)
     _, rot = region_world(ctx, region)
     inward = -rot[:, 1] if region.kind == "interior" else (position[:2] - base_xy)
     return front_rotation(np.asarray(inward[:2], float))
@@ -369,7 +379,7 @@ def _place_poses(
     reach from `aim_from` (world xy; default `base_xy`)."""
     mode = ctx.held.mode
     base_xy = ctx.base_pose().xy if base_xy is None else np.asarray(base_xy, float)
-    rotation = _gripper_rotation(ctx, spot.region, spot.position, site_rot, base_xy if aim_from is None else aim_from)
+    rotation = _gripper_rotation(ctx, spot.region, spot.position, site_rot, base_xy if aim_from is None else aim_from, spot.turned)
     bottom_in_site = held.bottom_in_site
     target_bottom = spot.position + [0, 0, drop]
     place_site = target_bottom - rotation @ bottom_in_site

@@ -399,3 +399,22 @@ def test_a_round_prop_beside_a_drawer_wall_is_taken_with_the_fingers_along_the_r
         result = ex.execute(action)
         assert result.success, result.message
     assert jar in world.state().held()
+
+
+def test_a_long_object_that_fits_only_across_a_shallow_cabinet_is_put_in_across():
+    """A toothbrush (18 cm) held from above goes into a bathroom cabinet whose middle is lined
+    with jars: lengthwise along the reach it fits nowhere, so PUTIN puts it in across, the
+    fingers closing along the reach (house 0's cabinet gave NO_SPACE)."""
+    d = SceneDraft("shallow_cabinet", rooms=[("bathroom", 4.0, 4.0)])
+    table = d.add_fixture("kitchentable", 2.0, 2.6)
+    cabinet = d.add_fixture("bathroomcabinet", 2.0, 0.3, FACING["+y"], states={"OPEN"})
+    for u in (-0.13, -0.045, 0.045, 0.13):
+        d.add_prop("facecream", inside=cabinet, at=(u, 0.0))
+    brush = d.add_prop("toothbrush", on=table, at=(0.0, -0.25), yaw=math.pi / 2)
+    d.place_robot(2.0, 1.4, math.pi / 2)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    for action in (Action("WALK", (brush,)), Action("GRAB", (brush,)), Action("WALK", (cabinet,)), Action("PUTIN", (brush, cabinet))):
+        result = ex.execute(action)
+        assert result.success, result.message
+    assert world.state().has(brush, "INSIDE", cabinet)
