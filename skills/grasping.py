@@ -105,8 +105,7 @@ def host_bounds(ctx: SkillContext, host: int | None, fallback: list[int], part: 
     m, idx = ctx.world.model, ctx.world.scene.index
     geoms = fallback
     if host is not None and idx.nodes[host].kind == "fixture":
-        geoms = [g for g in range(m.ngeom) if idx.body_owner.get(int(m.geom_bodyid[g])) == host and m.geom_contype[g]
-                 and (m.body_weldid[m.geom_bodyid[g]] == 0 or int(m.geom_bodyid[g]) == part)]  # fmt: skip
+        geoms = [g for g in idx.solid_geoms(m, host) if m.body_weldid[m.geom_bodyid[g]] == 0 or int(m.geom_bodyid[g]) == part]
     return world_aabb(m, ctx.world.data, geoms)
 
 
@@ -116,9 +115,7 @@ def host_top_near(ctx: SkillContext, host: int | None, xy: np.ndarray, radius: f
         return -float("inf")
     m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
     top = -float("inf")
-    for g in range(m.ngeom):
-        if idx.body_owner.get(int(m.geom_bodyid[g])) != host or not m.geom_contype[g]:
-            continue
+    for g in idx.solid_geoms(m, host):
         lo, hi = world_aabb(m, d, [g])
         if float(np.linalg.norm(np.clip(xy, lo[:2], hi[:2]) - xy)) < radius:
             top = max(top, float(hi[2]))
@@ -194,9 +191,9 @@ def fingers_land_on_host(
         np.linspace(opening + FINGER_SPAN[0], opening + FINGER_SPAN[1], 5), np.linspace(-FINGER_HALF_HEIGHT, FINGER_HALF_HEIGHT, 5)
     )
     pts = np.concatenate([center[:2] + side * a.reshape(-1, 1) * u + b.reshape(-1, 1) * v for side in (-1.0, 1.0)])  # (50, 2)
-    for g in range(m.ngeom):
+    for g in idx.solid_geoms(m, host):
         body = int(m.geom_bodyid[g])
-        if idx.body_owner.get(body) != host or not m.geom_contype[g] or (m.body_weldid[body] != 0 and body != part):
+        if m.body_weldid[body] != 0 and body != part:
             continue
         lo, hi = world_aabb(m, d, [g])
         if hi[2] > tip_z + 0.005 and np.any(np.all((pts >= lo[:2] - 0.003) & (pts <= hi[:2] + 0.003), axis=1)):
@@ -226,9 +223,7 @@ def host_top_under(ctx: SkillContext, host: int | None, points: np.ndarray) -> f
         return -float("inf")
     m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
     top = -float("inf")
-    for g in range(m.ngeom):
-        if idx.body_owner.get(int(m.geom_bodyid[g])) != host or not m.geom_contype[g]:
-            continue
+    for g in idx.solid_geoms(m, host):
         lo, hi = world_aabb(m, d, [g])
         if hi[2] > top and np.any(np.all((points >= lo[:2]) & (points <= hi[:2]), axis=1)):
             top = float(hi[2])
@@ -336,11 +331,10 @@ def ceiling_of(ctx: SkillContext, region) -> float | None:
     center = d.xpos[region.body_id] + rot @ region.center
     ceiling = float(center[2] + region.half[2])
     probe = np.array([center[0], center[1], ceiling + 0.015])
-    for g in range(m.ngeom):
-        if idx.body_owner.get(int(m.geom_bodyid[g])) == region.node_id and m.geom_contype[g]:
-            lo, hi = world_aabb(m, d, [g])
-            if np.all(lo <= probe) and np.all(probe <= hi):
-                return ceiling
+    for g in idx.solid_geoms(m, region.node_id):
+        lo, hi = world_aabb(m, d, [g])
+        if np.all(lo <= probe) and np.all(probe <= hi):
+            return ceiling
     return None
 
 

@@ -26,8 +26,7 @@ def node_bounds(ctx: SkillContext, node: int) -> tuple[np.ndarray, np.ndarray]:
     if idx.nodes[node].kind == "room":
         r = idx.rooms[node]
         return np.array([r.xmin, r.ymin, 0.0]), np.array([r.xmax, r.ymax, 2.0])
-    geoms = [g for g in range(m.ngeom) if idx.body_owner.get(int(m.geom_bodyid[g])) == node and m.geom_contype[g]]
-    return world_aabb(m, d, geoms)
+    return world_aabb(m, d, idx.solid_geoms(m, node))
 
 
 def walk_to_room(ctx: SkillContext, room: int, run: bool = False) -> None:

@@ -55,7 +55,7 @@ def touch(ctx: SkillContext, node: int, shove: float = 0.0) -> None:
     pushes are approached from the side facing the robot."""
     idx, d, m, c = ctx.world.scene.index, ctx.world.data, ctx.world.model, ctx.controller
     info = idx.nodes[node]
-    geoms = frozenset(g for g in range(m.ngeom) if idx.body_owner.get(int(m.geom_bodyid[g])) == node and m.geom_contype[g])
+    geoms = frozenset(idx.solid_geoms(m, node))
     lo, hi = world_aabb(m, d, list(geoms))
     center = 0.5 * (lo + hi)
     from_above = False

@@ -117,6 +117,7 @@ class SceneIndex:
     rooms: dict[int, Rect]
     floor_of_room: dict[int, int]
     body_owner: dict[int, int] = field(default_factory=dict)  # MuJoCo body id -> node id
+    _solid_geoms: dict[int, list[int]] = field(default_factory=dict, repr=False, compare=False)  # node id -> geom ids, filled on use
 
     def regions_of(self, node_id: int) -> list[RegionBinding]:
         return [r for r in self.regions if r.node_id == node_id]
@@ -127,6 +128,16 @@ class SceneIndex:
                 return r
         valid = [r.name for r in self.regions_of(node_id)]
         raise KeyError(f"node {node_id} has no region '{name}'; valid regions: {valid}")
+
+    def solid_geoms(self, model, node_id: int) -> list[int]:
+        """Ids (ascending) of the colliding geoms (contype != 0) of every body `node_id` owns,
+        articulated parts included, in `model` (the compiled model these bindings index)."""
+        if node_id not in self._solid_geoms:
+            body = model.geom_bodyid
+            self._solid_geoms[node_id] = [
+                g for g in range(model.ngeom) if self.body_owner.get(int(body[g])) == node_id and model.geom_contype[g]
+            ]
+        return self._solid_geoms[node_id]
 
     def node_of_body(self, body_id: int) -> int | None:
         """Scene node that owns a MuJoCo body (articulated parts belong to their fixture)."""
