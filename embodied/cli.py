@@ -8,7 +8,7 @@ embodied tasks list --split S                    task ids and titles
 embodied dataset build --out DIR                 the four splits as JSONL, with a data card
 embodied render [--seed S] --out house.png       a labelled floor plan or a camera image
 embodied state  [--seed S] [--json OUT]          the symbolic state after settling
-embodied bench world|skills|symbolic --json OUT  benchmark figures
+embodied bench NAME --json OUT                   benchmark figures (world, skills, symbolic, ...)
 """
 
 from __future__ import annotations
@@ -186,21 +186,10 @@ def cmd_dataset(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    if args.target == "world":
-        from embodied.bench.world_bench import main as bench_world
+    from embodied.bench import bench_main
 
-        result = bench_world(args.quick, Path(args.json))
-    elif args.target == "skills":
-        from embodied.bench.skills_bench import main as bench_skills
-
-        result = bench_skills(args.quick, Path(args.json), args.workers)
-    elif args.target == "symbolic":
-        from embodied.bench.symbolic_bench import main as bench_symbolic
-
-        result = bench_symbolic(args.quick, Path(args.json))
-    else:  # pragma: no cover - argparse restricts choices
-        raise SystemExit(f"unknown bench target {args.target}")
-    print(json.dumps({k: v for k, v in result.items() if k not in ("per_seed", "infeasible_mistakes")}, indent=2))
+    result = bench_main(args.target)(args.quick, Path(args.json), args.workers)
+    print(json.dumps({k: v for k, v in result.items() if k not in ("per_seed", "infeasible_mistakes", "cases")}, indent=2))
     print(f"wrote {args.json}")
     return 0
 
@@ -217,6 +206,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", choices=("fast", "quality"), default="fast")
     p.set_defaults(func=cmd_demo)
 
+    from embodied.bench import BENCHES
     from embodied.episodes.runner import FEEDBACK_MODES
     from embodied.evaluation.parallel import BACKENDS
     from embodied.tasks.dataset import SPLITS
@@ -279,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_state)
 
     p = sub.add_parser("bench", help="benchmarks that write JSON figures")
-    p.add_argument("target", choices=("world", "skills", "symbolic"))
+    p.add_argument("target", choices=sorted(BENCHES))
     p.add_argument("--quick", action="store_true", help="a short run (under a minute)")
     p.add_argument("--json", required=True, help="output JSON path")
     p.add_argument("--workers", type=int, default=None, help="worker processes (bench skills)")

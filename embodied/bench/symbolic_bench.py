@@ -66,7 +66,8 @@ def run_symbolic_bench(cfg: SymbolicBenchConfig) -> dict:
     }
 
 
-def main(quick: bool, out: Path) -> dict:
+def main(quick: bool, out: Path, workers: int | None = None) -> dict:
+    """The bench's entry point (`embodied.bench.BENCHES`); it runs in this process, so `workers` is unused."""
     cfg = SymbolicBenchConfig.quick() if quick else SymbolicBenchConfig()
     result = run_symbolic_bench(cfg)
     out = Path(out)

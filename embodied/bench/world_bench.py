@@ -126,7 +126,8 @@ def run_world_bench(cfg: WorldBenchConfig) -> dict:
     }
 
 
-def main(quick: bool, out: Path) -> dict:
+def main(quick: bool, out: Path, workers: int | None = None) -> dict:
+    """The bench's entry point (`embodied.bench.BENCHES`); it runs in this process, so `workers` is unused."""
     cfg = WorldBenchConfig.quick() if quick else WorldBenchConfig()
     result = run_world_bench(cfg)
     out = Path(out)
