@@ -17,6 +17,9 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import NoReturn
+
+from embodied.errors import Interrupted, UsageError
 
 DEFAULT_SEED = 0
 
@@ -107,12 +110,12 @@ def _find_task(task_id: str, dataset: str | None = None):
         try:
             return task_by_id(task_id)
         except KeyError as e:
-            raise SystemExit(f"{e.args[0]}; list the ids with `embodied tasks list --split SPLIT` ({', '.join(SPLITS)})") from None
+            raise UsageError(f"{e.args[0]}; list the ids with `embodied tasks list --split SPLIT` ({', '.join(SPLITS)})") from None
     for split in SPLITS:
         for t in split_tasks(split, dataset):
             if t.id == task_id:
                 return t
-    raise SystemExit(f"no task {task_id!r} in {dataset}; list the ids with `embodied tasks list --split SPLIT --dataset {dataset}`")
+    raise UsageError(f"no task {task_id!r} in {dataset}; list the ids with `embodied tasks list --split SPLIT --dataset {dataset}`")
 
 
 def _print_episode(record: dict) -> None:
@@ -136,10 +139,14 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
                        goal_feedback=args.goal_feedback)  # fmt: skip
     cfg = EvalConfig(planner=args.planner, split=args.split, episodes=args.episodes, dataset=args.dataset, episode=ep,
                      videos=args.videos, workers=args.workers, backend=args.backend, seed=args.seed)  # fmt: skip
-    summary = evaluate(cfg, Path(args.json))
-    keys = ("episodes", "sr", "gcr", "exec", "wall_s_per_episode", "symbolic_physical_agreement", "failure_kinds", "run_wall_s")
+    summary = evaluate(cfg, Path(args.json), fresh=args.fresh)
+    keys = ("episodes", "sr", "gcr", "exec", "wall_s_per_episode", "symbolic_physical_agreement", "failure_kinds", "run_wall_s",
+            "resumed_episodes", "errored_episodes")  # fmt: skip
     print(json.dumps({k: summary[k] for k in keys if k in summary}, indent=2))
     print(f"wrote {args.json} and {Path(args.json).parent / 'report.md'}")
+    if summary["errors"]:
+        print(f"{len(summary['errors'])} episodes ended in an error (listed in {args.json}); they run again on resume", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -194,8 +201,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """Bad flags give one line on stderr (and exit status 2), like every other refusal."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="embodied", description="Physics-grounded household planning benchmark")
+    parser = _Parser(prog="embodied", description="Physics-grounded household planning benchmark")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("demo", help="plan a task with the oracle, execute it physically, write report and video")
@@ -230,6 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=BACKENDS, default="local")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", required=True, help="summary JSON path; episodes go to <json stem>.episodes.jsonl")
+    p.add_argument("--fresh", action="store_true", help="start over: move an existing episode log aside (.prev) instead of resuming it")
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("run", help="execute a script file (one line per action) on a task")
@@ -278,8 +293,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; bad input prints one line on stderr and returns 2, Ctrl-C returns 130."""
     args = build_parser().parse_args(argv)
-    return int(args.func(args) or 0)
+    try:
+        return int(args.func(args) or 0)
+    except UsageError as e:
+        print(f"embodied {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except Interrupted as e:
+        print(e, file=sys.stderr)
+        return 130
+    except KeyboardInterrupt:
+        print(f"embodied {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

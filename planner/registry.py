@@ -22,3 +22,9 @@ def make_planner(name: str) -> Planner:
     if name not in PLANNERS:
         raise KeyError(f"unknown planner {name!r}; valid planners: {', '.join(sorted(PLANNERS))}")
     return PLANNERS[name]()
+
+
+def planner_checkpoint(name: str) -> str | None:
+    """A hash of the planner's learned weights (part of an evaluation's run identity), or None for
+    planners without any. Learned planners expose it as a `checkpoint_hash` attribute."""
+    return getattr(make_planner(name), "checkpoint_hash", None)

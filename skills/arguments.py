@@ -11,6 +11,7 @@ from collections.abc import Mapping
 from embodied.scene.catalog import canonical_class
 from skills.actions import Action
 from skills.results import FailureKind, SkillFailure
+from skills.verbalize import shorten
 from skills.verbs import VERBS as SKILLS
 
 
@@ -20,7 +21,9 @@ def check_arguments(action: Action, class_of: Mapping[int, str]) -> None:
     verb = action.verb.upper()
     if verb not in SKILLS:
         raise SkillFailure(
-            FailureKind.INVALID_ARGUMENT, "parse", f"[{action.verb}] is not a known action; valid actions: {', '.join(sorted(SKILLS))}"
+            FailureKind.INVALID_ARGUMENT,
+            "parse",
+            f"[{shorten(action.verb, 24)}] is not a known action; valid actions: {', '.join(sorted(SKILLS))}",
         )
     spec = SKILLS[verb]
     if len(action.args) != spec.arity:
@@ -31,4 +34,6 @@ def check_arguments(action: Action, class_of: Mapping[int, str]) -> None:
         if i < len(action.names) and action.names[i]:
             given, actual = action.names[i].lower(), class_of[node]
             if given != actual and canonical_class(given) != actual:
-                raise SkillFailure(FailureKind.INVALID_ARGUMENT, "parse", f"object ({node}) is a <{actual}>, not a <{action.names[i]}>")
+                raise SkillFailure(
+                    FailureKind.INVALID_ARGUMENT, "parse", f"object ({node}) is a <{actual}>, not a <{shorten(action.names[i], 40)}>"
+                )

@@ -6,11 +6,26 @@
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 
 from skills.actions import Action
 
+QUOTE_LIMIT = 80  # characters of a planner's own text (a line, a name, a verb) quoted back in a sentence
 _NODE = re.compile(r"\{node:(\d+)\}")
 _ARG = re.compile(r"\{(\d)\}")
+
+
+def shorten(text: str, limit: int = QUOTE_LIMIT) -> str:
+    """`text`, cut to `limit` characters with an ellipsis and a count of what was left out, so a
+    planner's runaway line never becomes a runaway feedback sentence."""
+    if len(text) <= limit:
+        return text
+    return f"{text[: limit - 1]}... ({len(text) - limit + 1} more characters)"
+
+
+def shown(action: Action) -> Action:
+    """`action` with its verb and script names shortened for a sentence."""
+    return replace(action, verb=shorten(action.verb, 24), names=tuple(shorten(n, 40) for n in action.names))
 
 
 def label(action: Action, node_id: int, class_names: dict[int, str]) -> str:
@@ -30,10 +45,11 @@ def fill(reason: str, action: Action, class_names: dict[int, str]) -> str:
 
 
 def success_sentence(action: Action, class_names: dict[int, str]) -> str:
-    return f"{action.script(_names(action, class_names))} succeeded."
+    return f"{shown(action).script(_names(action, class_names))} succeeded."
 
 
 def failure_sentence(action: Action, reason: str, class_names: dict[int, str]) -> str:
+    action = shown(action)
     text = fill(reason, action, class_names).rstrip(".")
     return f"{action.script(_names(action, class_names))} failed: {text}."
 

@@ -45,7 +45,9 @@ class PhysicalBackend:
         from skills.executor import SkillExecutor
 
         self.world = World.from_spec(scene or task_scene(task))
-        self.world.settle(settle_seconds)
+        settled = self.world.settle(settle_seconds)
+        if not settled.stable:  # the house itself is broken: no episode can start in it
+            raise RuntimeError(f"task {task.id}: the physics became unstable while the house settled; its scene is broken")
         self._t0 = self.world.time
         self.executor = SkillExecutor(self.world)
         self.recorder = None

@@ -5,7 +5,8 @@ and the feedback so far, and returns script lines; they are parsed and executed 
 one fails. A malformed line fails like an action does, with a sentence naming the line and what
 is valid. With `feedback="env"` and `max_corrections=K`, the failure sentence goes back to the
 planner and it re-plans from the state the world is in now, at most K times; with "none" the
-first failure ends the episode. A physics blow-up or an internal error always ends it.
+first failure ends the episode. A physics blow-up or an internal error always ends it; after a
+blow-up the episode is scored on the last state before it, since MuJoCo has reset the house.
 
 A script that runs to the end with goal conditions still unmet (a step that succeeded bumped a
 closed door open again) is reported the same way, with `goal_feedback` (the default): the sentence
@@ -24,14 +25,17 @@ from pathlib import Path
 
 from embodied.episodes.backends import make_backend
 from embodied.episodes.metrics import goal_status, scores
+from embodied.errors import UsageError
 from embodied.execution.symbolic import SymbolicExecutor
 from embodied.scene.spec import SceneSpec
 from embodied.script.parser import ParseIssue, ScriptLine, parse_line
 from embodied.state.declared import declared_state
+from embodied.state.symbolic import SymbolicState
 from embodied.tasks.spec import TaskSpec, task_scene
 from planner.base import Planner, PlannerInput
 from skills.actions import Action
 from skills.results import FailureKind, SkillResult
+from skills.verbalize import shorten
 
 FEEDBACK_MODES = ("none", "env", "wm", "env+wm")
 ENDS_EPISODE = frozenset({FailureKind.PHYSICS_UNSTABLE.value, FailureKind.INTERNAL_ERROR.value})
@@ -47,9 +51,13 @@ class EpisodeConfig:
 
     def __post_init__(self) -> None:
         if self.feedback not in FEEDBACK_MODES:
-            raise ValueError(f"feedback {self.feedback!r} is not one of {FEEDBACK_MODES}")
+            raise UsageError(f"feedback {self.feedback!r} is not one of {', '.join(FEEDBACK_MODES)}")
         if self.feedback in ("wm", "env+wm"):
-            raise ValueError(f"feedback {self.feedback!r} needs a learned world model, and none is registered yet; valid now: none, env")
+            raise UsageError(f"feedback {self.feedback!r} needs a learned world model, and none is registered yet; valid now: none, env")
+        if self.max_corrections < 0:
+            raise UsageError(f"max_corrections must be 0 or more, not {self.max_corrections}")
+        if self.max_steps < 1:
+            raise UsageError(f"max_steps must be 1 or more, not {self.max_steps}")
 
 
 @dataclass
@@ -91,7 +99,8 @@ def to_action(line: ScriptLine, bindings: dict[str, int] | None = None) -> Actio
     for arg in line.args:
         node = arg.node(bindings)
         if node is None:
-            return ParseIssue(str(line), f'In "{line}", ({arg.id}) is not an object id of this scene; ids are integers such as (12).')
+            shown = f'In "{shorten(str(line))}", ({shorten(arg.id, 24)})'
+            return ParseIssue(str(line), f"{shown} is not an object id of this scene; ids are integers such as (12).")
         nodes.append(node)
     return Action(line.verb, tuple(nodes), tuple(a.name for a in line.args))
 
@@ -124,6 +133,7 @@ def run_episode(
     feedback: list[str] = []
     plans: list[tuple[str, ...]] = []
     planner_s, steps_total, ended = 0.0, 0, False
+    valid: SymbolicState | None = None  # the last state before a physics blow-up, which ends the episode
     max_rounds = 1 + (cfg.max_corrections if cfg.feedback != "none" else 0)
     try:
         for rnd in range(max_rounds):
@@ -153,13 +163,16 @@ def run_episode(
                 before = backend.state()
                 result = backend.execute(action, caption=f"{rnd + 1}.{i + 1} {action.script(names)}")
                 steps_total += 1
-                after = backend.state()
-                changes = fact_changes(before, after)
+                if result.kind is FailureKind.PHYSICS_UNSTABLE:  # the world after it is not the house: keep the state before
+                    valid = before
+                    changes = {}
+                else:
+                    changes = fact_changes(before, backend.state())
                 steps.append(StepRecord.from_result(rnd, i, text, result, changes))
                 if not result.success:
                     failure = steps[-1]
                     break
-            now = backend.state()
+            now = valid or backend.state()
             unmet = [g for g in task.goal if not g.holds(now)] if failure is None else []
             rounds.append({"plan": list(lines), "steps": [s.__dict__ for s in steps], "failure": failure.message if failure else None,
                            "failure_kind": failure.kind if failure else None, "gcr_after": scores(task.goal, now, failure is None)["gcr"],
@@ -173,7 +186,7 @@ def run_episode(
                 ended = True
                 break
             feedback.append(failure.message)
-        final = backend.state()
+        final = valid or backend.state()
     finally:
         video_path = backend.close()
     executable = rounds[-1]["failure"] is None

@@ -7,13 +7,23 @@ Files next to `--json OUT`: `OUT` (summary: sr, gcr, exec, episodes, wall_s_per_
 `OUT.episodes.jsonl` (one record per episode), `OUT.manifest.json` (config, versions, machine),
 and `report.md` with its PNG plots in the same folder, covering every summary in that folder
 (so evaluating each split into one folder gives one report across splits).
+
+Everything that can be checked is checked before the first episode runs (`prepare`): the
+planner, the counts, the dataset file line by line, that each task's house is still the one it
+was built in, and that the output path can be written. A resume reuses a finished episode only
+when its record carries this run's identity (`identity.RunIdentity`); an output that holds
+episodes of another run is refused with the fields that differ, unless `fresh` starts over.
+Episodes that ended in an error (a harness exception, a worker that died) are recorded with
+their kind and message, reported in the summary, and run again on the next resume.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import time
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
@@ -21,9 +31,19 @@ from tqdm import tqdm
 
 from embodied.episodes.metrics import summarize
 from embodied.episodes.runner import EpisodeConfig, run_episode
-from embodied.evaluation.parallel import run_jobs
-from embodied.tasks.dataset import SPLITS, DatasetConfig, iter_tasks, load_split
+from embodied.errors import Interrupted, RunConflict, UsageError
+from embodied.evaluation.episode_log import EpisodeLog
+from embodied.evaluation.identity import RunIdentity, code_version, dataset_fingerprint, task_fingerprint
+from embodied.evaluation.parallel import BACKENDS, run_jobs
+from embodied.tasks.dataset import SPLITS, DatasetConfig, check_fresh, iter_tasks, load_split
 from embodied.tasks.spec import TaskSpec
+
+
+class EpisodeError(StrEnum):
+    """Why an episode produced no result (it is run again on resume)."""
+
+    EXCEPTION = "EXCEPTION"  # the harness raised: a bug, recorded with its traceback
+    WORKER_DIED = "WORKER_DIED"  # the process running it died (killed, out of memory, a native crash)
 
 
 @dataclass(frozen=True)
@@ -39,25 +59,92 @@ class EvalConfig:
     seed: int = 0  # which episodes are drawn when `episodes` is less than the split
 
     def __post_init__(self) -> None:
+        from planner.registry import PLANNERS
+
         if self.split not in SPLITS:
-            raise ValueError(f"unknown split {self.split!r}; valid splits: {', '.join(SPLITS)}")
+            raise UsageError(f"unknown split {self.split!r}; valid splits: {', '.join(SPLITS)}")
+        if self.planner not in PLANNERS:
+            raise UsageError(f"unknown planner {self.planner!r}; valid planners: {', '.join(sorted(PLANNERS))}")
+        if self.episodes is not None and self.episodes < 1:
+            raise UsageError(f"episodes must be 1 or more (or left out for the whole split), not {self.episodes}")
+        if self.workers < 1:
+            raise UsageError(f"workers must be 1 or more, not {self.workers}")
+        if self.backend not in BACKENDS:
+            raise UsageError(f"unknown backend {self.backend!r}; valid backends: {', '.join(BACKENDS)}")
 
 
 def split_tasks(split: str, dataset: str | None = None) -> list[TaskSpec]:
-    if dataset is not None:
-        path = Path(dataset) / f"{split}.jsonl"
-        if not path.exists():
-            raise FileNotFoundError(f"{path} does not exist; build it with `embodied dataset build --out {dataset}`")
-        return load_split(path)
-    return [t for t in iter_tasks(DatasetConfig(), (split,)) if isinstance(t, TaskSpec)]
+    """The tasks of `split`: read from a built dataset folder, or generated in memory."""
+    if split not in SPLITS:
+        raise UsageError(f"unknown split {split!r}; valid splits: {', '.join(SPLITS)}")
+    if dataset is None:
+        return [t for t in iter_tasks(DatasetConfig(), (split,)) if isinstance(t, TaskSpec)]
+    folder = Path(dataset)
+    if not folder.is_dir():
+        raise UsageError(f"dataset folder {folder} does not exist; build it with `embodied dataset build --out {dataset}`")
+    path = folder / f"{split}.jsonl"
+    if not path.is_file():
+        raise UsageError(f"{path} does not exist; build the dataset with `embodied dataset build --out {dataset}`")
+    return load_split(path)
 
 
-def select_tasks(cfg: EvalConfig) -> list[TaskSpec]:
+def select_tasks(cfg: EvalConfig, tasks: list[TaskSpec] | None = None) -> list[TaskSpec]:
     """The split's tasks in a seeded order, the first `episodes` of them."""
-    tasks = sorted(split_tasks(cfg.split, cfg.dataset), key=lambda t: t.id)
+    tasks = sorted(split_tasks(cfg.split, cfg.dataset) if tasks is None else tasks, key=lambda t: t.id)
     order = np.random.default_rng(cfg.seed).permutation(len(tasks))
     chosen = [tasks[int(i)] for i in order]
     return chosen[: cfg.episodes] if cfg.episodes is not None else chosen
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """A checked evaluation: the tasks to score, this run's identity and where its files go."""
+
+    cfg: EvalConfig
+    tasks: list[TaskSpec]
+    identity: RunIdentity
+    summary_path: Path
+    log: EpisodeLog
+
+
+def episode_log_path(out: Path) -> Path:
+    out = Path(out)
+    return out.with_suffix(".episodes.jsonl") if out.suffix == ".json" else out.with_name(out.name + ".episodes.jsonl")
+
+
+def prepare(cfg: EvalConfig, out: Path) -> RunPlan:
+    """Check everything that can be checked before an episode runs; `UsageError` names the problem."""
+    from planner.registry import planner_checkpoint
+
+    out = Path(out)
+    _check_writable(out, "--json")
+    if cfg.videos is not None and not cfg.episode.symbolic:
+        _check_writable(Path(cfg.videos) / "probe.mp4", "--videos")
+    split = split_tasks(cfg.split, cfg.dataset)
+    if not split:
+        raise UsageError(f"split {cfg.split} has no tasks" + (f" in {cfg.dataset}" if cfg.dataset else ""))
+    tasks = select_tasks(cfg, split)
+    check_fresh(tasks)
+    identity = RunIdentity(cfg.planner, planner_checkpoint(cfg.planner), _episode_json(cfg.episode), cfg.split,
+                           dataset_fingerprint(split), code_version())  # fmt: skip
+    return RunPlan(cfg, tasks, identity, out, EpisodeLog(episode_log_path(out)))
+
+
+def _episode_json(ep: EpisodeConfig) -> dict:
+    from embodied.manifest import to_jsonable
+
+    return to_jsonable(ep)
+
+
+def _check_writable(path: Path, flag: str) -> None:
+    if path.is_dir():
+        raise UsageError(f"{flag} {path} is a directory; give a file path such as {path / 'summary.json'}")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UsageError(f"{flag} {path}: cannot create its folder ({e.strerror})") from None
+    if not os.access(path.parent, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise UsageError(f"{flag} {path} cannot be written (permission denied)")
 
 
 def _episode_job(job: tuple[dict, str, EpisodeConfig, str | None]) -> dict:
@@ -70,51 +157,84 @@ def _episode_job(job: tuple[dict, str, EpisodeConfig, str | None]) -> dict:
     except Exception as e:  # a bug in the harness: record it, keep the run going
         import traceback
 
-        return {"task_id": task.id, "split": task.split, "template": task.template, "planner": planner, "error": f"{type(e).__name__}: {e}",
-                "traceback": traceback.format_exc()}  # fmt: skip
+        return error_record(task, EpisodeError.EXCEPTION, f"{type(e).__name__}: {e}", traceback.format_exc())
+
+
+def error_record(task: TaskSpec, kind: EpisodeError, message: str, traceback: str = "") -> dict:
+    return {"task_id": task.id, "split": task.split, "template": task.template, "error_kind": kind.value, "error": message,
+            "traceback": traceback}  # fmt: skip
 
 
 def load_records(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    """The complete records of an episode log (a half-written last line is dropped)."""
+    return EpisodeLog(Path(path)).read()
 
 
-def evaluate(cfg: EvalConfig, out: Path, progress: bool = True) -> dict:
-    """Run (or resume) the evaluation; write the summary, manifest and report; return the summary."""
+def reusable(plan: RunPlan, records: list[dict]) -> dict[str, dict]:
+    """Finished episodes of this run, by task id; `RunConflict` when the log holds another run's."""
+    ours = plan.identity.to_json()
+    fingerprints = {t.id: task_fingerprint(t) for t in plan.tasks}
+    done: dict[str, dict] = {}
+    for r in records:
+        if r.get("run") != ours:
+            diff = plan.identity.differences(r.get("run") or {})
+            raise RunConflict(f"{plan.log.path} holds episodes of another run ({'; '.join(diff[:4])}{'; ...' if len(diff) > 4 else ''}); "
+                              "use --fresh to start over, or another --json path")  # fmt: skip
+        if "error" not in r and r.get("task_fingerprint") == fingerprints.get(r["task_id"]):
+            done[r["task_id"]] = r
+    return done
+
+
+def evaluate(cfg: EvalConfig, out: Path, progress: bool = True, fresh: bool = False) -> dict:
+    """Run (or resume) the evaluation; write the summary, manifest and report; return the summary.
+
+    `fresh` moves an existing episode log aside (`.prev`) instead of resuming from it."""
+    plan = prepare(cfg, out)
+    with plan.log.locked():
+        if fresh:
+            plan.log.move_aside()
+        done = reusable(plan, plan.log.read())
+        return _run(plan, done, progress)
+
+
+def _run(plan: RunPlan, done: dict[str, dict], progress: bool) -> dict:
     from embodied.evaluation.report import write_report
     from embodied.manifest import write_manifest
 
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    log = out.with_name(out.name + ".episodes.jsonl") if out.suffix != ".json" else out.with_suffix(".episodes.jsonl")
-    tasks = select_tasks(cfg)
-    done = {r["task_id"]: r for r in load_records(log) if "error" not in r}
-    todo = [t for t in tasks if t.id not in done]
-    ep_cfg = cfg.episode
+    cfg, ep_cfg = plan.cfg, plan.cfg.episode
+    todo = [t for t in plan.tasks if t.id not in done]
+    resumed = len(plan.tasks) - len(todo)
     jobs = [(t.to_json(), cfg.planner, ep_cfg, str(Path(cfg.videos) / f"{t.id}.mp4") if cfg.videos and not ep_cfg.symbolic else None)
             for t in todo]  # fmt: skip
-    t0 = time.perf_counter()
-    errors = []
-    with log.open("a") as f, tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc=f"evaluate {cfg.planner}/{cfg.split}",
-                                  unit="episode", disable=not progress) as bar:  # fmt: skip
-        for record in run_jobs(_episode_job, jobs, cfg.workers, cfg.backend):
+    stamp = {"run": plan.identity.to_json()}
+    t0, errors = time.perf_counter(), []
+    bar = tqdm(total=len(plan.tasks), initial=resumed, desc=f"evaluate {cfg.planner}/{cfg.split}", unit="episode", disable=not progress)
+    try:
+        for outcome in run_jobs(_episode_job, jobs, cfg.workers, cfg.backend):
+            task = todo[outcome.index]
+            record = outcome.result or error_record(task, EpisodeError.WORKER_DIED, outcome.lost or "no result came back")
+            record = record | stamp | {"task_fingerprint": task_fingerprint(task)}
+            plan.log.append(record)
             if "error" in record:
                 errors.append(record)
+                tqdm.write(f"error in {task.id} ({record['error_kind']}): {record['error']}")
             else:
-                done[record["task_id"]] = record
-                f.write(json.dumps(record) + "\n")
-                f.flush()
+                done[task.id] = record
             bar.update(1)
-    records = [done[t.id] for t in tasks if t.id in done]
+    except KeyboardInterrupt:
+        raise Interrupted(len(done)) from None
+    finally:
+        bar.close()
+    records = [done[t.id] for t in plan.tasks if t.id in done]
     summary = summarize(records)
     summary.update({"planner": cfg.planner, "split": cfg.split, "mode": "symbolic" if ep_cfg.symbolic else "physical",
                     "feedback": ep_cfg.feedback, "max_corrections": ep_cfg.max_corrections, "workers": cfg.workers,
-                    "backend": cfg.backend, "run_wall_s": time.perf_counter() - t0, "resumed_episodes": len(tasks) - len(todo),
-                    "errors": [{"task_id": e["task_id"], "error": e["error"]} for e in errors]})  # fmt: skip
-    out.write_text(json.dumps(summary, indent=2) + "\n")
-    write_manifest(out.with_name(out.stem + ".manifest.json"), "evaluate", cfg, cfg.seed)
-    write_report(out.parent)
+                    "backend": cfg.backend, "run_wall_s": time.perf_counter() - t0, "resumed_episodes": resumed,
+                    "run": plan.identity.to_json(), "errored_episodes": len(errors),
+                    "errors": [{"task_id": e["task_id"], "kind": e["error_kind"], "error": e["error"]} for e in errors]})  # fmt: skip
+    plan.summary_path.write_text(json.dumps(summary, indent=2) + "\n")
+    write_manifest(plan.summary_path.with_name(plan.summary_path.stem + ".manifest.json"), "evaluate", cfg, cfg.seed)
+    write_report(plan.summary_path.parent)
     return summary
 
 

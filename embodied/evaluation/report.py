@@ -85,7 +85,8 @@ def plot_skills(summaries: list[dict], path: Path) -> None:
         left += vals
     ax.set_xlabel("steps")
     ax.set_title("Skill outcomes per verb")
-    ax.legend(fontsize=7)
+    if kinds:  # a planner that wrote nothing has no outcomes to label
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -18,6 +18,8 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from functools import cache
 
+from skills.verbalize import shorten
+
 _LINE = re.compile(r"^\s*\[(?P<verb>[A-Za-z_]+)\]\s*(?P<rest>.*?)\s*$")
 _ARG = re.compile(r"<(?P<name>[^<>()]+)>\s*\((?P<id>\s*\d+(?:\.\d+)?\s*)\)")
 _STEP_PREFIX = re.compile(r"^\s*(?:step\s*)?\d+\s*[.):]\s*", re.IGNORECASE)
@@ -74,21 +76,21 @@ def parse_line(text: str, arities: Mapping[str, int] | None = None) -> ScriptLin
     """One script line, or a `ParseIssue` saying what is wrong and what is valid."""
     arities = verb_arities() if arities is None else arities
     raw = text.strip()
-    shown = raw if len(raw) <= 120 else raw[:117] + "..."
+    shown = shorten(raw)
     m = _LINE.match(_STEP_PREFIX.sub("", raw, count=1))
     if m is None:
         return ParseIssue(raw, f'The line "{shown}" is not a script line; write lines like "[GRAB] <cup> (3)".')
     verb = m.group("verb").upper()
     if verb not in arities:
         valid = ", ".join(sorted(arities))
-        return ParseIssue(raw, f'The line "{shown}" uses [{m.group("verb")}], which is not a known action; valid actions: {valid}.')
+        verb_shown = shorten(m.group("verb"), 24)
+        return ParseIssue(raw, f'The line "{shown}" uses [{verb_shown}], which is not a known action; valid actions: {valid}.')
     rest = m.group("rest")
     args = tuple(ScriptArg(a.group("name").strip(), a.group("id").strip()) for a in _ARG.finditer(rest))
     leftover = _ARG.sub("", rest).strip()
     if leftover:
-        return ParseIssue(
-            raw, f'The line "{shown}" has text that is not an object ("{leftover}"); objects are written "<name> (id)", e.g. "<cup> (3)".'
-        )
+        what = f'The line "{shown}" has text that is not an object ("{shorten(leftover, 40)}")'
+        return ParseIssue(raw, f'{what}; objects are written "<name> (id)", e.g. "<cup> (3)".')
     if len(args) != arities[verb]:
         return ParseIssue(raw, f'The line "{shown}" gives [{verb}] {len(args)} object(s); [{verb}] takes {_count(arities[verb])}.')
     return ScriptLine(verb, args)

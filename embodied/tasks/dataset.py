@@ -31,11 +31,23 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from embodied.errors import UsageError
 from embodied.scene.spec import SceneSpec
 from embodied.state.declared import declared_state
 from embodied.tasks.pddl import NoPlanError, expert_plan
 from embodied.tasks.query import SceneQuery
-from embodied.tasks.spec import AddProp, EditError, SceneRef, StateEdit, TaskSpec, add_prop, apply_edits, load_scene, scene_fingerprint
+from embodied.tasks.spec import (
+    AddProp,
+    EditError,
+    SceneRef,
+    StaleTaskError,
+    StateEdit,
+    TaskSpec,
+    add_prop,
+    apply_edits,
+    load_scene,
+    scene_fingerprint,
+)
 from embodied.tasks.templates import TEMPLATES, TaskTemplate
 
 SPLITS = ("train", "novel_scene", "novel_task", "both_novel")
@@ -243,4 +255,32 @@ def task_by_id(task_id: str, cfg: DatasetConfig | None = None) -> TaskSpec:
 
 
 def load_split(path: Path) -> list[TaskSpec]:
-    return [TaskSpec.from_json(json.loads(line)) for line in Path(path).read_text().splitlines() if line.strip()]
+    """The tasks of a split file; `UsageError` names the file and line of anything unreadable."""
+    path = Path(path)
+    rebuild = f"rebuild the dataset with `embodied dataset build --out {path.parent}`"
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise UsageError(f"{path} is not UTF-8 text (byte {e.start}); {rebuild}") from None
+    tasks = []
+    for i, line in enumerate(text.splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            tasks.append(TaskSpec.from_json(json.loads(line)))
+        except json.JSONDecodeError as e:
+            raise UsageError(f"{path}:{i}: not a JSON line ({e.msg}, column {e.colno}); {rebuild}") from None
+        except (KeyError, TypeError, ValueError, AttributeError) as e:
+            raise UsageError(f"{path}:{i}: not a task ({type(e).__name__}: {e}); {rebuild}") from None
+    if not tasks:
+        raise UsageError(f"{path} holds no tasks; {rebuild}")
+    return tasks
+
+
+def check_fresh(tasks: list[TaskSpec]) -> None:
+    """Refuse tasks whose house the generator no longer builds the same way (`StaleTaskError`)."""
+    for t in tasks:
+        expected = t.metadata.get("scene_fingerprint")
+        if expected and t.scene.kind == "procedural" and _fingerprint(t.scene.seed) != expected:
+            raise StaleTaskError(f"task {t.id}: house {t.scene.key()} is not the one the task was built in (the generator changed "
+                                 "since); rebuild the dataset with `embodied dataset build`")  # fmt: skip

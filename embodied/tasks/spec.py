@@ -13,6 +13,7 @@ from __future__ import annotations
 import copy
 from dataclasses import asdict, dataclass, field
 
+from embodied.errors import UsageError
 from embodied.scene.spec import PropSpec, SceneSpec
 from embodied.state.symbolic import NODE_STATES, SymbolicState
 
@@ -207,7 +208,7 @@ def add_prop(scene: SceneSpec, e: AddProp) -> PropSpec:
     raise EditError(f"no free spot for a {e.class_name} {e.relation} {host.class_name} {host.id}")
 
 
-class StaleTaskError(RuntimeError):
+class StaleTaskError(UsageError):
     """A task whose scene no longer matches the one it was generated in (the generator changed)."""
 
 
