@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from embodied.physics.health import HealthLimits
+from embodied.physics.health import HealthLimits, StepMark
 from embodied.physics.world import World
 from skills.results import FailureKind, SkillFailure
 
@@ -78,9 +78,13 @@ class Controller:
     # ---- stepping ----------------------------------------------------------------------------
     def step(self, phase: str) -> None:
         w = self.world
+        mark = StepMark.of(w.data)
         mujoco.mj_step(w.model, w.data, nstep=self.substeps)
         self.sim_steps += self.substeps
-        problem = w.health().problem(self.config.health)
+        health = w.health(mark)
+        problem = health.problem(self.config.health)
+        if health.was_reset:  # the state is MuJoCo's defaults now, not the house: nothing to blame on contact
+            raise SkillFailure(FailureKind.PHYSICS_UNSTABLE, phase, f"the physics became unstable ({problem})")
         if problem is not None:
             node = self._robot_in_deepest_contact()
             if node is not None:  # the position-controlled arm or base forced into furniture

@@ -1,4 +1,12 @@
-"""Physics health: detect blow-ups (NaN, runaway velocity, deep penetration) as data, not hangs."""
+"""Physics health: detect blow-ups (NaN, runaway velocity, deep penetration) as data, not hangs.
+
+MuJoCo checks the state itself at every step: on a NaN, an infinity or a value past its limits in
+qpos, qvel or qacc it warns and *resets* the data to the model's defaults (time near zero, the
+robot at the origin, doors shut), so the state looks finite and calm afterwards. A health check
+that only looks at the state would read a reset house as a healthy one. `StepMark` records the
+simulation time and MuJoCo's blow-up warning counters before stepping; `check_health` with that
+mark reports a reset (the counters went up, or time went backwards) as `was_reset`.
+"""
 
 from __future__ import annotations
 
@@ -6,6 +14,13 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
+
+# MuJoCo's warnings that come with an automatic reset of the simulation state.
+RESET_WARNINGS: tuple[mujoco.mjtWarning, ...] = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
 
 
 @dataclass(frozen=True)
@@ -15,14 +30,34 @@ class HealthLimits:
 
 
 @dataclass(frozen=True)
+class StepMark:
+    """What the state was before a step: simulation time (s) and MuJoCo's reset-warning count."""
+
+    time: float
+    resets: int
+
+    @classmethod
+    def of(cls, data: mujoco.MjData) -> StepMark:
+        return cls(float(data.time), reset_warnings(data))
+
+
+def reset_warnings(data: mujoco.MjData) -> int:
+    """How many times MuJoCo has reset this data after a bad qpos, qvel or qacc."""
+    return int(sum(data.warning[int(w)].number for w in RESET_WARNINGS))
+
+
+@dataclass(frozen=True)
 class PhysicsHealth:
     finite: bool
     max_penetration: float  # m, deepest contact at this step (0 when none)
     max_speed: float  # largest |qvel| entry
+    was_reset: bool = False  # MuJoCo reset the state since the `StepMark` the check was given
 
     def problem(self, limits: HealthLimits | None = None) -> str | None:
         """A sentence describing what is wrong, or None when healthy."""
         lim = limits or HealthLimits()
+        if self.was_reset:
+            return "a NaN or a runaway value appeared and MuJoCo reset the simulation"
         if not self.finite:
             return "the simulation state became NaN or infinite"
         if self.max_penetration > lim.max_penetration:
@@ -39,7 +74,9 @@ def max_penetration(data: mujoco.MjData) -> float:
     return float(max(0.0, -data.contact.dist[: data.ncon].min()))
 
 
-def check_health(data: mujoco.MjData) -> PhysicsHealth:
+def check_health(data: mujoco.MjData, since: StepMark | None = None) -> PhysicsHealth:
+    """The state's health now; with `since`, also whether MuJoCo reset it after that mark."""
     finite = bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
     speed = float(np.abs(data.qvel).max()) if finite and data.qvel.size else 0.0
-    return PhysicsHealth(finite, max_penetration(data) if finite else float("inf"), speed)
+    was_reset = since is not None and (reset_warnings(data) > since.resets or float(data.time) < since.time)
+    return PhysicsHealth(finite, max_penetration(data) if finite else float("inf"), speed, was_reset)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from embodied.physics.health import PhysicsHealth, check_health, max_penetration
+from embodied.physics.health import PhysicsHealth, StepMark, check_health, max_penetration
 from embodied.scene.builder import CompiledScene, PhysicsConfig, build_scene
 from embodied.scene.spec import SceneSpec
 from embodied.state.readout import ReadoutConfig, StateReader
@@ -24,6 +24,11 @@ class SettleReport:
     max_drift: float  # m, largest displacement of any prop from its initial position
     max_penetration: float  # m, deepest contact seen during the run
     finite: bool
+    was_reset: bool = False  # MuJoCo reset the simulation after a blow-up during the run
+
+    @property
+    def stable(self) -> bool:
+        return self.finite and not self.was_reset
 
 
 class World:
@@ -57,8 +62,9 @@ class World:
     def state(self) -> SymbolicState:
         return self.reader.read(self.data, self.attributes)
 
-    def health(self) -> PhysicsHealth:
-        return check_health(self.data)
+    def health(self, since: StepMark | None = None) -> PhysicsHealth:
+        """Health now; with `since` (taken before stepping), also whether MuJoCo reset the state."""
+        return check_health(self.data, since)
 
     def prop_positions(self) -> np.ndarray:
         """(n_props, 3) world positions of the props' body origins, in spec order."""
@@ -67,10 +73,12 @@ class World:
     def settle(self, seconds: float = 2.0) -> SettleReport:
         """Simulate `seconds` from the current state and report how far props moved."""
         start = self.prop_positions()
+        mark = StepMark.of(self.data)
         deepest = max_penetration(self.data)
         for _ in range(int(round(seconds / self.model.opt.timestep))):
             mujoco.mj_step(self.model, self.data)
             deepest = max(deepest, max_penetration(self.data))
-        finite = self.health().finite
+        health = self.health(mark)
         drift = float(np.linalg.norm(self.prop_positions() - start, axis=1).max()) if len(start) else 0.0
-        return SettleReport(seconds, drift if finite else float("inf"), deepest, finite)
+        stable = health.finite and not health.was_reset
+        return SettleReport(seconds, drift if stable else float("inf"), deepest, health.finite, health.was_reset)
