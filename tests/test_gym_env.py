@@ -43,3 +43,32 @@ def test_malformed_action_is_feedback_and_steps_are_bounded():
 def test_passes_the_gymnasium_checker():
     env = HouseholdTextEnv(tasks=_small_tasks(), symbolic=True)
     check_env(env, skip_render_check=True)
+
+
+def test_an_ended_episode_must_be_reset():
+    """After the goal is reached the episode is over: no second reward, `step` asks for `reset`."""
+    import pytest
+    from gymnasium.error import ResetNeeded
+
+    task = kitchen_task()
+    env = HouseholdTextEnv(tasks=[task], symbolic=True, scene=SPEC)
+    with pytest.raises(ResetNeeded):
+        env.step(task.expert_plan[0])
+    env.reset(seed=0)
+    for line in task.expert_plan:
+        _, reward, terminated, _, _ = env.step(line)
+    assert terminated and reward == 1.0
+    with pytest.raises(ResetNeeded):
+        env.step(task.expert_plan[-1])
+    env.reset(seed=0)  # and a reset starts a new one
+    assert env.step(task.expert_plan[0])[1] == 0.0
+
+
+def test_observations_stay_in_the_observation_space():
+    """A megabyte action of non-ASCII text comes back as feedback inside the declared space."""
+    env = HouseholdTextEnv(tasks=_small_tasks(), symbolic=True)
+    obs, _ = env.reset(seed=1)
+    assert env.observation_space.contains(obs)
+    for action in ("[GRAB] <tasse à café> (3)", "ü" * 1_000_000, "[WALK] <" + "é" * 300_000 + "> (2)"):
+        obs, *_ = env.step(action)
+        assert env.observation_space.contains(obs), (len(obs), {c for c in obs if not c.isascii()})
