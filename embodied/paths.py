@@ -5,8 +5,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
-ASSETS_DIR = Path(os.environ.get("EMBODIED_ASSETS", REPO_ROOT / "assets"))
+REPO_ROOT = Path(__file__).resolve().parents[1]  # the checkout (for an installed package: the folder above it)
+# `embodied/assets` is a link to the top-level `assets/`, and a wheel carries its files as package
+# data, so the same path works in a checkout, an editable install and an installed wheel.
+ASSETS_DIR = Path(os.environ.get("EMBODIED_ASSETS") or Path(__file__).resolve().parent / "assets")
 ROBOT_XML = ASSETS_DIR / "robot" / "robot.xml"
 
 
