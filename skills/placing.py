@@ -214,6 +214,18 @@ def placement_spots(
     return [dataclasses.replace(spot, turned=True) for spot in spots] if turned else spots
 
 
+def spots_to_try(spots: list[Spot]) -> list[Spot]:
+    """The spots PUTBACK / PUTIN try, in order: the best first, skipping any within SPOT_SPACING of
+    one already chosen (a neighbour fails for the same reason), at most MAX_SPOTS of them."""
+    chosen: list[Spot] = []
+    for spot in spots:
+        if len(chosen) >= MAX_SPOTS:
+            break
+        if all(float(np.linalg.norm(spot.position - c.position)) >= SPOT_SPACING for c in chosen):
+            chosen.append(spot)
+    return chosen
+
+
 def place(ctx: SkillContext, target: int, relation: str, region_name: str | None = None) -> None:
     """Put the held object ON a surface or INSIDE a container of node `target`."""
     assert ctx.held is not None
@@ -232,13 +244,7 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         )
     last: SkillFailure | None = None
     stopped = 0  # approaches stopped part-way
-    tried: list[np.ndarray] = []
-    for spot in spots:
-        if len(tried) >= MAX_SPOTS:
-            break
-        if any(float(np.linalg.norm(spot.position - t)) < SPOT_SPACING for t in tried):
-            continue  # a neighbour of a spot already tried: try somewhere else
-        tried.append(spot.position)
+    for spot in spots_to_try(spots):
         poses = _place_poses(ctx, spot, site, held)
         part = spot.region.body_id if ctx.world.model.body_weldid[spot.region.body_id] != 0 else None
         lo, hi = (

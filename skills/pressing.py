@@ -10,6 +10,7 @@ from skills.context import SkillContext
 from skills.grasping import TIP_BEYOND_SITE, front_rotation, grasp_mode, host_bounds, outside, support_geoms, top_rotation
 from skills.ik import se3
 from skills.motion import fold_arm, position_for, reach, transfer
+from skills.postconditions import robot_touches
 from skills.results import FailureKind, SkillFailure
 
 PRESS_DEPTHS = (0.012, 0.022)  # m the fingertips go past the paddle's face: first press, and a second if it did not flip
@@ -107,7 +108,7 @@ def touch(ctx: SkillContext, node: int, shove: float = 0.0) -> None:
     touched = False
     for _ in range(5):
         c.step("touch")
-        touched |= _robot_touches(ctx, node)
+        touched |= robot_touches(ctx.world, node)
     start = d.xpos[idx.props[node].body_id].copy() if info.kind == "prop" else None
     if shove != 0.0:
         end = contact + np.array([toward[0], toward[1], 0.0]) * (shove + (0.02 if shove > 0 else -0.02))
@@ -125,13 +126,3 @@ def touch(ctx: SkillContext, node: int, shove: float = 0.0) -> None:
             raise SkillFailure(FailureKind.BLOCKED, "verify", f"{{0}} moved only {100 * moved:.0f} cm")
     elif not touched:
         raise SkillFailure(FailureKind.UNREACHABLE, "touch", "the fingers did not reach {0}")
-
-
-def _robot_touches(ctx: SkillContext, node: int) -> bool:
-    m, d, idx = ctx.world.model, ctx.world.data, ctx.world.scene.index
-    robot = idx.robot.geom_ids
-    for con in d.contact[: d.ncon]:
-        for mine, other in ((con.geom1, con.geom2), (con.geom2, con.geom1)):
-            if mine in robot and idx.body_owner.get(int(m.geom_bodyid[other])) == node:
-                return True
-    return False

@@ -15,6 +15,7 @@ from skills.actions import Action
 from skills.context import SkillConfig
 from skills.executor import SkillExecutor
 from skills.grasping import TILTED_GRASP, plan_grasp
+from skills.postconditions import FACING_TOLERANCE, POINTING_TOLERANCE, SHOVE_MIN, MotionLog, base_xy, heading_error
 from skills.registry import SKILLS
 from skills.results import FailureKind
 
@@ -46,80 +47,117 @@ ROBOT = 1
 
 
 def _run(actions, config=None):
-    world = World.from_spec(SPEC)
-    ex = SkillExecutor(world, config)
-    results = [ex.execute(a) for a in actions]
+    world, results, _ = _run_watched(actions, config)
     return world, results
 
 
-# verb -> (setup actions, action, check(world) -> bool)
+def _run_watched(actions, config=None):
+    """Run `actions`; the last one is watched by a `MotionLog` on its last argument, if it has one."""
+    world = World.from_spec(SPEC)
+    ex = SkillExecutor(world, config)
+    results = [ex.execute(a) for a in actions[:-1]]
+    last = actions[-1]
+    log = Watch(world, MotionLog(world, last.args[-1]) if last.args else None)
+    if log.motion is not None:
+        ex.frame_hooks.append(log.motion)
+    results.append(ex.execute(last))
+    return world, results, log
+
+
+class Watch:
+    """What a check may look at besides the world after the action: the object watched through it,
+    and the facts and base pose from just before it."""
+
+    def __init__(self, world, motion: MotionLog | None):
+        self.motion, self.facts, self.base = motion, world.state().facts(), base_xy(world)
+
+
+# verb -> (setup actions, action, check(world, watch) -> bool)
 def _state(world, node, state):
     return state in world.state().states_of(node)
 
 
+def _faces_and_changes_nothing(world, watch) -> bool:
+    """Symbolic verbs without an effect: the robot turned to the object, and no fact changed."""
+    return heading_error(world, watch.motion.node) <= FACING_TOLERANCE and world.state().facts() == watch.facts
+
+
+def _still_and_changes_nothing(world, watch) -> bool:
+    """Symbolic verbs on the held object: the base did not move, and no fact changed."""
+    return float(np.linalg.norm(base_xy(world) - watch.base)) < 0.01 and world.state().facts() == watch.facts
+
+
 CANONICAL = {
-    "WALK": ([], Action("WALK", (IDS["fridge"],)), lambda w: w.state().has(ROBOT, "CLOSE", IDS["fridge"])),
-    "RUN": ([], Action("RUN", (IDS["sofa"],)), lambda w: w.state().has(ROBOT, "CLOSE", IDS["sofa"])),
-    "FIND": ([], Action("FIND", (IDS["towel"],)), lambda w: w.state().has(ROBOT, "CLOSE", IDS["towel"])),
-    "TURNTO": ([], Action("TURNTO", (IDS["tv"],)), lambda w: True),
-    "LOOKAT": ([], Action("LOOKAT", (IDS["fridge"],)), lambda w: True),
-    "POINTAT": ([], Action("POINTAT", (IDS["cup"],)), lambda w: True),
-    "GRAB": ([], Action("GRAB", (IDS["cup"],)), lambda w: w.state().held() == [IDS["cup"]]),
+    "WALK": ([], Action("WALK", (IDS["fridge"],)), lambda w, o: w.state().has(ROBOT, "CLOSE", IDS["fridge"])),
+    "RUN": ([], Action("RUN", (IDS["sofa"],)), lambda w, o: w.state().has(ROBOT, "CLOSE", IDS["sofa"])),
+    "FIND": ([], Action("FIND", (IDS["towel"],)), lambda w, o: w.state().has(ROBOT, "CLOSE", IDS["towel"])),
+    "TURNTO": ([], Action("TURNTO", (IDS["tv"],)), lambda w, o: heading_error(w, IDS["tv"]) <= FACING_TOLERANCE),
+    "LOOKAT": ([], Action("LOOKAT", (IDS["fridge"],)), lambda w, o: heading_error(w, IDS["fridge"]) <= FACING_TOLERANCE),
+    "POINTAT": ([], Action("POINTAT", (IDS["cup"],)), lambda w, o: o.motion.min_pointing_error <= POINTING_TOLERANCE),
+    "GRAB": ([], Action("GRAB", (IDS["cup"],)), lambda w, o: w.state().held() == [IDS["cup"]]),
     "PUTBACK": (
         [Action("GRAB", (IDS["cup"],)), Action("WALK", (IDS["counter"],))],
         Action("PUTBACK", (IDS["cup"], IDS["counter"])),
-        lambda w: w.state().has(IDS["cup"], "ON", IDS["counter"]),
+        lambda w, o: w.state().has(IDS["cup"], "ON", IDS["counter"]),
     ),
     "PUTIN": (
         [Action("GRAB", (IDS["apple"],)), Action("WALK", (IDS["cabinet"],))],
         Action("PUTIN", (IDS["apple"], IDS["cabinet"])),
-        lambda w: w.state().has(IDS["apple"], "INSIDE", IDS["cabinet"]),
+        lambda w, o: w.state().has(IDS["apple"], "INSIDE", IDS["cabinet"]),
     ),
     "PUTOBJBACK": (
         [Action("GRAB", (IDS["cup"],))],
         Action("PUTOBJBACK", (IDS["cup"],)),
-        lambda w: w.state().has(IDS["cup"], "ON", IDS["table"]),
+        lambda w, o: w.state().has(IDS["cup"], "ON", IDS["table"]),
     ),
-    "DROP": ([Action("GRAB", (IDS["cup"],))], Action("DROP", (IDS["cup"],)), lambda w: not w.state().held()),
-    "RELEASE": ([Action("GRAB", (IDS["apple"],))], Action("RELEASE", (IDS["apple"],)), lambda w: not w.state().held()),
-    "OPEN": ([Action("WALK", (IDS["fridge"],))], Action("OPEN", (IDS["fridge"],)), lambda w: _state(w, IDS["fridge"], "OPEN")),
-    "CLOSE": ([Action("WALK", (IDS["cabinet"],))], Action("CLOSE", (IDS["cabinet"],)), lambda w: _state(w, IDS["cabinet"], "CLOSED")),
-    "SWITCHON": ([Action("WALK", (IDS["tv"],))], Action("SWITCHON", (IDS["tv"],)), lambda w: _state(w, IDS["tv"], "ON")),
+    "DROP": ([Action("GRAB", (IDS["cup"],))], Action("DROP", (IDS["cup"],)), lambda w, o: not w.state().held()),
+    "RELEASE": ([Action("GRAB", (IDS["apple"],))], Action("RELEASE", (IDS["apple"],)), lambda w, o: not w.state().held()),
+    "OPEN": ([Action("WALK", (IDS["fridge"],))], Action("OPEN", (IDS["fridge"],)), lambda w, o: _state(w, IDS["fridge"], "OPEN")),
+    "CLOSE": ([Action("WALK", (IDS["cabinet"],))], Action("CLOSE", (IDS["cabinet"],)), lambda w, o: _state(w, IDS["cabinet"], "CLOSED")),
+    "SWITCHON": ([Action("WALK", (IDS["tv"],))], Action("SWITCHON", (IDS["tv"],)), lambda w, o: _state(w, IDS["tv"], "ON")),
     "SWITCHOFF": (
         [Action("WALK", (IDS["tv"],)), Action("SWITCHON", (IDS["tv"],))],
         Action("SWITCHOFF", (IDS["tv"],)),
-        lambda w: _state(w, IDS["tv"], "OFF"),
+        lambda w, o: _state(w, IDS["tv"], "OFF"),
     ),
-    "TOUCH": ([], Action("TOUCH", (IDS["apple"],)), lambda w: True),
-    "PUSH": ([], Action("PUSH", (IDS["book"],)), lambda w: True),
-    "PULL": ([], Action("PULL", (IDS["book"],)), lambda w: True),
-    "WIPE": ([Action("GRAB", (IDS["cup"],))], Action("WIPE", (IDS["table"],)), lambda w: _state(w, IDS["table"], "CLEAN")),
-    "SIT": ([Action("WALK", (IDS["sofa"],))], Action("SIT", (IDS["sofa"],)), lambda w: _state(w, ROBOT, "SITTING")),
-    "LIE": ([Action("WALK", (IDS["sofa"],))], Action("LIE", (IDS["sofa"],)), lambda w: _state(w, ROBOT, "LYING")),
+    "TOUCH": ([], Action("TOUCH", (IDS["apple"],)), lambda w, o: o.motion.touched),
+    "PUSH": ([], Action("PUSH", (IDS["book"],)), lambda w, o: o.motion.radial_shift() >= SHOVE_MIN),
+    "PULL": ([], Action("PULL", (IDS["book"],)), lambda w, o: o.motion.radial_shift() <= -SHOVE_MIN),
+    "WIPE": ([Action("GRAB", (IDS["cup"],))], Action("WIPE", (IDS["table"],)), lambda w, o: _state(w, IDS["table"], "CLEAN")),
+    "SIT": ([Action("WALK", (IDS["sofa"],))], Action("SIT", (IDS["sofa"],)), lambda w, o: _state(w, ROBOT, "SITTING")),
+    "LIE": ([Action("WALK", (IDS["sofa"],))], Action("LIE", (IDS["sofa"],)), lambda w, o: _state(w, ROBOT, "LYING")),
     "STANDUP": (
         [Action("WALK", (IDS["sofa"],)), Action("SIT", (IDS["sofa"],))],
         Action("STANDUP", ()),
-        lambda w: not _state(w, ROBOT, "SITTING"),
+        lambda w, o: not _state(w, ROBOT, "SITTING"),
     ),
-    "SLEEP": ([Action("WALK", (IDS["sofa"],)), Action("LIE", (IDS["sofa"],))], Action("SLEEP", ()), lambda w: _state(w, ROBOT, "SLEEPING")),
+    "SLEEP": (
+        [Action("WALK", (IDS["sofa"],)), Action("LIE", (IDS["sofa"],))],
+        Action("SLEEP", ()),
+        lambda w, o: _state(w, ROBOT, "SLEEPING"),
+    ),
     "WAKEUP": (
         [Action("WALK", (IDS["sofa"],)), Action("LIE", (IDS["sofa"],)), Action("SLEEP", ())],
         Action("WAKEUP", ()),
-        lambda w: not _state(w, ROBOT, "SLEEPING"),
+        lambda w, o: not _state(w, ROBOT, "SLEEPING"),
     ),
-    "WASH": ([Action("GRAB", (IDS["cup"],))], Action("WASH", (IDS["cup"],)), lambda w: _state(w, IDS["cup"], "CLEAN")),
-    "RINSE": ([Action("GRAB", (IDS["cup"],))], Action("RINSE", (IDS["cup"],)), lambda w: _state(w, IDS["cup"], "CLEAN")),
-    "SCRUB": ([], Action("SCRUB", (IDS["cup"],)), lambda w: _state(w, IDS["cup"], "CLEAN")),
-    "DRINK": ([Action("WALK", (IDS["fridge"],)), Action("OPEN", (IDS["fridge"],))], Action("DRINK", (IDS["milk"],)), lambda w: True),
-    "EAT": ([], Action("EAT", (IDS["apple"],)), lambda w: True),
-    "READ": ([Action("GRAB", (IDS["book"],))], Action("READ", (IDS["book"],)), lambda w: True),
-    "TYPE": ([], Action("TYPE", (IDS["table"],)), lambda w: True),
-    "WATCH": ([Action("WALK", (IDS["tv"],))], Action("WATCH", (IDS["tv"],)), lambda w: True),
-    "SQUEEZE": ([Action("GRAB", (IDS["apple"],))], Action("SQUEEZE", (IDS["apple"],)), lambda w: True),
+    "WASH": ([Action("GRAB", (IDS["cup"],))], Action("WASH", (IDS["cup"],)), lambda w, o: _state(w, IDS["cup"], "CLEAN")),
+    "RINSE": ([Action("GRAB", (IDS["cup"],))], Action("RINSE", (IDS["cup"],)), lambda w, o: _state(w, IDS["cup"], "CLEAN")),
+    "SCRUB": ([], Action("SCRUB", (IDS["cup"],)), lambda w, o: _state(w, IDS["cup"], "CLEAN")),
+    "DRINK": (
+        [Action("WALK", (IDS["fridge"],)), Action("OPEN", (IDS["fridge"],))],
+        Action("DRINK", (IDS["milk"],)),
+        _faces_and_changes_nothing,
+    ),
+    "EAT": ([], Action("EAT", (IDS["apple"],)), _faces_and_changes_nothing),
+    "READ": ([Action("GRAB", (IDS["book"],))], Action("READ", (IDS["book"],)), _still_and_changes_nothing),
+    "TYPE": ([], Action("TYPE", (IDS["table"],)), _faces_and_changes_nothing),
+    "WATCH": ([Action("WALK", (IDS["tv"],))], Action("WATCH", (IDS["tv"],)), _faces_and_changes_nothing),
+    "SQUEEZE": ([Action("GRAB", (IDS["apple"],))], Action("SQUEEZE", (IDS["apple"],)), _still_and_changes_nothing),
     "CUT": None,  # nothing in the catalog is CUTTABLE: see test_symbolic_verb_preconditions
-    "PLUGIN": ([Action("WALK", (IDS["tv"],))], Action("PLUGIN", (IDS["tv"],)), lambda w: _state(w, IDS["tv"], "PLUGGED_IN")),
-    "PLUGOUT": ([Action("WALK", (IDS["tv"],))], Action("PLUGOUT", (IDS["tv"],)), lambda w: _state(w, IDS["tv"], "PLUGGED_OUT")),
-    "POUR": ([Action("GRAB", (IDS["cup"],))], Action("POUR", (IDS["cup"], IDS["fridge"])), lambda w: True),
+    "PLUGIN": ([Action("WALK", (IDS["tv"],))], Action("PLUGIN", (IDS["tv"],)), lambda w, o: _state(w, IDS["tv"], "PLUGGED_IN")),
+    "PLUGOUT": ([Action("WALK", (IDS["tv"],))], Action("PLUGOUT", (IDS["tv"],)), lambda w, o: _state(w, IDS["tv"], "PLUGGED_OUT")),
+    "POUR": ([Action("GRAB", (IDS["cup"],))], Action("POUR", (IDS["cup"], IDS["fridge"])), _faces_and_changes_nothing),
     "GREET": None,  # no people in the scenes: see test_symbolic_verb_preconditions
     "PUTON": None,  # no clothes in the catalog
     "PUTOFF": None,
@@ -133,14 +171,14 @@ def test_every_registered_verb_has_a_canonical_case():
 @pytest.mark.parametrize("verb", sorted(v for v, case in CANONICAL.items() if case is not None))
 def test_skill_succeeds_on_its_canonical_setup(verb):
     setup, action, check = CANONICAL[verb]
-    world, results = _run([*setup, action])
+    world, results, watch = _run_watched([*setup, action])
     for r in results[:-1]:
         assert r.success, r.message
     result = results[-1]
     assert result.success, result.message
     assert result.kind is FailureKind.NONE and result.message.endswith("succeeded.")
     assert result.symbolic == SKILLS[verb].symbolic
-    assert check(world)
+    assert check(world, watch)
     if not result.symbolic and verb not in ("TURNTO", "LOOKAT"):
         assert result.sim_steps > 0 and result.sim_seconds > 0
 
@@ -322,10 +360,10 @@ def test_a_door_a_finger_pushed_while_the_gripper_closed_on_it_is_taken_again():
     from embodied.scene.generator import generate_house
     from embodied.tasks.spec import StateEdit, apply_edits
 
-    microwave = 84
-    world = World.from_spec(apply_edits(generate_house(11), (StateEdit(microwave, "OPEN"),)))
+    house = generate_house(11)
+    (microwave,) = [f.id for f in house.fixtures if f.class_name == "microwave"]
+    world = World.from_spec(apply_edits(house, (StateEdit(microwave, "OPEN"),)))
     world.settle(1.0)
-    assert world.scene.index.nodes[microwave].class_name == "microwave"
     ex = SkillExecutor(world)
     for action in (Action("WALK", (microwave,)), Action("CLOSE", (microwave,))):
         result = ex.execute(action)
@@ -334,17 +372,22 @@ def test_a_door_a_finger_pushed_while_the_gripper_closed_on_it_is_taken_again():
 
 
 def test_a_full_cabinet_takes_an_object_held_as_the_free_spot_assumed():
-    """House 18's bathroom cabinet, with a face cream added to its three props: the base stops
+    """House 18's bathroom cabinet, with a face cream added to its props: the base stops
     beside the opening, and held across that diagonal reach the bar of soap fits nowhere. PUTIN
     keeps it turned square to the opening, as the free spot was found, and the wrist makes up the
     rest (before, the skill gave NO_SPACE)."""
     from embodied.scene.generator import generate_house
-    from embodied.tasks.spec import AddProp, StateEdit, apply_edits
+    from embodied.tasks.dataset import door_edits
+    from embodied.tasks.spec import AddProp, apply_edits
 
-    door, cabinet, soap = 15, 37, 170
-    world = World.from_spec(apply_edits(generate_house(18), (StateEdit(door, "OPEN"), AddProp(900, "facecream", cabinet, "INSIDE"))))
+    house = generate_house(18)
+    cabinets = [f for f in house.fixtures if f.class_name == "bathroomcabinet"]
+    cabinet = max(cabinets, key=lambda f: sum(p.host_id == f.id for p in house.props))  # the fuller of the two bathrooms' cabinets
+    (soap,) = [p.id for p in house.props if p.class_name == "barsoap" and p.room_id == cabinet.room_id]
+    edits = (*door_edits(house), AddProp(900, "facecream", cabinet.id, "INSIDE"))  # room doors open, as in every task
+    world = World.from_spec(apply_edits(house, edits))
     world.settle(1.0)
-    assert world.scene.index.nodes[cabinet].class_name == "bathroomcabinet"
+    cabinet = cabinet.id
     ex = SkillExecutor(world)
     for action in (Action("WALK", (cabinet,)), Action("OPEN", (cabinet,)), Action("WALK", (soap,)), Action("GRAB", (soap,)),
                    Action("WALK", (cabinet,)), Action("PUTIN", (soap, cabinet))):  # fmt: skip
@@ -357,7 +400,7 @@ def test_spots_behind_a_standing_prop_rank_after_those_with_a_clear_way_in():
     """A milk carton at the front of an open cabinet, a wine glass held from above: the glass
     would pass the carton's top by less than nothing on its way to a spot behind it (in house 17
     a bowl knocked a glass out of a cabinet that way). Spots in that lane rank last."""
-    from skills.placing import MAX_SPOTS, SPOT_SPACING, held_geometry, placement_spots, target_regions
+    from skills.placing import held_geometry, placement_spots, spots_to_try, target_regions
 
     d = SceneDraft("lane", rooms=[("kitchen", 4.0, 4.0)])
     table = d.add_fixture("kitchentable", 2.0, 2.6)
@@ -378,11 +421,8 @@ def test_spots_behind_a_standing_prop_rank_after_those_with_a_clear_way_in():
         return abs(float(xy[0] - milk_xy[0])) < 0.035 + 0.035 and float(xy[1] - milk_xy[1]) < -0.05
 
     assert any(behind(s.position) for s in spots)  # there is room behind it
-    tried: list[np.ndarray] = []  # the spots PUTIN tries, in order
-    for s in spots:
-        if len(tried) < MAX_SPOTS and all(float(np.linalg.norm(s.position - t)) >= SPOT_SPACING for t in tried):
-            tried.append(s.position)
-    assert not any(behind(p) for p in tried), tried
+    tried = [s.position for s in spots_to_try(spots)]  # the spots PUTIN tries, in order
+    assert tried and not any(behind(p) for p in tried), tried
 
 
 def test_a_round_prop_beside_a_drawer_wall_is_taken_with_the_fingers_along_the_reach():
@@ -418,3 +458,20 @@ def test_a_long_object_that_fits_only_across_a_shallow_cabinet_is_put_in_across(
         result = ex.execute(action)
         assert result.success, result.message
     assert world.state().has(brush, "INSIDE", cabinet)
+
+
+@pytest.mark.parametrize("kind", ["FACING", "POINTED", "TOUCHED", "PUSHED", "PULLED"])
+def test_the_bench_motion_checks_fail_when_the_skill_did_nothing(kind):
+    """`bench skills` holds TURNTO, POINTAT, TOUCH, PUSH and PULL to what their motion did: with
+    no motion at all (the robot faces the table, the tv stands to its right), every check fails."""
+    from embodied.bench.skill_trials import Trial, check
+
+    world = World.from_spec(SPEC)
+    node = IDS["tv"] if kind == "FACING" else IDS["book"]
+    trial = Trial(kind.lower(), 0, Action("TOUCH", (node,)), check=(kind, node))
+    log = MotionLog(world, node)
+    world.step(10)
+    log(world, "")
+    assert not check(world, trial, log)
+    with pytest.raises(ValueError, match="needs the MotionLog"):
+        check(world, trial)

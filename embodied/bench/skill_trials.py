@@ -26,6 +26,7 @@ from skills.grasping import TOP_GRASP_HEADROOM
 from skills.locomotion import node_bounds
 from skills.navigation import NavConfig, approach_poses, plan_path, staging_point
 from skills.occupancy import OccupancyGrid
+from skills.postconditions import FACING_TOLERANCE, POINTING_TOLERANCE, SHOVE_MIN, MotionLog, heading_error
 from skills.results import SkillFailure
 
 FEASIBLE_BUCKETS = ("navigate", "grab", "putback", "putin", "open", "close", "switchon", "switchoff",
@@ -78,12 +79,17 @@ def prepare(world: World, trial: Trial) -> None:
     world.step(100)  # let opened drawers carry their contents and everything settle
 
 
-def check(world: World, trial: Trial) -> bool:
-    """Postcondition of a feasible trial, read from physics."""
+def check(world: World, trial: Trial, log: MotionLog | None = None) -> bool:
+    """Postcondition of a feasible trial, read from physics; `log` watched the trial's action
+    (needed for FACING, POINTED, TOUCHED, PUSHED and PULLED)."""
     if not trial.check:
         return True
-    s = world.state()
     kind, *args = trial.check
+    if kind in MOTION_CHECKS:
+        if log is None:
+            raise ValueError(f"check {kind} needs the MotionLog that watched the action")
+        return MOTION_CHECKS[kind](world, log)
+    s = world.state()
     if kind == "ROOM":
         return s.room_of(s.robot_id) == args[0]
     if kind == "CLOSE":
@@ -96,9 +102,17 @@ def check(world: World, trial: Trial) -> bool:
         return s.has(args[0], kind, args[1])
     if kind == "STATE":
         return args[1] in s.states_of(args[0])
-    if kind == "MOVED":
-        return True  # the skill itself verifies the displacement
-    raise ValueError(f"unknown check {kind}")
+    raise ValueError(f"unknown check {kind}; valid checks: ROOM, CLOSE, HOLDS, NOT_HELD, ON, INSIDE, STATE, {', '.join(MOTION_CHECKS)}")
+
+
+# Checks of skills that change no predicate: what their motion did to the object, from `skills.postconditions`.
+MOTION_CHECKS = {
+    "FACING": lambda w, log: heading_error(w, log.node) <= FACING_TOLERANCE,
+    "POINTED": lambda w, log: log.min_pointing_error <= POINTING_TOLERANCE,
+    "TOUCHED": lambda w, log: log.touched,
+    "PUSHED": lambda w, log: log.radial_shift() >= SHOVE_MIN,
+    "PULLED": lambda w, log: log.radial_shift() <= -SHOVE_MIN,
+}
 
 
 # ---- helpers -------------------------------------------------------------------------------------
@@ -385,12 +399,12 @@ def feasible_trials(seed: int, count: int, rng: np.random.Generator) -> list[Tri
     add("close", count, articulation(False))
     add("switchon", count, switch(True))
     add("switchoff", count, switch(False))
-    add("turnto", max(1, count // 4), simple("turnto", "TURNTO", fixtures))
-    add("pointat", max(1, count // 4), simple("pointat", "POINTAT", fixtures + props))
+    add("turnto", max(1, count // 4), simple("turnto", "TURNTO", fixtures, check_kind="FACING"))
+    add("pointat", max(1, count // 4), simple("pointat", "POINTAT", fixtures + props, check_kind="POINTED"))
     shovable = [p for p in props if _room_to_shove(world, p)]
-    add("touch", max(1, count // 4), simple("touch", "TOUCH", props))
-    add("push", max(1, count // 4), simple("push", "PUSH", shovable))
-    add("pull", max(1, count // 4), simple("pull", "PULL", shovable))
+    add("touch", max(1, count // 4), simple("touch", "TOUCH", props, check_kind="TOUCHED"))
+    add("push", max(1, count // 4), simple("push", "PUSH", shovable, check_kind="PUSHED"))
+    add("pull", max(1, count // 4), simple("pull", "PULL", shovable, check_kind="PULLED"))
     add("drop", max(1, count // 4), simple("drop", "DROP", props, setup_grab=True, check_kind="NOT_HELD"))
     add("putobjback", max(1, count // 4), simple("putobjback", "PUTOBJBACK", props, setup_grab=True, check_kind="NOT_HELD"))
     add("wipe", max(1, count // 4), wipe)

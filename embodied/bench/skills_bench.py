@@ -21,11 +21,21 @@ import numpy as np
 from scipy.stats import binomtest
 from tqdm import tqdm
 
-from embodied.bench.skill_trials import FEASIBLE_BUCKETS, Trial, check, feasible_trials, infeasible_trials, load_scene, prepare
+from embodied.bench.skill_trials import (
+    FEASIBLE_BUCKETS,
+    MOTION_CHECKS,
+    Trial,
+    check,
+    feasible_trials,
+    infeasible_trials,
+    load_scene,
+    prepare,
+)
 from embodied.manifest import write_manifest
 from embodied.physics.world import World
 from embodied.render.video import VideoRecorder
 from skills.executor import SkillExecutor
+from skills.postconditions import MotionLog
 
 MAIN_SKILLS = ("navigate", "grab", "putback", "putin", "open", "close", "switchon", "switchoff")
 
@@ -54,12 +64,15 @@ def run_trial(world: World, trial: Trial, recorder: VideoRecorder | None = None)
         results.append(r)
         if not r.success:
             return _record(trial, results, None, setup_failed=True)
+    log = MotionLog(world, trial.check[1]) if trial.check and trial.check[0] in MOTION_CHECKS else None
+    if log is not None:
+        executor.frame_hooks.append(log)
     r = executor.execute(trial.action)
     results.append(r)
     if recorder is not None and not r.success:
         recorder.note = r.message
         recorder.add_frame(world.data, r.action.script(executor.ctx.class_names()), repeat=recorder.fps)
-    ok = (r.success and check(world, trial)) if trial.expected == "NONE" else r.kind.value == trial.expected
+    ok = (r.success and check(world, trial, log)) if trial.expected == "NONE" else r.kind.value == trial.expected
     return _record(trial, results, ok)
 
 
