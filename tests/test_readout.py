@@ -155,3 +155,120 @@ def test_cup_held_between_the_fingers(kitchen_draft):
     world.step(400)
     assert world.state().held() == []
     assert np.isfinite(d.qpos).all()
+
+
+# ---- support faces: every top an object can rest on (issue #15) ------------------------------
+
+
+def _put(world: World, prop: int, pos, quat=(1.0, 0.0, 0.0, 0.0)) -> None:
+    """Teleport a prop (body origin = bottom centre when upright) and recompute the kinematics."""
+    adr = world.scene.index.props[prop].qpos_adr
+    world.data.qpos[adr : adr + 7] = [*pos, *quat]
+    world.data.qvel[world.scene.index.props[prop].dof_adr : world.scene.index.props[prop].dof_adr + 6] = 0.0
+    mujoco.mj_forward(world.model, world.data)
+
+
+def _placement(world: World, prop: int) -> tuple[list[int], list[int]]:
+    """(ON targets, INSIDE targets other than rooms) of a prop in the current state."""
+    s = world.state()
+    rooms = {r.id for r in world.scene.spec.rooms}
+    return s.targets(prop, "ON"), [t for t in s.targets(prop, "INSIDE") if t not in rooms]
+
+
+def test_cup_past_the_old_region_edge_reads_on_the_table(kitchen_draft):
+    """The table's region stops 2 cm inside its 0.60 m half-width top; a cup centred 1.5 cm past
+    the region's edge (5 mm inside the physical edge) rests on the table."""
+    cup = kitchen_draft.add_prop("cup", on=kitchen_draft.table)
+    world = World.from_spec(kitchen_draft.finish())
+    _put(world, cup, (2.5 + 0.58 + 0.015, 2.2, 0.751))
+    world.settle(1.0)
+    assert _placement(world, cup) == ([kitchen_draft.table], [])
+
+
+def test_apple_on_a_closed_fridge_reads_on_the_fridge():
+    draft = SceneDraft("fridge_top", rooms=[("kitchen", 4.0, 4.0)])
+    fridge = draft.add_fixture("fridge", 2.0, 0.45, FACING["+y"], states={"CLOSED"})
+    apple = draft.add_prop("apple", inside=fridge)
+    draft.place_robot(2.0, 2.8)
+    world = World.from_spec(draft.finish())
+    _put(world, apple, (2.1, 0.4, 1.751))
+    world.settle(1.0)
+    assert _placement(world, apple) == ([fridge], [])
+
+
+def test_cellphone_on_the_microwave_roof_reads_on_the_microwave():
+    draft = SceneDraft("microwave_roof", rooms=[("kitchen", 4.0, 4.0)])
+    counter = draft.add_fixture("kitchencounter", 2.0, 0.35, FACING["+y"])
+    microwave = draft.add_fixture("microwave", 2.0, 0.35, FACING["+y"], mounted_on=counter, states={"CLOSED"})
+    phone = draft.add_prop("cellphone", inside=microwave)
+    draft.place_robot(2.0, 2.8)
+    world = World.from_spec(draft.finish())
+    _put(world, phone, (1.95, 0.38, 1.201))
+    world.settle(1.0)
+    assert _placement(world, phone) == ([microwave], [])
+    assert world.state().has(microwave, "ON", counter)
+
+
+def test_soap_on_the_sink_rim_reads_on_the_sink():
+    draft = SceneDraft("sink_rim", rooms=[("bathroom", 4.0, 4.0)])
+    sink = draft.add_fixture("sink", 2.0, 0.35, FACING["+y"])
+    soap = draft.add_prop("barsoap", inside=sink)
+    draft.place_robot(2.0, 2.8)
+    world = World.from_spec(draft.finish())
+    _put(world, soap, (2.0 - 0.305, 0.35, 0.901))  # on the left rim, 0.19 m wide beside the basin
+    world.settle(1.0)
+    assert _placement(world, soap) == ([sink], [])
+
+
+def test_a_prop_held_above_the_table_reads_on_nothing(kitchen_draft):
+    """Gravity-compensated 3 cm over the top: no support, however close its footprint is."""
+    cup = kitchen_draft.add_prop("cup", on=kitchen_draft.table, at=(0.3, 0.1))
+    world = World.from_spec(kitchen_draft.finish())
+    world.model.body_gravcomp[world.scene.index.props[cup].body_id] = 1.0
+    _put(world, cup, (2.8, 2.3, 0.78))
+    world.settle(0.5)
+    assert _placement(world, cup) == ([], [])
+
+
+def test_a_cup_on_its_side_reads_on_the_table(kitchen_draft):
+    """Lying on its side and turned 45 degrees about its axis, a cup's world box reaches 1.5 cm
+    below the cup: its exact bottom rests on the table."""
+    cup = kitchen_draft.add_prop("cup", on=kitchen_draft.table)
+    world = World.from_spec(kitchen_draft.finish())
+    quat = np.zeros(4)
+    mujoco.mju_mulQuat(quat, np.array([np.cos(np.pi / 4), np.sin(np.pi / 4), 0, 0]), np.array([np.cos(np.pi / 8), 0, 0, np.sin(np.pi / 8)]))
+    _put(world, cup, (2.5, 2.2 + 0.05, 0.75 + 0.035 + 0.0005), quat)  # the origin sits on the cup's axis, half a length from its end
+    world.settle(0.5)
+    assert _placement(world, cup) == ([kitchen_draft.table], [])
+
+
+def test_a_book_hanging_over_the_edge_reads_on_the_table(kitchen_draft):
+    """Its centre 1 cm past the table's edge (friction or sleeping keeps it there): its footprint
+    still lies on the top it touches."""
+    book = kitchen_draft.add_prop("book", on=kitchen_draft.table)
+    world = World.from_spec(kitchen_draft.finish())
+    _put(world, book, (2.5 + 0.61, 2.2, 0.75))
+    assert _placement(world, book) == ([kitchen_draft.table], [])
+
+
+def test_a_bar_lying_across_the_basin_rim_is_on_the_sink_not_in_it():
+    """A flat prop on the rim with its centre 5 mm over the basin is within the basin's margin,
+    but its bottom is at the rim's height: it is on the sink."""
+    draft = SceneDraft("sink_edge", rooms=[("kitchen", 4.0, 4.0)])
+    sink = draft.add_fixture("sink", 2.0, 0.35, FACING["+y"])
+    bar = draft.add_prop("candybar", inside=sink)
+    draft.place_robot(2.0, 2.8)
+    world = World.from_spec(draft.finish())
+    _put(world, bar, (2.0 - 0.21 + 0.005, 0.37, 0.8995))  # sunk 0.5 mm into the rim, as resting contacts are
+    assert _placement(world, bar) == ([sink], [])
+
+
+@pytest.mark.slow
+def test_readout_bench_quick_is_right_on_every_placement():
+    from dataclasses import replace
+
+    from embodied.bench.readout_bench import ReadoutBenchConfig, run_readout_bench
+
+    result = run_readout_bench(replace(ReadoutBenchConfig.quick(), classes=("kitchentable", "microwave")))
+    assert result["placements"] >= 40
+    assert result["wrong"] == [] and result["wrong_fixtures"] == []

@@ -15,6 +15,7 @@ BENCHES: dict[str, str] = {
     "world": "embodied.bench.world_bench",
     "skills": "embodied.bench.skills_bench",
     "symbolic": "embodied.bench.symbolic_bench",
+    "readout": "embodied.bench.readout_bench",
 }
 
 

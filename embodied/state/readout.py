@@ -1,14 +1,21 @@
 """Physics -> symbols: read the symbolic state from MuJoCo data, using geometry and contacts.
 
-- INSIDE(a, c): the centre of a's bounding box lies in an interior volume of container c.
-- ON(a, s): a's bottom is within `support_tolerance` of a support plane of s (a fixture surface,
-  a prop with SURFACES such as a plate, or the floor) and a's centre lies over that surface.
+- INSIDE(a, c): the centre of a's bounding box lies in an interior volume of container c (within
+  `inside_margin`) and a's bottom lies below the volume's top (a prop on a basin's rim is not in it).
+- ON(a, s): a's exact bottom is within `support_tolerance` of the plane of a support face of s and
+  a's footprint overlaps that face (`supports.SupportFaces`: every up-facing top of a fixture's
+  boxes, and the top of a prop with SURFACES such as a plate); a face under a's centre beats one
+  its footprint only reaches, then the nearest plane wins. Otherwise ON the floor of the room
+  when a's bottom is within `support_tolerance` of the floor.
 - HOLDS(robot, a): a grasp weld to a is active, or a touches both fingers.
 - CLOSE(robot, a): a's bounding box is within `close_distance` (horizontally) of the base centre.
 - OPEN/CLOSED from door and drawer joint travel, ON/OFF from the rocker switch angle.
 
-Support and containment are geometric, so they also hold for sleeping bodies (MuJoCo computes no
-contacts for them); holding uses contacts, which the moving gripper always has.
+INSIDE is tested first, then ON a support face, then ON the floor. The Surface regions are not used
+for ON: they are the generator's and the skills' placement areas, smaller than the physical tops
+(`placement_of` still answers with them). Support and containment are geometric, so they also
+hold for sleeping bodies (MuJoCo computes no contacts for them); holding uses contacts, which the
+moving gripper always has.
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ import numpy as np
 
 from embodied.scene.bindings import RegionBinding, SceneIndex
 from embodied.scene.builder import GRASP_WELD_PREFIX, CompiledScene
+from embodied.state.supports import FaceTest, GeomBottoms, SupportFaces, SupportQuery
 from embodied.state.symbolic import CLOSE_DISTANCE, Edge, NodeState, SymbolicState
 
 
@@ -27,9 +35,12 @@ from embodied.state.symbolic import CLOSE_DISTANCE, Edge, NodeState, SymbolicSta
 class ReadoutConfig:
     """Tolerances of the physics-to-symbol readout (metres unless stated)."""
 
-    support_tolerance: float = 0.012
-    surface_margin: float = 0.01
-    inside_margin: float = 0.01
+    support_tolerance: float = 0.012  # |prop bottom - support plane| that still reads ON, centre over the face
+    touch_tolerance: float = 0.002  # the same for a face only the footprint reaches; how far below an interior's top a bottom must be
+    surface_margin: float = 0.01  # past a Surface region's edge, for `placement_of` only
+    face_margin: float = 0.002  # between a prop's footprint and a support face that it still rests on
+    face_min_up: float = 0.985  # z component of a support face's normal (about 10 degrees of tilt)
+    inside_margin: float = 0.01  # past an interior's walls, for the centre of a prop INSIDE it
     close_distance: float = CLOSE_DISTANCE
     closed_fraction: float = 0.1  # open fraction at or below which a door or drawer is CLOSED
 
@@ -72,6 +83,13 @@ class StateReader:
         self._flat = np.concatenate([np.asarray(self._node_geoms[n], dtype=int) for n in self._order]) if self._order else np.zeros(0, int)
         self._starts = np.cumsum([0] + [len(self._node_geoms[n]) for n in self._order[:-1]])
         self._tables = {kind: self._region_table(regions) for kind, regions in (("interior", self._interiors), ("surface", self._surfaces))}
+        self._faces = SupportFaces.collect(m, idx)
+        c = self.config
+        self._face_test = FaceTest(c.support_tolerance, c.touch_tolerance, c.face_margin, c.face_min_up)
+        self._bottoms = GeomBottoms(m, self._flat)
+        kinds = np.array([idx.nodes[n].kind for n in self._order])
+        self._prop_rows = np.flatnonzero(kinds == "prop")
+        self._fixture_rows = np.array([k for k in np.flatnonzero(kinds == "fixture") if idx.nodes[self._order[k]].body_id is not None], int)
 
     @staticmethod
     def _region_table(regions: list[RegionBinding]) -> dict[str, np.ndarray]:
@@ -144,6 +162,50 @@ class StateReader:
         held |= {n for n, sides in touching.items() if sides == {"L", "R"}}
         return held
 
+    def _containers(self, data: mujoco.MjData, points: np.ndarray, bottoms: np.ndarray, owners: np.ndarray) -> np.ndarray:
+        """Node id (P,) of the first interior of another node containing each point (P, 3), or -1.
+        The bottom (P,) must lie below the interior's top: a flat prop lying across a basin's rim
+        has its centre within `inside_margin` of the basin, but it is on the rim, not in the sink."""
+        t = self._tables["interior"]
+        if len(points) == 0 or len(t["node"]) == 0:
+            return np.full(len(points), -1, dtype=int)
+        rot = data.xmat[t["body"]].reshape(-1, 3, 3)
+        rel = points[:, None, :] - data.xpos[t["body"]][None, :, :]  # (P, I, 3)
+        local = np.einsum("nji,pnj->pni", rot, rel) - t["center"]
+        sunk = local[..., 2] - (points[:, None, 2] - bottoms[:, None]) < t["half"][:, 2] - self.config.touch_tolerance  # upright interiors
+        inside = np.all(np.abs(local) <= t["half"] + self.config.inside_margin, axis=-1) & sunk & (t["node"][None, :] != owners[:, None])
+        first = np.argmax(inside, axis=1)
+        return np.where(inside[np.arange(len(points)), first], t["node"][first], -1)
+
+    def _placements(self, data: mujoco.MjData, lo: np.ndarray, hi: np.ndarray) -> list[Edge]:
+        """INSIDE / ON edges of every prop (INSIDE, else ON a support face, else ON the floor) and
+        the ON edge of every fixture standing on another; `lo`, `hi` (n, 3) are the bounding boxes
+        of the nodes in `self._order`."""
+        m, cfg, order = self.scene.model, self.config, np.asarray(self._order, dtype=int)
+        props, fixtures = self._prop_rows, self._fixture_rows
+        centers = 0.5 * (lo + hi)
+        bottoms = np.minimum.reduceat(self._bottoms(m, data), self._starts) if len(order) else np.zeros(0)
+        inside = self._containers(data, centers[props], bottoms[props], order[props])
+        edges = [Edge(int(order[k]), "INSIDE", int(c)) for k, c in zip(props, inside, strict=True) if c >= 0]
+        free = props[inside < 0]
+        base = data.xpos[[self.index.nodes[int(order[k])].body_id for k in fixtures]].reshape(-1, 3)  # a fixture's frame is at its bottom
+        reach = np.concatenate([0.5 * (hi - lo)[free, :2], np.zeros((len(fixtures), 2))])  # a fixture stands on its frame's point
+        query = SupportQuery(
+            np.concatenate([centers[free], base]),
+            np.concatenate([bottoms[free], base[:, 2]]),
+            reach,
+            np.concatenate([order[free], order[fixtures]]),
+        )
+        hosts = self._faces.find(m, data, query, self._face_test)
+        for node, host, point, bottom in zip(query.owners, hosts, query.centers, query.bottoms, strict=True):
+            if host >= 0:
+                edges.append(Edge(int(node), "ON", int(host)))
+            elif bottom <= cfg.support_tolerance and self.index.nodes[int(node)].kind == "prop":
+                room = self.room_at(*point[:2])
+                if room is not None:
+                    edges.append(Edge(int(node), "ON", self.index.floor_of_room[room]))
+        return edges
+
     # ---- the readout ---------------------------------------------------------------------------
     def read(self, data: mujoco.MjData, attributes: dict[int, set[str]] | None = None) -> SymbolicState:
         """The symbolic state of `data`. `attributes` carries non-physical states (CLEAN/DIRTY)."""
@@ -162,39 +224,22 @@ class StateReader:
         all_lo, all_hi = geom_aabbs(m, data, self._flat)
         node_lo = np.minimum.reduceat(all_lo, self._starts, axis=0)
         node_hi = np.maximum.reduceat(all_hi, self._starts, axis=0)
+        centers = 0.5 * (node_lo + node_hi)
         for k, node_id in enumerate(self._order):
             info = idx.nodes[node_id]
             lo, hi = node_lo[k], node_hi[k]
-            center = 0.5 * (lo + hi)
             if info.kind == "door":
                 hinge_xy = data.xpos[info.body_id][:2]  # the door frame sits at the doorway centre
                 rooms = {self.room_at(*(hinge_xy + d)) for d in ((0.3, 0.0), (-0.3, 0.0), (0.0, 0.3), (0.0, -0.3))}
                 edges |= {Edge(node_id, "INSIDE", r) for r in rooms if r is not None}
             else:
-                room = self.room_at(*center[:2])
+                room = self.room_at(*centers[k, :2])
                 if room is not None:
                     edges.add(Edge(node_id, "INSIDE", room))
             nearest = np.clip(base_xy, lo[:2], hi[:2])
             if np.linalg.norm(nearest - base_xy) <= cfg.close_distance:
                 edges.add(Edge(robot, "CLOSE", node_id))
-            if info.kind == "fixture" and info.body_id is not None:
-                pos = data.xpos[info.body_id]
-                support = self.support_of(data, node_id, pos + [0, 0, 0.01], float(pos[2]))
-                if support is not None:
-                    edges.add(Edge(node_id, "ON", support.node_id))
-            if info.kind != "prop" or node_id in held:
-                continue
-            container = self.container_of(data, node_id, center)
-            if container is not None:
-                edges.add(Edge(node_id, "INSIDE", container.node_id))
-                continue
-            support = self.support_of(data, node_id, center, float(lo[2]))
-            if support is not None:
-                edges.add(Edge(node_id, "ON", support.node_id))
-            elif lo[2] <= cfg.support_tolerance:
-                room = self.room_at(*center[:2])
-                if room is not None:
-                    edges.add(Edge(node_id, "ON", idx.floor_of_room[room]))
+        edges |= {e for e in self._placements(data, node_lo, node_hi) if e.src not in held}
 
         for node_id, arts in idx.articulations.items():
             frac = max(a.open_fraction(data.qpos) for a in arts)
