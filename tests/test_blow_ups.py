@@ -20,8 +20,6 @@ from skills.results import FailureKind
 from tests.test_episodes import ScriptedPlanner, kitchen_task
 from tests.test_skills import IDS, SPEC
 
-pytestmark = pytest.mark.slow
-
 
 def _prop_qpos(world: World, node: int) -> int:
     return world.scene.index.props[node].qpos_adr

@@ -3,8 +3,12 @@ the world benchmark's JSON keys."""
 
 import json
 
+import pytest
+
 from embodied.bench.world_bench import WorldBenchConfig, run_world_bench
 from embodied.cli import DEMO_TASK, main
+
+pytestmark = pytest.mark.slow  # physics throughout: the quick tier (-m 'not slow') leaves it out
 
 BENCH_KEYS = {
     "seeds",

@@ -112,6 +112,7 @@ def test_symbolic_verdict_of_a_broken_plan():
 
 
 @pytest.mark.slow
+@pytest.mark.slow
 def test_physical_oracle_episode_with_video(tmp_path):
     task = kitchen_task()
     r = run_episode(task, OraclePlanner(), EpisodeConfig(), video=tmp_path / "ep.mp4", scene=SPEC)

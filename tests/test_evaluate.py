@@ -38,6 +38,7 @@ def test_symbolic_oracle_is_perfect_and_resumes(dataset, tmp_path):
     assert {"sr", "gcr", "exec", "episodes", "wall_s_per_episode"} <= summary.keys()
 
 
+@pytest.mark.slow
 def test_baselines_are_worse_than_the_oracle(dataset, tmp_path):
     keyword = evaluate(_cfg(dataset, planner="keyword"), tmp_path / "keyword.json", progress=False)
     noop = evaluate(_cfg(dataset, planner="noop"), tmp_path / "noop.json", progress=False)
@@ -45,6 +46,7 @@ def test_baselines_are_worse_than_the_oracle(dataset, tmp_path):
     assert keyword["sr"] < 1.0
 
 
+@pytest.mark.slow
 def test_workers_and_ray_agree_with_serial(dataset, tmp_path):
     serial = evaluate(_cfg(dataset, planner="keyword"), tmp_path / "a" / "s.json", progress=False)
     pooled = evaluate(_cfg(dataset, planner="keyword", workers=2), tmp_path / "b" / "s.json", progress=False)

@@ -1,6 +1,7 @@
 """The Gymnasium wrapper: text in, text out, reward on success, malformed lines as feedback."""
 
 import gymnasium as gym
+import pytest
 from gymnasium.utils.env_checker import check_env
 
 import embodied.gym_env  # noqa: F401  (registers the environment)
@@ -40,6 +41,7 @@ def test_malformed_action_is_feedback_and_steps_are_bounded():
     env.close()
 
 
+@pytest.mark.slow
 def test_passes_the_gymnasium_checker():
     env = HouseholdTextEnv(tasks=_small_tasks(), symbolic=True)
     check_env(env, skip_render_check=True)
@@ -47,7 +49,6 @@ def test_passes_the_gymnasium_checker():
 
 def test_an_ended_episode_must_be_reset():
     """After the goal is reached the episode is over: no second reward, `step` asks for `reset`."""
-    import pytest
     from gymnasium.error import ResetNeeded
 
     task = kitchen_task()

@@ -10,7 +10,7 @@ import pytest
 
 from embodied.paths import REPO_ROOT
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.slow  # builds a wheel (pip, setuptools from the index) and a house
 
 PROBE = """
 import sys

@@ -10,6 +10,8 @@ from embodied.scene.generator import generate_house
 from embodied.state.declared import declared_state
 from embodied.state.symbolic import agreement, disagreements
 
+pytestmark = pytest.mark.slow  # physics throughout: the quick tier (-m 'not slow') leaves it out
+
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 5])
 @pytest.mark.parametrize("sleep", [True, False])

@@ -9,6 +9,8 @@ from embodied.render.floorplan import render_floor_plan
 from embodied.render.renderer import PRESETS, RenderConfig, SceneRenderer, apply_preset
 from embodied.scene.generator import generate_house
 
+pytestmark = pytest.mark.slow  # physics throughout: the quick tier (-m 'not slow') leaves it out
+
 
 @pytest.fixture(scope="module")
 def world() -> World:

@@ -7,6 +7,7 @@ import json
 import os
 import signal
 import time
+from pathlib import Path
 
 import pytest
 
@@ -33,7 +34,21 @@ def _cfg(dataset, **kw):
 
 
 def _evaluate_cli(dataset, out, *extra) -> list[str]:
-    return ["evaluate", "--planner", "keyword", "--split", "train", "--dataset", dataset, "--symbolic", "--episodes", "3", "--json", str(out), *extra]
+    return [
+        "evaluate",
+        "--planner",
+        "keyword",
+        "--split",
+        "train",
+        "--dataset",
+        dataset,
+        "--symbolic",
+        "--episodes",
+        "3",
+        "--json",
+        str(out),
+        *extra,
+    ]
 
 
 def _one_line_refusal(capsys, rc: int, words: str) -> None:
@@ -98,7 +113,7 @@ def test_bad_flags_are_refused_in_one_line(dataset, tmp_path, capsys, extra, wor
 
 
 def test_unusable_datasets_are_refused_with_their_file_and_line(dataset, tmp_path, capsys):
-    lines = open(os.path.join(dataset, "train.jsonl")).read().splitlines()
+    lines = Path(dataset, "train.jsonl").read_text().splitlines()
     cases = [
         ("", "holds no tasks"),
         ("\n".join([*lines[:2], '{"id": "x", "title'][:3]) + "\n", "train.jsonl:3: not a JSON line"),
@@ -179,7 +194,11 @@ def test_a_lost_episode_is_recorded_and_the_run_ends_non_zero(dataset, tmp_path,
 
     def one_lost(fn, jobs, workers, backend):
         for i, job in enumerate(jobs):
-            yield JobOutcome(i, None, "its worker process (pid 1) died (killed by SIGKILL) while running it") if i == 1 else JobOutcome(i, fn(job))
+            yield (
+                JobOutcome(i, None, "its worker process (pid 1) died (killed by SIGKILL) while running it")
+                if i == 1
+                else JobOutcome(i, fn(job))
+            )
 
     monkeypatch.setattr(evaluate_module, "run_jobs", one_lost)
     out = tmp_path / "m.json"

@@ -19,6 +19,8 @@ from skills.postconditions import FACING_TOLERANCE, POINTING_TOLERANCE, SHOVE_MI
 from skills.registry import SKILLS
 from skills.results import FailureKind
 
+pytestmark = pytest.mark.slow  # physics throughout: the quick tier (-m 'not slow') leaves it out
+
 
 def kitchen():
     """One 6 x 5 m room with a representative piece of everything."""
@@ -162,6 +164,12 @@ CANONICAL = {
     "PUTON": None,  # no clothes in the catalog
     "PUTOFF": None,
 }
+
+
+# Verbs whose canonical check reads physics (a heading, a pointing, a contact, a shove) rather than
+# the symbolic state: in symbols these change no fact, and that is what the symbolic executor is held to.
+MOTION_CHECKED = frozenset({"TURNTO", "LOOKAT", "POINTAT", "TOUCH", "PUSH", "PULL", "DRINK", "EAT", "READ", "TYPE", "WATCH", "SQUEEZE",
+                            "POUR"})  # fmt: skip
 
 
 def test_every_registered_verb_has_a_canonical_case():

@@ -40,3 +40,52 @@ def test_graph_and_text():
     text = s.describe()
     assert "<kitchen> (2)" in text and "<fridge> (3) [OPEN]" in text and "holds <apple> (4)" in text
     assert s.held() == [4] and s.room_of(4) == 2
+
+
+# ---- VirtualHome graphs (issue #15) ----------------------------------------------------------------
+def _vh_style_graph() -> dict:
+    """A graph as VirtualHome writes it: no kinds, two hands, CLOSE between any two objects."""
+    nodes = [(11, "kitchen", "Rooms", []), (12, "floor", "Floor", ["SURFACES"]), (13, "character", "Characters", []),
+             (14, "door", "Doors", ["CAN_OPEN"]), (15, "fridge", "Appliances", ["CAN_OPEN", "CONTAINERS"]),
+             (16, "apple", "Food", ["GRABBABLE", "EATABLE"])]  # fmt: skip
+    edges = [(12, "INSIDE", 11), (13, "INSIDE", 11), (14, "INSIDE", 11), (15, "INSIDE", 11), (16, "INSIDE", 11),
+             (13, "HOLDS_LH", 16), (13, "CLOSE", 15), (15, "CLOSE", 16), (13, "FACING", 15)]  # fmt: skip
+    return {"nodes": [{"id": i, "class_name": c, "category": k, "properties": p, "states": []} for i, c, k, p in nodes],
+            "edges": [{"from_id": a, "relation_type": r, "to_id": b} for a, r, b in edges]}  # fmt: skip
+
+
+def test_from_graph_infers_kinds_hands_and_the_robot_of_a_virtualhome_graph():
+    s = SymbolicState.from_graph(_vh_style_graph())
+    kind = {n.class_name: n.kind for n in s.nodes.values()}
+    assert kind == {"kitchen": "room", "floor": "floor", "character": "robot", "door": "door", "fridge": "fixture", "apple": "prop"}
+    assert s.nodes[s.robot_id].class_name == "character"
+    apple = next(n for n, x in s.nodes.items() if x.class_name == "apple")
+    assert s.held() == [apple] and s.room_of(s.robot_id) == next(n for n, x in s.nodes.items() if x.kind == "room")
+    assert all(e.src == s.robot_id for e in s.edges if e.relation == "CLOSE")  # CLOSE is the robot's here
+
+
+def test_our_own_graphs_round_trip():
+    s = _state([(3, "INSIDE", 2), (4, "INSIDE", 3), (1, "INSIDE", 2), (1, "HOLDS", 4), (1, "CLOSE", 3)], {3: {"OPEN"}})
+    back = SymbolicState.from_graph(s.to_graph())
+    assert back.edges == s.edges and back.nodes == s.nodes and back.robot_id == s.robot_id
+
+
+def test_a_virtualhome_testscene_runs_in_the_symbolic_executor(virtualhome_data):
+    """TestScene1 read with from_graph: rooms are rooms, so WALK to one puts the robot in it, and
+    a DROP lands ON a floor of the robot's room."""
+    from embodied.bench.peer_programs import scene_graph
+    from embodied.execution.symbolic import SymbolicExecutor
+    from skills.actions import Action
+
+    s = SymbolicState.from_graph(scene_graph(1, virtualhome_data))
+    rooms = {x.class_name: n for n, x in s.nodes.items() if x.kind == "room"}
+    assert set(rooms) == {"bathroom", "bedroom", "kitchen", "livingroom"} and s.nodes[s.robot_id].class_name == "character"
+    assert {x.kind for x in s.nodes.values() if x.class_name == "floor"} == {"floor"}
+    ex = SymbolicExecutor(s)
+    assert ex.execute(Action("WALK", (rooms["kitchen"],))).success and ex.state.room_of(ex.state.robot_id) == rooms["kitchen"]
+    prop = min(n for n, x in s.nodes.items() if x.kind == "prop" and s.room_of(n) == rooms["kitchen"] and s.targets(n, "ON"))
+    for a in [Action("WALK", (prop,)), Action("GRAB", (prop,)), Action("DROP", (prop,))]:
+        r = ex.execute(a)
+        assert r.success, r.message
+    (floor,) = ex.state.targets(prop, "ON")
+    assert ex.state.nodes[floor].kind == "floor" and ex.state.room_of(floor) == rooms["kitchen"] == ex.state.room_of(prop)

@@ -2,6 +2,7 @@
 solves hand-built goals and refuses impossible ones; datasets are deterministic with disjoint splits."""
 
 import json
+from functools import cache
 
 import numpy as np
 import pytest
@@ -17,14 +18,21 @@ from tests.test_skills import IDS, SPEC
 SCENES = range(0, 12)
 
 
+@cache
+def _task(name: str, seed: int, k: int) -> TaskSpec | str:
+    """`make_task` on the training config, shared by the tests below (each task costs a plan search)."""
+    return make_task(TEMPLATES[name], seed, k, "train", DatasetConfig())
+
+
 def test_at_least_twenty_templates():
     assert len(TEMPLATES) >= 20
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(TEMPLATES))
 def test_template_makes_valid_tasks(name):
     cfg = DatasetConfig()
-    tasks = [t for seed in SCENES for k in range(2) if isinstance(t := make_task(TEMPLATES[name], seed, k, "train", cfg), TaskSpec)]
+    tasks = [t for seed in SCENES for k in range(2) if isinstance(t := _task(name, seed, k), TaskSpec)]
     assert tasks, f"{name} made no task in scenes {list(SCENES)}"
     for task in tasks[:3]:
         start = declared_state(task_scene(task))
@@ -41,11 +49,9 @@ def test_template_makes_valid_tasks(name):
         assert TaskSpec.from_json(json.loads(json.dumps(task.to_json()))) == task
 
 
+@pytest.mark.slow
 def test_titles_vary_within_a_template():
-    cfg = DatasetConfig()
-    titles = {
-        t.title for name in TEMPLATES for seed in SCENES if isinstance(t := make_task(TEMPLATES[name], seed, 0, "train", cfg), TaskSpec)
-    }
+    titles = {t.title for name in TEMPLATES for seed in SCENES if isinstance(t := _task(name, seed, 0), TaskSpec)}
     assert len(titles) >= 2 * len(TEMPLATES)
 
 
@@ -72,6 +78,7 @@ def test_splits_hold_out_scenes_and_forty_percent_of_templates():
     assert set(plan["train"][0]).isdisjoint(plan["novel_scene"][0])
 
 
+@pytest.mark.slow
 def test_dataset_is_deterministic(tmp_path):
     a = build_dataset(tmp_path / "a", DatasetConfig.small())
     b = build_dataset(tmp_path / "b", DatasetConfig.small())
@@ -93,6 +100,7 @@ def test_task_ids_name_what_is_wrong():
         task_by_id("garbage")
 
 
+@pytest.mark.slow
 def test_template_sampling_uses_its_seed():
     cfg = DatasetConfig()
     a = [make_task(TEMPLATES["set_the_table"], s, 0, "train", cfg) for s in SCENES]
@@ -101,6 +109,7 @@ def test_template_sampling_uses_its_seed():
     assert np.mean([isinstance(t, TaskSpec) for t in a]) > 0
 
 
+@pytest.mark.slow
 def test_expert_plans_do_not_depend_on_the_hash_seed():
     """pyperplan iterates over sets of fact strings; plans must not change with PYTHONHASHSEED."""
     import os

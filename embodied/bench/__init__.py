@@ -16,6 +16,7 @@ BENCHES: dict[str, str] = {
     "skills": "embodied.bench.skills_bench",
     "symbolic": "embodied.bench.symbolic_bench",
     "readout": "embodied.bench.readout_bench",
+    "peer": "embodied.bench.peer_bench",
 }
 
 

@@ -6,9 +6,10 @@ non-physical effects (`VerbSpec.effect` in `skills.verbs`). Only the effects tha
 grasping, placing, opening, switching) are written here, as graph edits:
 
 - WALK / RUN / FIND x: the robot is in x's room and CLOSE to x, to what x stands on or is in, and
-  to what stands on or is in x (a room: CLOSE to nothing).
+  to what stands on or is in x (a room: CLOSE to nothing). A node in no room cannot be walked to.
 - GRAB x: x leaves its ON / INSIDE host and the robot HOLDS it. PUTBACK / PUTIN x y: the reverse,
-  onto / into y; PUTOBJBACK x: back where it was grabbed from; DROP / RELEASE x: onto the floor.
+  onto / into y; PUTOBJBACK x: back where it was grabbed from; DROP / RELEASE x: onto the floor of
+  the robot's room (where the physics readout finds it), or just into the room when it has no floor.
 - OPEN / CLOSE, SWITCHON / SWITCHOFF flip OPEN <-> CLOSED and ON <-> OFF.
 - TURNTO, LOOKAT, POINTAT, TOUCH, PUSH, PULL change no predicate.
 
@@ -98,13 +99,16 @@ def _set_room(edges: set[Edge], state: SymbolicState, node: int, room: int | Non
 
 def _walk(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:
     s, robot, target = ex.state, ex.state.robot_id, args[0]
+    room = _room_of(ex, target)
+    if room is None:  # walking there would leave the robot in no room (VirtualHome refuses it too)
+        raise SkillFailure(FailureKind.PRECONDITION, "precondition", "{0} is in no room")
     for e in [e for e in edges if e.src == robot and e.relation == "CLOSE"]:
         edges.discard(e)
-    _set_room(edges, s, robot, _room_of(ex, target))
+    _set_room(edges, s, robot, room)
     if s.nodes[target].kind != "room":
         edges |= {Edge(robot, "CLOSE", n) for n in neighbourhood(s, target) if n != robot}
     for held in s.held():  # the held object travels with the robot
-        _set_room(edges, s, held, _room_of(ex, target))
+        _set_room(edges, s, held, room)
 
 
 def _lift(ex: SymbolicExecutor, obj: int, edges: set[Edge]) -> None:
@@ -122,12 +126,18 @@ def _grab(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states:
     edges.add(Edge(ex.state.robot_id, "CLOSE", obj))
 
 
-def _release(ex: SymbolicExecutor, obj: int, relation: str, host: int, edges: set[Edge]) -> None:
+def _release(ex: SymbolicExecutor, obj: int, relation: str, host: int | None, edges: set[Edge]) -> None:
+    """`obj` leaves the hand and goes `relation` `host`; with no host (a room without a floor
+    node) it only lies in the robot's room, as VirtualHome's DROP leaves it."""
     s = ex.state
     edges.discard(Edge(s.robot_id, "HOLDS", obj))
-    edges.add(Edge(obj, relation, host))
     edges.add(Edge(s.robot_id, "CLOSE", obj))  # it was just put down within reach
-    _set_room(edges, s, obj, _room_of(ex, host) if s.nodes[host].kind != "floor" else s.room_of(s.robot_id))
+    if host is None or s.nodes[host].kind == "floor":
+        _set_room(edges, s, obj, s.room_of(s.robot_id))
+    else:
+        _set_room(edges, s, obj, _room_of(ex, host))
+    if host is not None:
+        edges.add(Edge(obj, relation, host))
 
 
 def _put(relation: str) -> Effect:
@@ -144,13 +154,12 @@ def _put_back(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], sta
     _release(ex, obj, relation, host, edges)
 
 
-def _floor(ex: SymbolicExecutor) -> int:
+def _floor(ex: SymbolicExecutor) -> int | None:
+    """The floor of the robot's room (the lowest id when a VirtualHome room has several), or None:
+    never another room's floor, which is where the physics readout would not find the object."""
     s = ex.state
     room = s.room_of(s.robot_id)
-    floors = [n for n in s.nodes.values() if n.kind == "floor" and room is not None and s.has(n.id, "INSIDE", room)]
-    if floors:
-        return floors[0].id
-    return min(n.id for n in s.nodes.values() if n.kind == "floor")
+    return min((n.id for n in s.nodes.values() if n.kind == "floor" and room is not None and s.has(n.id, "INSIDE", room)), default=None)
 
 
 def _drop(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:

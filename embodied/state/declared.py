@@ -35,6 +35,7 @@ def declared_state(scene: SceneSpec, close_distance: float | None = CLOSE_DISTAN
     for room in scene.rooms:
         nodes[room.id] = NodeState(room.id, room.class_name, "Rooms", frozenset(), kind="room")
         nodes[room.floor_id] = NodeState(room.floor_id, "floor", "Floor", frozenset({"SURFACES"}), kind="floor")
+        edges.add(Edge(room.floor_id, "INSIDE", room.id))  # which floor is whose: DROP and WALK read it
     for d in scene.doorways:
         if d.door_id is None:
             continue

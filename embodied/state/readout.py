@@ -220,6 +220,7 @@ class StateReader:
             edges.add(Edge(robot, "INSIDE", robot_room))
         held = self.held_props(data)
         edges |= {Edge(robot, "HOLDS", p) for p in held}
+        edges |= {Edge(floor, "INSIDE", room) for room, floor in idx.floor_of_room.items()}  # as declared_state has them
 
         all_lo, all_hi = geom_aabbs(m, data, self._flat)
         node_lo = np.minimum.reduceat(all_lo, self._starts, axis=0)

@@ -15,6 +15,8 @@ RELATIONS: tuple[str, ...] = ("ON", "INSIDE", "HOLDS", "CLOSE")
 NODE_STATES: tuple[str, ...] = ("OPEN", "CLOSED", "ON", "OFF", "CLEAN", "DIRTY")
 PHYSICAL_STATES: frozenset[str] = frozenset({"OPEN", "CLOSED", "ON", "OFF"})
 CLOSE_DISTANCE = 1.3  # m: CLOSE(robot, a) when a's box is this near the base centre, horizontally
+NODE_KINDS: tuple[str, ...] = ("robot", "room", "floor", "door", "fixture", "prop")
+HAND_RELATIONS = {"HOLDS_RH": "HOLDS", "HOLDS_LH": "HOLDS"}  # VirtualHome's two hands -> the robot's one
 
 
 @dataclass(frozen=True, order=True)
@@ -36,6 +38,22 @@ class NodeState:
     def label(self) -> str:
         """Script-style name, e.g. `<fridge> (5)`."""
         return f"<{self.class_name}> ({self.id})"
+
+
+def infer_kind(node: dict) -> str:
+    """The kind (`NODE_KINDS`) of a graph node that carries none, from VirtualHome's category and
+    class name: `Rooms` -> room, `Characters` -> robot, floors, doors (and door jambs), anything
+    GRABBABLE -> prop, the rest (furniture, appliances, walls, ...) -> fixture."""
+    category, class_name = node.get("category") or "", node.get("class_name", "")
+    if category == "Rooms":
+        return "room"
+    if category == "Characters" or class_name == "character":
+        return "robot"
+    if category in ("Floor", "Floors") or class_name == "floor":
+        return "floor"
+    if category == "Doors" or class_name in ("door", "doorjamb"):
+        return "door"
+    return "prop" if "GRABBABLE" in (node.get("properties") or ()) else "fixture"
 
 
 @dataclass(frozen=True)
@@ -88,19 +106,24 @@ class SymbolicState:
 
     @classmethod
     def from_graph(cls, graph: dict) -> SymbolicState:
-        """Inverse of `to_graph` (relations outside `RELATIONS` are dropped)."""
+        """Inverse of `to_graph`; also reads VirtualHome's own graphs, whose nodes carry no kind
+        (`infer_kind` gives it), whose hands are HOLDS_RH / HOLDS_LH (read as HOLDS) and whose
+        CLOSE joins any two objects (only the robot's CLOSE edges are kept: here CLOSE is the
+        robot's). Other relations (FACING, BETWEEN, ...) are dropped."""
         nodes = {
-            int(n["id"]): NodeState(int(n["id"]), n["class_name"], n.get("category", ""), frozenset(n.get("properties", ())),
-                                    frozenset(n.get("states", ())), n.get("kind", "object"))
+            int(n["id"]): NodeState(int(n["id"]), n["class_name"], n.get("category") or "", frozenset(n.get("properties") or ()),
+                                    frozenset(n.get("states") or ()), n.get("kind") or infer_kind(n))
             for n in graph["nodes"]
         }  # fmt: skip
-        edges = frozenset(
-            Edge(int(e["from_id"]), e["relation_type"], int(e["to_id"])) for e in graph["edges"] if e["relation_type"] in RELATIONS
-        )
-        robot = graph.get("robot_id", next((i for i, n in nodes.items() if n.kind == "robot"), None))
+        robot = graph.get("robot_id", min((i for i, n in nodes.items() if n.kind == "robot"), default=None))
         if robot is None:
-            raise ValueError("the graph has no robot node (a node with kind 'robot', or a 'robot_id' key)")
-        return cls(nodes, edges, int(robot))
+            raise ValueError("the graph has no robot node (a node with kind 'robot' or category 'Characters', or a 'robot_id' key)")
+        edges = set()
+        for e in graph["edges"]:
+            src, relation, dst = int(e["from_id"]), HAND_RELATIONS.get(e["relation_type"], e["relation_type"]), int(e["to_id"])
+            if relation in RELATIONS and (relation != "CLOSE" or src == int(robot)):
+                edges.add(Edge(src, relation, dst))
+        return cls(nodes, frozenset(edges), int(robot))
 
     def describe(self) -> str:
         """Plain-text state for a planner: where the robot is, and each room's objects."""
@@ -117,7 +140,7 @@ class SymbolicState:
             lines.append(f"{label(rid)}:")
             for m in members:
                 n = self.nodes[m]
-                if n.kind == "prop":
+                if n.kind in ("prop", "floor"):  # props ON a floor are listed below, with their host
                     continue
                 st = f" [{', '.join(sorted(n.states))}]" if n.states else ""
                 lines.append(f"  {label(m)}{st}")
