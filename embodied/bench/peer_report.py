@@ -39,5 +39,7 @@ def print_table(result: dict) -> None:
     for name, cases in result["cases"].items():
         e = cases[0]
         print(f"\n{name} e.g. ({e['group']}, {e['where']}): {e['line'] or 'final state'}")
-        ours, peer = (e["ours"], e["virtualhome"]) if e["line"] else (f"only ours: {e['ours_only']}", f"only its: {e['virtualhome_only']}")
-        print(f"  ours: {ours}\n  VirtualHome: {peer}")
+        if e["line"]:
+            print(f"  ours: {e['ours']}\n  VirtualHome: {e['virtualhome']}")
+        else:  # the plan ran to its end in both; the final facts differ
+            print(f"  facts only ours has: {e['ours_only']}\n  facts only VirtualHome's has: {e['virtualhome_only']}")
