@@ -25,6 +25,7 @@ from embodied.bench.peer_compare import Comparison, compare_plan
 from embodied.bench.peer_corrupt import Corruption, corrupt
 from embodied.bench.peer_programs import grounded_programs, scene_graph, scene_state
 from embodied.bench.peer_report import print_table
+from embodied.errors import UsageError
 from embodied.execution.virtualhome_peer import load_evolving_graph, resources_dir
 from embodied.manifest import write_manifest
 from embodied.state.declared import declared_state
@@ -51,9 +52,9 @@ class PeerBenchConfig:
     def __post_init__(self) -> None:
         unknown = [s for s in self.splits if s not in SPLITS]
         if unknown:
-            raise ValueError(f"unknown split(s) {', '.join(unknown)}; valid splits: {', '.join(SPLITS)}")
+            raise UsageError(f"unknown split(s) {', '.join(unknown)}; valid splits: {', '.join(SPLITS)}")
         if self.per_corruption < 0 or self.programs < 0:
-            raise ValueError(f"per_corruption and programs must be 0 or more, not {self.per_corruption} and {self.programs}")
+            raise UsageError(f"per_corruption and programs must be 0 or more, not {self.per_corruption} and {self.programs}")
 
     @classmethod
     def quick(cls) -> PeerBenchConfig:

@@ -15,6 +15,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from embodied.errors import UsageError
 from embodied.paths import virtualhome_dir
 from embodied.state.symbolic import SymbolicState
 
@@ -35,7 +36,7 @@ def scene_graph(scene: int, root: Path | None = None) -> dict:
     path = (root or virtualhome_dir()) / "scenes" / f"TestScene{scene}_graph.json"
     if not path.is_file():
         valid = sorted(int(p.name[9:-11]) for p in path.parent.glob("TestScene*_graph.json")) if path.parent.is_dir() else []
-        raise FileNotFoundError(f"no VirtualHome scene {scene} at {path}; valid scenes: {valid or 'none (no data directory)'}")
+        raise UsageError(f"no VirtualHome scene {scene} at {path}; valid scenes: {valid or 'none (no data directory)'}")
     return json.loads(path.read_text())
 
 

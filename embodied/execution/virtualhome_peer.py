@@ -18,6 +18,7 @@ from functools import cache
 from pathlib import Path
 from types import ModuleType
 
+from embodied.errors import UsageError
 from embodied.paths import virtualhome_dir
 from embodied.state.symbolic import SymbolicState
 
@@ -27,8 +28,9 @@ ROBOT_CLASS = "character"  # VirtualHome finds its agent by this class name
 _CATEGORY = {"room": "Rooms", "floor": "Floor", "door": "Doors", "robot": "Characters"}  # VirtualHome tests category == "Rooms"
 
 
-class PeerUnavailable(ImportError):
-    """VirtualHome's executor (or its data directory) is missing; the message says how to get it."""
+class PeerUnavailable(UsageError, ImportError):
+    """VirtualHome's executor (or its data directory) is missing; the message says how to get it
+    (a `UsageError`, so the CLI prints it as one line)."""
 
 
 @cache
