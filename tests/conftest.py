@@ -9,6 +9,16 @@ import pytest  # noqa: E402
 from embodied.scene.draft import FACING, SceneDraft  # noqa: E402
 
 
+@pytest.fixture(scope="session")
+def small_dataset(tmp_path_factory) -> str:
+    """`DatasetConfig.small()` built once for the session (three houses, every split)."""
+    from embodied.tasks.dataset import DatasetConfig, build_dataset
+
+    out = tmp_path_factory.mktemp("small_dataset")
+    build_dataset(out, DatasetConfig.small())
+    return str(out)
+
+
 @pytest.fixture
 def kitchen_draft() -> SceneDraft:
     """A 5 x 4 m kitchen with a table in the middle and a cabinet on the south wall."""

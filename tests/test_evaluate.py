@@ -8,14 +8,11 @@ import pytest
 from embodied.cli import main
 from embodied.episodes.runner import EpisodeConfig
 from embodied.evaluation.evaluate import EvalConfig, evaluate, load_records, select_tasks
-from embodied.tasks.dataset import DatasetConfig, build_dataset
 
 
-@pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    out = tmp_path_factory.mktemp("dataset")
-    build_dataset(out, DatasetConfig.small())
-    return str(out)
+@pytest.fixture
+def dataset(small_dataset: str) -> str:
+    return small_dataset
 
 
 def _cfg(dataset, **kw):

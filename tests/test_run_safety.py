@@ -18,14 +18,11 @@ from embodied.errors import RunConflict
 from embodied.evaluation.episode_log import EpisodeLog
 from embodied.evaluation.evaluate import EvalConfig, evaluate, load_records, split_tasks
 from embodied.evaluation.parallel import run_jobs
-from embodied.tasks.dataset import DatasetConfig, build_dataset
 
 
-@pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    out = tmp_path_factory.mktemp("dataset")
-    build_dataset(out, DatasetConfig.small())
-    return str(out)
+@pytest.fixture
+def dataset(small_dataset: str) -> str:
+    return small_dataset
 
 
 def _cfg(dataset, **kw):

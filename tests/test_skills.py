@@ -49,8 +49,9 @@ ROBOT = 1
 
 
 def _run(actions, config=None):
-    world, results, _ = _run_watched(actions, config)
-    return world, results
+    world = World.from_spec(SPEC)
+    ex = SkillExecutor(world, config)
+    return world, [ex.execute(a) for a in actions]
 
 
 def _run_watched(actions, config=None):
