@@ -213,7 +213,7 @@ def _run(plan: RunPlan, done: dict[str, dict], progress: bool) -> dict:
         for outcome in run_jobs(_episode_job, jobs, cfg.workers, cfg.backend):
             task = todo[outcome.index]
             record = outcome.result or error_record(task, EpisodeError.WORKER_DIED, outcome.lost or "no result came back")
-            record = record | stamp | {"task_fingerprint": task_fingerprint(task)}
+            record |= stamp | {"task_fingerprint": task_fingerprint(task), "scene_fingerprint": task.metadata.get("scene_fingerprint")}
             plan.log.append(record)
             if "error" in record:
                 errors.append(record)
