@@ -4,6 +4,17 @@ A planner gets a `PlannerInput` (the task's title and description, the scene as 
 VirtualHome-style graph, the feedback sentences so far and its own earlier plans) and returns
 script lines such as `[GRAB] <cup> (12)`. Lines need not be valid: a malformed line is executed
 as feedback ("... is not a script line"), never as a crash.
+
+Optional attributes a planner may have, read with `getattr` by the episode runner:
+- `reads_privileged = True`: it may read `PlannerInput.privileged` (the goal and the expert
+  plan); every other planner gets an empty dict there. Only oracles declare it.
+- `last_trace`: a `PlanTrace` of its last `plan` call (language-model planners), for the
+  metrics (inner iterations, forward passes, generated tokens) and the report.
+- `checkpoint_hash`: a hash of its learned weights, part of an evaluation's run identity.
+
+A `WorldModel` predicts, for the scene it is shown and a plan, the feedback sentence the
+executor would give (None: it predicts success), so a closed loop can refine a plan without
+executing it.
 """
 
 from __future__ import annotations
@@ -21,7 +32,7 @@ class PlannerInput:
     scene_graph: dict  # `SymbolicState.to_graph()` of the current state (nodes, edges, robot_id)
     feedback: tuple[str, ...] = ()  # feedback sentences, oldest first
     previous_plans: tuple[tuple[str, ...], ...] = ()  # the plans already tried, oldest first
-    privileged: dict = field(default_factory=dict)  # goal and expert plan: for oracle planners only
+    privileged: dict = field(default_factory=dict)  # goal and expert plan: only for planners with `reads_privileged`
 
     def prompt(self) -> str:
         """The whole input as one text, for language-model planners."""
@@ -32,9 +43,36 @@ class PlannerInput:
         return "\n".join(parts)
 
 
+@dataclass(frozen=True)
+class PlanTrace:
+    """How an iterative planner reached its plan: every draft of its inner loop, first to last."""
+
+    drafts: tuple[tuple[str, ...], ...]  # each inner iterate's plan lines; the last is what `plan` returned
+    converged: bool  # the last draft repeated the one before it (a fixed point), not the iteration cap
+    forward_passes: int  # model forward passes over all drafts (prefill and decoding steps)
+    generated_tokens: int  # tokens decoded over all drafts
+
+    @property
+    def inner_iterations(self) -> int:
+        return len(self.drafts)
+
+    def to_json(self) -> dict:
+        return {"drafts": [list(d) for d in self.drafts], "converged": self.converged, "inner_iterations": self.inner_iterations,
+                "forward_passes": self.forward_passes, "generated_tokens": self.generated_tokens}  # fmt: skip
+
+
 class Planner(Protocol):
     name: str
 
     def plan(self, inp: PlannerInput) -> list[str]:
         """Script lines for the task, one action per line."""
+        ...
+
+
+class WorldModel(Protocol):
+    name: str
+
+    def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
+        """The feedback sentence executing `plan` from the scene of `inp` would give (the first
+        failing step's sentence, or the unmet-goal sentence), or None for predicted success."""
         ...

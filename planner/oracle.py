@@ -15,6 +15,7 @@ from planner.base import PlannerInput
 
 class OraclePlanner:
     name = "oracle"
+    reads_privileged = True  # the goal and the expert plan
 
     def plan(self, inp: PlannerInput) -> list[str]:
         if not inp.feedback and inp.privileged.get("expert_plan"):

@@ -1,30 +1,42 @@
-"""The planner registry: name -> factory. `make_planner` names the valid choices on a typo.
+"""The planner registry: name -> factory taking `PlannerOptions`. `make_planner` names the valid
+choices on a typo.
 
-The equilibrium planner registers here when it lands (its own issue).
+Rule-based planners ignore the options; language-model planners read their checkpoint folder,
+inner-iteration cap and feedback history from them.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 from planner.base import Planner
 from planner.baselines import KeywordPlanner, NoopPlanner
 from planner.oracle import OraclePlanner
 
-PLANNERS: dict[str, Callable[[], Planner]] = {
-    "oracle": OraclePlanner,
-    "keyword": KeywordPlanner,
-    "noop": NoopPlanner,
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    checkpoint: str | None = None  # a checkpoint folder (`embodied train ...`); None: the planner's committed default
+    max_iters: int = 20  # inner-loop cap of iterative planners (the paper: 10 while training, 20 at test time)
+    history: int = 3  # feedback sentences kept in the prompt (the last K)
+    seed: int = 0  # sampling seed of the first draft
+
+
+PLANNERS: dict[str, Callable[[PlannerOptions], Planner]] = {
+    "oracle": lambda options: OraclePlanner(),
+    "keyword": lambda options: KeywordPlanner(),
+    "noop": lambda options: NoopPlanner(),
 }
 
 
-def make_planner(name: str) -> Planner:
+def make_planner(name: str, options: PlannerOptions | None = None) -> Planner:
     if name not in PLANNERS:
         raise KeyError(f"unknown planner {name!r}; valid planners: {', '.join(sorted(PLANNERS))}")
-    return PLANNERS[name]()
+    return PLANNERS[name](options or PlannerOptions())
 
 
-def planner_checkpoint(name: str) -> str | None:
+def planner_checkpoint(name: str, options: PlannerOptions | None = None) -> str | None:
     """A hash of the planner's learned weights (part of an evaluation's run identity), or None for
     planners without any. Learned planners expose it as a `checkpoint_hash` attribute."""
-    return getattr(make_planner(name), "checkpoint_hash", None)
+    return getattr(make_planner(name, options), "checkpoint_hash", None)

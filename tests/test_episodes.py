@@ -124,3 +124,19 @@ def test_physical_oracle_episode_with_video(tmp_path):
     assert ("INSIDE", IDS["apple"], IDS["cabinet"]) in added
     frames = iio.imread(tmp_path / "ep.mp4")
     assert frames.shape[0] > 30 and frames.shape[-1] == 3
+
+
+def test_only_planners_that_declare_it_see_the_goal_and_the_expert_plan():
+    """`PlannerInput.privileged` is empty for every planner but one with `reads_privileged`."""
+    task = kitchen_task()
+    plain = ScriptedPlanner(list(task.expert_plan))
+    run_episode(task, plain, SYMBOLIC, scene=SPEC)
+    assert plain.inputs and all(inp.privileged == {} for inp in plain.inputs)
+
+    class Oracle(ScriptedPlanner):
+        reads_privileged = True
+
+    oracle = Oracle(list(task.expert_plan))
+    run_episode(task, oracle, SYMBOLIC, scene=SPEC)
+    seen = oracle.inputs[0].privileged
+    assert seen["expert_plan"] == list(task.expert_plan) and seen["goal"] == [["INSIDE", IDS["apple"], IDS["cabinet"]]]

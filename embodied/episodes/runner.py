@@ -135,12 +135,13 @@ def run_episode(
     planner_s, steps_total, ended = 0.0, 0, False
     valid: SymbolicState | None = None  # the last state before a physics blow-up, which ends the episode
     max_rounds = 1 + (cfg.max_corrections if cfg.feedback != "none" else 0)
+    privileged = {"goal": [[g.relation, g.node, g.target] for g in task.goal], "expert_plan": list(task.expert_plan),
+                  "tools": list(task.metadata.get("tools", ()))}  # fmt: skip
     try:
         for rnd in range(max_rounds):
             state = backend.state()
             inp = PlannerInput(task.id, task.title, task.description, state.describe(), state.to_graph(), tuple(feedback), tuple(plans),
-                               {"goal": [[g.relation, g.node, g.target] for g in task.goal], "expert_plan": list(task.expert_plan),
-                                "tools": list(task.metadata.get("tools", ()))})  # fmt: skip
+                               privileged if getattr(planner, "reads_privileged", False) else {})  # fmt: skip
             tp = time.perf_counter()
             lines = [str(x) for x in planner.plan(inp)]
             planner_s += time.perf_counter() - tp
