@@ -21,12 +21,26 @@ class PlannerOptions:
     max_iters: int = 20  # inner-loop cap of iterative planners (the paper: 10 while training, 20 at test time)
     history: int = 3  # feedback sentences kept in the prompt (the last K)
     seed: int = 0  # sampling seed of the first draft
+    constrained: bool = True  # decode only well-formed lines over the scene's objects (language-model planners)
+
+
+def _language_model(cls_name: str) -> Callable[[PlannerOptions], Planner]:
+    """A factory that imports torch only when a language-model planner is asked for."""
+
+    def make(options: PlannerOptions) -> Planner:
+        from planner import lm_planner
+
+        return getattr(lm_planner, cls_name)(options)
+
+    return make
 
 
 PLANNERS: dict[str, Callable[[PlannerOptions], Planner]] = {
     "oracle": lambda options: OraclePlanner(),
     "keyword": lambda options: KeywordPlanner(),
     "noop": lambda options: NoopPlanner(),
+    "supervised": _language_model("SupervisedPlanner"),
+    "self-refine": _language_model("SelfRefinePlanner"),
 }
 
 

@@ -1,0 +1,129 @@
+"""Training examples for the planner and the world model: text pairs, id relabelling, batches.
+
+An `Example` is what the model reads and what it should write: the task's words, the scene graph
+it starts from, the feedback so far and the draft plan (both empty for supervised examples), and
+the target text. `relabel` renames every object id of an example at random, the same way in the
+scene lines, the description, the feedback, the draft and the target, so that a model cannot
+succeed by remembering the ids of the training houses and has to copy them from the scene.
+`Batcher` turns examples into padded tensors whose labels are -100 on the prompt, so the loss
+counts the target tokens only.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import numpy as np
+import torch
+
+from embodied.scene.spec import SceneSpec
+from embodied.state.declared import declared_state
+from embodied.tasks.spec import SceneRef, TaskSpec, apply_edits, load_scene
+from planner.text import prompt_text, target_text
+from planner.tokenizer import NUMBER_TOKENS, PlanTokenizer
+
+IGNORE = -100  # label of a position the loss skips
+_ID = re.compile(r"\((\d+)\)")
+
+
+@dataclass(frozen=True)
+class Example:
+    task_id: str
+    title: str
+    description: str
+    graph: dict  # `SymbolicState.to_graph()` of the state the plan starts from
+    target: tuple[str, ...]  # the lines to write (a plan; a world model's feedback sentence is one line)
+    feedback: tuple[str, ...] = ()
+    draft: tuple[str, ...] | None = None
+
+    def prompt(self, history: int) -> str:
+        return prompt_text(self.title, self.description, self.graph, self.feedback, history, self.draft)
+
+    def target_text(self) -> str:
+        return target_text(self.target)
+
+
+def supervised_examples(tasks: list[TaskSpec]) -> list[Example]:
+    """One example per task: Null draft, no feedback -> the expert plan."""
+    return [Example(t.id, t.title, t.description, start_graph(t), tuple(t.expert_plan)) for t in tasks]
+
+
+def start_graph(task: TaskSpec) -> dict:
+    """The scene graph a planner sees at the task's start (initial edits applied). Houses are kept
+    per scene reference, since tasks come grouped by house and generating one takes a while."""
+    return declared_state(apply_edits(_house(task.scene), task.initial_edits)).to_graph()
+
+
+@lru_cache(maxsize=4)
+def _house(ref: SceneRef) -> SceneSpec:
+    return load_scene(ref)
+
+
+def relabel(example: Example, rng: np.random.Generator) -> Example:
+    """`example` with every node id replaced by a distinct random id below NUMBER_TOKENS."""
+    ids = sorted(int(n["id"]) for n in example.graph["nodes"])
+    new = rng.choice(np.arange(1, NUMBER_TOKENS), size=len(ids), replace=False)
+    mapping = {old: int(n) for old, n in zip(ids, new, strict=True)}
+
+    def text(s: str) -> str:
+        return _ID.sub(lambda m: f"({mapping.get(int(m.group(1)), int(m.group(1)))})", s)
+
+    g = example.graph
+    graph = {
+        **g,
+        "nodes": [{**n, "id": mapping[int(n["id"])]} for n in g["nodes"]],
+        "edges": [{**e, "from_id": mapping[int(e["from_id"])], "to_id": mapping[int(e["to_id"])]} for e in g["edges"]],
+        "robot_id": mapping[int(g["robot_id"])],
+    }
+    return replace(
+        example, graph=graph, description=text(example.description), title=text(example.title),
+        target=tuple(text(s) for s in example.target), feedback=tuple(text(s) for s in example.feedback),
+        draft=None if example.draft is None else tuple(text(s) for s in example.draft),
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Encoded:
+    ids: list[int]
+    prompt_length: int  # tokens before the target (the [bos] included)
+
+
+def encode(example: Example, tokenizer: PlanTokenizer, history: int) -> Encoded:
+    prompt = [tokenizer.bos_id, *tokenizer.encode(example.prompt(history))]
+    return Encoded(prompt + tokenizer.encode(example.target_text()), len(prompt))
+
+
+class Batcher:
+    """Shuffled batches of encoded examples, relabelled afresh each epoch with probability `relabel_p`."""
+
+    def __init__(self, examples: list[Example], tokenizer: PlanTokenizer, batch_size: int, relabel_p: float, history: int, seed: int):
+        self.examples, self.tok, self.batch_size = examples, tokenizer, batch_size
+        self.relabel_p, self.history = relabel_p, history
+        self.rng = np.random.default_rng(seed)
+
+    def epoch(self) -> Iterator[dict[str, torch.Tensor]]:
+        order = self.rng.permutation(len(self.examples))
+        for start in range(0, len(order), self.batch_size):
+            chosen = [self.examples[int(i)] for i in order[start : start + self.batch_size]]
+            chosen = [relabel(e, self.rng) if self.rng.random() < self.relabel_p else e for e in chosen]
+            yield collate([encode(e, self.tok, self.history) for e in chosen], self.tok.pad_id)
+
+    def __len__(self) -> int:
+        return (len(self.examples) + self.batch_size - 1) // self.batch_size
+
+
+def collate(batch: list[Encoded], pad_id: int) -> dict[str, torch.Tensor]:
+    """input_ids, attention_mask, labels (B, T): right-padded; labels are IGNORE on the prompt and the padding."""
+    width = max(len(e.ids) for e in batch)
+    ids = torch.full((len(batch), width), pad_id, dtype=torch.long)
+    labels = torch.full((len(batch), width), IGNORE, dtype=torch.long)
+    mask = torch.zeros((len(batch), width), dtype=torch.long)
+    for row, e in enumerate(batch):
+        n = len(e.ids)
+        ids[row, :n] = torch.tensor(e.ids)
+        labels[row, e.prompt_length : n] = torch.tensor(e.ids[e.prompt_length :])
+        mask[row, :n] = 1
+    return {"input_ids": ids, "attention_mask": mask, "labels": labels}

@@ -1,0 +1,89 @@
+"""The planner's language model: a `transformers` LlamaForCausalLM trained from scratch, and its
+checkpoint folder.
+
+A checkpoint folder holds `config.json` and `model.safetensors` (Hugging Face's own format, so
+any local Hugging Face checkpoint of a causal LM loads the same way), `tokenizer.json` (the
+domain tokenizer) and `manifest.json` (the training config, seed, data and versions that made
+it). `checkpoint_hash` identifies the weights for evaluation run identities.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+from transformers import AutoModelForCausalLM, LlamaConfig, LlamaForCausalLM, PreTrainedModel
+
+from embodied.errors import UsageError
+from planner.tokenizer import PlanTokenizer
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """A small Llama; the defaults are about 2.5M parameters (with a ~1,300-token vocabulary)."""
+
+    hidden: int = 192
+    layers: int = 4
+    heads: int = 4
+    intermediate: int = 512
+    max_positions: int = 1536  # tokens: the longest prompt (a big house with feedback and a draft) plus the plan
+
+    def llama(self, tokenizer: PlanTokenizer) -> LlamaConfig:
+        return LlamaConfig(
+            vocab_size=tokenizer.vocab_size, hidden_size=self.hidden, intermediate_size=self.intermediate,
+            num_hidden_layers=self.layers, num_attention_heads=self.heads, num_key_value_heads=self.heads,
+            max_position_embeddings=self.max_positions, pad_token_id=tokenizer.pad_id, bos_token_id=tokenizer.bos_id,
+            eos_token_id=tokenizer.eos_id, tie_word_embeddings=True,
+        )  # fmt: skip
+
+
+def build_model(cfg: ModelConfig, tokenizer: PlanTokenizer, seed: int) -> LlamaForCausalLM:
+    """A freshly initialised model; the same seed gives the same weights."""
+    torch.manual_seed(seed)
+    return LlamaForCausalLM(cfg.llama(tokenizer))
+
+
+def parameter_count(model: torch.nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters())
+
+
+def set_threads(threads: int | None = None) -> int:
+    """Torch's CPU threads: `threads`, else $EMBODIED_TORCH_THREADS, else one per core. Two threads
+    spin-wait on a loaded 2-core machine unless OMP_WAIT_POLICY=PASSIVE (set here if unset, though
+    it only takes effect when set before torch starts its thread pool)."""
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    n = threads or int(os.environ.get("EMBODIED_TORCH_THREADS", 0)) or max(1, os.cpu_count() or 1)
+    torch.set_num_threads(n)
+    return n
+
+
+def save_checkpoint(folder: Path, model: PreTrainedModel, tokenizer: PlanTokenizer, manifest: dict) -> Path:
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    model.save_pretrained(folder, safe_serialization=True)
+    tokenizer.save(folder)
+    (folder / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str) + "\n")
+    return folder
+
+
+def load_checkpoint(folder: Path, device: str = "cpu") -> tuple[PreTrainedModel, PlanTokenizer, dict]:
+    """(model in eval mode, tokenizer, manifest) from a checkpoint folder; UsageError names what is missing."""
+    folder = Path(folder)
+    missing = [n for n in ("config.json", "model.safetensors", "tokenizer.json") if not (folder / n).is_file()]
+    if missing:
+        raise UsageError(f"{folder} is not a planner checkpoint (missing {', '.join(missing)}); make one with `embodied train supervised`")
+    model = AutoModelForCausalLM.from_pretrained(folder).to(device).eval()
+    manifest = json.loads((folder / "manifest.json").read_text()) if (folder / "manifest.json").is_file() else {}
+    return model, PlanTokenizer.load(folder), manifest
+
+
+def checkpoint_hash(folder: Path) -> str:
+    """A short hash of a checkpoint's weights and tokenizer."""
+    h = hashlib.sha1()
+    for name in ("model.safetensors", "tokenizer.json"):
+        h.update((Path(folder) / name).read_bytes())
+    return h.hexdigest()[:16]

@@ -1,0 +1,138 @@
+"""The language-model planner's text: the paper's prompt, built from the scene graph a planner sees.
+
+    Write the plan as script lines, one action per line, and end with END. Actions: [WALK] [GRAB] ...
+    Task: Store the leftovers
+    Description: Put the chicken in the fridge and close it.
+    The robot is in kitchen 3 and holds nothing.
+    kitchen 3:
+    30 fridge [CLOSED]
+    123 chicken in 30
+    ...
+    Feedback from past executions:
+    Null
+    The draft plan:
+    Null
+
+and the target, the plan's script lines and then `END`. Per room, one line per object (`id name`,
+its states, and the host it is on or in), hosts first and their contents right after them, so the
+lines a plan needs sit together. The prefix up to `The draft plan:` is the same for every inner
+iteration of one outer round (`prompt_parts`), which is what lets the decoder keep its key-value
+cache across iterations. Nothing here imports torch or MuJoCo.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass
+
+from skills.verbs import PHYSICAL_VERBS
+
+END = "END"
+NULL = "Null"
+FEEDBACK_HEADER = "Feedback from past executions:"
+DRAFT_HEADER = "The draft plan:"
+INSTRUCTION = (
+    "Write the plan as script lines, one action per line, and end with END. Actions: " + " ".join(f"[{v}]" for v in PHYSICAL_VERBS) + "."
+)
+LISTED_KINDS = ("fixture", "door", "prop", "floor")  # what a room lists (not the robot, not rooms themselves)
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    id: int
+    name: str
+    kind: str
+    states: tuple[str, ...]
+    host: tuple[str, int] | None  # ("on" | "in", host id)
+
+    def line(self) -> str:
+        states = "".join(f" [{s}]" for s in self.states)
+        where = f" {self.host[0]} {self.host[1]}" if self.host else ""
+        return f"{self.id} {self.name}{states}{where}"
+
+
+def scene_objects(graph: dict) -> dict[int, list[SceneObject]]:
+    """room id -> the objects in it (hosts first, each followed by what is on or in it)."""
+    nodes = {int(n["id"]): n for n in graph["nodes"]}
+    rooms = {i for i, n in nodes.items() if n.get("kind") == "room"}
+    room_of: dict[int, int] = {}
+    host_of: dict[int, tuple[str, int]] = {}
+    for e in graph["edges"]:
+        src, dst, rel = int(e["from_id"]), int(e["to_id"]), e["relation_type"]
+        if rel == "INSIDE" and dst in rooms:
+            room_of.setdefault(src, dst)
+        elif rel in ("ON", "INSIDE") and src in nodes and dst in nodes:
+            host_of[src] = ("on" if rel == "ON" else "in", dst)
+    objects = {
+        i: SceneObject(i, n["class_name"], n["kind"], tuple(sorted(n.get("states", ()))), host_of.get(i))
+        for i, n in nodes.items()
+        if n.get("kind") in LISTED_KINDS
+    }
+    contents: dict[int, list[int]] = defaultdict(list)
+    for i, o in objects.items():
+        if o.host and o.host[1] in objects:
+            contents[o.host[1]].append(i)
+    by_room: dict[int, list[SceneObject]] = {r: [] for r in sorted(rooms)}
+    placed: set[int] = set()
+
+    def add(i: int, room: int) -> None:
+        if i in placed:
+            return
+        placed.add(i)
+        by_room[room].append(objects[i])
+        for child in sorted(contents.get(i, ())):
+            add(child, room)
+
+    for i in sorted(objects):
+        o = objects[i]
+        room = room_of.get(i)
+        if room is None or (o.host and o.host[1] in objects):
+            continue  # listed under its host (or, outside every room, not at all)
+        add(i, room)
+    for i in sorted(set(objects) - placed):  # on or in a host that is in no room: listed in its own room
+        if room_of.get(i) is not None:
+            by_room[room_of[i]].append(objects[i])
+    return by_room
+
+
+def robot_line(graph: dict) -> str:
+    nodes = {int(n["id"]): n for n in graph["nodes"]}
+    robot = int(graph["robot_id"])
+    room = next((int(e["to_id"]) for e in graph["edges"] if int(e["from_id"]) == robot and e["relation_type"] == "INSIDE"), None)
+    held = [int(e["to_id"]) for e in graph["edges"] if int(e["from_id"]) == robot and e["relation_type"] == "HOLDS"]
+    where = f"{nodes[room]['class_name']} {room}" if room is not None else "no room"
+    holds = ", ".join(f"{i} {nodes[i]['class_name']}" for i in held) or "nothing"
+    return f"The robot is in {where} and holds {holds}."
+
+
+def scene_text(graph: dict) -> str:
+    """The robot's line, then per room a header and one line per object."""
+    nodes = {int(n["id"]): n for n in graph["nodes"]}
+    lines = [robot_line(graph)]
+    for room, objects in scene_objects(graph).items():
+        lines.append(f"{nodes[room]['class_name']} {room}:")
+        lines += [o.line() for o in objects]
+    return "\n".join(lines)
+
+
+def prompt_parts(title: str, description: str, graph: dict, feedback: tuple[str, ...] | list[str], history: int) -> tuple[str, str]:
+    """(prefix, draft header): the text before the draft, which is fixed within an outer round, and
+    the header the draft follows. Only the last `history` feedback sentences are kept."""
+    kept = list(feedback)[-history:] if history > 0 else []
+    head = [INSTRUCTION, f"Task: {title}", f"Description: {description}", scene_text(graph), FEEDBACK_HEADER, *(kept or [NULL])]
+    return "\n".join(head) + "\n", DRAFT_HEADER + "\n"
+
+
+def draft_text(draft: list[str] | tuple[str, ...] | None) -> str:
+    """The draft block: its lines, or `Null` for the first draft; always ends with a newline."""
+    return ("\n".join(draft) if draft else NULL) + "\n"
+
+
+def prompt_text(title: str, description: str, graph: dict, feedback=(), history: int = 3, draft=None) -> str:
+    prefix, header = prompt_parts(title, description, graph, feedback, history)
+    return prefix + header + draft_text(draft)
+
+
+def target_text(plan: list[str] | tuple[str, ...]) -> str:
+    """What the model writes after the prompt: the plan's lines, then END."""
+    return "".join(f"{line}\n" for line in plan) + END

@@ -1,0 +1,151 @@
+"""Train the supervised planner: config, data, model, loop, checkpoint (in that order, as nanoGPT's).
+
+    embodied train supervised --out runs/train/supervised
+
+The model learns (task, scene, Null feedback, Null draft) -> the expert plan, with the loss on the
+target tokens only and every example's ids relabelled at random (`data.relabel`) with
+probability `relabel`. The run writes its checkpoint folder (weights, tokenizer, manifest with
+the resolved config, seed, data card and versions), `loss.json` and `loss.png`. The same config
+and seed give the same weights.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from embodied.manifest import versions
+from planner.data import Batcher, Example, encode
+from planner.model import ModelConfig, build_model, parameter_count, save_checkpoint, set_threads
+from planner.tokenizer import PlanTokenizer
+from planner.train_data import TrainingData
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    out: str = "runs/train/supervised"
+    data: TrainingData = field(default_factory=TrainingData)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    epochs: float = 4.0  # passes over the training examples (fractions allowed)
+    batch_size: int = 8
+    lr: float = 2e-3
+    min_lr_fraction: float = 0.1  # cosine decay ends at this fraction of `lr`
+    warmup_steps: int = 100
+    weight_decay: float = 0.01
+    grad_clip: float = 1.0
+    relabel: float = 1.0  # probability that an example's ids are relabelled at random
+    history: int = 3  # feedback sentences kept in the prompt
+    eval_every: int = 200  # steps between validation losses
+    device: str = "cpu"
+    threads: int | None = None
+    seed: int = 0
+
+
+def lr_at(step: int, total: int, cfg: TrainConfig) -> float:
+    """Linear warm-up, then cosine decay to `min_lr_fraction` of the peak."""
+    if step < cfg.warmup_steps:
+        return cfg.lr * (step + 1) / cfg.warmup_steps
+    progress = min(1.0, (step - cfg.warmup_steps) / max(1, total - cfg.warmup_steps))
+    return cfg.lr * (cfg.min_lr_fraction + (1 - cfg.min_lr_fraction) * 0.5 * (1 + math.cos(math.pi * progress)))
+
+
+@torch.no_grad()
+def validation_loss(model, examples: list[Example], tokenizer: PlanTokenizer, cfg: TrainConfig) -> float:
+    """Mean target-token loss over `examples` (ids relabelled with a fixed seed, as in training)."""
+    model.eval()
+    batcher = Batcher(examples, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, seed=12345)
+    total, count = 0.0, 0
+    for batch in batcher.epoch():
+        batch = {k: v.to(cfg.device) for k, v in batch.items()}
+        n = int((batch["labels"][:, 1:] != -100).sum())
+        total += float(model(**batch).loss) * n
+        count += n
+    model.train()
+    return total / max(1, count)
+
+
+def train_supervised(cfg: TrainConfig, progress: bool = True) -> Path:
+    """Run the whole training; returns the checkpoint folder."""
+    set_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    out = Path(cfg.out)
+    # -- data
+    train, validation = cfg.data.examples("train"), cfg.data.examples("validation")
+    tokenizer = PlanTokenizer.train(e.prompt(cfg.history) + e.target_text() for e in train)
+    batcher = Batcher(train, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, cfg.seed)
+    # -- model and optimiser
+    model = build_model(cfg.model, tokenizer, cfg.seed).to(cfg.device)
+    optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, betas=(0.9, 0.95))
+    total = max(1, int(cfg.epochs * len(batcher)))
+    # -- loop
+    log: dict[str, list] = {"step": [], "loss": [], "lr": [], "val_step": [], "val_loss": []}
+    step, tokens, t0 = 0, 0, time.perf_counter()
+    bar = tqdm(total=total, desc="train supervised", unit="step", disable=not progress)
+    model.train()
+    while step < total:
+        for batch in batcher.epoch():
+            if step >= total:
+                break
+            batch = {k: v.to(cfg.device) for k, v in batch.items()}
+            for group in optimizer.param_groups:
+                group["lr"] = lr_at(step, total, cfg)
+            loss = model(**batch).loss
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
+            optimizer.step()
+            tokens += int(batch["attention_mask"].sum())
+            log["step"].append(step)
+            log["loss"].append(float(loss.detach()))
+            log["lr"].append(optimizer.param_groups[0]["lr"])
+            step += 1
+            if step % cfg.eval_every == 0 or step == total:
+                log["val_step"].append(step)
+                log["val_loss"].append(validation_loss(model, validation, tokenizer, cfg))
+            bar.set_postfix(loss=f"{np.mean(log['loss'][-50:]):.3f}", val=f"{log['val_loss'][-1]:.3f}" if log["val_loss"] else "-")
+            bar.update(1)
+    bar.close()
+    wall = time.perf_counter() - t0
+    # -- checkpoint
+    manifest = {
+        "kind": "planner", "stage": "supervised", "config": asdict(cfg), "seed": cfg.seed, "versions": versions(),
+        "data": cfg.data.card(train, validation), "parameters": parameter_count(model), "vocab_size": tokenizer.vocab_size,
+        "steps": step, "tokens": tokens, "wall_s": wall, "tokens_per_s": tokens / max(wall, 1e-9),
+        "final_val_loss": log["val_loss"][-1] if log["val_loss"] else None,
+        "mean_prompt_tokens": float(np.mean([encode(e, tokenizer, cfg.history).prompt_length for e in validation[:200]])),
+    }  # fmt: skip
+    save_checkpoint(out, model, tokenizer, manifest)
+    (out / "loss.json").write_text(json.dumps(log) + "\n")
+    plot_loss(log, out / "loss.png")
+    return out
+
+
+def plot_loss(log: dict[str, list], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    steps, loss = np.array(log["step"]), np.array(log["loss"])
+    if len(loss) >= 20:
+        kernel = np.ones(20) / 20
+        ax.plot(steps[19:], np.convolve(loss, kernel, mode="valid"), label="train (20-step mean)")
+    else:
+        ax.plot(steps, loss, label="train")
+    if log["val_loss"]:
+        ax.plot(log["val_step"], log["val_loss"], "o-", label="validation houses")
+    ax.set_xlabel("step")
+    ax.set_ylabel("loss (target tokens)")
+    ax.set_yscale("log")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

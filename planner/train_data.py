@@ -1,0 +1,69 @@
+"""The planner's training tasks: the train split's templates in more procedural training houses.
+
+The benchmark's train split has 239 tasks in 20 houses; a model trained from scratch needs more.
+`TrainingData` draws the same training templates (never a held-out one) in further procedural
+houses (never a held-out house: a seed of a held-out split is refused), with the dataset
+builder's own rules, and keeps a few houses apart for validation loss. Building takes minutes, so
+the tasks and their start graphs are cached as JSONL under `cache_dir`, keyed by the config.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from tqdm import tqdm
+
+from embodied.errors import UsageError
+from embodied.evaluation.identity import digest
+from embodied.tasks.dataset import DatasetConfig, iter_tasks, split_plan
+from embodied.tasks.spec import TaskSpec
+from planner.data import Example, start_graph
+
+
+@dataclass(frozen=True)
+class TrainingData:
+    scenes: tuple[int, ...] = (*range(20), *range(1000, 1200))  # the benchmark's training houses and 200 more
+    validation_scenes: tuple[int, ...] = tuple(range(1200, 1210))  # for the validation loss only
+    tasks_per_pair: int = 3  # drafts per (house, template), as in the dataset
+    cache_dir: str = "runs/train/data"
+
+    def check(self) -> None:
+        held_out = set(DatasetConfig().novel_scenes)
+        leaked = sorted(held_out & (set(self.scenes) | set(self.validation_scenes)))
+        if leaked:
+            raise UsageError(f"training houses {leaked} are held out (novel_scene, both_novel); choose other seeds")
+        if set(self.scenes) & set(self.validation_scenes):
+            raise UsageError("the validation houses must not be training houses")
+
+    def templates(self) -> list[str]:
+        return split_plan(DatasetConfig())["train"][1]
+
+    def examples(self, split: str) -> list[Example]:
+        """Supervised examples of `split` ("train" or "validation"), built once and cached."""
+        self.check()
+        scenes = self.scenes if split == "train" else self.validation_scenes
+        key = digest({"scenes": scenes, "tasks_per_pair": self.tasks_per_pair, "templates": self.templates()})
+        path = Path(self.cache_dir) / f"{split}-{key}.jsonl"
+        if path.is_file():
+            return [_from_json(json.loads(line)) for line in path.read_text().splitlines() if line.strip()]
+        cfg = DatasetConfig(train_scenes=scenes, novel_scenes=(), tasks_per_pair=self.tasks_per_pair)
+        drafts = len(scenes) * len(self.templates()) * self.tasks_per_pair
+        drafted = tqdm(iter_tasks(cfg, ("train",)), total=drafts, desc=f"tasks ({split})", unit="draft")
+        tasks = [t for t in drafted if isinstance(t, TaskSpec)]
+        examples = [Example(t.id, t.title, t.description, start_graph(t), tuple(t.expert_plan)) for t in tqdm(tasks, desc="scenes")]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("".join(json.dumps(asdict(e)) + "\n" for e in examples))
+        return examples
+
+    def card(self, train: list[Example], validation: list[Example]) -> dict:
+        """What the model was trained on, for the checkpoint's manifest."""
+        return {"training_houses": list(self.scenes), "validation_houses": list(self.validation_scenes), "templates": self.templates(),
+                "train_examples": len(train), "validation_examples": len(validation),
+                "held_out_houses_excluded": list(DatasetConfig().novel_scenes)}  # fmt: skip
+
+
+def _from_json(d: dict) -> Example:
+    return Example(d["task_id"], d["title"], d["description"], d["graph"], tuple(d["target"]), tuple(d.get("feedback", ())),
+                   None if d.get("draft") is None else tuple(d["draft"]))  # fmt: skip

@@ -1,0 +1,158 @@
+"""The language-model planner's parts on tiny configs: the prompt, the tokenizer, relabelling,
+batches, a model whose loss falls on a tiny batch, checkpoints, constrained decoding, and the
+`supervised` planner end to end (never the default model: that one is trained by its command)."""
+
+import re
+
+import numpy as np
+import pytest
+import torch
+
+from embodied.state.declared import declared_state
+from embodied.state.symbolic import SymbolicState
+from planner.base import PlannerInput
+from planner.data import IGNORE, Batcher, Example, collate, encode, relabel
+from planner.decoding import PlanGrammar, PrefixCache, decode
+from planner.model import ModelConfig, build_model, checkpoint_hash, load_checkpoint, save_checkpoint
+from planner.registry import PlannerOptions, make_planner
+from planner.text import END, NULL, prompt_text, scene_text, target_text
+from planner.tokenizer import NUMBER_TOKENS, PlanTokenizer
+from tests.test_episodes import kitchen_task
+from tests.test_skills import IDS, SPEC
+
+TINY = ModelConfig(hidden=32, layers=2, heads=2, intermediate=64, max_positions=512)
+GRAPH = declared_state(SPEC).to_graph()
+PLAN = tuple(kitchen_task().expert_plan)
+
+
+def _example(**kw) -> Example:
+    task = kitchen_task()
+    return Example(task.id, task.title, task.description, GRAPH, PLAN, **kw)
+
+
+@pytest.fixture(scope="module")
+def tokenizer() -> PlanTokenizer:
+    return PlanTokenizer.train([_example().prompt(3) + _example().target_text()], min_frequency=1)
+
+
+def test_the_prompt_lists_every_object_under_its_room_with_states_and_hosts():
+    text = scene_text(GRAPH)
+    assert text.startswith("The robot is in kitchen ")
+    lines = text.splitlines()
+    assert f"{IDS['fridge']} fridge [CLOSED]" in lines and f"{IDS['milk']} milk in {IDS['fridge']}" in lines
+    assert lines.index(f"{IDS['cup']} cup on {IDS['table']}") > lines.index(f"{IDS['table']} kitchentable")  # host first
+    prompt = prompt_text("t", "d", GRAPH, feedback=("one", "two", "three", "four"), history=2, draft=PLAN)
+    assert "three\nfour\nThe draft plan:\n" + "\n".join(PLAN) in prompt and "two" not in prompt
+    assert prompt_text("t", "d", GRAPH).endswith(f"Feedback from past executions:\n{NULL}\nThe draft plan:\n{NULL}\n")
+    assert target_text(PLAN).endswith(f"\n{END}")
+
+
+def test_tokenizer_round_trips_plans_and_never_fails_on_unknown_text(tokenizer):
+    ids = tokenizer.encode(target_text(PLAN))
+    assert tokenizer.decode_lines(ids) == (list(PLAN), True)
+    line = f"[PUTIN] <apple> ({IDS['apple']}) <kitchencabinet> ({IDS['cabinet']})"
+    assert len(tokenizer.encode(line)) == 13  # a two-object line: a handful of tokens per object
+    far = "[GRAB] <cup> (123456)"  # an id past the number tokens is spelled digit by digit
+    assert tokenizer.decode_lines(tokenizer.encode(far))[0] == [far]
+    assert tokenizer.unk_id in tokenizer.encode("Zebras juggle quietly")
+    assert tokenizer.tokens("a\nb").count("\n") == 1
+
+
+def test_relabelling_renames_ids_consistently():
+    rng = np.random.default_rng(0)
+    ex = relabel(_example(feedback=(f"[OPEN] <kitchencabinet> ({IDS['cabinet']}) failed.",)), rng)
+    names = {int(n["id"]): n["class_name"] for n in ex.graph["nodes"]}
+    assert set(names) != {int(n["id"]) for n in GRAPH["nodes"]} and max(names) < NUMBER_TOKENS
+    for line in (*ex.target, *ex.feedback):
+        for name, ident in re.findall(r"<(\w+)> \((\d+)\)", line):
+            assert names[int(ident)] == name  # every id still names an object of the class written
+    state = SymbolicState.from_graph(ex.graph)
+    assert len(state.edges) == len(SymbolicState.from_graph(GRAPH).edges)
+
+
+def test_batches_put_the_loss_on_the_target_only(tokenizer):
+    enc = encode(_example(), tokenizer, history=3)
+    batch = collate([enc, encode(_example(draft=PLAN), tokenizer, 3)], tokenizer.pad_id)
+    labels = batch["labels"][0]
+    assert (labels[: enc.prompt_length] == IGNORE).all() and (labels[enc.prompt_length : len(enc.ids)] != IGNORE).all()
+    assert batch["attention_mask"][0].sum() == len(enc.ids) and (batch["labels"][0, len(enc.ids) :] == IGNORE).all()
+
+
+def test_a_tiny_model_learns_a_tiny_batch_and_the_same_seed_gives_the_same_weights(tokenizer):
+    a, b = build_model(TINY, tokenizer, seed=3), build_model(TINY, tokenizer, seed=3)
+    assert all(torch.equal(p, q) for p, q in zip(a.parameters(), b.parameters(), strict=True))
+    batch = next(Batcher([_example()] * 4, tokenizer, 4, relabel_p=0.0, history=3, seed=0).epoch())
+    opt = torch.optim.AdamW(a.parameters(), lr=3e-3)
+    first = float(a(**batch).loss.detach())
+    for _ in range(40):
+        loss = a(**batch).loss
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert float(a(**batch).loss.detach()) < 0.3 * first
+
+
+def test_checkpoints_round_trip(tokenizer, tmp_path):
+    model = build_model(TINY, tokenizer, seed=0).eval()
+    save_checkpoint(tmp_path, model, tokenizer, {"stage": "test"})
+    loaded, tok, manifest = load_checkpoint(tmp_path)
+    ids = torch.tensor([tokenizer.encode(target_text(PLAN))])
+    assert torch.allclose(model(input_ids=ids).logits, loaded(input_ids=ids).logits)
+    assert tok.vocab_size == tokenizer.vocab_size and manifest["stage"] == "test" and len(checkpoint_hash(tmp_path)) == 16
+    with pytest.raises(ValueError, match="not a planner checkpoint"):
+        load_checkpoint(tmp_path / "nowhere")
+
+
+def test_constrained_decoding_writes_only_the_scenes_objects(tokenizer):
+    model = build_model(TINY, tokenizer, seed=1).eval()  # untrained: it would write anything
+    grammar = PlanGrammar(tokenizer, GRAPH)
+    prefix = PrefixCache(model, [tokenizer.bos_id, *tokenizer.encode(_example().prompt(3))])
+    rng = np.random.default_rng(0)
+    classes = {int(n["id"]): n["class_name"] for n in GRAPH["nodes"]}
+    for _ in range(3):  # sampled, so that several continuations share the cached prefix
+        out = decode(prefix, [], tokenizer, grammar, max_new=60, top_k=20, rng=rng)
+        lines, _ = tokenizer.decode_lines(out.tokens)
+        for line in lines if out.ended else lines[:-1]:  # the last line may be cut by the token budget
+            for name, ident in re.findall(r"<(\w+)> \((\d+)\)", line):
+                assert classes[int(ident)] == name, line
+            assert re.fullmatch(r"\[[A-Z]+\]( <\w+> \(\d+\)){0,2}", line), line
+    unconstrained = decode(prefix, [], tokenizer, None, max_new=20)
+    assert len(unconstrained.tokens) == 20 or unconstrained.ended
+
+
+def test_the_supervised_planner_plans_from_a_checkpoint(tokenizer, tmp_path):
+    model = build_model(TINY, tokenizer, seed=0)
+    save_checkpoint(tmp_path, model, tokenizer, {"stage": "test"})
+    planner = make_planner("supervised", PlannerOptions(checkpoint=str(tmp_path)))
+    task = kitchen_task()
+    inp = PlannerInput(task.id, task.title, task.description, "", GRAPH)
+    lines = planner.plan(inp)
+    assert isinstance(lines, list) and planner.last_trace.inner_iterations == 1
+    assert planner.last_trace.generated_tokens > 0 and planner.checkpoint_hash == checkpoint_hash(tmp_path)
+
+
+def test_training_runs_end_to_end_and_repeats_itself(tmp_path):
+    """`train_supervised` on one house: a checkpoint with manifest and loss curve, loss falling,
+    and the same seed giving the same weights."""
+    from planner.train import TrainConfig, train_supervised
+    from planner.train_data import TrainingData
+
+    data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, cache_dir=str(tmp_path / "data"))
+    cfg = TrainConfig(out=str(tmp_path / "a"), data=data, model=TINY, epochs=3, batch_size=4, warmup_steps=2, eval_every=5, threads=1)
+    out = train_supervised(cfg, progress=False)
+    for name in ("model.safetensors", "tokenizer.json", "manifest.json", "loss.png", "loss.json"):
+        assert (out / name).is_file(), name
+    import json
+
+    log, manifest = json.loads((out / "loss.json").read_text()), json.loads((out / "manifest.json").read_text())
+    assert np.mean(log["loss"][-3:]) < np.mean(log["loss"][:3])
+    assert manifest["data"]["held_out_houses_excluded"] and manifest["config"]["seed"] == 0
+    again = train_supervised(TrainConfig(**{**cfg.__dict__, "out": str(tmp_path / "b")}), progress=False)
+    assert checkpoint_hash(out) == checkpoint_hash(again)
+
+
+def test_training_refuses_held_out_houses():
+    from planner.train_data import TrainingData
+
+    with pytest.raises(ValueError, match="held out"):
+        TrainingData(scenes=(0, 101)).check()
