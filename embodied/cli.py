@@ -120,6 +120,11 @@ def _find_task(task_id: str, dataset: str | None = None):
 
 def _print_episode(record: dict) -> None:
     for rnd in record["rounds"]:
+        if rnd.get("wm_prediction"):
+            print(f"  world model predicts: {rnd['wm_prediction']}")
+        if not rnd.get("executed", True):
+            print("  -> not executed; re-planning" if rnd.get("feedback_source") else "  -> the same plan as before; not executed")
+            continue
         for s in rnd["steps"]:
             mark = "ok " if s["success"] else "FAIL"
             print(f"  [{mark}] {s['message']}  ({s['sim_seconds']:.1f} s sim, {s['wall_seconds']:.2f} s wall)")
@@ -129,19 +134,28 @@ def _print_episode(record: dict) -> None:
             print("  -> feedback to the planner; re-planning")
     for g in record["goal"]:
         print(f"  goal {'met    ' if g['holds'] else 'NOT met'}: {g['condition']}")
+    if "ended_because" in record:
+        print(f"  ended because: {record['ended_because']}")
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     from embodied.episodes.runner import EpisodeConfig
     from embodied.evaluation.evaluate import EvalConfig, evaluate
+    from planner.registry import PlannerOptions
 
     ep = EpisodeConfig(symbolic=args.symbolic, feedback=args.feedback, max_corrections=args.max_corrections,
-                       goal_feedback=args.goal_feedback)  # fmt: skip
+                       goal_feedback=args.goal_feedback, replan_from=args.replan_from)  # fmt: skip
+    given = {"checkpoint": args.checkpoint, "max_iters": args.max_iters, "history": args.history}
+    options = replace(PlannerOptions(), **{k: v for k, v in given.items() if v is not None})  # unset flags keep the planner defaults
     cfg = EvalConfig(planner=args.planner, split=args.split, episodes=args.episodes, dataset=args.dataset, episode=ep,
-                     videos=args.videos, workers=args.workers, backend=args.backend, seed=args.seed)  # fmt: skip
+                     videos=args.videos, workers=args.workers, backend=args.backend, seed=args.seed, planner_options=options,
+                     world_model=args.world_model)  # fmt: skip
     summary = evaluate(cfg, Path(args.json), fresh=args.fresh)
-    keys = ("episodes", "sr", "gcr", "exec", "wall_s_per_episode", "symbolic_physical_agreement", "failure_kinds", "run_wall_s",
-            "resumed_episodes", "errored_episodes")  # fmt: skip
+    keys = ("episodes", "sr", "gcr", "exec", "exec_lax", "wall_s_per_episode", "planner_s_per_episode", "mean_inner_iterations",
+            "env_interactions_per_episode", "wm_calls_per_episode", "ended_because", "symbolic_physical_agreement", "failure_kinds",
+            "run_wall_s", "resumed_episodes", "errored_episodes")  # fmt: skip
     print(json.dumps({k: summary[k] for k in keys if k in summary}, indent=2))
     print(f"wrote {args.json} and {Path(args.json).parent / 'report.md'}")
     if summary["errors"]:
@@ -221,7 +235,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
 
     from embodied.bench import BENCHES
-    from embodied.episodes.runner import FEEDBACK_MODES
+    from embodied.episodes.config import FEEDBACK_MODES, REPLAN_MODES
     from embodied.evaluation.parallel import BACKENDS
     from embodied.tasks.dataset import SPLITS
 
@@ -231,8 +245,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=int, default=None, help="how many tasks of the split (default: all)")
     p.add_argument("--dataset", default=None, help="folder from `embodied dataset build` (default: generate the split)")
     p.add_argument("--symbolic", action="store_true", help="execute in the symbolic executor instead of physics")
-    p.add_argument("--feedback", choices=FEEDBACK_MODES, default="none")
+    p.add_argument("--feedback", choices=FEEDBACK_MODES, default="none", help="wm and env+wm need --world-model")
     p.add_argument("--max-corrections", type=int, default=0)
+    p.add_argument(
+        "--replan-from",
+        choices=REPLAN_MODES,
+        default="current",
+        help="current: a re-planned round goes on from where the robot is; reset: the world goes back to the task's start",
+    )
+    p.add_argument("--world-model", default=None, help="world model for --feedback wm / env+wm: a name (symbolic) or a checkpoint folder")
+    p.add_argument("--checkpoint", default=None, help="the planner's checkpoint folder (learned planners)")
+    p.add_argument("--max-iters", type=int, default=None, help="inner-iteration cap of iterative planners (default 20)")
+    p.add_argument("--history", type=int, default=None, help="feedback sentences a planner keeps in its prompt, the last K (default 3)")
     p.add_argument(
         "--goal-feedback",
         action=argparse.BooleanOptionalAction,

@@ -91,16 +91,16 @@ def test_a_script_that_ends_short_of_the_goal_gets_feedback_naming_what_is_unmet
 
 
 def test_correction_budget_is_respected():
-    planner = ScriptedPlanner(["[FLY] <apple> (3)"])
+    planner = ScriptedPlanner(*([f"[FLY] <apple> ({i})"] for i in range(5)))  # a new plan each time: a repeat would end it sooner
     r = run_episode(kitchen_task(), planner, EpisodeConfig(symbolic=True, feedback="env", max_corrections=2), scene=SPEC)
-    assert len(r["rounds"]) == 3 and r["exec"] == 0.0
+    assert len(r["rounds"]) == 3 and r["exec"] == 0.0 and r["ended_because"] == "budget"
 
 
 def test_feedback_modes_name_what_is_valid():
-    with pytest.raises(ValueError, match="one of"):
+    with pytest.raises(ValueError, match="none, env, wm, env\\+wm"):
         EpisodeConfig(feedback="telepathy")
     with pytest.raises(ValueError, match="world model"):
-        EpisodeConfig(feedback="wm")
+        run_episode(kitchen_task(), ScriptedPlanner([]), EpisodeConfig(symbolic=True, feedback="wm"), scene=SPEC)
 
 
 def test_symbolic_verdict_of_a_broken_plan():

@@ -35,6 +35,24 @@ def test_symbolic_oracle_is_perfect_and_resumes(dataset, tmp_path):
     assert {"sr", "gcr", "exec", "episodes", "wall_s_per_episode"} <= summary.keys()
 
 
+def test_world_model_feedback_runs_through_evaluate_and_reports_its_costs(dataset, tmp_path, capsys):
+    """`--feedback env+wm --world-model symbolic` reaches every episode: the oracle's plans are
+    checked (one world-model call per executed round) and the report lists the new costs."""
+    out = tmp_path / "wm" / "oracle.json"
+    argv = ["evaluate", "--planner", "oracle", "--split", "train", "--dataset", dataset, "--symbolic", "--episodes", "2",
+            "--feedback", "env+wm", "--max-corrections", "1", "--world-model", "symbolic", "--replan-from", "reset",
+            "--history", "2", "--json", str(out)]  # fmt: skip
+    assert main(argv) == 0, capsys.readouterr().err
+    summary = json.loads(out.read_text())
+    assert (summary["sr"], summary["exec_lax"], summary["wm_calls_per_episode"]) == (1.0, 1.0, 1.0)
+    assert summary["world_model"] == {"name": "symbolic", "checkpoint": None} and summary["replan_from"] == "reset"
+    assert summary["planner_options"]["history"] == 2 and summary["mean_inner_iterations"] is None
+    records = load_records(out.with_suffix(".episodes.jsonl"))
+    assert all(r["rounds"][0]["wm_asked"] and r["world_model"] == "symbolic" for r in records)
+    report = (out.parent / "report.md").read_text()
+    assert "Exec (lax)" in report and "inner iterations / call" in report and "env+wm K=1 reset" in report
+
+
 @pytest.mark.slow
 def test_baselines_are_worse_than_the_oracle(dataset, tmp_path):
     keyword = evaluate(_cfg(dataset, planner="keyword"), tmp_path / "keyword.json", progress=False)

@@ -73,6 +73,33 @@ def test_a_resume_refuses_the_episodes_of_another_run_and_fresh_starts_over(data
     assert out.with_name("m.episodes.jsonl.prev").exists()  # the old log is kept aside, not deleted
 
 
+def test_the_run_identity_changes_with_the_planner_options_and_the_world_model(dataset, tmp_path, monkeypatch):
+    from dataclasses import replace
+
+    import planner.world_models as world_models
+    from embodied.evaluation.evaluate import prepare
+    from planner.registry import PlannerOptions
+
+    class Retrained(world_models.SymbolicWorldModel):  # the same name, other weights
+        checkpoint_hash = "feedc0de"
+
+    monkeypatch.setitem(world_models.WORLD_MODELS, "retrained", Retrained)
+    wm = EpisodeConfig(symbolic=True, feedback="wm", max_corrections=1)
+    base = _cfg(dataset, episode=wm, world_model="symbolic")
+    variants = [(replace(base, planner_options=PlannerOptions(history=1)), "planner_options.history"),
+                (replace(base, planner_options=PlannerOptions(max_iters=5)), "planner_options.max_iters"),
+                (replace(base, planner_options=PlannerOptions(checkpoint=str(tmp_path))), "planner_options.checkpoint"),
+                (replace(base, world_model="retrained"), "world_model.checkpoint"),
+                (replace(base, episode=replace(wm, feedback="env+wm")), "episode.feedback"),
+                (replace(base, episode=replace(wm, replan_from="reset")), "episode.replan_from")]  # fmt: skip
+    ours = prepare(base, tmp_path / "m.json").identity
+    assert ours.world_model == {"name": "symbolic", "checkpoint": None}
+    for cfg, field in variants:
+        diff = prepare(cfg, tmp_path / "m.json").identity.differences(ours.to_json())
+        assert [d.split(":")[0] for d in diff] == [field], diff
+    assert prepare(_cfg(dataset, world_model="symbolic"), tmp_path / "m.json").identity.world_model is None  # env: not used
+
+
 def test_a_record_of_a_task_whose_content_changed_is_run_again(dataset, tmp_path):
     out = tmp_path / "m.json"
     evaluate(_cfg(dataset), out, progress=False)
@@ -97,6 +124,13 @@ def test_a_record_of_a_task_whose_content_changed_is_run_again(dataset, tmp_path
         (["--workers", "-2"], "workers must be 1 or more"),
         (["--episodes", "many"], "invalid int value"),
         (["--split", "test"], "invalid choice"),
+        (["--feedback", "wm"], "feedback 'wm' needs --world-model (valid: symbolic"),
+        (["--feedback", "env+wm", "--max-corrections", "2"], "feedback 'env+wm' needs --world-model"),
+        (["--feedback", "wm", "--world-model", "crystal_ball"], "unknown world model 'crystal_ball'; valid world models: symbolic"),
+        (["--replan-from", "sideways"], "invalid choice"),
+        (["--max-iters", "0"], "max_iters must be 1 or more"),
+        (["--history", "-1"], "history must be 0 or more"),
+        (["--checkpoint", "/no/such/folder"], "is not a folder"),
     ],
 )
 def test_bad_flags_are_refused_in_one_line(dataset, tmp_path, capsys, extra, words):

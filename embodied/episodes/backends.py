@@ -1,7 +1,8 @@
 """Where an episode's actions run: physics (the skills) or the symbolic executor.
 
-Both backends expose the same four things: `state()` (the symbolic state now), `execute(action)`
-(a `SkillResult` with the feedback sentence), `sim_seconds` and `close()`. The physical backend
+Both backends expose the same five things: `state()` (the symbolic state now), `execute(action)`
+(a `SkillResult` with the feedback sentence), `reset()` (the world back to the task's start, for
+re-planning from the start), `sim_seconds` (over all resets) and `close()`. The physical backend
 builds the task's scene (initial edits applied), lets it settle, and can stream a captioned video
 from a camera that follows the robot.
 """
@@ -23,11 +24,16 @@ class SymbolicBackend:
     kind = "symbolic"
 
     def __init__(self, task: TaskSpec, scene: SceneSpec | None = None):
-        self.executor = SymbolicExecutor(declared_state(scene or task_scene(task)))
+        self._start = declared_state(scene or task_scene(task))  # immutable: every reset starts from it
+        self.executor = SymbolicExecutor(self._start)
         self.sim_seconds = 0.0
 
     def state(self) -> SymbolicState:
         return self.executor.state
+
+    def reset(self) -> None:
+        """A fresh executor at the task's start (nothing held, no remembered grasp origins)."""
+        self.executor = SymbolicExecutor(self._start)
 
     def execute(self, action: Action, caption: str = "") -> SkillResult:
         return self.executor.execute(action)
@@ -42,15 +48,12 @@ class PhysicalBackend:
     def __init__(self, task: TaskSpec, video: Path | None = None, settle_seconds: float = 1.0, video_fps: int = 10,
                  scene: SceneSpec | None = None):  # fmt: skip
         from embodied.physics.world import World
-        from skills.executor import SkillExecutor
 
+        self.task_id, self.settle_seconds = task.id, settle_seconds
         self.world = World.from_spec(scene or task_scene(task))
-        settled = self.world.settle(settle_seconds)
-        if not settled.stable:  # the house itself is broken: no episode can start in it
-            raise RuntimeError(f"task {task.id}: the physics became unstable while the house settled; its scene is broken")
-        self._t0 = self.world.time
-        self.executor = SkillExecutor(self.world)
+        self._sim_before = 0.0  # simulated seconds of the rounds before the last reset
         self.recorder = None
+        self._start_world()
         if video is not None:
             from embodied.render.video import VideoRecorder
 
@@ -58,9 +61,30 @@ class PhysicalBackend:
             self.executor.frame_hooks.append(self.recorder)
             self.recorder.add_frame(self.world.data, f"{task.title}: {task.description}", repeat=video_fps)
 
+    def _start_world(self) -> None:
+        """Settle the world from its initial keyframe and give it a fresh skill executor."""
+        from skills.executor import SkillExecutor
+
+        settled = self.world.settle(self.settle_seconds)
+        if not settled.stable:  # the house itself is broken: no episode can start in it
+            raise RuntimeError(f"task {self.task_id}: the physics became unstable while the house settled; its scene is broken")
+        self._t0 = self.world.time
+        self.executor = SkillExecutor(self.world)  # fresh: no held object, grasp welds or controller targets from before
+        if self.recorder is not None:
+            self.executor.frame_hooks.append(self.recorder)
+
+    def reset(self) -> None:
+        """The world back to the task's start: the initial keyframe (robot at its start, welds off),
+        settled as at the start, so the same house the first round began in."""
+        self._sim_before = self.sim_seconds
+        self.world.reset()
+        self._start_world()
+        if self.recorder is not None:
+            self.recorder.add_frame(self.world.data, "back to the task's start; the new plan runs from here", repeat=self.recorder.fps)
+
     @property
     def sim_seconds(self) -> float:
-        return self.world.time - self._t0
+        return self._sim_before + self.world.time - self._t0
 
     def state(self) -> SymbolicState:
         return self.world.state()

@@ -3,6 +3,11 @@
 - SR (success rate): 1 when every goal condition holds in the final state, else 0.
 - GCR (goal-condition recall): the fraction of goal conditions that hold in the final state.
 - Exec (executability): 1 when the last plan the planner wrote ran to its end without a failure.
+- Exec lax (the paper's): also 1 when that plan stopped at a failed precondition.
+
+What a planner costs, per episode: planner calls and seconds, world-model calls, actions executed
+(`env_interactions`), and for planners with a `PlanTrace` the model's forward passes and generated
+tokens; `mean_inner_iterations` is per planner call, over the calls that have a trace.
 """
 
 from __future__ import annotations
@@ -34,25 +39,51 @@ def _mean(xs) -> float:
     return float(np.mean(xs)) if xs else 0.0
 
 
-def summarize(records: list[dict]) -> dict:
-    """Aggregate episode records: SR / GCR / Exec overall, per split and per template, failure kinds,
-    per-verb skill outcomes, the time per episode and symbolic/physical agreement on expert plans."""
-    out = {
-        "episodes": len(records),
-        "sr": _mean(r["sr"] for r in records),
-        "gcr": _mean(r["gcr"] for r in records),
-        "exec": _mean(r["exec"] for r in records),
-        "wall_s_per_episode": _mean(r["wall_seconds"] for r in records),
-        "sim_s_per_episode": _mean(r["sim_seconds"] for r in records),
+def _rates(records: list[dict]) -> dict[str, float]:
+    return {m: _mean(r[m] for r in records) for m in ("sr", "gcr", "exec", "exec_lax")}
+
+
+def costs(records: list[dict]) -> dict:
+    """What the planner and the world model cost, per episode and per planner call."""
+    traces = [rnd["trace"] for r in records for rnd in r["rounds"] if rnd.get("trace")]
+    return {
+        "mean_inner_iterations": _mean(t["inner_iterations"] for t in traces) if traces else None,  # None: no planner traced
+        "traced_planner_calls": len(traces),
+        "planner_calls_per_episode": _mean(r["planner_calls"] for r in records),
+        "planner_s_per_episode": _mean(r["planner_seconds"] for r in records),
+        "forward_passes_per_episode": _mean(r["forward_passes"] for r in records),
+        "generated_tokens_per_episode": _mean(r["generated_tokens"] for r in records),
+        "wm_calls_per_episode": _mean(r["wm_calls"] for r in records),
         "env_interactions_per_episode": _mean(r["env_interactions"] for r in records),
         "corrections_per_episode": _mean(r["corrections"] for r in records),
+    }
+
+
+def sr_at_corrections(records: list[dict]) -> dict[str, float]:
+    """SR had each episode stopped after k corrections: the fraction that succeeded using at most k
+    (k from 0 to the most any episode used), the curve of SR against corrections used."""
+    most = max((r["corrections"] for r in records), default=0)
+    return {str(k): _mean(r["sr"] == 1.0 and r["corrections"] <= k for r in records) for k in range(most + 1)}
+
+
+def summarize(records: list[dict]) -> dict:
+    """Aggregate episode records: SR / GCR / Exec (strict and lax) overall, per split and per
+    template, the costs, SR against corrections used, why episodes ended, failure kinds, per-verb
+    skill outcomes, the time per episode and symbolic/physical agreement on expert plans."""
+    out = {
+        "episodes": len(records),
+        **_rates(records),
+        "wall_s_per_episode": _mean(r["wall_seconds"] for r in records),
+        "sim_s_per_episode": _mean(r["sim_seconds"] for r in records),
+        **costs(records),
+        "sr_at_corrections": sr_at_corrections(records),
+        "ended_because": dict(Counter(r["ended_because"] for r in records).most_common()),
     }
     for key in ("split", "template"):
         groups: dict[str, list[dict]] = defaultdict(list)
         for r in records:
             groups[r[key]].append(r)
-        out[f"by_{key}"] = {k: {"episodes": len(v), "sr": _mean(x["sr"] for x in v), "gcr": _mean(x["gcr"] for x in v),
-                                "exec": _mean(x["exec"] for x in v)} for k, v in sorted(groups.items())}  # fmt: skip
+        out[f"by_{key}"] = {k: {"episodes": len(v), **_rates(v)} for k, v in sorted(groups.items())}
     kinds: Counter = Counter()
     verbs: dict[str, Counter] = defaultdict(Counter)
     for r in records:

@@ -9,7 +9,8 @@ and `report.md` with its PNG plots in the same folder, covering every summary in
 (so evaluating each split into one folder gives one report across splits).
 
 Everything that can be checked is checked before the first episode runs (`prepare`): the
-planner, the counts, the dataset file line by line, that each task's house is still the one it
+planner and its options, the world model (which `--feedback wm` and `env+wm` need), the counts,
+the dataset file line by line, that each task's house is still the one it
 was built in, and that the output path can be written. A resume reuses a finished episode only
 when its record carries this run's identity (`identity.RunIdentity`); an output that holds
 episodes of another run is refused with the fields that differ, unless `fresh` starts over.
@@ -24,6 +25,7 @@ import os
 import time
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +39,7 @@ from embodied.evaluation.identity import RunIdentity, code_version, dataset_fing
 from embodied.evaluation.parallel import BACKENDS, run_jobs
 from embodied.tasks.dataset import SPLITS, DatasetConfig, check_fresh, iter_tasks, load_split
 from embodied.tasks.spec import TaskSpec
+from planner.registry import PlannerOptions
 
 
 class EpisodeError(StrEnum):
@@ -57,6 +60,8 @@ class EvalConfig:
     workers: int = 1
     backend: str = "local"
     seed: int = 0  # which episodes are drawn when `episodes` is less than the split
+    planner_options: PlannerOptions = field(default_factory=PlannerOptions)  # checkpoint, inner-iteration cap, history
+    world_model: str | None = None  # a registered name (`planner.world_models`) or a checkpoint folder
 
     def __post_init__(self) -> None:
         from planner.registry import PLANNERS
@@ -71,6 +76,21 @@ class EvalConfig:
             raise UsageError(f"workers must be 1 or more, not {self.workers}")
         if self.backend not in BACKENDS:
             raise UsageError(f"unknown backend {self.backend!r}; valid backends: {', '.join(BACKENDS)}")
+        if self.episode.feedback.uses_world_model and self.world_model is None:
+            from planner.world_models import WORLD_MODELS
+
+            raise UsageError(f"feedback {self.episode.feedback.value!r} needs --world-model (valid: {', '.join(sorted(WORLD_MODELS))}, "
+                             "or a checkpoint folder)")  # fmt: skip
+        _check_planner_options(self.planner_options)
+
+
+def _check_planner_options(o: PlannerOptions) -> None:
+    if o.max_iters < 1:
+        raise UsageError(f"max_iters must be 1 or more, not {o.max_iters}")
+    if o.history < 0:
+        raise UsageError(f"history must be 0 or more, not {o.history}")
+    if o.checkpoint is not None and not Path(o.checkpoint).is_dir():
+        raise UsageError(f"checkpoint {o.checkpoint} is not a folder; give the folder `embodied train` wrote")
 
 
 def split_tasks(split: str, dataset: str | None = None) -> list[TaskSpec]:
@@ -115,6 +135,7 @@ def episode_log_path(out: Path) -> Path:
 def prepare(cfg: EvalConfig, out: Path) -> RunPlan:
     """Check everything that can be checked before an episode runs; `UsageError` names the problem."""
     from planner.registry import planner_checkpoint
+    from planner.world_models import world_model_identity
 
     out = Path(out)
     _check_writable(out, "--json")
@@ -125,15 +146,24 @@ def prepare(cfg: EvalConfig, out: Path) -> RunPlan:
         raise UsageError(f"split {cfg.split} has no tasks" + (f" in {cfg.dataset}" if cfg.dataset else ""))
     tasks = select_tasks(cfg, split)
     check_fresh(tasks)
-    identity = RunIdentity(cfg.planner, planner_checkpoint(cfg.planner), _episode_json(cfg.episode), cfg.split,
-                           dataset_fingerprint(split), code_version())  # fmt: skip
+    world_model = world_model_identity(cfg.world_model)  # a bad name is refused even where the feedback mode would not use it
+    identity = RunIdentity(planner=cfg.planner, planner_checkpoint=planner_checkpoint(cfg.planner, cfg.planner_options),
+                           planner_options=_jsonable(cfg.planner_options), world_model=world_model if _world_model_name(cfg) else None,
+                           episode=_jsonable(cfg.episode), split=cfg.split, dataset=dataset_fingerprint(split),
+                           code=code_version())  # fmt: skip
     return RunPlan(cfg, tasks, identity, out, EpisodeLog(episode_log_path(out)))
 
 
-def _episode_json(ep: EpisodeConfig) -> dict:
+def _jsonable(config) -> dict:
+    """A config dataclass as plain JSON (enums by value), as a stored identity reads back."""
     from embodied.manifest import to_jsonable
 
-    return to_jsonable(ep)
+    return json.loads(json.dumps(to_jsonable(config)))
+
+
+def _world_model_name(cfg: EvalConfig) -> str | None:
+    """The world model this run's episodes use: none unless the feedback mode asks one."""
+    return cfg.world_model if cfg.episode.feedback.uses_world_model else None
 
 
 def _check_writable(path: Path, flag: str) -> None:
@@ -147,13 +177,34 @@ def _check_writable(path: Path, flag: str) -> None:
         raise UsageError(f"{flag} {path} cannot be written (permission denied)")
 
 
-def _episode_job(job: tuple[dict, str, EpisodeConfig, str | None]) -> dict:
+@dataclass(frozen=True)
+class EpisodeJob:
+    """One episode to run in a worker; plain data, so it pickles for processes and Ray."""
+
+    task: dict  # `TaskSpec.to_json()`
+    planner: str
+    planner_options: PlannerOptions
+    episode: EpisodeConfig
+    world_model: str | None
+    video: str | None
+
+
+@cache
+def _world_model(name: str):
+    """One world model per worker process: a learned one loads its weights once, not per episode."""
+    from planner.world_models import make_world_model
+
+    return make_world_model(name)
+
+
+def _episode_job(job: EpisodeJob) -> dict:
     from planner.registry import make_planner
 
-    task_json, planner, ep_cfg, video = job
-    task = TaskSpec.from_json(task_json)
+    task = TaskSpec.from_json(job.task)
     try:
-        return run_episode(task, make_planner(planner), ep_cfg, Path(video) if video else None)
+        world_model = _world_model(job.world_model) if job.world_model else None
+        planner = make_planner(job.planner, job.planner_options)
+        return run_episode(task, planner, job.episode, Path(job.video) if job.video else None, world_model=world_model)
     except Exception as e:  # a bug in the harness: record it, keep the run going
         import traceback
 
@@ -204,8 +255,8 @@ def _run(plan: RunPlan, done: dict[str, dict], progress: bool) -> dict:
     cfg, ep_cfg = plan.cfg, plan.cfg.episode
     todo = [t for t in plan.tasks if t.id not in done]
     resumed = len(plan.tasks) - len(todo)
-    jobs = [(t.to_json(), cfg.planner, ep_cfg, str(Path(cfg.videos) / f"{t.id}.mp4") if cfg.videos and not ep_cfg.symbolic else None)
-            for t in todo]  # fmt: skip
+    jobs = [EpisodeJob(t.to_json(), cfg.planner, cfg.planner_options, ep_cfg, _world_model_name(cfg),
+                       str(Path(cfg.videos) / f"{t.id}.mp4") if cfg.videos and not ep_cfg.symbolic else None) for t in todo]  # fmt: skip
     stamp = {"run": plan.identity.to_json()}
     t0, errors = time.perf_counter(), []
     bar = tqdm(total=len(plan.tasks), initial=resumed, desc=f"evaluate {cfg.planner}/{cfg.split}", unit="episode", disable=not progress)
@@ -228,7 +279,8 @@ def _run(plan: RunPlan, done: dict[str, dict], progress: bool) -> dict:
     records = [done[t.id] for t in plan.tasks if t.id in done]
     summary = summarize(records)
     summary.update({"planner": cfg.planner, "split": cfg.split, "mode": "symbolic" if ep_cfg.symbolic else "physical",
-                    "feedback": ep_cfg.feedback, "max_corrections": ep_cfg.max_corrections, "workers": cfg.workers,
+                    "feedback": ep_cfg.feedback.value, "replan_from": ep_cfg.replan_from.value, "max_corrections": ep_cfg.max_corrections,
+                    "world_model": plan.identity.world_model, "planner_options": plan.identity.planner_options, "workers": cfg.workers,
                     "backend": cfg.backend, "run_wall_s": time.perf_counter() - t0, "resumed_episodes": resumed,
                     "run": plan.identity.to_json(), "errored_episodes": len(errors),
                     "errors": [{"task_id": e["task_id"], "kind": e["error_kind"], "error": e["error"]} for e in errors]})  # fmt: skip

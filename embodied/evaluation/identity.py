@@ -1,8 +1,10 @@
 """What makes two evaluation episodes comparable: the run identity every record carries.
 
 A resume reuses a finished episode only when its record's identity equals the current run's:
-the planner (and its checkpoint), the episode config (mode, feedback, corrections, step budget,
-goal feedback and any later option), the dataset split's content, and the code version. The
+the planner (its checkpoint and options: checkpoint folder, inner-iteration cap, history, seed),
+the world model (name and checkpoint hash, when the feedback mode uses one), the episode config
+(mode, feedback, re-planning, corrections, step budget, goal feedback and any later option), the
+dataset split's content, and the code version. The
 workers, backend, video folder and episode count are not part of it: they change where and how
 many episodes run, not what one episode does. Each record also carries its task's own
 fingerprint, so a task rebuilt with other content is never reused under the same id.
@@ -75,6 +77,8 @@ def _content(path: Path) -> str:
 class RunIdentity:
     planner: str
     planner_checkpoint: str | None  # hash of the planner's weights, None for rule-based planners
+    planner_options: dict  # the `PlannerOptions`, field by field
+    world_model: dict | None  # {"name", "checkpoint"} of the world model; None when the feedback mode uses none
     episode: dict  # the resolved `EpisodeConfig`, field by field
     split: str
     dataset: str  # `dataset_fingerprint` of the split

@@ -1,8 +1,9 @@
 """Markdown reports with plots for evaluation summaries.
 
 `write_report(folder)` reads every evaluation summary JSON in `folder` (files with `sr`, `gcr`,
-`exec` and `planner` keys) and writes `folder/report.md` with a table and three plots: success
-by split, failure kinds, and per-verb skill outcomes.
+`exec` and `planner` keys) and writes `folder/report.md` with a table of rates (SR, GCR, strict
+and lax Exec), a table of what the planner cost, and four plots: success by split, failure
+kinds, per-verb skill outcomes, and SR against the corrections used (for summaries that have it).
 """
 
 from __future__ import annotations
@@ -33,7 +34,48 @@ def load_summaries(folder: Path) -> list[dict]:
 
 def _label(s: dict) -> str:
     fb = "" if s.get("feedback", "none") == "none" else f", {s['feedback']} K={s.get('max_corrections', 0)}"
+    if s.get("replan_from", "current") != "current":
+        fb += f", from {s['replan_from']}"
     return f"{s['planner']} ({s.get('mode', '?')}{fb})"
+
+
+def _num(value, digits: int = 1) -> str:
+    return "" if value is None else f"{value:.{digits}f}"
+
+
+def plot_sr_by_corrections(summaries: list[dict], path: Path) -> bool:
+    """SR against corrections used (`sr_at_corrections`), one line per summary; False: nothing to plot."""
+    curves = [(f"{_label(s)} on {s['split']}", s["sr_at_corrections"]) for s in summaries if len(s.get("sr_at_corrections", {})) > 1]
+    if not curves:
+        return False
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for label, curve in curves:
+        ks = sorted(curve, key=int)
+        ax.plot([int(k) for k in ks], [curve[k] for k in ks], marker="o", label=label)
+    ax.set_xlabel("corrections used (at most)")
+    ax.set_ylabel("SR")
+    ax.set_ylim(0, 1.05)
+    ax.set_title("SR against corrections used")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def cost_table(summaries: list[dict]) -> list[str]:
+    """What each run cost per episode: planner calls and seconds, inner iterations, model work, actions."""
+    head = ("run", "split", "Exec (lax)", "planner calls", "planner s", "inner iterations / call", "forward passes", "tokens",
+            "wm calls", "env interactions", "corrections", "ended because")  # fmt: skip
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for s in sorted(summaries, key=lambda s: (_label(s), s["split"])):
+        ended = ", ".join(f"{k} {v}" for k, v in s.get("ended_because", {}).items())
+        lines.append(f"| {_label(s)} | {s['split']} | {_num(s.get('exec_lax'), 3)} | {_num(s.get('planner_calls_per_episode'))} | "
+                     f"{_num(s.get('planner_s_per_episode'), 3)} | {_num(s.get('mean_inner_iterations'))} | "
+                     f"{_num(s.get('forward_passes_per_episode'))} | {_num(s.get('generated_tokens_per_episode'))} | "
+                     f"{_num(s.get('wm_calls_per_episode'))} | {_num(s.get('env_interactions_per_episode'))} | "
+                     f"{_num(s.get('corrections_per_episode'), 2)} | {ended} |")  # fmt: skip
+    return lines
 
 
 def plot_success(summaries: list[dict], path: Path) -> None:
@@ -98,22 +140,27 @@ def write_report(folder: Path) -> Path:
     plot_success(summaries, folder / "success_by_split.png")
     plot_failures(summaries, folder / "failure_kinds.png")
     plot_skills(summaries, folder / "skill_outcomes.png")
-    lines = ["# Evaluation report", "", "| planner | split | mode | feedback | episodes | SR | GCR | Exec | wall s / episode | agreement |",
-             "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    lines = ["# Evaluation report", "", "| planner | split | mode | feedback | episodes | SR | GCR | Exec | Exec (lax) | wall s / episode "
+             "| agreement |", "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for s in sorted(summaries, key=lambda s: (s["planner"], s["split"], s.get("mode", ""))):
         agree = s.get("symbolic_physical_agreement")
-        fb = f"{s.get('feedback', 'none')} K={s.get('max_corrections', 0)}"
+        fb = f"{s.get('feedback', 'none')} K={s.get('max_corrections', 0)}" + (f" {s['replan_from']}" if s.get("replan_from") else "")
         lines.append(f"| {s['planner']} | {s['split']} | {s.get('mode', '')} | {fb} | "
-                     f"{s['episodes']} | {s['sr']:.3f} | {s['gcr']:.3f} | {s['exec']:.3f} | {s.get('wall_s_per_episode', 0):.1f} | "
-                     f"{'' if agree is None else f'{agree:.3f}'} |")  # fmt: skip
+                     f"{s['episodes']} | {s['sr']:.3f} | {s['gcr']:.3f} | {s['exec']:.3f} | {_num(s.get('exec_lax'), 3)} | "
+                     f"{s.get('wall_s_per_episode', 0):.1f} | {'' if agree is None else f'{agree:.3f}'} |")  # fmt: skip
     lines += ["", "`agreement`: fraction of episodes whose expert plan had the same outcome (executable, goal reached) "
-              "in physics and in the symbolic executor.", "",
+              "in physics and in the symbolic executor. `Exec (lax)` (the paper's) also counts a last plan that stopped "
+              "at a failed precondition.", "", "## Cost per episode", "", *cost_table(summaries), "",
+              "`inner iterations / call`: drafts per planner call, over calls that have a trace (learned planners); "
+              "`wm calls`: world-model predictions; `env interactions`: actions executed, over all rounds.", "",
               "![success by split](success_by_split.png)", "", "![failure kinds](failure_kinds.png)", "",
               "![skill outcomes](skill_outcomes.png)", ""]  # fmt: skip
+    if plot_sr_by_corrections(summaries, folder / "sr_by_corrections.png"):
+        lines += ["![SR against corrections used](sr_by_corrections.png)", ""]
     for s in summaries:
-        lines += [f"## {_label(s)} on {s['split']}", "", "| template | episodes | SR | GCR | Exec |", "|---|---|---|---|---|"]
+        lines += [f"## {_label(s)} on {s['split']}", "", "| template | episodes | SR | GCR | Exec | Exec (lax) |", "|" + "---|" * 6]
         for name, t in s.get("by_template", {}).items():
-            lines.append(f"| {name} | {t['episodes']} | {t['sr']:.2f} | {t['gcr']:.2f} | {t['exec']:.2f} |")
+            lines.append(f"| {name} | {t['episodes']} | {t['sr']:.2f} | {t['gcr']:.2f} | {t['exec']:.2f} | {_num(t.get('exec_lax'), 2)} |")
         lines.append("")
     path = folder / "report.md"
     path.write_text("\n".join(lines))

@@ -1,0 +1,78 @@
+"""The world-model registry: name -> factory; a checkpoint folder names a learned world model.
+
+A world model predicts the feedback sentence executing a plan would give (`planner.base.WorldModel`)
+so a closed loop (`--feedback wm`, `env+wm`) can refine a plan before it runs. Registered:
+
+- `symbolic`: the symbolic executor run on the scene graph the planner is shown. It words its
+  prediction exactly as the executor does (the first failing step's sentence, or the runner's
+  unmet-goal sentence) and reads the goal from `PlannerInput.privileged`, so it is the upper
+  bound a learned world model is compared with (the "oracle world model" of reports). It knows
+  no physics: a skill that fails in MuJoCo (a missed grasp) is predicted to succeed.
+
+The learned world model (trained with `embodied train`) is loaded from its checkpoint folder by
+`load_checkpoint`, the one hook to fill when it arrives. Nothing here imports MuJoCo.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from embodied.episodes.steps import goal_from_rows, parse_action, unmet_goal_sentence
+from embodied.errors import UsageError
+from embodied.execution.symbolic import SymbolicExecutor
+from embodied.script.parser import ParseIssue
+from embodied.state.symbolic import SymbolicState
+from planner.base import PlannerInput, WorldModel
+
+
+class SymbolicWorldModel:
+    """The executor's own verdict on a plan, from the state the planner is shown."""
+
+    name = "symbolic"
+    reads_privileged = True  # the goal, for the unmet-goal sentence
+    checkpoint_hash = None
+
+    def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
+        executor = SymbolicExecutor(SymbolicState.from_graph(inp.scene_graph))
+        for text in plan:
+            action = parse_action(text)
+            if isinstance(action, ParseIssue):
+                return action.message
+            result = executor.execute(action)
+            if not result.success:
+                return result.message
+        goal = goal_from_rows(inp.privileged.get("goal", ()))
+        unmet = [g for g in goal if not g.holds(executor.state)]
+        return unmet_goal_sentence(unmet, executor.class_names()) if unmet else None
+
+
+WORLD_MODELS: dict[str, Callable[[], WorldModel]] = {
+    "symbolic": SymbolicWorldModel,
+}
+
+
+def load_checkpoint(folder: Path) -> WorldModel:
+    """The learned world model saved in `folder` (`embodied train ...`). The hook for the learned
+    model's issue: until it is registered here, a folder is refused."""
+    raise UsageError(f"world model {str(folder)!r} is a folder, but no learned world model can be loaded from one yet; "
+                     f"valid world models: {', '.join(sorted(WORLD_MODELS))}")  # fmt: skip
+
+
+def make_world_model(name_or_checkpoint: str) -> WorldModel:
+    """A registered world model by name, or a learned one from its checkpoint folder."""
+    if name_or_checkpoint in WORLD_MODELS:
+        return WORLD_MODELS[name_or_checkpoint]()
+    if Path(name_or_checkpoint).is_dir():
+        return load_checkpoint(Path(name_or_checkpoint))
+    raise UsageError(f"unknown world model {name_or_checkpoint!r}; valid world models: {', '.join(sorted(WORLD_MODELS))} "
+                     "(or a checkpoint folder)")  # fmt: skip
+
+
+def world_model_identity(name_or_checkpoint: str | None) -> dict | None:
+    """What a run's identity records of its world model: its name and its weights' hash (a learned
+    world model exposes `checkpoint_hash`, as learned planners do)."""
+    if name_or_checkpoint is None:
+        return None
+    model = make_world_model(name_or_checkpoint)
+    return {"name": model.name, "checkpoint": getattr(model, "checkpoint_hash", None)}
