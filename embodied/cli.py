@@ -6,6 +6,7 @@ embodied evaluate --planner P --split S ...      SR / GCR / Exec over a split, r
 embodied run --task ID --plan FILE [--symbolic]  execute a script a person wrote, step by step
 embodied tasks list --split S                    task ids and titles
 embodied dataset build --out DIR                 the four splits as JSONL, with a data card
+embodied train supervised [--out DIR]            train the language-model planner from scratch
 embodied render [--seed S] --out house.png       a labelled floor plan or a camera image
 embodied state  [--seed S] [--json OUT]          the symbolic state after settling
 embodied bench NAME --json OUT                   benchmark figures (world, skills, symbolic, ...)
@@ -195,6 +196,25 @@ def cmd_tasks(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train(args: argparse.Namespace) -> int:
+    """Train a planner model; the whole config is a dataclass, the flags override a few fields."""
+    from dataclasses import replace
+
+    from planner.train import TrainConfig, train_supervised
+
+    cfg = TrainConfig(out=args.out or f"runs/train/{args.stage}", seed=args.seed, device=args.device)
+    if args.epochs is not None:
+        if args.epochs <= 0:
+            raise UsageError(f"--epochs must be more than 0, not {args.epochs}")
+        cfg = replace(cfg, epochs=args.epochs)
+    out = train_supervised(cfg)
+    manifest = json.loads((out / "manifest.json").read_text())
+    keys = ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss")
+    print(json.dumps({k: manifest[k] for k in keys}, indent=2))
+    print(f"wrote {out}/: model.safetensors, tokenizer.json, manifest.json, loss.png")
+    return 0
+
+
 def cmd_dataset(args: argparse.Namespace) -> int:
     from embodied.tasks.dataset import DatasetConfig, build_dataset
 
@@ -286,6 +306,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dataset", default=None)
     p.add_argument("--verbose", "-v", action="store_true", help="also print descriptions and expert plans")
     p.set_defaults(func=cmd_tasks)
+
+    p = sub.add_parser("train", help="train the language-model planner (supervised: Null draft, no feedback -> expert plan)")
+    p.add_argument("stage", choices=("supervised",))
+    p.add_argument("--out", default=None, help="checkpoint folder (default: runs/train/STAGE)")
+    p.add_argument("--epochs", type=float, default=None, help="passes over the training examples (default: the config's)")
+    p.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=cmd_train)
 
     p = sub.add_parser("dataset", help="build the task dataset")
     p.add_argument("action", choices=("build",))
