@@ -17,6 +17,7 @@ from pathlib import Path
 
 import torch
 from transformers import AutoModelForCausalLM, LlamaConfig, LlamaForCausalLM, PreTrainedModel
+from transformers.utils import logging as hf_logging
 
 from embodied.errors import UsageError
 from planner.tokenizer import PlanTokenizer
@@ -64,6 +65,7 @@ def set_threads(threads: int | None = None) -> int:
 def save_checkpoint(folder: Path, model: PreTrainedModel, tokenizer: PlanTokenizer, manifest: dict) -> Path:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    hf_logging.disable_progress_bar()
     model.save_pretrained(folder, safe_serialization=True)
     tokenizer.save(folder)
     (folder / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str) + "\n")
@@ -76,6 +78,7 @@ def load_checkpoint(folder: Path, device: str = "cpu") -> tuple[PreTrainedModel,
     missing = [n for n in ("config.json", "model.safetensors", "tokenizer.json") if not (folder / n).is_file()]
     if missing:
         raise UsageError(f"{folder} is not a planner checkpoint (missing {', '.join(missing)}); make one with `embodied train supervised`")
+    hf_logging.disable_progress_bar()  # one bar per episode's planner would bury the evaluation's own
     model = AutoModelForCausalLM.from_pretrained(folder).to(device).eval()
     manifest = json.loads((folder / "manifest.json").read_text()) if (folder / "manifest.json").is_file() else {}
     return model, PlanTokenizer.load(folder), manifest

@@ -41,6 +41,7 @@ PLANNERS: dict[str, Callable[[PlannerOptions], Planner]] = {
     "noop": lambda options: NoopPlanner(),
     "supervised": _language_model("SupervisedPlanner"),
     "self-refine": _language_model("SelfRefinePlanner"),
+    "equilibrium": _language_model("EquilibriumPlanner"),
 }
 
 

@@ -156,3 +156,28 @@ def test_training_refuses_held_out_houses():
 
     with pytest.raises(ValueError, match="held out"):
         TrainingData(scenes=(0, 101)).check()
+
+
+def test_the_equilibrium_planner_iterates_to_a_fixed_point_or_its_cap(tokenizer, tmp_path):
+    """Trained to copy its draft (target = the draft it is given), the model's map has the draft as
+    a fixed point: the inner loop stops after the draft repeats. Re-solving starts from the last
+    equilibrium, and `max_iters` caps an inner loop that does not settle."""
+    model = build_model(TINY, tokenizer, seed=0)
+    examples = [_example(draft=PLAN, feedback=("it failed",))] * 8  # draft -> the same plan: x* = PLAN is a fixed point
+    batch = next(Batcher(examples, tokenizer, 8, relabel_p=0.0, history=3, seed=0).epoch())
+    opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
+    for _ in range(100):
+        loss = model(**batch).loss
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    save_checkpoint(tmp_path, model, tokenizer, {"stage": "test"})
+    task = kitchen_task()
+    inp = PlannerInput(task.id, task.title, task.description, "", GRAPH, previous_plans=(PLAN,), feedback=("it failed",))
+    planner = make_planner("equilibrium", PlannerOptions(checkpoint=str(tmp_path), max_iters=5))
+    assert planner.plan(inp) == list(PLAN)
+    trace = planner.last_trace
+    assert trace.converged and trace.drafts[-1] == trace.drafts[-2] == PLAN and trace.inner_iterations <= 5
+    capped = make_planner("equilibrium", PlannerOptions(checkpoint=str(tmp_path), max_iters=1))
+    capped.plan(inp)
+    assert capped.last_trace.inner_iterations == 1 and not capped.last_trace.converged
