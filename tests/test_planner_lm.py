@@ -181,3 +181,17 @@ def test_the_equilibrium_planner_iterates_to_a_fixed_point_or_its_cap(tokenizer,
     capped = make_planner("equilibrium", PlannerOptions(checkpoint=str(tmp_path), max_iters=1))
     capped.plan(inp)
     assert capped.last_trace.inner_iterations == 1 and not capped.last_trace.converged
+
+
+def test_batched_decoding_writes_what_one_at_a_time_decoding_writes(tokenizer):
+    """Left-padded prompts of different lengths, each under its own grammar, give token for token
+    the greedy continuation `decode` gives each alone."""
+    from planner.batch_decoding import decode_batch
+
+    model = build_model(TINY, tokenizer, seed=2).eval()
+    prompts = [[tokenizer.bos_id, *tokenizer.encode(_example(feedback=fb).prompt(3))] for fb in ((), ("a",), ("one two three four",))]
+    grammars = [PlanGrammar(tokenizer, GRAPH), None, PlanGrammar(tokenizer, GRAPH)]
+    batched = decode_batch(model, tokenizer, prompts, grammars, max_new=25)
+    for prompt, grammar, got in zip(prompts, grammars, batched, strict=True):
+        alone = decode(PrefixCache(model, prompt), [], tokenizer, grammar, max_new=25)
+        assert got.tokens == alone.tokens
