@@ -58,7 +58,8 @@ def decode_batch(
             break
         step = torch.tensor([[tokenizer.pad_id if d else t] for d, t in zip(done, tokens.tolist(), strict=True)], device=device)
         mask = torch.cat([mask, torch.tensor([[0 if d else 1] for d in done], device=device)], dim=1)
-        logits = model(input_ids=step, attention_mask=mask, position_ids=next_position[:, None], use_cache=True, **{arg: cache}).logits[:, -1]
+        out = model(input_ids=step, attention_mask=mask, position_ids=next_position[:, None], use_cache=True, **{arg: cache})
+        logits = out.logits[:, -1]
         next_position = next_position + 1
     passes = len(max(written, key=len)) + 1
     return [Decoded(w, passes, bool(w) and w[-1] in ends) for w in written]
