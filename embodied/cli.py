@@ -6,7 +6,7 @@ embodied evaluate --planner P --split S ...      SR / GCR / Exec over a split, r
 embodied run --task ID --plan FILE [--symbolic]  execute a script a person wrote, step by step
 embodied tasks list --split S                    task ids and titles
 embodied dataset build --out DIR                 the four splits as JSONL, with a data card
-embodied train supervised [--out DIR]            train the language-model planner from scratch
+embodied train supervised|planner [--out DIR]    train the language-model planner: from scratch, then in equilibrium rounds
 embodied render [--seed S] --out house.png       a labelled floor plan or a camera image
 embodied state  [--seed S] [--json OUT]          the symbolic state after settling
 embodied bench NAME --json OUT                   benchmark figures (world, skills, symbolic, ...)
@@ -200,18 +200,25 @@ def cmd_train(args: argparse.Namespace) -> int:
     """Train a planner model; the whole config is a dataclass, the flags override a few fields."""
     from dataclasses import replace
 
-    from planner.train import TrainConfig, train_supervised
+    if args.epochs is not None and args.epochs <= 0:
+        raise UsageError(f"--epochs must be more than 0, not {args.epochs}")
+    if args.stage == "supervised":
+        from planner.train import TrainConfig, train_supervised
 
-    cfg = TrainConfig(out=args.out or f"runs/train/{args.stage}", seed=args.seed, device=args.device)
-    if args.epochs is not None:
-        if args.epochs <= 0:
-            raise UsageError(f"--epochs must be more than 0, not {args.epochs}")
-        cfg = replace(cfg, epochs=args.epochs)
-    out = train_supervised(cfg)
+        cfg = TrainConfig(out=args.out or "runs/train/supervised", seed=args.seed, device=args.device)
+        out = train_supervised(replace(cfg, epochs=args.epochs) if args.epochs is not None else cfg)
+        keys = ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss")
+    else:
+        from planner.train_equilibrium import EquilibriumConfig, train_equilibrium
+
+        if not Path(args.init).is_dir():
+            raise UsageError(f"--init {args.init} is not a checkpoint folder; train one with `embodied train supervised`")
+        cfg = EquilibriumConfig(init=args.init, out=args.out or "runs/train/equilibrium", seed=args.seed)
+        out = train_equilibrium(replace(cfg, rounds=args.rounds) if args.rounds is not None else cfg)
+        keys = ("parameters", "rounds")
     manifest = json.loads((out / "manifest.json").read_text())
-    keys = ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss")
     print(json.dumps({k: manifest[k] for k in keys}, indent=2))
-    print(f"wrote {out}/: model.safetensors, tokenizer.json, manifest.json, loss.png")
+    print(f"wrote {out}/: model.safetensors, tokenizer.json, manifest.json and its plots")
     return 0
 
 
@@ -307,10 +314,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--verbose", "-v", action="store_true", help="also print descriptions and expert plans")
     p.set_defaults(func=cmd_tasks)
 
-    p = sub.add_parser("train", help="train the language-model planner (supervised: Null draft, no feedback -> expert plan)")
-    p.add_argument("stage", choices=("supervised",))
+    p = sub.add_parser("train", help="train the language-model planner: supervised first, then the equilibrium rounds (planner)")
+    p.add_argument("stage", choices=("supervised", "planner"))
     p.add_argument("--out", default=None, help="checkpoint folder (default: runs/train/STAGE)")
-    p.add_argument("--epochs", type=float, default=None, help="passes over the training examples (default: the config's)")
+    p.add_argument("--epochs", type=float, default=None, help="supervised: passes over the training examples (default: the config's)")
+    p.add_argument("--init", default="runs/train/supervised", help="planner: the supervised checkpoint the rounds start from")
+    p.add_argument("--rounds", type=int, default=None, help="planner: equilibrium training rounds (default: the config's)")
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=cmd_train)

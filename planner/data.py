@@ -38,6 +38,7 @@ class Example:
     target: tuple[str, ...]  # the lines to write (a plan; a world model's feedback sentence is one line)
     feedback: tuple[str, ...] = ()
     draft: tuple[str, ...] | None = None
+    goal: tuple[tuple, ...] = ()  # the task's goal rows (relation, node, target): never in the prompt; for the feedback it earns
 
     def prompt(self, history: int) -> str:
         return prompt_text(self.title, self.description, self.graph, self.feedback, history, self.draft)
@@ -48,7 +49,12 @@ class Example:
 
 def supervised_examples(tasks: list[TaskSpec]) -> list[Example]:
     """One example per task: Null draft, no feedback -> the expert plan."""
-    return [Example(t.id, t.title, t.description, start_graph(t), tuple(t.expert_plan)) for t in tasks]
+    return [example_of(t) for t in tasks]
+
+
+def example_of(task: TaskSpec) -> Example:
+    goal = tuple((g.relation, g.node, g.target) for g in task.goal)
+    return Example(task.id, task.title, task.description, start_graph(task), tuple(task.expert_plan), goal=goal)
 
 
 def start_graph(task: TaskSpec) -> dict:
@@ -82,6 +88,7 @@ def relabel(example: Example, rng: np.random.Generator) -> Example:
         example, graph=graph, description=text(example.description), title=text(example.title),
         target=tuple(text(s) for s in example.target), feedback=tuple(text(s) for s in example.feedback),
         draft=None if example.draft is None else tuple(text(s) for s in example.draft),
+        goal=tuple((r, mapping[int(n)], t if r == "STATE" else mapping[int(t)]) for r, n, t in example.goal),
     )  # fmt: skip
 
 

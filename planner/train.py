@@ -48,12 +48,12 @@ class TrainConfig:
     seed: int = 0
 
 
-def lr_at(step: int, total: int, cfg: TrainConfig) -> float:
-    """Linear warm-up, then cosine decay to `min_lr_fraction` of the peak."""
-    if step < cfg.warmup_steps:
-        return cfg.lr * (step + 1) / cfg.warmup_steps
-    progress = min(1.0, (step - cfg.warmup_steps) / max(1, total - cfg.warmup_steps))
-    return cfg.lr * (cfg.min_lr_fraction + (1 - cfg.min_lr_fraction) * 0.5 * (1 + math.cos(math.pi * progress)))
+def lr_at(step: int, total: int, peak: float, warmup_steps: int, min_fraction: float) -> float:
+    """Linear warm-up over `warmup_steps`, then cosine decay to `min_fraction` of `peak` at `total`."""
+    if step < warmup_steps:
+        return peak * (step + 1) / warmup_steps
+    progress = min(1.0, (step - warmup_steps) / max(1, total - warmup_steps))
+    return peak * (min_fraction + (1 - min_fraction) * 0.5 * (1 + math.cos(math.pi * progress)))
 
 
 @torch.no_grad()
@@ -95,7 +95,7 @@ def train_supervised(cfg: TrainConfig, progress: bool = True) -> Path:
                 break
             batch = {k: v.to(cfg.device) for k, v in batch.items()}
             for group in optimizer.param_groups:
-                group["lr"] = lr_at(step, total, cfg)
+                group["lr"] = lr_at(step, total, cfg.lr, cfg.warmup_steps, cfg.min_lr_fraction)
             loss = model(**batch).loss
             optimizer.zero_grad(set_to_none=True)
             loss.backward()

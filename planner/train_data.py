@@ -19,7 +19,9 @@ from embodied.errors import UsageError
 from embodied.evaluation.identity import digest
 from embodied.tasks.dataset import DatasetConfig, iter_tasks, split_plan
 from embodied.tasks.spec import TaskSpec
-from planner.data import Example, start_graph
+from planner.data import Example, example_of
+
+FORMAT = 2  # of the cached examples; bumped when `Example` gains a field
 
 
 @dataclass(frozen=True)
@@ -44,7 +46,7 @@ class TrainingData:
         """Supervised examples of `split` ("train" or "validation"), built once and cached."""
         self.check()
         scenes = self.scenes if split == "train" else self.validation_scenes
-        key = digest({"scenes": scenes, "tasks_per_pair": self.tasks_per_pair, "templates": self.templates()})
+        key = digest({"scenes": scenes, "tasks_per_pair": self.tasks_per_pair, "templates": self.templates(), "format": FORMAT})
         path = Path(self.cache_dir) / f"{split}-{key}.jsonl"
         if path.is_file():
             return [_from_json(json.loads(line)) for line in path.read_text().splitlines() if line.strip()]
@@ -52,7 +54,7 @@ class TrainingData:
         drafts = len(scenes) * len(self.templates()) * self.tasks_per_pair
         drafted = tqdm(iter_tasks(cfg, ("train",)), total=drafts, desc=f"tasks ({split})", unit="draft")
         tasks = [t for t in drafted if isinstance(t, TaskSpec)]
-        examples = [Example(t.id, t.title, t.description, start_graph(t), tuple(t.expert_plan)) for t in tqdm(tasks, desc="scenes")]
+        examples = [example_of(t) for t in tqdm(tasks, desc="scenes")]
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text("".join(json.dumps(asdict(e)) + "\n" for e in examples))
         return examples
@@ -66,4 +68,4 @@ class TrainingData:
 
 def _from_json(d: dict) -> Example:
     return Example(d["task_id"], d["title"], d["description"], d["graph"], tuple(d["target"]), tuple(d.get("feedback", ())),
-                   None if d.get("draft") is None else tuple(d["draft"]))  # fmt: skip
+                   None if d.get("draft") is None else tuple(d["draft"]), tuple(tuple(g) for g in d.get("goal", ())))  # fmt: skip

@@ -195,3 +195,41 @@ def test_batched_decoding_writes_what_one_at_a_time_decoding_writes(tokenizer):
     for prompt, grammar, got in zip(prompts, grammars, batched, strict=True):
         alone = decode(PrefixCache(model, prompt), [], tokenizer, grammar, max_new=25)
         assert got.tokens == alone.tokens
+
+
+def test_symbolic_feedback_is_the_executors_own_sentence():
+    from planner.equilibria import symbolic_feedback
+
+    task = kitchen_task()
+    ex = _example(goal=tuple((g.relation, g.node, g.target) for g in task.goal))
+    assert symbolic_feedback(ex, PLAN) is None
+    missing_grab = [line for line in PLAN if not line.startswith("[GRAB]")]
+    assert "is not holding" in symbolic_feedback(ex, missing_grab)
+    assert "not a script line" in symbolic_feedback(ex, ["grab the apple"])
+    assert symbolic_feedback(ex, PLAN[:-1]).startswith("The script ran to the end, but the task is not done")
+
+
+def test_equilibrium_rounds_run_end_to_end(tmp_path):
+    """Two tiny rounds from a tiny supervised model: a checkpoint, a record per round, and every
+    (plan, feedback) pair the rounds saw, worded as the executor words it."""
+    import json
+
+    from planner.equilibria import symbolic_feedback
+    from planner.train import TrainConfig, train_supervised
+    from planner.train_data import TrainingData
+    from planner.train_equilibrium import EquilibriumConfig, train_equilibrium
+
+    data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, cache_dir=str(tmp_path / "data"))
+    init = train_supervised(TrainConfig(out=str(tmp_path / "sup"), data=data, model=TINY, epochs=1, batch_size=4, warmup_steps=2,
+                                        eval_every=100, threads=1), progress=False)  # fmt: skip
+    cfg = EquilibriumConfig(init=str(init), out=str(tmp_path / "eq"), data=data, rounds=2, tasks_per_round=4, max_iters=2, depth=2,
+                            batch_size=4, solve_batch=4, threads=1)  # fmt: skip
+    out = train_equilibrium(cfg, progress=False)
+    rounds = json.loads((out / "rounds.json").read_text())
+    assert [r["round"] for r in rounds] == [0, 1] and all(r["solved"] == 4 and r["trained_on"] >= r["examples"] for r in rounds)
+    assert all(1 <= r["mean_iterations"] <= 2 for r in rounds)
+    pairs = [json.loads(line) for line in (out / "world_model_pairs.jsonl").read_text().splitlines()]
+    examples = {e.task_id: e for e in data.examples("train")}
+    assert len(pairs) >= 8 and all(p["feedback"] == symbolic_feedback(examples[p["task_id"]], p["plan"]) for p in pairs if p["depth"] == 0)
+    loaded, _, manifest = load_checkpoint(out)
+    assert manifest["stage"] == "equilibrium" and manifest["init"]["path"] == str(init)

@@ -1,0 +1,86 @@
+"""Solving equilibria in batches, and the feedback the symbolic executor gives them.
+
+`solve` runs the inner loop x_{t+1} = f(x_t, c) for many examples at once (greedy, batched,
+constrained): every example whose draft changed is decoded again from its new draft, until each
+repeats itself or `max_iters` is reached. `symbolic_feedback` executes a plan from an example's
+start graph and returns the executor's own sentence: the first failing step's, the unmet-goal
+sentence, or None for success. Training the equilibrium planner and the world model both use them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from tqdm import tqdm
+
+from embodied.episodes.steps import goal_from_rows, parse_action, unmet_goal_sentence
+from embodied.execution.symbolic import SymbolicExecutor
+from embodied.script.parser import ParseIssue
+from embodied.state.symbolic import SymbolicState
+from planner.batch_decoding import decode_batch
+from planner.data import Example
+from planner.decoding import PlanGrammar
+from planner.lm_planner import MAX_PLAN_TOKENS
+from planner.text import draft_text, prompt_parts
+from planner.tokenizer import PlanTokenizer
+
+
+@dataclass(frozen=True)
+class Solution:
+    example: Example  # what was solved (its draft: where the inner loop started)
+    drafts: tuple[tuple[str, ...], ...]  # every iterate, the equilibrium last
+    converged: bool
+
+    @property
+    def equilibrium(self) -> tuple[str, ...]:
+        return self.drafts[-1]
+
+
+def solve(model, tok: PlanTokenizer, examples: list[Example], max_iters: int, history: int, batch_size: int = 16,
+          progress: bool = True) -> list[Solution]:  # fmt: skip
+    """The equilibrium of every example, starting from its draft (None: from Null)."""
+    drafts = [[e.draft] if e.draft is not None else [] for e in examples]
+    current = [e.draft for e in examples]
+    converged = [False] * len(examples)
+    grammars = [PlanGrammar(tok, e.graph) for e in examples]
+    bar = tqdm(total=max_iters, desc="inner loop", unit="iteration", disable=not progress, leave=False)
+    for _ in range(max_iters):
+        active = [i for i, done in enumerate(converged) if not done]
+        if not active:
+            break
+        for start in range(0, len(active), batch_size):
+            rows = active[start : start + batch_size]
+            prompts = [_prompt(tok, examples[i], current[i], history) for i in rows]
+            for i, out in zip(rows, decode_batch(model, tok, prompts, [grammars[i] for i in rows], MAX_PLAN_TOKENS), strict=True):
+                new = tuple(tok.decode_lines(out.tokens)[0])
+                converged[i] = new == current[i]
+                drafts[i].append(new)
+                current[i] = new
+        bar.update(1)
+    bar.close()
+    return [Solution(e, tuple(d), c) for e, d, c in zip(examples, drafts, converged, strict=True)]
+
+
+def _prompt(tok: PlanTokenizer, example: Example, draft: tuple[str, ...] | None, history: int) -> list[int]:
+    head, header = prompt_parts(example.title, example.description, example.graph, example.feedback, history)
+    return [tok.bos_id, *tok.encode(head + header + draft_text(draft))]
+
+
+def symbolic_feedback(example: Example, plan: tuple[str, ...] | list[str]) -> str | None:
+    """The executor's sentence for `plan` run from the example's start, or None when it reaches the goal."""
+    executor = SymbolicExecutor(SymbolicState.from_graph(example.graph))
+    for text in plan:
+        action = parse_action(text)
+        if isinstance(action, ParseIssue):
+            return action.message
+        result = executor.execute(action)
+        if not result.success:
+            return result.message
+    unmet = [g for g in goal_from_rows([list(g) for g in example.goal]) if not g.holds(executor.state)]
+    return unmet_goal_sentence(unmet, executor.class_names()) if unmet else None
+
+
+def continued(solution: Solution, feedback: str) -> Example:
+    """The next outer round of a failed solution: its feedback appended, its equilibrium the draft."""
+    e = solution.example
+    return replace(e, feedback=(*e.feedback, feedback), draft=solution.equilibrium)

@@ -1,0 +1,174 @@
+"""Train the equilibrium planner in rounds, starting from the supervised model (the paper's scheme).
+
+    embodied train planner --init runs/train/supervised --out runs/train/equilibrium
+
+Each round draws training tasks, solves their equilibria from `Null` with the current model
+(`equilibria.solve`), and executes them in the symbolic executor. Every solution gives the
+example (its context, its equilibrium as the draft) -> the expert plan; a failed one also gives
+(context + the executor's sentence, its equilibrium) -> the expert plan, and a share of the failures
+(`keep`, per depth) is re-solved with that feedback, up to `depth` outer rounds deep. The model
+then trains one epoch on the round's examples, the earlier rounds' replayed with geometric decay
+(`replay_decay`), and a share of supervised examples (`supervised_mix`), continuing from where
+the last round left it. Every (plan, feedback) pair seen is kept for the world model
+(`world_model_pairs.jsonl`). The run writes the checkpoint, `rounds.json` and `rounds.png`.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from embodied.manifest import versions
+from planner.data import Batcher, Example
+from planner.equilibria import Solution, continued, solve, symbolic_feedback
+from planner.model import load_checkpoint, parameter_count, save_checkpoint, set_threads
+from planner.train import lr_at
+from planner.train_data import TrainingData
+
+
+@dataclass(frozen=True)
+class EquilibriumConfig:
+    init: str = "runs/train/supervised"  # the supervised checkpoint the rounds start from
+    out: str = "runs/train/equilibrium"
+    data: TrainingData = field(default_factory=TrainingData)
+    rounds: int = 3
+    tasks_per_round: int = 512
+    max_iters: int = 10  # inner-loop cap while training (the paper's)
+    depth: int = 3  # outer rounds a failure is re-solved with its feedback
+    keep: tuple[float, ...] = (0.3, 0.4, 0.5)  # at most this share of the failures goes one round deeper, per depth
+    replay_decay: float = 0.5  # an earlier round's examples are replayed with weight decay**age
+    supervised_mix: float = 0.5  # supervised (Null draft) examples added, as a share of the round's own
+    batch_size: int = 8
+    solve_batch: int = 16
+    lr: float = 5e-4
+    warmup_steps: int = 20
+    min_lr_fraction: float = 1.0  # constant after warm-up: each round continues the last
+    weight_decay: float = 0.01
+    grad_clip: float = 1.0
+    relabel: float = 1.0
+    history: int = 3
+    threads: int | None = None
+    seed: int = 0
+
+
+@dataclass
+class RoundRecord:
+    round: int
+    solved: int
+    equilibrium_sr: float  # share of the depth-0 equilibria that reach the goal symbolically
+    converged: float  # share of depth-0 inner loops that reached a fixed point before the cap
+    mean_iterations: float
+    examples: int
+    trained_on: int
+    loss: float
+    wall_s: float
+
+
+def round_examples(model, tok, tasks: list[Example], cfg: EquilibriumConfig, pairs: list[dict]) -> tuple[list[Example], list[Solution]]:
+    """Solve, execute and re-solve; the examples this round trains on and its depth-0 solutions."""
+    rng = np.random.default_rng([cfg.seed, len(pairs)])
+    examples: list[Example] = []
+    frontier, first = [replace(t, feedback=(), draft=None) for t in tasks], None
+    for depth in range(cfg.depth):
+        solutions = solve(model, tok, frontier, cfg.max_iters, cfg.history, cfg.solve_batch)
+        first = first or solutions
+        failed: list[tuple[Solution, str]] = []
+        for s in solutions:
+            fb = symbolic_feedback(s.example, s.equilibrium)
+            pairs.append({"task_id": s.example.task_id, "plan": list(s.equilibrium), "feedback": fb, "depth": depth})
+            examples.append(replace(s.example, draft=s.equilibrium))  # the equilibrium in its own context
+            if fb is not None:
+                examples.append(continued(s, fb))  # and with the executor's sentence
+                failed.append((s, fb))
+        if not failed or depth == cfg.depth - 1:
+            break
+        share = cfg.keep[min(depth, len(cfg.keep) - 1)]
+        chosen = rng.permutation(len(failed))[: int(np.ceil(share * len(failed)))]
+        frontier = [continued(*failed[int(i)]) for i in chosen]
+    return examples, first or []
+
+
+def replayed(memory: list[list[Example]], decay: float, rng: np.random.Generator) -> list[Example]:
+    """Earlier rounds' examples, the round `age` rounds back sampled with probability decay**age."""
+    out: list[Example] = []
+    for age, examples in enumerate(reversed(memory), start=1):
+        keep = rng.random(len(examples)) < decay**age
+        out += [e for e, k in zip(examples, keep, strict=True) if k]
+    return out
+
+
+def train_epoch(model, tok, examples: list[Example], cfg: EquilibriumConfig, seed: int) -> float:
+    batcher = Batcher(examples, tok, cfg.batch_size, cfg.relabel, cfg.history, seed)
+    optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, betas=(0.9, 0.95))
+    losses, total = [], len(batcher)
+    model.train()
+    for step, batch in enumerate(tqdm(batcher.epoch(), total=total, desc="train round", unit="step", leave=False)):
+        for group in optimizer.param_groups:
+            group["lr"] = lr_at(step, total, cfg.lr, cfg.warmup_steps, cfg.min_lr_fraction)
+        loss = model(**batch).loss
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
+        optimizer.step()
+        losses.append(float(loss.detach()))
+    model.eval()
+    return float(np.mean(losses)) if losses else float("nan")
+
+
+def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
+    set_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    model, tok, init_manifest = load_checkpoint(Path(cfg.init))
+    train = cfg.data.examples("train")
+    memory: list[list[Example]] = []
+    records: list[RoundRecord] = []
+    pairs: list[dict] = []
+    for r in tqdm(range(cfg.rounds), desc="equilibrium rounds", unit="round", disable=not progress):
+        t0 = time.perf_counter()
+        tasks = [train[int(i)] for i in rng.permutation(len(train))[: cfg.tasks_per_round]]
+        examples, first = round_examples(model, tok, tasks, cfg, pairs)
+        mix = [train[int(i)] for i in rng.permutation(len(train))[: int(cfg.supervised_mix * len(examples))]]
+        batch = examples + replayed(memory, cfg.replay_decay, rng) + mix
+        loss = train_epoch(model, tok, batch, cfg, seed=cfg.seed + r)
+        memory.append(examples)
+        sr = np.mean([symbolic_feedback(s.example, s.equilibrium) is None for s in first])
+        records.append(RoundRecord(r, len(first), float(sr), float(np.mean([s.converged for s in first])),
+                                   float(np.mean([len(s.drafts) for s in first])), len(examples), len(batch), loss,
+                                   time.perf_counter() - t0))  # fmt: skip
+    out = Path(cfg.out)
+    manifest = {"kind": "planner", "stage": "equilibrium", "config": asdict(cfg), "seed": cfg.seed, "versions": versions(),
+                "init": {"path": cfg.init, "manifest": init_manifest}, "data": cfg.data.card(train, []),
+                "parameters": parameter_count(model), "rounds": [asdict(x) for x in records]}  # fmt: skip
+    save_checkpoint(out, model, tok, manifest)
+    (out / "rounds.json").write_text(json.dumps([asdict(x) for x in records], indent=1) + "\n")
+    (out / "world_model_pairs.jsonl").write_text("".join(json.dumps(p) + "\n" for p in pairs))
+    plot_rounds(records, out / "rounds.png")
+    return out
+
+
+def plot_rounds(records: list[RoundRecord], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(8, 3.2))
+    rounds = [x.round + 1 for x in records]
+    a.plot(rounds, [x.equilibrium_sr for x in records], "o-", label="equilibrium SR (training tasks, symbolic)")
+    a.plot(rounds, [x.converged for x in records], "s--", label="converged before the cap")
+    a.set_ylim(0, 1.05)
+    a.set_xlabel("round")
+    a.legend(fontsize=7)
+    b.plot(rounds, [x.loss for x in records], "o-")
+    b.set_xlabel("round")
+    b.set_ylabel("training loss")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
