@@ -6,7 +6,7 @@ embodied evaluate --planner P --split S ...      SR / GCR / Exec over a split, r
 embodied run --task ID --plan FILE [--symbolic]  execute a script a person wrote, step by step
 embodied tasks list --split S                    task ids and titles
 embodied dataset build --out DIR                 the four splits as JSONL, with a data card
-embodied train supervised|planner [--out DIR]    train the language-model planner: from scratch, then in equilibrium rounds
+embodied train supervised|planner|world-model    train the planner from scratch, then in equilibrium rounds; the world model
 embodied render [--seed S] --out house.png       a labelled floor plan or a camera image
 embodied state  [--seed S] [--json OUT]          the symbolic state after settling
 embodied bench NAME --json OUT                   benchmark figures (world, skills, symbolic, ...)
@@ -208,6 +208,13 @@ def cmd_train(args: argparse.Namespace) -> int:
         cfg = TrainConfig(out=args.out or "runs/train/supervised", seed=args.seed, device=args.device)
         out = train_supervised(replace(cfg, epochs=args.epochs) if args.epochs is not None else cfg)
         keys = ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss")
+    elif args.stage == "world-model":
+        from planner.train import TrainConfig
+        from planner.world_model import WorldModelConfig, train_world_model
+
+        train = TrainConfig(out=args.out or "runs/train/world-model", epochs=args.epochs or 2.0, device=args.device)
+        out = train_world_model(WorldModelConfig(train=train, seed=args.seed))
+        keys = ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss", "data")
     else:
         from planner.train_equilibrium import EquilibriumConfig, train_equilibrium
 
@@ -315,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_tasks)
 
     p = sub.add_parser("train", help="train the language-model planner: supervised first, then the equilibrium rounds (planner)")
-    p.add_argument("stage", choices=("supervised", "planner"))
+    p.add_argument("stage", choices=("supervised", "planner", "world-model"))
     p.add_argument("--out", default=None, help="checkpoint folder (default: runs/train/STAGE)")
     p.add_argument("--epochs", type=float, default=None, help="supervised: passes over the training examples (default: the config's)")
     p.add_argument("--init", default="runs/train/supervised", help="planner: the supervised checkpoint the rounds start from")

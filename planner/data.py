@@ -14,6 +14,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
+from enum import StrEnum
 from functools import lru_cache
 
 import numpy as np
@@ -22,11 +23,18 @@ import torch
 from embodied.scene.spec import SceneSpec
 from embodied.state.declared import declared_state
 from embodied.tasks.spec import SceneRef, TaskSpec, apply_edits, load_scene
-from planner.text import prompt_text, target_text
+from planner.text import prompt_text, target_text, world_model_prompt
 from planner.tokenizer import NUMBER_TOKENS, PlanTokenizer
 
 IGNORE = -100  # label of a position the loss skips
 _ID = re.compile(r"\((\d+)\)")
+
+
+class Role(StrEnum):
+    """Which model an example trains: the planner (writes plans) or the world model (writes outcomes)."""
+
+    PLANNER = "planner"
+    WORLD_MODEL = "world_model"
 
 
 @dataclass(frozen=True)
@@ -39,8 +47,11 @@ class Example:
     feedback: tuple[str, ...] = ()
     draft: tuple[str, ...] | None = None
     goal: tuple[tuple, ...] = ()  # the task's goal rows (relation, node, target): never in the prompt; for the feedback it earns
+    role: Role = Role.PLANNER  # a world-model example: `draft` is the plan judged, `target` its (kind, sentence)
 
     def prompt(self, history: int) -> str:
+        if self.role is Role.WORLD_MODEL:
+            return world_model_prompt(self.title, self.description, self.graph, self.draft or ())
         return prompt_text(self.title, self.description, self.graph, self.feedback, history, self.draft)
 
     def target_text(self) -> str:

@@ -23,6 +23,7 @@ from planner.decoding import PlanGrammar
 from planner.lm_planner import MAX_PLAN_TOKENS
 from planner.text import draft_text, prompt_parts
 from planner.tokenizer import PlanTokenizer
+from skills.results import FailureKind
 
 
 @dataclass(frozen=True)
@@ -66,18 +67,28 @@ def _prompt(tok: PlanTokenizer, example: Example, draft: tuple[str, ...] | None,
     return [tok.bos_id, *tok.encode(head + header + draft_text(draft))]
 
 
-def symbolic_feedback(example: Example, plan: tuple[str, ...] | list[str]) -> str | None:
-    """The executor's sentence for `plan` run from the example's start, or None when it reaches the goal."""
+GOAL_UNMET = "goal_unmet"  # the outcome kind of a plan that ran to its end without reaching the goal
+SUCCESS = "success"
+
+
+def symbolic_outcome(example: Example, plan: tuple[str, ...] | list[str]) -> tuple[str, str | None]:
+    """(kind, sentence) of `plan` run from the example's start in the symbolic executor: the failing
+    step's FailureKind and sentence, `goal_unmet` and the unmet-goal sentence, or (`success`, None)."""
     executor = SymbolicExecutor(SymbolicState.from_graph(example.graph))
     for text in plan:
         action = parse_action(text)
         if isinstance(action, ParseIssue):
-            return action.message
+            return FailureKind.INVALID_ARGUMENT.value, action.message
         result = executor.execute(action)
         if not result.success:
-            return result.message
+            return result.kind.value, result.message
     unmet = [g for g in goal_from_rows([list(g) for g in example.goal]) if not g.holds(executor.state)]
-    return unmet_goal_sentence(unmet, executor.class_names()) if unmet else None
+    return (GOAL_UNMET, unmet_goal_sentence(unmet, executor.class_names())) if unmet else (SUCCESS, None)
+
+
+def symbolic_feedback(example: Example, plan: tuple[str, ...] | list[str]) -> str | None:
+    """The executor's sentence for `plan` run from the example's start, or None when it reaches the goal."""
+    return symbolic_outcome(example, plan)[1]
 
 
 def continued(solution: Solution, feedback: str) -> Example:

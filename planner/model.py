@@ -72,12 +72,15 @@ def save_checkpoint(folder: Path, model: PreTrainedModel, tokenizer: PlanTokeniz
     return folder
 
 
-def load_checkpoint(folder: Path, device: str = "cpu") -> tuple[PreTrainedModel, PlanTokenizer, dict]:
-    """(model in eval mode, tokenizer, manifest) from a checkpoint folder; UsageError names what is missing."""
+def load_checkpoint(
+    folder: Path, device: str = "cpu", made_by: str = "embodied train supervised"
+) -> tuple[PreTrainedModel, PlanTokenizer, dict]:
+    """(model in eval mode, tokenizer, manifest) from a checkpoint folder; UsageError names what is
+    missing and the command (`made_by`) that makes one."""
     folder = Path(folder)
     missing = [n for n in ("config.json", "model.safetensors", "tokenizer.json") if not (folder / n).is_file()]
     if missing:
-        raise UsageError(f"{folder} is not a planner checkpoint (missing {', '.join(missing)}); make one with `embodied train supervised`")
+        raise UsageError(f"{folder} is not a checkpoint (missing {', '.join(missing)}); make one with `{made_by}`")
     hf_logging.disable_progress_bar()  # one bar per episode's planner would bury the evaluation's own
     model = AutoModelForCausalLM.from_pretrained(folder).to(device).eval()
     manifest = json.loads((folder / "manifest.json").read_text()) if (folder / "manifest.json").is_file() else {}

@@ -133,6 +133,18 @@ def prompt_text(title: str, description: str, graph: dict, feedback=(), history:
     return prefix + header + draft_text(draft)
 
 
+WORLD_MODEL_INSTRUCTION = "Say what executing the plan gives: the kind of its outcome, then the executor's sentence, and end with END."
+PLAN_HEADER = "The plan:"
+OUTCOME_HEADER = "The outcome:"
+
+
+def world_model_prompt(title: str, description: str, graph: dict, plan: list[str] | tuple[str, ...]) -> str:
+    """The world model reads the task, the scene (states and hosts) and a plan; it writes the
+    outcome's kind on one line and the executor's sentence on the next (`target_text`)."""
+    parts = [WORLD_MODEL_INSTRUCTION, f"Task: {title}", f"Description: {description}", scene_text(graph), PLAN_HEADER]
+    return "\n".join([*parts, *(plan or [NULL]), OUTCOME_HEADER]) + "\n"
+
+
 def target_text(plan: list[str] | tuple[str, ...]) -> str:
     """What the model writes after the prompt: the plan's lines, then END."""
     return "".join(f"{line}\n" for line in plan) + END

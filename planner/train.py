@@ -73,11 +73,16 @@ def validation_loss(model, examples: list[Example], tokenizer: PlanTokenizer, cf
 
 def train_supervised(cfg: TrainConfig, progress: bool = True) -> Path:
     """Run the whole training; returns the checkpoint folder."""
+    train, validation = cfg.data.examples("train"), cfg.data.examples("validation")
+    return fit(train, validation, cfg, {"kind": "planner", "stage": "supervised", "data": cfg.data.card(train, validation)}, progress)
+
+
+def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about: dict, progress: bool = True) -> Path:
+    """Tokenizer, model and loop over `train`; the checkpoint (its manifest starts from `about`) in `cfg.out`."""
     set_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
     out = Path(cfg.out)
     # -- data
-    train, validation = cfg.data.examples("train"), cfg.data.examples("validation")
     tokenizer = PlanTokenizer.train(e.prompt(cfg.history) + e.target_text() for e in train)
     batcher = Batcher(train, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, cfg.seed)
     # -- model and optimiser
@@ -87,7 +92,7 @@ def train_supervised(cfg: TrainConfig, progress: bool = True) -> Path:
     # -- loop
     log: dict[str, list] = {"step": [], "loss": [], "lr": [], "val_step": [], "val_loss": []}
     step, tokens, t0 = 0, 0, time.perf_counter()
-    bar = tqdm(total=total, desc="train supervised", unit="step", disable=not progress)
+    bar = tqdm(total=total, desc=f"train {about.get('stage', '')}", unit="step", disable=not progress)
     model.train()
     while step < total:
         for batch in batcher.epoch():
@@ -115,11 +120,10 @@ def train_supervised(cfg: TrainConfig, progress: bool = True) -> Path:
     wall = time.perf_counter() - t0
     # -- checkpoint
     manifest = {
-        "kind": "planner", "stage": "supervised", "config": asdict(cfg), "seed": cfg.seed, "versions": versions(),
-        "data": cfg.data.card(train, validation), "parameters": parameter_count(model), "vocab_size": tokenizer.vocab_size,
-        "steps": step, "tokens": tokens, "wall_s": wall, "tokens_per_s": tokens / max(wall, 1e-9),
+        **about, "config": asdict(cfg), "seed": cfg.seed, "versions": versions(), "parameters": parameter_count(model),
+        "vocab_size": tokenizer.vocab_size, "steps": step, "tokens": tokens, "wall_s": wall, "tokens_per_s": tokens / max(wall, 1e-9),
         "final_val_loss": log["val_loss"][-1] if log["val_loss"] else None,
-        "mean_prompt_tokens": float(np.mean([encode(e, tokenizer, cfg.history).prompt_length for e in validation[:200]])),
+        "mean_prompt_tokens": float(np.mean([encode(e, tokenizer, cfg.history).prompt_length for e in (validation or train)[:200]])),
     }  # fmt: skip
     save_checkpoint(out, model, tokenizer, manifest)
     (out / "loss.json").write_text(json.dumps(log) + "\n")

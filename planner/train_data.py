@@ -19,7 +19,7 @@ from embodied.errors import UsageError
 from embodied.evaluation.identity import digest
 from embodied.tasks.dataset import DatasetConfig, iter_tasks, split_plan
 from embodied.tasks.spec import TaskSpec
-from planner.data import Example, example_of
+from planner.data import Example, Role, example_of
 
 FORMAT = 2  # of the cached examples; bumped when `Example` gains a field
 
@@ -68,4 +68,5 @@ class TrainingData:
 
 def _from_json(d: dict) -> Example:
     return Example(d["task_id"], d["title"], d["description"], d["graph"], tuple(d["target"]), tuple(d.get("feedback", ())),
-                   None if d.get("draft") is None else tuple(d["draft"]), tuple(tuple(g) for g in d.get("goal", ())))  # fmt: skip
+                   None if d.get("draft") is None else tuple(d["draft"]), tuple(tuple(g) for g in d.get("goal", ())),
+                   Role(d.get("role", Role.PLANNER.value)))  # fmt: skip

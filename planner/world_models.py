@@ -53,10 +53,11 @@ WORLD_MODELS: dict[str, Callable[[], WorldModel]] = {
 
 
 def load_checkpoint(folder: Path) -> WorldModel:
-    """The learned world model saved in `folder` (`embodied train ...`). The hook for the learned
-    model's issue: until it is registered here, a folder is refused."""
-    raise UsageError(f"world model {str(folder)!r} is a folder, but no learned world model can be loaded from one yet; "
-                     f"valid world models: {', '.join(sorted(WORLD_MODELS))}")  # fmt: skip
+    """The learned world model saved in `folder` (`embodied train world-model`); torch is imported
+    only here. A folder that holds no checkpoint is refused in one line."""
+    from planner.world_model import LearnedWorldModel
+
+    return LearnedWorldModel(folder)
 
 
 def make_world_model(name_or_checkpoint: str) -> WorldModel:

@@ -145,7 +145,7 @@ def test_world_models_are_looked_up_by_name_and_a_missing_one_is_refused_before_
     assert make_world_model("symbolic").reads_privileged
     with pytest.raises(UsageError, match="valid world models: symbolic"):
         make_world_model("crystal_ball")
-    with pytest.raises(UsageError, match="no learned world model"):  # a folder is a checkpoint: the learned model's hook
+    with pytest.raises(UsageError, match="embodied train world-model"):  # a folder is a learned world model's checkpoint
         make_world_model(str(tmp_path))
     planner = ScriptedPlanner(GOOD)
     for feedback in ("wm", "env+wm"):

@@ -9,11 +9,11 @@ import pytest
 from embodied.bench.peer_bench import HELD_OUT, PeerBenchConfig, PeerResults, run_task, summary
 from embodied.bench.peer_classes import Disagreement
 from embodied.bench.peer_compare import compare_plan
-from embodied.bench.peer_corrupt import Corruption, corrupt
 from embodied.bench.peer_report import agreement_table, class_table
 from embodied.execution import virtualhome_peer
 from embodied.state.declared import declared_state
 from embodied.state.symbolic import SymbolicState
+from embodied.tasks.corrupt import Corruption, corrupt
 from embodied.tasks.dataset import DatasetConfig, iter_tasks
 from embodied.tasks.spec import TaskSpec, task_scene
 from skills.actions import Action

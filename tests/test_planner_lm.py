@@ -99,7 +99,7 @@ def test_checkpoints_round_trip(tokenizer, tmp_path):
     ids = torch.tensor([tokenizer.encode(target_text(PLAN))])
     assert torch.allclose(model(input_ids=ids).logits, loaded(input_ids=ids).logits)
     assert tok.vocab_size == tokenizer.vocab_size and manifest["stage"] == "test" and len(checkpoint_hash(tmp_path)) == 16
-    with pytest.raises(ValueError, match="not a planner checkpoint"):
+    with pytest.raises(ValueError, match="not a checkpoint"):
         load_checkpoint(tmp_path / "nowhere")
 
 

@@ -17,6 +17,7 @@ BENCHES: dict[str, str] = {
     "symbolic": "embodied.bench.symbolic_bench",
     "readout": "embodied.bench.readout_bench",
     "peer": "embodied.bench.peer_bench",
+    "world-model": "embodied.bench.world_model_bench",
 }
 
 

@@ -1,7 +1,7 @@
 """`embodied bench peer`: the symbolic executor against VirtualHome's own evolving-graph executor.
 
 For every task of the held-out splits, the expert plan and seeded corruptions of it (a step
-dropped, two steps swapped, an object replaced; `peer_corrupt`) run from the task's initial state
+dropped, two steps swapped, an object replaced; `embodied.tasks.corrupt`) run from the task's initial state
 in both executors (`peer_compare`). Reported: agreement on expert-plan steps and goals, agreement
 on the first failing step of corrupted plans, and every class of disagreement (`peer_classes`)
 with its count, reason and examples. A few of VirtualHome's own programs also run on one of its
@@ -22,7 +22,6 @@ from tqdm import tqdm
 
 from embodied.bench.peer_classes import Disagreement
 from embodied.bench.peer_compare import Comparison, compare_plan
-from embodied.bench.peer_corrupt import Corruption, corrupt
 from embodied.bench.peer_programs import grounded_programs, scene_graph, scene_state
 from embodied.bench.peer_report import print_table
 from embodied.errors import UsageError
@@ -30,6 +29,7 @@ from embodied.execution.virtualhome_peer import load_evolving_graph, resources_d
 from embodied.manifest import write_manifest
 from embodied.state.declared import declared_state
 from embodied.state.symbolic import SymbolicState
+from embodied.tasks.corrupt import Corruption, corrupt
 from embodied.tasks.dataset import SPLITS, DatasetConfig, iter_tasks, split_plan
 from embodied.tasks.spec import TaskSpec, task_scene
 

@@ -12,7 +12,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from embodied.episodes.runner import to_action
+from embodied.episodes.steps import to_action
 from embodied.script.parser import ScriptLine, parse_line
 from embodied.state.symbolic import SymbolicState
 from skills.actions import Action

@@ -1,0 +1,124 @@
+"""`embodied bench world-model`: how often the learned world model predicts the executor's feedback,
+on tasks it was never trained on.
+
+Symbolic: the held-out splits' expert plans and seeded corruptions of them, labelled by the symbolic
+executor. Physical: the first plan of every episode in physical evaluation logs (`physical_logs`,
+e.g. the oracle's on novel_scene), labelled by what the skills did. For each: success/failure
+accuracy, first-failing-step accuracy (over plans that fail at a step, both the step and the
+verdict right), failure-kind accuracy, and exact sentence matches.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from embodied.evaluation.evaluate import split_tasks
+from embodied.manifest import write_manifest
+from embodied.paths import ASSETS_DIR
+from embodied.state.symbolic import SymbolicState
+from embodied.tasks.corrupt import Corruption, corrupt
+
+HELD_OUT = ("novel_scene", "novel_task", "both_novel")
+SUCCESS, GOAL_UNMET = "success", "goal_unmet"
+
+
+@dataclass(frozen=True)
+class WorldModelBenchConfig:
+    checkpoint: str = str(ASSETS_DIR / "checkpoints" / "world-model")
+    dataset: str | None = "runs/dataset"
+    splits: tuple[str, ...] = HELD_OUT
+    corruptions: int = 2  # per expert plan
+    tasks_per_split: int | None = None
+    physical_logs: tuple[str, ...] = ("runs/eval/oracle_novel_scene.episodes.jsonl",)
+    seed: int = 0
+
+    @classmethod
+    def quick(cls) -> WorldModelBenchConfig:
+        return cls(tasks_per_split=10, corruptions=1)
+
+
+def failing_line(sentence: str | None) -> str | None:
+    """The step a failure sentence names (`[GRAB] <cup> (3)` of `[GRAB] <cup> (3) failed: ...`)."""
+    if not sentence or " failed" not in sentence:
+        return None
+    return sentence.split(" failed", 1)[0].strip().lower()
+
+
+def score(rows: list[dict]) -> dict:
+    """Accuracies over rows of (true kind, true sentence, predicted kind, predicted sentence)."""
+    if not rows:
+        return {"plans": 0}
+    ok = [(r["kind"] == SUCCESS) == (r["pred_kind"] == SUCCESS) for r in rows]
+    steps = [r for r in rows if failing_line(r["sentence"])]
+    step_ok = [failing_line(r["pred_sentence"]) == failing_line(r["sentence"]) for r in steps]
+    failed = [r for r in rows if r["kind"] != SUCCESS]
+    return {
+        "plans": len(rows), "success_failure_accuracy": float(np.mean(ok)),
+        "first_failing_step_accuracy": float(np.mean(step_ok)) if steps else None, "step_failures": len(steps),
+        "failure_kind_accuracy": float(np.mean([r["pred_kind"] == r["kind"] for r in failed])) if failed else None,
+        "exact_sentence": float(np.mean([(r["pred_sentence"] or "").lower() == (r["sentence"] or "").lower() for r in rows])),
+    }  # fmt: skip
+
+
+def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
+    from planner.data import example_of
+    from planner.equilibria import symbolic_outcome
+
+    rng, kinds, rows = np.random.default_rng(cfg.seed), list(Corruption), []
+    for split in cfg.splits:
+        tasks = sorted(split_tasks(split, cfg.dataset), key=lambda t: t.id)[: cfg.tasks_per_split]
+        for task in tqdm(tasks, desc=f"world model on {split}", unit="task"):
+            e = example_of(task)
+            plans = [e.target] + [corrupt(e.target, kinds[k % 3], SymbolicState.from_graph(e.graph), rng) for k in range(cfg.corruptions)]
+            for plan in plans:
+                kind, sentence = symbolic_outcome(e, plan)
+                pred_kind, pred = model.outcome(e.title, e.description, e.graph, list(plan))
+                rows.append({"split": split, "task_id": task.id, "kind": kind, "sentence": sentence, "pred_kind": pred_kind,
+                             "pred_sentence": pred})  # fmt: skip
+    return rows
+
+
+def physical_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
+    """The first plan of each logged physical episode, judged from the task's start."""
+    from embodied.tasks.dataset import SPLITS
+    from planner.data import example_of
+
+    tasks = {t.id: t for split in SPLITS for t in split_tasks(split, cfg.dataset)}
+    rows = []
+    for path in cfg.physical_logs:
+        if not Path(path).is_file():
+            continue
+        for line in Path(path).read_text().splitlines():
+            r = json.loads(line)
+            if "error" in r or r["task_id"] not in tasks or r.get("mode") != "physical":
+                continue
+            first, e = r["rounds"][0], example_of(tasks[r["task_id"]])
+            kind = first["failure_kind"] or (GOAL_UNMET if first["goal_unmet"] else SUCCESS)
+            sentence = first["failure"] or (None if kind == SUCCESS else "goal unmet")
+            pred_kind, pred = model.outcome(e.title, e.description, e.graph, first["plan"])
+            rows.append({"split": r["split"], "task_id": r["task_id"], "kind": kind, "sentence": sentence, "pred_kind": pred_kind,
+                         "pred_sentence": pred})  # fmt: skip
+    return rows
+
+
+def main(quick: bool, out: Path, workers: int | None = None) -> dict:
+    """The bench's entry point; runs in this process (`workers` unused)."""
+    from planner.model import set_threads
+    from planner.world_model import LearnedWorldModel
+
+    cfg = WorldModelBenchConfig.quick() if quick else WorldModelBenchConfig()
+    set_threads(2)
+    model = LearnedWorldModel(Path(cfg.checkpoint))
+    sym, phys = symbolic_rows(model, cfg), physical_rows(model, cfg)
+    result = {"checkpoint": cfg.checkpoint, "checkpoint_hash": model.checkpoint_hash, "symbolic": score(sym), "physical": score(phys),
+              "symbolic_by_split": {s: score([r for r in sym if r["split"] == s]) for s in cfg.splits}}  # fmt: skip
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result | {"rows": sym + phys}, indent=1) + "\n")
+    write_manifest(out.with_name(out.stem + ".manifest.json"), "bench world-model", cfg, cfg.seed)
+    return result
