@@ -116,7 +116,7 @@ def test_a_record_of_a_task_whose_content_changed_is_run_again(dataset, tmp_path
 @pytest.mark.parametrize(
     "extra, words",
     [
-        (["--planner", "foo"], "valid planners: keyword, noop, oracle"),
+        (["--planner", "foo"], "valid planners: equilibrium, keyword, noop, oracle, self-refine, supervised"),
         (["--max-corrections", "-1", "--feedback", "env"], "max_corrections must be 0 or more"),
         (["--episodes", "0"], "episodes must be 1 or more"),
         (["--episodes", "-1"], "episodes must be 1 or more"),
