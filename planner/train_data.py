@@ -21,7 +21,7 @@ from embodied.tasks.dataset import DatasetConfig, iter_tasks, split_plan
 from embodied.tasks.spec import TaskSpec
 from planner.data import Example, Role, example_of
 
-FORMAT = 2  # of the cached examples; bumped when `Example` gains a field
+FORMAT = 3  # of the cached examples; bumped when `Example` gains a field or the task text changes
 
 
 @dataclass(frozen=True)

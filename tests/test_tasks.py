@@ -49,6 +49,38 @@ def test_template_makes_valid_tasks(name):
         assert TaskSpec.from_json(json.loads(json.dumps(task.to_json()))) == task
 
 
+def _identified(task: TaskSpec, node: int, start) -> bool:
+    """The task's words pick out `node`: its class is alone in the house, its id is written, or it
+    is the only one in a room named by a kind that the house has once."""
+    from embodied.tasks.query import display
+
+    text = (task.title + " " + task.description).lower()
+    cls = start.nodes[node].class_name
+    same = [n for n, s in start.nodes.items() if s.class_name == cls]
+    if len(same) == 1 or f"({node})" in text:
+        return True
+    room = start.room_of(node)
+    kind = start.nodes[room].class_name if room is not None else None
+    rooms_of_kind = [r for r, s in start.nodes.items() if s.kind == "room" and s.class_name == kind]
+    alone = sum(start.room_of(n) == room for n in same) == 1
+    return bool(kind) and len(rooms_of_kind) == 1 and alone and f"in the {display(kind).lower()}" in text
+
+
+# Its goal is every open door of a room, which the words name as a set ("the open doors in the kitchen").
+GOALS_NAMED_AS_SETS = {"close_kitchen_doors"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(set(TEMPLATES) - GOALS_NAMED_AS_SETS))
+def test_task_words_name_every_goal_object(name):
+    tasks = [t for seed in SCENES for k in range(2) if isinstance(t := _task(name, seed, k), TaskSpec)]
+    for task in tasks:
+        start = declared_state(task_scene(task))
+        for g in task.goal:
+            for node in (g.node, *(() if g.relation == "STATE" else (g.target,))):
+                assert _identified(task, node, start), f"{task.id}: {task.description!r} does not single out {node}"
+
+
 @pytest.mark.slow
 def test_titles_vary_within_a_template():
     titles = {t.title for name in TEMPLATES for seed in SCENES if isinstance(t := _task(name, seed, 0), TaskSpec)}

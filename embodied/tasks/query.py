@@ -35,19 +35,27 @@ class SceneQuery:
         self._next_id = max(state.nodes) + 1
 
     def name(self, node: int) -> str:
-        """How a person would say it: "table lamp"; "table lamp in the bedroom" when the house has
-        several; "table lamp (197)" when its room has several too."""
-        new = next((a for a in self.added if a.id == node), None)
-        if new is not None:
-            return display(new.class_name)
-        cls = self.state.nodes[node].class_name
-        same = [n for n, s in self.state.nodes.items() if s.class_name == cls]
+        """How a person would say it so that it names this one object: "table lamp" when the house
+        has one; "table lamp in the bedroom" when the house has one bedroom and it holds the only
+        one; else "table lamp (197)". Props added by the template count, in their host's room."""
+        cls, room = self._class_and_room(node)
+        same = [n for n in [*self.state.nodes, *(a.id for a in self.added)] if self._class_and_room(n)[0] == cls]
         if len(same) == 1:
             return display(cls)
-        room = self.state.room_of(node)
-        if sum(self.state.room_of(n) == room for n in same) == 1:
+        alone_in_room = sum(self._class_and_room(n)[1] == room for n in same) == 1
+        if room is not None and alone_in_room and self._one_room_of_its_kind(room):
             return f"{display(cls)} in the {self.room_name(node)}"
         return f"{display(cls)} ({node})"
+
+    def _one_room_of_its_kind(self, room: int) -> bool:
+        kind = self.state.nodes[room].class_name
+        return sum(s.kind == "room" and s.class_name == kind for s in self.state.nodes.values()) == 1
+
+    def _class_and_room(self, node: int) -> tuple[str, int | None]:
+        new = next((a for a in self.added if a.id == node), None)
+        if new is not None:
+            return new.class_name, self.state.room_of(new.host)
+        return self.state.nodes[node].class_name, self.state.room_of(node)
 
     def of_class(self, *classes: str) -> list[int]:
         return sorted(n for n, s in self.state.nodes.items() if s.class_name in classes)
@@ -69,7 +77,7 @@ class SceneQuery:
         return host in self.hosts(node)
 
     def room_name(self, node: int) -> str:
-        room = self.state.room_of(node)
+        room = self._class_and_room(node)[1]
         return display(self.state.nodes[room].class_name) if room is not None else "house"
 
     def may_hold(self, prop: int, host: int) -> bool:

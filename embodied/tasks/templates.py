@@ -107,7 +107,7 @@ def _groceries(q: SceneQuery) -> TaskDraft | None:
     if not cold or not dry:
         return None
     goal = (inside(cold[0], fridge), inside(dry[0], cabinet), state(fridge, "CLOSED"), state(cabinet, "CLOSED"))
-    return TaskDraft(goal, {"a": q.name(cold[0]), "b": q.name(dry[0])})
+    return TaskDraft(goal, {"a": q.name(cold[0]), "b": q.name(dry[0]), "f": q.name(fridge), "c": q.name(cabinet)})
 
 
 def _appliance_task(device: str, item_classes, item_host: tuple[str, ...]):
@@ -177,7 +177,8 @@ def _wipe(q: SceneQuery) -> TaskDraft | None:
         return None
     sink = _one(q, "sink")
     goal = (state(table, "CLEAN"),) + ((inside(sponge, sink),) if sink is not None else ())
-    return TaskDraft(goal, {"s": q.name(table)}, (StateEdit(table, "DIRTY"),), tools=(sponge,))
+    words = {"s": q.name(table), "t": q.name(sponge), "k": q.name(sink) if sink is not None else "sink"}
+    return TaskDraft(goal, words, (StateEdit(table, "DIRTY"),), tools=(sponge,))
 
 
 def _wash_and_store(q: SceneQuery) -> TaskDraft | None:
@@ -186,7 +187,7 @@ def _wash_and_store(q: SceneQuery) -> TaskDraft | None:
     if not dish:
         return None
     goal = (state(dish[0], "CLEAN"), inside(dish[0], cabinet), state(cabinet, "CLOSED"))
-    return TaskDraft(goal, {"a": q.name(dish[0])}, (StateEdit(dish[0], "DIRTY"),))
+    return TaskDraft(goal, {"a": q.name(dish[0]), "c": q.name(cabinet)}, (StateEdit(dish[0], "DIRTY"),))
 
 
 def _breakfast(q: SceneQuery) -> TaskDraft | None:
@@ -215,8 +216,8 @@ TEMPLATES: dict[str, TaskTemplate] = {t.name: t for t in [
       ("Put the leftover {a} in the fridge and close the fridge door.", "The {a} goes into the fridge; leave the fridge closed."),
       _into(("salmon", "chicken", "cupcake", "bananas", "apple"), "fridge", close=True)),
     T("put_away_groceries", ("Put the groceries away", "Unpack the groceries", "Stock the kitchen"),
-      ("The {a} belongs in the fridge and the {b} in the kitchen cabinet; close both afterwards.",
-       "Put the {a} into the fridge, the {b} into a cabinet, and shut them."), _groceries),
+      ("The {a} belongs in the {f} and the {b} in the {c}; close both afterwards.",
+       "Put the {a} into the {f}, the {b} into the {c}, and shut them."), _groceries),
     T("set_the_table", ("Set the table", "Lay the table for dinner", "Get the table ready"),
       ("Put a {a} and a {b} on the {s}.", "Bring the {a} and the {b} to the {s} for dinner."),
       _onto(DISHES, ("kitchentable",), k=2)),
@@ -232,10 +233,10 @@ TEMPLATES: dict[str, TaskTemplate] = {t.name: t for t in [
       ("Put the {a} and the {b} in the {c} and close it.", "The {a} and the {b} go into the {c}; shut it afterwards."),
       _into(DISHES, "kitchencabinet", close=True, k=2)),
     T("make_coffee", ("Make coffee", "Brew a coffee", "Start the coffee maker"),
-      ("Switch on the coffee maker and put a {a} on the {s} next to it.", "Turn on the {d} and set a {a} by it on the {s}."),
+      ("Switch on the {d} and put the {a} on the {s} next to it.", "Turn on the {d} and set the {a} by it on the {s}."),
       _appliance_task("coffeemaker", ("mug", "cup"), ("kitchencounter", "kitchencabinet"))),
     T("make_toast", ("Make toast", "Toast some bread", "Get the toaster going"),
-      ("Turn on the toaster and put a {a} on the {s}.", "Switch the {d} on and have a {a} ready on the {s}."),
+      ("Turn on the {d} and put the {a} on the {s}.", "Switch the {d} on and have the {a} ready on the {s}."),
       _appliance_task("toaster", ("plate",), ("kitchencounter", "kitchencabinet"))),
     T("cook_on_stove", ("Cook something", "Put the pot on the stove", "Start cooking"),
       ("Put the {a} on the stove and switch the stove on.", "Place the {a} on the stove and turn it on."), _cook),
@@ -257,17 +258,17 @@ TEMPLATES: dict[str, TaskTemplate] = {t.name: t for t in [
       ("Put the {a} and the {b} on the {s}.", "Take the {a} and the {b} to the {s} in the bedroom."),
       _onto(LIVING_THINGS, ("nightstand",), k=2)),
     T("do_laundry", ("Do the laundry", "Wash the towel", "Start the washing machine"),
-      ("Put the {a} in the washing machine, close it and switch it on.", "Load the {a} into the washer and start it."),
+      ("Put the {a} in the {c}, close it and switch it on.", "Load the {a} into the {c} and start it."),
       _into(("towel",), "washingmachine", switch_on=True)),
     T("tidy_bathroom", ("Tidy the bathroom", "Put the toiletries away", "Clear the bathroom counter"),
       ("Put the {a} and the {b} in the {c} and close it.", "Store the {a} and the {b} inside the {c}; shut its door."),
       _into(TOILETRIES, "bathroomcabinet", close=True, k=2)),
     T("wipe_surface", ("Wipe the {s}", "Clean the {s}", "The {s} is dirty"),
-      ("Wipe the {s} with a sponge and put the sponge back in the sink.",
-       "Take a sponge, wipe the {s} clean, leave the sponge in the sink."),
+      ("Wipe the {s} with the {t} and put the {t} back in the {k}.",
+       "Take the {t}, wipe the {s} clean, leave the {t} in the {k}."),
       _wipe),
     T("wash_and_store_dish", ("Wash the {a}", "Clean and put away the {a}", "Do a dish"),
-      ("Wash the {a} and put it in the kitchen cabinet, then close the cabinet.", "The {a} is dirty: wash it and store it in a cabinet."),
+      ("Wash the {a} and put it in the {c}, then close the cabinet.", "The {a} is dirty: wash it and store it in the {c}."),
       _wash_and_store),
     T("prepare_breakfast", ("Prepare breakfast", "Make breakfast", "Set out breakfast"),
       ("Put the {a}, the {b} and a {c} on the {s}.", "Breakfast: bring the {a}, the {b} and a {c} to the {s}."), _breakfast),
