@@ -2,18 +2,18 @@
 
 An `Example` is what the model reads and what it should write: the task's words, the scene graph
 it starts from, the feedback so far and the draft plan (both empty for supervised examples), and
-the target text. `relabel` renames every object id of an example at random, the same way in the
-scene lines, the description, the feedback, the draft and the target, so that a model cannot
-succeed by remembering the ids of the training houses and has to copy them from the scene.
+the target text. `relabel` renames every object id of an example at random (`planner.labels`:
+random ids, or the class scheme's ranks shuffled), the same way in the scene lines, the
+description, the feedback, the draft and the target, so that a model cannot succeed by
+remembering the ids of the training houses.
 `Batcher` turns examples into padded tensors whose labels are -100 on the prompt, so the loss
 counts the target tokens only.
 """
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from enum import StrEnum
 from functools import lru_cache
 
@@ -23,11 +23,11 @@ import torch
 from embodied.scene.spec import SceneSpec
 from embodied.state.declared import declared_state
 from embodied.tasks.spec import SceneRef, TaskSpec, apply_edits, load_scene
+from planner.labels import IdScheme, class_ids, model_ids, random_ids, renamed
 from planner.text import prompt_text, target_text, world_model_prompt
-from planner.tokenizer import NUMBER_TOKENS, PlanTokenizer
+from planner.tokenizer import PlanTokenizer
 
 IGNORE = -100  # label of a position the loss skips
-_ID = re.compile(r"\((\d+)\)")
 
 
 class Role(StrEnum):
@@ -79,28 +79,17 @@ def _house(ref: SceneRef) -> SceneSpec:
     return load_scene(ref)
 
 
-def relabel(example: Example, rng: np.random.Generator) -> Example:
-    """`example` with every node id replaced by a distinct random id below NUMBER_TOKENS."""
-    ids = sorted(int(n["id"]) for n in example.graph["nodes"])
-    new = rng.choice(np.arange(1, NUMBER_TOKENS), size=len(ids), replace=False)
-    mapping = {old: int(n) for old, n in zip(ids, new, strict=True)}
+def relabel(example: Example, rng: np.random.Generator, scheme: IdScheme = IdScheme.RAW) -> Example:
+    """`example` with its ids drawn at random: RAW, every node a distinct random id below
+    NUMBER_TOKENS; CLASS, the class scheme with ranks shuffled (`planner.labels`)."""
+    ids = class_ids(example.graph, rng) if IdScheme(scheme) is IdScheme.CLASS else random_ids(example.graph, rng)
+    return renamed(example, ids)
 
-    def text(s: str) -> str:
-        return _ID.sub(lambda m: f"({mapping.get(int(m.group(1)), int(m.group(1)))})", s)
 
-    g = example.graph
-    graph = {
-        **g,
-        "nodes": [{**n, "id": mapping[int(n["id"])]} for n in g["nodes"]],
-        "edges": [{**e, "from_id": mapping[int(e["from_id"])], "to_id": mapping[int(e["to_id"])]} for e in g["edges"]],
-        "robot_id": mapping[int(g["robot_id"])],
-    }
-    return replace(
-        example, graph=graph, description=text(example.description), title=text(example.title),
-        target=tuple(text(s) for s in example.target), feedback=tuple(text(s) for s in example.feedback),
-        draft=None if example.draft is None else tuple(text(s) for s in example.draft),
-        goal=tuple((r, mapping[int(n)], t if r == "STATE" else mapping[int(t)]) for r, n, t in example.goal),
-    )  # fmt: skip
+def in_model_ids(example: Example, scheme: IdScheme) -> Example:
+    """`example` as a model of `scheme` reads it at inference (CLASS: ranks in id order)."""
+    ids = model_ids(scheme, example.graph)
+    return example if ids is None else renamed(example, ids)
 
 
 @dataclass(frozen=True)
@@ -115,18 +104,20 @@ def encode(example: Example, tokenizer: PlanTokenizer, history: int) -> Encoded:
 
 
 class Batcher:
-    """Shuffled batches of encoded examples, relabelled afresh each epoch with probability `relabel_p`."""
+    """Shuffled batches of encoded examples in the ids of `scheme`, drawn at random afresh each
+    epoch with probability `relabel_p` (else as at inference)."""
 
-    def __init__(self, examples: list[Example], tokenizer: PlanTokenizer, batch_size: int, relabel_p: float, history: int, seed: int):
+    def __init__(self, examples: list[Example], tokenizer: PlanTokenizer, batch_size: int, relabel_p: float, history: int, seed: int,
+                 scheme: IdScheme = IdScheme.RAW):  # fmt: skip
         self.examples, self.tok, self.batch_size = examples, tokenizer, batch_size
-        self.relabel_p, self.history = relabel_p, history
+        self.relabel_p, self.history, self.scheme = relabel_p, history, IdScheme(scheme)
         self.rng = np.random.default_rng(seed)
 
     def epoch(self) -> Iterator[dict[str, torch.Tensor]]:
         order = self.rng.permutation(len(self.examples))
         for start in range(0, len(order), self.batch_size):
             chosen = [self.examples[int(i)] for i in order[start : start + self.batch_size]]
-            chosen = [relabel(e, self.rng) if self.rng.random() < self.relabel_p else e for e in chosen]
+            chosen = [relabel(e, self.rng, self.scheme) if self.rng.random() < self.relabel_p else in_model_ids(e, self.scheme) for e in chosen]
             yield collate([encode(e, self.tok, self.history) for e in chosen], self.tok.pad_id)
 
     def __len__(self) -> int:

@@ -20,6 +20,7 @@ from embodied.state.symbolic import SymbolicState
 from planner.batch_decoding import decode_batch
 from planner.data import Example
 from planner.decoding import PlanGrammar
+from planner.labels import IdMap, IdScheme, model_ids, renamed
 from planner.lm_planner import MAX_PLAN_TOKENS
 from planner.text import draft_text, prompt_parts
 from planner.tokenizer import PlanTokenizer
@@ -38,12 +39,15 @@ class Solution:
 
 
 def solve(model, tok: PlanTokenizer, examples: list[Example], max_iters: int, history: int, batch_size: int = 16,
-          progress: bool = True) -> list[Solution]:  # fmt: skip
-    """The equilibrium of every example, starting from its draft (None: from Null)."""
+          progress: bool = True, scheme: IdScheme = IdScheme.RAW) -> list[Solution]:  # fmt: skip
+    """The equilibrium of every example, starting from its draft (None: from Null). The model reads
+    and writes the ids of `scheme`; drafts come back in the scene's ids."""
     drafts = [[e.draft] if e.draft is not None else [] for e in examples]
     current = [e.draft for e in examples]
     converged = [False] * len(examples)
-    grammars = [PlanGrammar(tok, e.graph) for e in examples]
+    maps = [model_ids(scheme, e.graph) for e in examples]
+    shown = [e if m is None else renamed(replace(e, draft=None), m) for e, m in zip(examples, maps, strict=True)]
+    grammars = [PlanGrammar(tok, e.graph) for e in shown]
     bar = tqdm(total=max_iters, desc="inner loop", unit="iteration", disable=not progress, leave=False)
     for _ in range(max_iters):
         active = [i for i, done in enumerate(converged) if not done]
@@ -51,15 +55,20 @@ def solve(model, tok: PlanTokenizer, examples: list[Example], max_iters: int, hi
             break
         for start in range(0, len(active), batch_size):
             rows = active[start : start + batch_size]
-            prompts = [_prompt(tok, examples[i], current[i], history) for i in rows]
+            prompts = [_prompt(tok, shown[i], _to_model(maps[i], current[i]), history) for i in rows]
             for i, out in zip(rows, decode_batch(model, tok, prompts, [grammars[i] for i in rows], MAX_PLAN_TOKENS), strict=True):
                 new = tuple(tok.decode_lines(out.tokens)[0])
+                new = new if maps[i] is None else maps[i].lines(new, to_model=False)
                 converged[i] = new == current[i]
                 drafts[i].append(new)
                 current[i] = new
         bar.update(1)
     bar.close()
     return [Solution(e, tuple(d), c) for e, d, c in zip(examples, drafts, converged, strict=True)]
+
+
+def _to_model(ids: IdMap | None, draft: tuple[str, ...] | None) -> tuple[str, ...] | None:
+    return draft if ids is None or draft is None else ids.lines(draft)
 
 
 def _prompt(tok: PlanTokenizer, example: Example, draft: tuple[str, ...] | None, history: int) -> list[int]:

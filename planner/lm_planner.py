@@ -20,6 +20,7 @@ otherwise: evaluations run one planner per worker process, one worker per core.
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,7 @@ import numpy as np
 from embodied.paths import ASSETS_DIR
 from planner.base import PlannerInput, PlanTrace
 from planner.decoding import PlanGrammar, PrefixCache, decode
+from planner.labels import IdMap, model_ids, scheme_of
 from planner.model import checkpoint_hash, load_checkpoint, set_threads
 from planner.registry import PlannerOptions
 from planner.text import draft_text, prompt_parts
@@ -34,6 +36,17 @@ from planner.text import draft_text, prompt_parts
 CHECKPOINTS = ASSETS_DIR / "checkpoints"
 MAX_PLAN_TOKENS = 320  # a 30-step plan is about 300 tokens
 FIRST_DRAFT_TOP_K = 10  # the paper samples the first draft from the 10 most likely tokens
+
+
+@dataclass
+class Context:
+    """One outer round's fixed part: the cached prefix, the draft header's tokens, the grammar, and
+    the map to the ids the model reads (None: the scene's own)."""
+
+    cache: PrefixCache
+    header: list[int]
+    grammar: PlanGrammar | None
+    ids: IdMap | None
 
 
 class LMPlanner:
@@ -47,30 +60,34 @@ class LMPlanner:
         folder = Path(options.checkpoint) if options.checkpoint else CHECKPOINTS / self.default_checkpoint
         self.model, self.tok, self.manifest = load_checkpoint(folder)
         self.checkpoint_hash = checkpoint_hash(folder)
+        self.scheme = scheme_of(self.manifest)
         self.options = options
         self.last_trace: PlanTrace | None = None
 
-    def prefix(self, inp: PlannerInput) -> tuple[PrefixCache, list[int], PlanGrammar | None]:
-        """The cached prefix (up to the draft header), the header's tokens, and the grammar."""
-        head, header = prompt_parts(inp.title, inp.description, inp.scene_graph, inp.feedback, self.options.history)
+    def prefix(self, inp: PlannerInput) -> Context:
+        """The round's context: the prompt up to the draft header, in the model's ids, cached."""
+        ids = model_ids(self.scheme, inp.scene_graph)
+        graph = ids.graph(inp.scene_graph) if ids else inp.scene_graph
+        title, description, feedback = (inp.title, inp.description, inp.feedback) if ids is None else \
+            (ids.text(inp.title), ids.text(inp.description), ids.lines(inp.feedback))  # fmt: skip
+        head, header = prompt_parts(title, description, graph, feedback, self.options.history)
         cache = PrefixCache(self.model, [self.tok.bos_id, *self.tok.encode(head)])
-        grammar = PlanGrammar(self.tok, inp.scene_graph) if self.options.constrained else None
-        return cache, self.tok.encode(header), grammar
+        grammar = PlanGrammar(self.tok, graph) if self.options.constrained else None
+        return Context(cache, self.tok.encode(header), grammar, ids)
 
-    def draft(self, cache: PrefixCache, header: list[int], grammar: PlanGrammar | None, previous: tuple[str, ...] | None,
-              top_k: int | None = None, rng: np.random.Generator | None = None):  # fmt: skip
-        """(lines, forward passes, tokens written) of one draft after `previous` (None: the Null draft)."""
-        result = decode(cache, header + self.tok.encode(draft_text(previous)), self.tok, grammar, MAX_PLAN_TOKENS, top_k, rng)
+    def draft(self, ctx: Context, previous: tuple[str, ...] | None, top_k: int | None = None, rng: np.random.Generator | None = None):
+        """(lines in scene ids, forward passes, tokens written) of one draft after `previous` (None: the Null draft)."""
+        shown = ctx.ids.lines(previous) if ctx.ids and previous else previous
+        result = decode(ctx.cache, ctx.header + self.tok.encode(draft_text(shown)), self.tok, ctx.grammar, MAX_PLAN_TOKENS, top_k, rng)
         lines, _ = self.tok.decode_lines(result.tokens)
-        return tuple(lines), result.forward_passes, len(result.tokens)
+        return (ctx.ids.lines(lines, to_model=False) if ctx.ids else tuple(lines)), result.forward_passes, len(result.tokens)
 
 
 class SupervisedPlanner(LMPlanner):
     name = "supervised"
 
     def plan(self, inp: PlannerInput) -> list[str]:
-        cache, header, grammar = self.prefix(inp)
-        lines, passes, written = self.draft(cache, header, grammar, None)
+        lines, passes, written = self.draft(self.prefix(inp), None)
         self.last_trace = PlanTrace((lines,), False, passes + 1, written)
         return list(lines)
 
@@ -81,9 +98,8 @@ class SelfRefinePlanner(LMPlanner):
     name = "self-refine"
 
     def plan(self, inp: PlannerInput) -> list[str]:
-        cache, header, grammar = self.prefix(inp)
         previous = inp.previous_plans[-1] if inp.previous_plans else None
-        lines, passes, written = self.draft(cache, header, grammar, previous)
+        lines, passes, written = self.draft(self.prefix(inp), previous)
         self.last_trace = PlanTrace((lines,), False, passes + 1, written)
         return list(lines)
 
@@ -100,15 +116,15 @@ class EquilibriumPlanner(LMPlanner):
         self.rng = np.random.default_rng(options.seed)
 
     def plan(self, inp: PlannerInput) -> list[str]:
-        cache, header, grammar = self.prefix(inp)
+        ctx = self.prefix(inp)
         passes, written = 1, 0
         draft = inp.previous_plans[-1] if inp.previous_plans else None
         if draft is None:  # x_0 = f(Null, c), sampled
-            draft, p, w = self.draft(cache, header, grammar, None, FIRST_DRAFT_TOP_K, self.rng)
+            draft, p, w = self.draft(ctx, None, FIRST_DRAFT_TOP_K, self.rng)
             passes, written = passes + p, written + w
         drafts, converged = [draft], False
         for _ in range(self.options.max_iters - 1):
-            nxt, p, w = self.draft(cache, header, grammar, draft)
+            nxt, p, w = self.draft(ctx, draft)
             passes, written = passes + p, written + w
             drafts.append(nxt)
             if nxt == draft:

@@ -3,8 +3,8 @@
     embodied train supervised --out runs/train/supervised
 
 The model learns (task, scene, Null feedback, Null draft) -> the expert plan, with the loss on the
-target tokens only and every example's ids relabelled at random (`data.relabel`) with
-probability `relabel`. The run writes its checkpoint folder (weights, tokenizer, manifest with
+target tokens only, in the ids of `ids` (`planner.labels`: by default renamed by class) drawn at
+random (`data.relabel`) with probability `relabel`. The run writes its checkpoint folder (weights, tokenizer, manifest with
 the resolved config, seed, data card and versions), `loss.json` and `loss.png`. The same config
 and seed give the same weights.
 """
@@ -23,6 +23,7 @@ from tqdm import tqdm
 
 from embodied.manifest import versions
 from planner.data import Batcher, Example, encode
+from planner.labels import IdScheme
 from planner.model import ModelConfig, build_model, parameter_count, save_checkpoint, set_threads
 from planner.tokenizer import PlanTokenizer
 from planner.train_data import TrainingData
@@ -40,7 +41,8 @@ class TrainConfig:
     warmup_steps: int = 100
     weight_decay: float = 0.01
     grad_clip: float = 1.0
-    relabel: float = 1.0  # probability that an example's ids are relabelled at random
+    relabel: float = 1.0  # probability that an example's ids are drawn at random (planner.labels)
+    ids: IdScheme = IdScheme.CLASS  # the ids the model reads and writes
     history: int = 3  # feedback sentences kept in the prompt
     eval_every: int = 200  # steps between validation losses
     device: str = "cpu"
@@ -60,7 +62,7 @@ def lr_at(step: int, total: int, peak: float, warmup_steps: int, min_fraction: f
 def validation_loss(model, examples: list[Example], tokenizer: PlanTokenizer, cfg: TrainConfig) -> float:
     """Mean target-token loss over `examples` (ids relabelled with a fixed seed, as in training)."""
     model.eval()
-    batcher = Batcher(examples, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, seed=12345)
+    batcher = Batcher(examples, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, seed=12345, scheme=cfg.ids)
     total, count = 0.0, 0
     for batch in batcher.epoch():
         batch = {k: v.to(cfg.device) for k, v in batch.items()}
@@ -84,7 +86,7 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
     out = Path(cfg.out)
     # -- data
     tokenizer = PlanTokenizer.train(e.prompt(cfg.history) + e.target_text() for e in train)
-    batcher = Batcher(train, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, cfg.seed)
+    batcher = Batcher(train, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, cfg.seed, cfg.ids)
     # -- model and optimiser
     model = build_model(cfg.model, tokenizer, cfg.seed).to(cfg.device)
     optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, betas=(0.9, 0.95))
@@ -120,7 +122,7 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
     wall = time.perf_counter() - t0
     # -- checkpoint
     manifest = {
-        **about, "config": asdict(cfg), "seed": cfg.seed, "versions": versions(), "parameters": parameter_count(model),
+        **about, "config": asdict(cfg), "ids": IdScheme(cfg.ids).value, "seed": cfg.seed, "versions": versions(), "parameters": parameter_count(model),
         "vocab_size": tokenizer.vocab_size, "steps": step, "tokens": tokens, "wall_s": wall, "tokens_per_s": tokens / max(wall, 1e-9),
         "final_val_loss": log["val_loss"][-1] if log["val_loss"] else None,
         "mean_prompt_tokens": float(np.mean([encode(e, tokenizer, cfg.history).prompt_length for e in (validation or train)[:200]])),

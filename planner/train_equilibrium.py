@@ -27,6 +27,7 @@ from tqdm import tqdm
 from embodied.manifest import versions
 from planner.data import Batcher, Example
 from planner.equilibria import Solution, continued, solve, symbolic_feedback
+from planner.labels import IdScheme, scheme_of
 from planner.model import load_checkpoint, parameter_count, save_checkpoint, set_threads
 from planner.train import lr_at
 from planner.train_data import TrainingData
@@ -70,13 +71,14 @@ class RoundRecord:
     wall_s: float
 
 
-def round_examples(model, tok, tasks: list[Example], cfg: EquilibriumConfig, pairs: list[dict]) -> tuple[list[Example], list[Solution]]:
+def round_examples(model, tok, tasks: list[Example], cfg: EquilibriumConfig, pairs: list[dict],
+                   scheme: IdScheme = IdScheme.RAW) -> tuple[list[Example], list[Solution]]:  # fmt: skip
     """Solve, execute and re-solve; the examples this round trains on and its depth-0 solutions."""
     rng = np.random.default_rng([cfg.seed, len(pairs)])
     examples: list[Example] = []
     frontier, first = [replace(t, feedback=(), draft=None) for t in tasks], None
     for depth in range(cfg.depth):
-        solutions = solve(model, tok, frontier, cfg.max_iters, cfg.history, cfg.solve_batch)
+        solutions = solve(model, tok, frontier, cfg.max_iters, cfg.history, cfg.solve_batch, scheme=scheme)
         first = first or solutions
         failed: list[tuple[Solution, str]] = []
         for s in solutions:
@@ -103,8 +105,8 @@ def replayed(memory: list[list[Example]], decay: float, rng: np.random.Generator
     return out
 
 
-def train_epoch(model, tok, examples: list[Example], cfg: EquilibriumConfig, seed: int) -> float:
-    batcher = Batcher(examples, tok, cfg.batch_size, cfg.relabel, cfg.history, seed)
+def train_epoch(model, tok, examples: list[Example], cfg: EquilibriumConfig, seed: int, scheme: IdScheme = IdScheme.RAW) -> float:
+    batcher = Batcher(examples, tok, cfg.batch_size, cfg.relabel, cfg.history, seed, scheme)
     optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, betas=(0.9, 0.95))
     losses, total = [], len(batcher)
     model.train()
@@ -126,6 +128,7 @@ def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     model, tok, init_manifest = load_checkpoint(Path(cfg.init))
+    scheme = scheme_of(init_manifest)  # the rounds read and write the ids the supervised model learnt
     train = cfg.data.examples("train")
     memory: list[list[Example]] = []
     records: list[RoundRecord] = []
@@ -133,17 +136,17 @@ def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
     for r in tqdm(range(cfg.rounds), desc="equilibrium rounds", unit="round", disable=not progress):
         t0 = time.perf_counter()
         tasks = [train[int(i)] for i in rng.permutation(len(train))[: cfg.tasks_per_round]]
-        examples, first = round_examples(model, tok, tasks, cfg, pairs)
+        examples, first = round_examples(model, tok, tasks, cfg, pairs, scheme)
         mix = [train[int(i)] for i in rng.permutation(len(train))[: int(cfg.supervised_mix * len(examples))]]
         batch = examples + replayed(memory, cfg.replay_decay, rng) + mix
-        loss = train_epoch(model, tok, batch, cfg, seed=cfg.seed + r)
+        loss = train_epoch(model, tok, batch, cfg, seed=cfg.seed + r, scheme=scheme)
         memory.append(examples)
         sr = np.mean([symbolic_feedback(s.example, s.equilibrium) is None for s in first])
         records.append(RoundRecord(r, len(first), float(sr), float(np.mean([s.converged for s in first])),
                                    float(np.mean([len(s.drafts) for s in first])), len(examples), len(batch), loss,
                                    time.perf_counter() - t0))  # fmt: skip
     out = Path(cfg.out)
-    manifest = {"kind": "planner", "stage": "equilibrium", "config": asdict(cfg), "seed": cfg.seed, "versions": versions(),
+    manifest = {"kind": "planner", "stage": "equilibrium", "config": asdict(cfg), "ids": scheme.value, "seed": cfg.seed, "versions": versions(),
                 "init": {"path": cfg.init, "manifest": init_manifest}, "data": cfg.data.card(train, []),
                 "parameters": parameter_count(model), "rounds": [asdict(x) for x in records]}  # fmt: skip
     save_checkpoint(out, model, tok, manifest)

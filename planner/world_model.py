@@ -24,6 +24,7 @@ from embodied.tasks.corrupt import Corruption, corrupt
 from planner.base import PlannerInput
 from planner.data import Example, Role
 from planner.equilibria import SUCCESS, symbolic_outcome
+from planner.labels import model_ids, scheme_of
 from planner.train import TrainConfig, fit
 from planner.train_data import TrainingData
 
@@ -83,17 +84,22 @@ class LearnedWorldModel:
 
         self.model, self.tok, self.manifest = load_checkpoint(Path(folder), made_by="embodied train world-model")
         self.checkpoint_hash = checkpoint_hash(Path(folder))
+        self.scheme = scheme_of(self.manifest)
 
     def outcome(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[str, str | None]:
-        """(kind, sentence | None) it predicts for `plan`."""
+        """(kind, sentence | None) it predicts for `plan`; the sentence's ids are the scene's."""
         from planner.decoding import PrefixCache, decode
         from planner.text import world_model_prompt
 
+        ids = model_ids(self.scheme, graph)
+        if ids is not None:
+            title, description, graph, plan = ids.text(title), ids.text(description), ids.graph(graph), list(ids.lines(plan))
         prompt = [self.tok.bos_id, *self.tok.encode(world_model_prompt(title, description, graph, plan))]
         out = decode(PrefixCache(self.model, prompt), [], self.tok, None, MAX_OUTCOME_TOKENS)
         lines, _ = self.tok.decode_lines(out.tokens)
         kind = lines[0].lower() if lines else SUCCESS
-        return kind, (None if kind == SUCCESS or len(lines) < 2 else lines[1])
+        sentence = None if kind == SUCCESS or len(lines) < 2 else lines[1]
+        return kind, (ids.back(sentence) if ids is not None and sentence else sentence)
 
     def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
         return self.outcome(inp.title, inp.description, inp.scene_graph, plan)[1]

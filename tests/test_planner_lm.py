@@ -13,6 +13,7 @@ from embodied.state.symbolic import SymbolicState
 from planner.base import PlannerInput
 from planner.data import IGNORE, Batcher, Example, collate, encode, relabel
 from planner.decoding import PlanGrammar, PrefixCache, decode
+from planner.labels import IdScheme, class_ids
 from planner.model import ModelConfig, build_model, checkpoint_hash, load_checkpoint, save_checkpoint
 from planner.registry import PlannerOptions, make_planner
 from planner.text import END, NULL, prompt_text, scene_text, target_text
@@ -68,6 +69,37 @@ def test_relabelling_renames_ids_consistently():
             assert names[int(ident)] == name  # every id still names an object of the class written
     state = SymbolicState.from_graph(ex.graph)
     assert len(state.edges) == len(SymbolicState.from_graph(GRAPH).edges)
+
+
+def test_class_ids_are_a_bijection_that_names_classes_the_same_in_every_scene():
+    shifted = {**GRAPH, "nodes": [{**n, "id": int(n["id"]) + 500} for n in GRAPH["nodes"]],
+               "edges": [{**e, "from_id": int(e["from_id"]) + 500, "to_id": int(e["to_id"]) + 500} for e in GRAPH["edges"]],
+               "robot_id": int(GRAPH["robot_id"]) + 500}  # the same house under other ids  # fmt: skip
+    a, b = class_ids(GRAPH), class_ids(shifted)
+    assert sorted(a.forward) == sorted(int(n["id"]) for n in GRAPH["nodes"])
+    assert len(set(a.forward.values())) == len(a.forward) and max(a.forward.values()) < NUMBER_TOKENS
+    assert a.forward[IDS["fridge"]] == b.forward[IDS["fridge"] + 500]  # a class's first object: one token in every house
+    line = f"[PUTIN] <milk> ({IDS['milk']}) <fridge> ({IDS['fridge']})"
+    assert a.back(a.text(line)) == line and a.text(line) != line
+    shuffled = {class_ids(GRAPH, np.random.default_rng(s)).forward[IDS["fridge"]] for s in range(5)}
+    assert shuffled == {a.forward[IDS["fridge"]]}  # one fridge: shuffling ranks cannot move it
+
+
+def test_a_class_scheme_planner_learns_in_class_ids_and_writes_the_scenes_own(tokenizer, tmp_path):
+    """Trained only on the plan in class ids, the planner gives back the expert plan in scene ids."""
+    model = build_model(TINY, tokenizer, seed=0)
+    batch = next(Batcher([_example()] * 4, tokenizer, 4, relabel_p=0.0, history=3, seed=0, scheme=IdScheme.CLASS).epoch())
+    opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
+    for _ in range(200):
+        loss = model(**batch).loss
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    save_checkpoint(tmp_path, model.eval(), tokenizer, {"stage": "test", "ids": IdScheme.CLASS.value})
+    planner = make_planner("supervised", PlannerOptions(checkpoint=str(tmp_path)))
+    task = kitchen_task()
+    assert planner.scheme is IdScheme.CLASS
+    assert planner.plan(PlannerInput(task.id, task.title, task.description, "", GRAPH)) == list(PLAN)
 
 
 def test_batches_put_the_loss_on_the_target_only(tokenizer):
