@@ -2,8 +2,8 @@
 checkpoint folder.
 
 A checkpoint folder holds `config.json` and `model.safetensors` (Hugging Face's own format, so
-any local Hugging Face checkpoint of a causal LM loads the same way), `tokenizer.json` (the
-domain tokenizer) and `manifest.json` (the training config, seed, data and versions that made
+any local Hugging Face checkpoint of a causal LM loads the same way; weights stored in float16
+and run in float32), `tokenizer.json` (the domain tokenizer) and `manifest.json` (the training config, seed, data and versions that made
 it). `checkpoint_hash` identifies the weights for evaluation run identities.
 """
 
@@ -66,7 +66,9 @@ def save_checkpoint(folder: Path, model: PreTrainedModel, tokenizer: PlanTokeniz
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     hf_logging.disable_progress_bar()
-    model.save_pretrained(folder, safe_serialization=True)
+    dtype = next(model.parameters()).dtype
+    model.to(torch.float16).save_pretrained(folder, safe_serialization=True)  # half the bytes of committed checkpoints
+    model.to(dtype)
     tokenizer.save(folder)
     (folder / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str) + "\n")
     return folder
@@ -82,7 +84,7 @@ def load_checkpoint(
     if missing:
         raise UsageError(f"{folder} is not a checkpoint (missing {', '.join(missing)}); make one with `{made_by}`")
     hf_logging.disable_progress_bar()  # one bar per episode's planner would bury the evaluation's own
-    model = AutoModelForCausalLM.from_pretrained(folder).to(device).eval()
+    model = AutoModelForCausalLM.from_pretrained(folder).float().to(device).eval()  # weights are stored in float16
     manifest = json.loads((folder / "manifest.json").read_text()) if (folder / "manifest.json").is_file() else {}
     return model, PlanTokenizer.load(folder), manifest
 

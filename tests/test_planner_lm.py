@@ -129,7 +129,9 @@ def test_checkpoints_round_trip(tokenizer, tmp_path):
     save_checkpoint(tmp_path, model, tokenizer, {"stage": "test"})
     loaded, tok, manifest = load_checkpoint(tmp_path)
     ids = torch.tensor([tokenizer.encode(target_text(PLAN))])
-    assert torch.allclose(model(input_ids=ids).logits, loaded(input_ids=ids).logits)
+    before, after = model(input_ids=ids).logits, loaded(input_ids=ids).logits
+    assert torch.allclose(before, after, atol=1e-2) and not torch.equal(before, after)  # stored in float16, run in float32
+    assert next(loaded.parameters()).dtype == torch.float32 and (before.argmax(-1) == after.argmax(-1)).all()
     assert tok.vocab_size == tokenizer.vocab_size and manifest["stage"] == "test" and len(checkpoint_hash(tmp_path)) == 16
     with pytest.raises(ValueError, match="not a checkpoint"):
         load_checkpoint(tmp_path / "nowhere")
