@@ -1,7 +1,7 @@
 """The `embodied` command line (also `python -m embodied`).
 
-embodied demo   [--task ID] [--out DIR]          plan a task with the oracle, execute it physically,
-                                                 write the report and a video (the quick start)
+embodied demo   [--task ID] [--out DIR]          plan a task with the equilibrium planner, execute it
+                                                 physically, write the report and a video (the quick start)
 embodied evaluate --planner P --split S ...      SR / GCR / Exec over a split, report with plots
 embodied run --task ID --plan FILE [--symbolic]  execute a script a person wrote, step by step
 embodied tasks list --split S                    task ids and titles
@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from embodied.errors import Interrupted, UsageError
+from embodied.paths import ASSETS_DIR
 
 DEFAULT_SEED = 0
 
@@ -67,7 +68,8 @@ DEMO_TASK = "store_leftovers-s102-0"  # open the fridge, put the chicken in, clo
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    """The quick start: one task, planned by the oracle, executed physically, with report and video."""
+    """The quick start: one task, planned by the equilibrium planner (its world model predicting the
+    feedback before each execution), executed physically, with report and video."""
     import imageio.v3 as iio
 
     from embodied.episodes.metrics import summarize
@@ -79,6 +81,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from embodied.render.renderer import RenderConfig, SceneRenderer
     from embodied.tasks.spec import task_scene
     from planner.registry import make_planner
+    from planner.world_models import make_world_model
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -89,8 +92,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
     render_floor_plan(world.scene, world.data, out / "floorplan.png")
     with SceneRenderer(world.model, RenderConfig(640, 480, args.preset)) as r:
         iio.imwrite(out / "overview.png", r.render(world.data, "overview"))
-    cfg = EpisodeConfig(feedback="env", max_corrections=args.max_corrections)
-    record = run_episode(task, make_planner(args.planner), cfg, video=out / "episode.mp4")
+    planner = make_planner(args.planner)
+    learned = args.planner != "oracle"  # the oracle needs no world model: its plan is the expert's
+    world_model = make_world_model(args.world_model) if learned else None
+    cfg = EpisodeConfig(feedback="env+wm" if learned else "env", max_corrections=args.max_corrections)
+    record = run_episode(task, planner, cfg, video=out / "episode.mp4", world_model=world_model)
     _print_episode(record)
     (out / "episode.json").write_text(json.dumps(record, indent=1) + "\n")
     summary = summarize([record]) | {"planner": args.planner, "split": task.split, "mode": "physical", "feedback": cfg.feedback,
@@ -197,36 +203,61 @@ def cmd_tasks(args: argparse.Namespace) -> int:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    """Train a planner model; the whole config is a dataclass, the flags override a few fields."""
-    from dataclasses import replace
-
+    """Train a planner model; the whole config is a dataclass, the flags override a few fields.
+    `all` trains the three default checkpoints in order into --out (default: assets/checkpoints)."""
     if args.epochs is not None and args.epochs <= 0:
         raise UsageError(f"--epochs must be more than 0, not {args.epochs}")
+    if args.stage == "all":
+        root = Path(args.out or ASSETS_DIR / "checkpoints")
+        supervised = _train_supervised(args, root / "planner-supervised")
+        equilibrium = _train_rounds(args, supervised, root / "planner-equilibrium")
+        _train_world_model(args, root / "world-model", equilibrium / "world_model_pairs.jsonl")
+        return 0
     if args.stage == "supervised":
-        from planner.train import TrainConfig, train_supervised
-
-        cfg = TrainConfig(out=args.out or "runs/train/supervised", seed=args.seed, device=args.device)
-        out = train_supervised(replace(cfg, epochs=args.epochs) if args.epochs is not None else cfg)
-        keys = ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss")
+        _train_supervised(args, Path(args.out or "runs/train/supervised"))
     elif args.stage == "world-model":
-        from planner.train import TrainConfig
-        from planner.world_model import WorldModelConfig, train_world_model
-
-        train = TrainConfig(out=args.out or "runs/train/world-model", epochs=args.epochs or 2.0, device=args.device)
-        out = train_world_model(WorldModelConfig(train=train, seed=args.seed))
-        keys = ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss", "data")
+        _train_world_model(args, Path(args.out or "runs/train/world-model"), Path(args.pairs) if args.pairs else None)
     else:
-        from planner.train_equilibrium import EquilibriumConfig, train_equilibrium
-
         if not Path(args.init).is_dir():
             raise UsageError(f"--init {args.init} is not a checkpoint folder; train one with `embodied train supervised`")
-        cfg = EquilibriumConfig(init=args.init, out=args.out or "runs/train/equilibrium", seed=args.seed)
-        out = train_equilibrium(replace(cfg, rounds=args.rounds) if args.rounds is not None else cfg)
-        keys = ("parameters", "rounds")
+        _train_rounds(args, Path(args.init), Path(args.out or "runs/train/equilibrium"))
+    return 0
+
+
+def _train_supervised(args: argparse.Namespace, out: Path) -> Path:
+    from dataclasses import replace
+
+    from planner.train import TrainConfig, train_supervised
+
+    cfg = TrainConfig(out=str(out), seed=args.seed, device=args.device)
+    out = train_supervised(replace(cfg, epochs=args.epochs) if args.epochs is not None else cfg)
+    return _trained(out, ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss"))
+
+
+def _train_rounds(args: argparse.Namespace, init: Path, out: Path) -> Path:
+    from dataclasses import replace
+
+    from planner.train_equilibrium import EquilibriumConfig, train_equilibrium
+
+    cfg = EquilibriumConfig(init=str(init), out=str(out), seed=args.seed)
+    return _trained(train_equilibrium(replace(cfg, rounds=args.rounds) if args.rounds is not None else cfg), ("parameters", "rounds"))
+
+
+def _train_world_model(args: argparse.Namespace, out: Path, pairs: Path | None) -> Path:
+    from dataclasses import replace
+
+    from planner.world_model import WorldModelConfig, train_world_model
+
+    cfg = WorldModelConfig(seed=args.seed, pairs=str(pairs) if pairs else None)
+    train = replace(cfg.train, out=str(out), device=args.device, **({"epochs": args.epochs} if args.epochs is not None else {}))
+    return _trained(train_world_model(replace(cfg, train=train)), ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss", "data"))
+
+
+def _trained(out: Path, keys: tuple[str, ...]) -> Path:
     manifest = json.loads((out / "manifest.json").read_text())
     print(json.dumps({k: manifest[k] for k in keys}, indent=2))
     print(f"wrote {out}/: model.safetensors, tokenizer.json, manifest.json and its plots")
-    return 0
+    return out
 
 
 def cmd_dataset(args: argparse.Namespace) -> int:
@@ -260,9 +291,11 @@ def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="embodied", description="Physics-grounded household planning benchmark")
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("demo", help="plan a task with the oracle, execute it physically, write report and video")
+    p = sub.add_parser("demo", help="plan a task with the equilibrium planner, execute it physically, write report and video")
     p.add_argument("--task", default=DEMO_TASK)
-    p.add_argument("--planner", default="oracle")
+    p.add_argument("--planner", default="equilibrium", help="equilibrium (the committed checkpoints), or oracle for the expert")
+    p.add_argument("--world-model", default=str(ASSETS_DIR / "checkpoints" / "world-model"),
+                   help="the world model a learned planner's env+wm feedback asks (default: the committed one)")
     p.add_argument("--max-corrections", type=int, default=2)
     p.add_argument("--out", default="runs/demo")
     p.add_argument("--preset", choices=("fast", "quality"), default="fast")
@@ -322,11 +355,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_tasks)
 
     p = sub.add_parser("train", help="train the language-model planner: supervised first, then the equilibrium rounds (planner)")
-    p.add_argument("stage", choices=("supervised", "planner", "world-model"))
-    p.add_argument("--out", default=None, help="checkpoint folder (default: runs/train/STAGE)")
-    p.add_argument("--epochs", type=float, default=None, help="supervised: passes over the training examples (default: the config's)")
+    p.add_argument("stage", choices=("supervised", "planner", "world-model", "all"),
+                   help="all: the three default checkpoints in order (supervised, planner, world-model)")
+    p.add_argument("--out", default=None, help="checkpoint folder (default: runs/train/STAGE; all: assets/checkpoints)")
+    p.add_argument("--epochs", type=float, default=None, help="supervised, world-model: passes over the training examples (default: the config's)")
     p.add_argument("--init", default="runs/train/supervised", help="planner: the supervised checkpoint the rounds start from")
     p.add_argument("--rounds", type=int, default=None, help="planner: equilibrium training rounds (default: the config's)")
+    p.add_argument("--pairs", default=None, help="world-model: the (plan, feedback) pairs of a planner's rounds (world_model_pairs.jsonl)")
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=cmd_train)

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from embodied.errors import UsageError
 from planner.base import Planner
 from planner.baselines import KeywordPlanner, NoopPlanner
 from planner.oracle import OraclePlanner
@@ -28,8 +29,11 @@ def _language_model(cls_name: str) -> Callable[[PlannerOptions], Planner]:
     """A factory that imports torch only when a language-model planner is asked for."""
 
     def make(options: PlannerOptions) -> Planner:
-        from planner import lm_planner
-
+        try:
+            from planner import lm_planner
+        except ImportError as e:  # the base install has no torch
+            raise UsageError(f"the language-model planners need the planner extra ({e.name} is missing): "
+                             "pip install torch==2.13.0 && pip install -e '.[planner]'") from e  # fmt: skip
         return getattr(lm_planner, cls_name)(options)
 
     return make

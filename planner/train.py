@@ -34,7 +34,7 @@ class TrainConfig:
     out: str = "runs/train/supervised"
     data: TrainingData = field(default_factory=TrainingData)
     model: ModelConfig = field(default_factory=ModelConfig)
-    epochs: float = 4.0  # passes over the training examples (fractions allowed)
+    epochs: float = 3.0  # passes over the training examples (fractions allowed)
     batch_size: int = 8
     lr: float = 2e-3
     min_lr_fraction: float = 0.1  # cosine decay ends at this fraction of `lr`

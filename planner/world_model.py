@@ -33,10 +33,10 @@ MAX_OUTCOME_TOKENS = 96
 
 @dataclass(frozen=True)
 class WorldModelConfig:
-    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=2.0))
+    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=1.0))
     data: TrainingData = field(default_factory=TrainingData)
-    corruptions: int = 3  # corrupted copies of each expert plan (kinds in turn)
-    pairs: str | None = "runs/train/equilibrium/world_model_pairs.jsonl"  # the planner's equilibria, if trained
+    corruptions: int = 2  # corrupted copies of each expert plan (kinds in turn)
+    pairs: str | None = None  # a planner's rounds' world_model_pairs.jsonl: its equilibria, labelled too
     seed: int = 0
 
 

@@ -34,6 +34,8 @@ def test_demo_plans_executes_and_reports(tmp_path, capsys):
     assert manifest["config"]["task"] == DEMO_TASK and manifest["versions"]["mujoco"]
     out = capsys.readouterr().out
     assert "[WALK]" in out and "goal" in out
+    assert manifest["config"]["planner"] == "equilibrium" and episode["feedback"] == "env+wm"  # the committed checkpoints
+    assert "inner iterations" in (tmp_path / "report.md").read_text()  # each call's equilibrium and its iterations
 
 
 def test_state_command(tmp_path, capsys):

@@ -33,7 +33,7 @@ class WorldModelBenchConfig:
     dataset: str | None = "runs/dataset"
     splits: tuple[str, ...] = HELD_OUT
     corruptions: int = 2  # per expert plan
-    tasks_per_split: int | None = None
+    tasks_per_split: int | None = 40  # the first 40 tasks of each split (by id): 360 plans, about 6 min
     physical_logs: tuple[str, ...] = ("runs/eval/oracle_novel_scene.episodes.jsonl",)
     seed: int = 0
 

@@ -162,6 +162,34 @@ def write_report(folder: Path) -> Path:
         for name, t in s.get("by_template", {}).items():
             lines.append(f"| {name} | {t['episodes']} | {t['sr']:.2f} | {t['gcr']:.2f} | {t['exec']:.2f} | {_num(t.get('exec_lax'), 2)} |")
         lines.append("")
+    if (folder / "episode.json").is_file():  # a demo's one episode: its rounds in full
+        lines += episode_section(json.loads((folder / "episode.json").read_text()))
     path = folder / "report.md"
     path.write_text("\n".join(lines))
     return path
+
+
+def episode_section(record: dict) -> list[str]:
+    """Each planner call of one episode: its plan (an iterative planner's equilibrium), its inner
+    iterations, what the world model predicted, and what executing it gave."""
+    lines = [f"## Episode {record.get('task_id', '')}", ""]
+    for k, rnd in enumerate(record.get("rounds", []), start=1):
+        trace = rnd.get("trace") or {}
+        head = f"### Call {k} (environment round {rnd['round']})"
+        if trace:
+            head += f": {trace.get('inner_iterations')} inner iterations, {'converged' if trace.get('converged') else 'not converged'}"
+        lines += [head, "", "```", *rnd["plan"], "```", ""]
+        if rnd.get("wm_asked"):
+            lines.append(f"- world model: {rnd.get('wm_prediction') or 'predicts success'}")
+        if not rnd.get("executed", True):
+            lines.append("- not executed")
+        elif rnd.get("failure"):
+            lines.append(f"- executed: {rnd['failure']}")
+        elif rnd.get("goal_unmet"):
+            lines.append(f"- executed to the end; goal not reached: {'; '.join(rnd['goal_unmet'])}")
+        else:
+            lines.append("- executed: the goal is reached")
+        if rnd.get("feedback_source"):
+            lines.append(f"- feedback to the planner from: {rnd['feedback_source']}")
+        lines.append("")
+    return lines
