@@ -38,8 +38,8 @@ class EquilibriumConfig:
     init: str = "runs/train/supervised"  # the supervised checkpoint the rounds start from
     out: str = "runs/train/equilibrium"
     data: TrainingData = field(default_factory=TrainingData)
-    rounds: int = 3
-    tasks_per_round: int = 512
+    rounds: int = 2  # the paper ran 6; two of 256 tasks fit this CPU's two-hour budget with the supervised stage
+    tasks_per_round: int = 256
     max_iters: int = 10  # inner-loop cap while training (the paper's)
     depth: int = 3  # outer rounds a failure is re-solved with its feedback
     keep: tuple[float, ...] = (0.3, 0.4, 0.5)  # at most this share of the failures goes one round deeper, per depth
@@ -145,15 +145,19 @@ def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
         records.append(RoundRecord(r, len(first), float(sr), float(np.mean([s.converged for s in first])),
                                    float(np.mean([len(s.drafts) for s in first])), len(examples), len(batch), loss,
                                    time.perf_counter() - t0))  # fmt: skip
-    out = Path(cfg.out)
-    manifest = {"kind": "planner", "stage": "equilibrium", "config": asdict(cfg), "ids": scheme.value, "seed": cfg.seed, "versions": versions(),
-                "init": {"path": cfg.init, "manifest": init_manifest}, "data": cfg.data.card(train, []),
-                "parameters": parameter_count(model), "rounds": [asdict(x) for x in records]}  # fmt: skip
-    save_checkpoint(out, model, tok, manifest)
+        # Saved after every round: a run cut short keeps its last finished round (`rounds` in the manifest says how many).
+        about = {"kind": "planner", "stage": "equilibrium", "config": asdict(cfg), "ids": scheme.value, "seed": cfg.seed,
+                 "versions": versions(), "init": {"path": cfg.init, "manifest": init_manifest}, "data": cfg.data.card(train, [])}  # fmt: skip
+        save_round(Path(cfg.out), model, tok, about, records, pairs)
+    return Path(cfg.out)
+
+
+def save_round(out: Path, model, tok, about: dict, records: list[RoundRecord], pairs: list[dict]) -> None:
+    """The checkpoint after the last finished round, its rounds' record and plot, and the world model's pairs."""
+    save_checkpoint(out, model, tok, {**about, "parameters": parameter_count(model), "rounds": [asdict(x) for x in records]})
     (out / "rounds.json").write_text(json.dumps([asdict(x) for x in records], indent=1) + "\n")
     (out / "world_model_pairs.jsonl").write_text("".join(json.dumps(p) + "\n" for p in pairs))
     plot_rounds(records, out / "rounds.png")
-    return out
 
 
 def plot_rounds(records: list[RoundRecord], path: Path) -> None:

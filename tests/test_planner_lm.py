@@ -267,3 +267,17 @@ def test_equilibrium_rounds_run_end_to_end(tmp_path):
     assert len(pairs) >= 8 and all(p["feedback"] == symbolic_feedback(examples[p["task_id"]], p["plan"]) for p in pairs if p["depth"] == 0)
     loaded, _, manifest = load_checkpoint(out)
     assert manifest["stage"] == "equilibrium" and manifest["init"]["path"] == str(init)
+
+
+def test_the_committed_checkpoints_load_fit_their_budget_and_say_how_they_were_made():
+    from planner.labels import scheme_of
+    from planner.lm_planner import CHECKPOINTS
+
+    folders = {name: CHECKPOINTS / name for name in ("planner-supervised", "planner-equilibrium", "world-model")}
+    assert sum(f.stat().st_size for d in folders.values() for f in d.iterdir()) <= 20_000_000
+    manifests = {}
+    for name, folder in folders.items():
+        model, tok, manifests[name] = load_checkpoint(folder)
+        assert scheme_of(manifests[name]) is IdScheme.CLASS and manifests[name]["versions"]["torch"] and "seed" in manifests[name]
+    assert manifests["planner-equilibrium"]["init"]["manifest"]["stage"] == "supervised"
+    assert manifests["world-model"]["kind"] == "world_model" and manifests["planner-supervised"]["stage"] == "supervised"
