@@ -84,7 +84,10 @@ def round_examples(model, tok, tasks: list[Example], cfg: EquilibriumConfig, pai
         for s in solutions:
             fb = symbolic_feedback(s.example, s.equilibrium)
             pairs.append({"task_id": s.example.task_id, "plan": list(s.equilibrium), "feedback": fb, "depth": depth})
-            examples.append(replace(s.example, draft=s.equilibrium))  # the equilibrium in its own context
+            # The equilibrium in its own context, and every other non-empty iterate the inner loop visited: a model
+            # trained from scratch has never seen a draft, answers one with an empty plan and alternates between the
+            # two, so the last iterate alone would teach it nothing but `Null` -> plan.
+            examples += [replace(s.example, draft=d) for d in dict.fromkeys((s.equilibrium, *s.drafts)) if d]
             if fb is not None:
                 examples.append(continued(s, fb))  # and with the executor's sentence
                 failed.append((s, fb))
