@@ -178,7 +178,7 @@ def episode_section(record: dict) -> list[str]:
         head = f"### Call {k} (environment round {rnd['round']})"
         if trace:
             head += f": {trace.get('inner_iterations')} inner iterations, {'converged' if trace.get('converged') else 'not converged'}"
-        lines += [head, "", "```", *rnd["plan"], "```", ""]
+        lines += [head, "", "```", *(rnd["plan"] or ["(an empty plan)"]), "```", ""]
         if rnd.get("wm_asked"):
             lines.append(f"- world model: {rnd.get('wm_prediction') or 'predicts success'}")
         if not rnd.get("executed", True):
