@@ -250,7 +250,8 @@ def _train_world_model(args: argparse.Namespace, out: Path, pairs: Path | None) 
 
     cfg = WorldModelConfig(seed=args.seed, pairs=str(pairs) if pairs else None)
     train = replace(cfg.train, out=str(out), device=args.device, **({"epochs": args.epochs} if args.epochs is not None else {}))
-    return _trained(train_world_model(replace(cfg, train=train)), ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss", "data"))
+    keys = ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss", "data")
+    return _trained(train_world_model(replace(cfg, train=train)), keys)
 
 
 def _trained(out: Path, keys: tuple[str, ...]) -> Path:
@@ -294,8 +295,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="plan a task with the equilibrium planner, execute it physically, write report and video")
     p.add_argument("--task", default=DEMO_TASK)
     p.add_argument("--planner", default="equilibrium", help="equilibrium (the committed checkpoints), or oracle for the expert")
-    p.add_argument("--world-model", default=str(ASSETS_DIR / "checkpoints" / "world-model"),
-                   help="the world model a learned planner's env+wm feedback asks (default: the committed one)")
+    p.add_argument(
+        "--world-model",
+        default=str(ASSETS_DIR / "checkpoints" / "world-model"),
+        help="the world model a learned planner's env+wm feedback asks (default: the committed one)",
+    )
     p.add_argument("--max-corrections", type=int, default=2)
     p.add_argument("--out", default="runs/demo")
     p.add_argument("--preset", choices=("fast", "quality"), default="fast")
@@ -355,10 +359,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_tasks)
 
     p = sub.add_parser("train", help="train the language-model planner: supervised first, then the equilibrium rounds (planner)")
-    p.add_argument("stage", choices=("supervised", "planner", "world-model", "all"),
-                   help="all: the three default checkpoints in order (supervised, planner, world-model)")
+    p.add_argument(
+        "stage",
+        choices=("supervised", "planner", "world-model", "all"),
+        help="all: the three default checkpoints in order (supervised, planner, world-model)",
+    )
     p.add_argument("--out", default=None, help="checkpoint folder (default: runs/train/STAGE; all: assets/checkpoints)")
-    p.add_argument("--epochs", type=float, default=None, help="supervised, world-model: passes over the training examples (default: the config's)")
+    p.add_argument(
+        "--epochs", type=float, default=None, help="supervised, world-model: passes over the training examples (default: the config's)"
+    )
     p.add_argument("--init", default="runs/train/supervised", help="planner: the supervised checkpoint the rounds start from")
     p.add_argument("--rounds", type=int, default=None, help="planner: equilibrium training rounds (default: the config's)")
     p.add_argument("--pairs", default=None, help="world-model: the (plan, feedback) pairs of a planner's rounds (world_model_pairs.jsonl)")

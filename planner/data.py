@@ -117,7 +117,8 @@ class Batcher:
         order = self.rng.permutation(len(self.examples))
         for start in range(0, len(order), self.batch_size):
             chosen = [self.examples[int(i)] for i in order[start : start + self.batch_size]]
-            chosen = [relabel(e, self.rng, self.scheme) if self.rng.random() < self.relabel_p else in_model_ids(e, self.scheme) for e in chosen]
+            chosen = [relabel(e, self.rng, self.scheme) if self.rng.random() < self.relabel_p else in_model_ids(e, self.scheme)
+                      for e in chosen]  # fmt: skip
             yield collate([encode(e, self.tok, self.history) for e in chosen], self.tok.pad_id)
 
     def __len__(self) -> int:

@@ -122,7 +122,8 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
     wall = time.perf_counter() - t0
     # -- checkpoint
     manifest = {
-        **about, "config": asdict(cfg), "ids": IdScheme(cfg.ids).value, "seed": cfg.seed, "versions": versions(), "parameters": parameter_count(model),
+        **about, "config": asdict(cfg), "ids": IdScheme(cfg.ids).value, "seed": cfg.seed, "versions": versions(),
+        "parameters": parameter_count(model),
         "vocab_size": tokenizer.vocab_size, "steps": step, "tokens": tokens, "wall_s": wall, "tokens_per_s": tokens / max(wall, 1e-9),
         "final_val_loss": log["val_loss"][-1] if log["val_loss"] else None,
         "mean_prompt_tokens": float(np.mean([encode(e, tokenizer, cfg.history).prompt_length for e in (validation or train)[:200]])),

@@ -150,7 +150,8 @@ def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
                                    time.perf_counter() - t0))  # fmt: skip
         # Saved after every round: a run cut short keeps its last finished round (`rounds` in the manifest says how many).
         about = {"kind": "planner", "stage": "equilibrium", "config": asdict(cfg), "ids": scheme.value, "seed": cfg.seed,
-                 "versions": versions(), "init": {"path": cfg.init, "manifest": init_manifest}, "data": cfg.data.card(train, [])}  # fmt: skip
+                 "versions": versions(), "init": {"path": cfg.init, "manifest": init_manifest},
+                 "data": cfg.data.card(train, [])}  # fmt: skip
         save_round(Path(cfg.out), model, tok, about, records, pairs)
     return Path(cfg.out)
 
