@@ -58,6 +58,18 @@ def lr_at(step: int, total: int, peak: float, warmup_steps: int, min_fraction: f
     return peak * (min_fraction + (1 - min_fraction) * 0.5 * (1 + math.cos(math.pi * progress)))
 
 
+def train_step(model, optimizer: torch.optim.Optimizer, batch: dict[str, torch.Tensor], lr: float, grad_clip: float) -> float:
+    """One optimiser step at learning rate `lr`, gradients clipped to norm `grad_clip`; the batch's loss."""
+    for group in optimizer.param_groups:
+        group["lr"] = lr
+    loss = model(**batch).loss
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(model.parameters(), grad_clip)
+    optimizer.step()
+    return float(loss.detach())
+
+
 @torch.no_grad()
 def validation_loss(model, examples: list[Example], tokenizer: PlanTokenizer, cfg: TrainConfig) -> float:
     """Mean target-token loss over `examples` (ids relabelled with a fixed seed, as in training)."""
@@ -101,16 +113,10 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
             if step >= total:
                 break
             batch = {k: v.to(cfg.device) for k, v in batch.items()}
-            for group in optimizer.param_groups:
-                group["lr"] = lr_at(step, total, cfg.lr, cfg.warmup_steps, cfg.min_lr_fraction)
-            loss = model(**batch).loss
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
-            optimizer.step()
+            loss = train_step(model, optimizer, batch, lr_at(step, total, cfg.lr, cfg.warmup_steps, cfg.min_lr_fraction), cfg.grad_clip)
             tokens += int(batch["attention_mask"].sum())
             log["step"].append(step)
-            log["loss"].append(float(loss.detach()))
+            log["loss"].append(loss)
             log["lr"].append(optimizer.param_groups[0]["lr"])
             step += 1
             if step % cfg.eval_every == 0 or step == total:

@@ -29,7 +29,7 @@ from planner.data import Batcher, Example
 from planner.equilibria import Solution, continued, solve, symbolic_feedback
 from planner.labels import IdScheme, scheme_of
 from planner.model import load_checkpoint, parameter_count, save_checkpoint, set_threads
-from planner.train import lr_at
+from planner.train import lr_at, train_step
 from planner.train_data import TrainingData
 
 
@@ -114,14 +114,7 @@ def train_epoch(model, tok, examples: list[Example], cfg: EquilibriumConfig, see
     losses, total = [], len(batcher)
     model.train()
     for step, batch in enumerate(tqdm(batcher.epoch(), total=total, desc="train round", unit="step", leave=False)):
-        for group in optimizer.param_groups:
-            group["lr"] = lr_at(step, total, cfg.lr, cfg.warmup_steps, cfg.min_lr_fraction)
-        loss = model(**batch).loss
-        optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
-        optimizer.step()
-        losses.append(float(loss.detach()))
+        losses.append(train_step(model, optimizer, batch, lr_at(step, total, cfg.lr, cfg.warmup_steps, cfg.min_lr_fraction), cfg.grad_clip))
     model.eval()
     return float(np.mean(losses)) if losses else float("nan")
 

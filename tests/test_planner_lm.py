@@ -18,6 +18,7 @@ from planner.model import ModelConfig, build_model, checkpoint_hash, load_checkp
 from planner.registry import PlannerOptions, make_planner
 from planner.text import END, NULL, prompt_text, scene_text, target_text
 from planner.tokenizer import NUMBER_TOKENS, PlanTokenizer
+from planner.train import train_step
 from tests.test_episodes import kitchen_task
 from tests.test_skills import IDS, SPEC
 
@@ -29,6 +30,13 @@ PLAN = tuple(kitchen_task().expert_plan)
 def _example(**kw) -> Example:
     task = kitchen_task()
     return Example(task.id, task.title, task.description, GRAPH, PLAN, **kw)
+
+
+def _fit(model, batch, steps: int) -> None:
+    """`steps` optimiser steps on one batch (the production step, unclipped)."""
+    opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
+    for _ in range(steps):
+        train_step(model, opt, batch, lr=3e-3, grad_clip=float("inf"))
 
 
 @pytest.fixture(scope="module")
@@ -89,12 +97,7 @@ def test_a_class_scheme_planner_learns_in_class_ids_and_writes_the_scenes_own(to
     """Trained only on the plan in class ids, the planner gives back the expert plan in scene ids."""
     model = build_model(TINY, tokenizer, seed=0)
     batch = next(Batcher([_example()] * 4, tokenizer, 4, relabel_p=0.0, history=3, seed=0, scheme=IdScheme.CLASS).epoch())
-    opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
-    for _ in range(200):
-        loss = model(**batch).loss
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
+    _fit(model, batch, steps=200)
     save_checkpoint(tmp_path, model.eval(), tokenizer, {"stage": "test", "ids": IdScheme.CLASS.value})
     planner = make_planner("supervised", PlannerOptions(checkpoint=str(tmp_path)))
     task = kitchen_task()
@@ -114,13 +117,8 @@ def test_a_tiny_model_learns_a_tiny_batch_and_the_same_seed_gives_the_same_weigh
     a, b = build_model(TINY, tokenizer, seed=3), build_model(TINY, tokenizer, seed=3)
     assert all(torch.equal(p, q) for p, q in zip(a.parameters(), b.parameters(), strict=True))
     batch = next(Batcher([_example()] * 4, tokenizer, 4, relabel_p=0.0, history=3, seed=0).epoch())
-    opt = torch.optim.AdamW(a.parameters(), lr=3e-3)
     first = float(a(**batch).loss.detach())
-    for _ in range(40):
-        loss = a(**batch).loss
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
+    _fit(a, batch, steps=40)
     assert float(a(**batch).loss.detach()) < 0.3 * first
 
 
@@ -199,12 +197,7 @@ def test_the_equilibrium_planner_iterates_to_a_fixed_point_or_its_cap(tokenizer,
     model = build_model(TINY, tokenizer, seed=0)
     examples = [_example(draft=PLAN, feedback=("it failed",))] * 8  # draft -> the same plan: x* = PLAN is a fixed point
     batch = next(Batcher(examples, tokenizer, 8, relabel_p=0.0, history=3, seed=0).epoch())
-    opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
-    for _ in range(100):
-        loss = model(**batch).loss
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
+    _fit(model, batch, steps=100)
     save_checkpoint(tmp_path, model, tokenizer, {"stage": "test"})
     task = kitchen_task()
     inp = PlannerInput(task.id, task.title, task.description, "", GRAPH, previous_plans=(PLAN,), feedback=("it failed",))
