@@ -21,6 +21,7 @@ from functools import cache
 import numpy as np
 
 from embodied.scene.catalog import FIXTURE_CLASSES, PROP_CLASSES
+from embodied.scene.spec import ROOM_CLASSES
 
 LABELS = 1024  # ids below this are single tokens (`planner.tokenizer.NUMBER_TOKENS`)
 PER_CLASS = 14  # ranks reserved per known class; more objects of one class take spare ids
@@ -35,8 +36,7 @@ class IdScheme(StrEnum):
 @cache
 def known_classes() -> tuple[str, ...]:
     """Classes with ids of their own, in a fixed order: the catalog's, rooms, floors, doors, the robot."""
-    rooms = ("bathroom", "bedroom", "kitchen", "livingroom")
-    return tuple(sorted({*FIXTURE_CLASSES, *PROP_CLASSES})) + rooms + ("floor", "door", "character")
+    return tuple(sorted({*FIXTURE_CLASSES, *PROP_CLASSES})) + tuple(sorted(ROOM_CLASSES)) + ("floor", "door", "character")
 
 
 def _base(cls: str) -> int | None:
