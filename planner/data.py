@@ -12,7 +12,7 @@ counts the target tokens only.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import lru_cache
@@ -103,20 +103,25 @@ def encode(example: Example, tokenizer: PlanTokenizer, history: int) -> Encoded:
     return Encoded(prompt + tokenizer.encode(example.target_text()), len(prompt))
 
 
+Augment = Callable[[Example, np.random.Generator], Example]  # an example as drawn for one epoch (e.g. `drafts.DraftMix`)
+
+
 class Batcher:
     """Shuffled batches of encoded examples in the ids of `scheme`, drawn at random afresh each
-    epoch with probability `relabel_p` (else as at inference)."""
+    epoch with probability `relabel_p` (else as at inference), each first passed through `augment`."""
 
     def __init__(self, examples: list[Example], tokenizer: PlanTokenizer, batch_size: int, relabel_p: float, history: int, seed: int,
-                 scheme: IdScheme = IdScheme.RAW):  # fmt: skip
+                 scheme: IdScheme = IdScheme.RAW, augment: Augment | None = None):  # fmt: skip
         self.examples, self.tok, self.batch_size = examples, tokenizer, batch_size
-        self.relabel_p, self.history, self.scheme = relabel_p, history, IdScheme(scheme)
+        self.relabel_p, self.history, self.scheme, self.augment = relabel_p, history, IdScheme(scheme), augment
         self.rng = np.random.default_rng(seed)
 
     def epoch(self) -> Iterator[dict[str, torch.Tensor]]:
         order = self.rng.permutation(len(self.examples))
         for start in range(0, len(order), self.batch_size):
             chosen = [self.examples[int(i)] for i in order[start : start + self.batch_size]]
+            if self.augment is not None:
+                chosen = [self.augment(e, self.rng) for e in chosen]
             chosen = [relabel(e, self.rng, self.scheme) if self.rng.random() < self.relabel_p else in_model_ids(e, self.scheme)
                       for e in chosen]  # fmt: skip
             yield collate([encode(e, self.tok, self.history) for e in chosen], self.tok.pad_id)

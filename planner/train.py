@@ -3,9 +3,11 @@
     embodied train supervised --out runs/train/supervised
 
 The model learns (task, scene, Null feedback, Null draft) -> the expert plan, with the loss on the
-target tokens only, in the ids of `ids` (`planner.labels`: by default renamed by class) drawn at
-random (`data.relabel`) with probability `relabel`. The run writes its checkpoint folder (weights, tokenizer, manifest with
-the resolved config, seed, data card and versions), `loss.json` and `loss.png`. The same config
+target tokens only. A share of the examples (`drafts`, see `planner.drafts`) get the expert plan or
+a corruption of it as the draft, so that the expert plan is a fixed point of the model. Ids are
+those of `ids` (`planner.labels`: by default renamed by class), drawn at random (`data.relabel`)
+with probability `relabel`. The run writes its checkpoint folder (weights, tokenizer, manifest
+with the resolved config, seed, data card and versions), `loss.json` and `loss.png`. The same config
 and seed give the same weights.
 """
 
@@ -23,6 +25,7 @@ from tqdm import tqdm
 
 from embodied.manifest import versions
 from planner.data import Batcher, Example, encode
+from planner.drafts import DraftMix
 from planner.labels import IdScheme
 from planner.model import ModelConfig, build_model, parameter_count, save_checkpoint, set_threads
 from planner.tokenizer import PlanTokenizer
@@ -34,7 +37,7 @@ class TrainConfig:
     out: str = "runs/train/supervised"
     data: TrainingData = field(default_factory=TrainingData)
     model: ModelConfig = field(default_factory=ModelConfig)
-    epochs: float = 3.0  # passes over the training examples (fractions allowed)
+    epochs: float = 6.0  # passes over the training examples (fractions allowed)
     batch_size: int = 8
     lr: float = 2e-3
     min_lr_fraction: float = 0.1  # cosine decay ends at this fraction of `lr`
@@ -43,6 +46,7 @@ class TrainConfig:
     grad_clip: float = 1.0
     relabel: float = 1.0  # probability that an example's ids are drawn at random (planner.labels)
     ids: IdScheme = IdScheme.CLASS  # the ids the model reads and writes
+    drafts: DraftMix = field(default_factory=DraftMix)  # planner examples given the expert plan or a corruption as the draft
     history: int = 3  # feedback sentences kept in the prompt
     eval_every: int = 200  # steps between validation losses
     device: str = "cpu"
@@ -98,7 +102,7 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
     out = Path(cfg.out)
     # -- data
     tokenizer = PlanTokenizer.train(e.prompt(cfg.history) + e.target_text() for e in train)
-    batcher = Batcher(train, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, cfg.seed, cfg.ids)
+    batcher = Batcher(train, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, cfg.seed, cfg.ids, cfg.drafts)
     # -- model and optimiser
     model = build_model(cfg.model, tokenizer, cfg.seed).to(cfg.device)
     optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, betas=(0.9, 0.95))

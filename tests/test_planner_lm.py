@@ -274,3 +274,40 @@ def test_the_committed_checkpoints_load_fit_their_budget_and_say_how_they_were_m
         assert scheme_of(manifests[name]) is IdScheme.CLASS and manifests[name]["versions"]["torch"] and "seed" in manifests[name]
     assert manifests["planner-equilibrium"]["init"]["manifest"]["stage"] == "supervised"
     assert manifests["world-model"]["kind"] == "world_model" and manifests["planner-supervised"]["stage"] == "supervised"
+
+
+def test_draft_examples_keep_the_target_and_carry_the_executors_sentence():
+    from planner.drafts import DraftKind, DraftMix, with_draft
+    from planner.equilibria import symbolic_feedback
+
+    task = kitchen_task()
+    ex = _example(goal=tuple((g.relation, g.node, g.target) for g in task.goal))
+    rng = np.random.default_rng(0)
+    assert with_draft(ex, DraftKind.IDENTITY, rng).draft == PLAN
+    changed = 0
+    for _ in range(10):
+        repair = with_draft(ex, DraftKind.REPAIR, rng)
+        assert repair.target == PLAN and repair.feedback == ()
+        assert repair.draft == PLAN or symbolic_feedback(ex, repair.draft) is not None  # a draft that works is kept as it is
+        told = with_draft(ex, DraftKind.REPAIR_WITH_FEEDBACK, rng)
+        assert told.target == PLAN and (told.draft == PLAN or told.feedback == (symbolic_feedback(ex, told.draft),))
+        changed += (repair.draft != PLAN) + (told.draft != PLAN)
+    assert changed >= 10  # most corruptions of a short plan break it
+    assert all(DraftMix(share=0.0)(ex, rng) is ex for _ in range(20))
+    assert all(DraftMix(share=1.0)(ex, rng).draft is not None for _ in range(20))
+    with pytest.raises(ValueError, match="share"):
+        DraftMix(share=1.5)
+
+
+def test_a_model_trained_with_identity_drafts_has_the_expert_plan_as_a_fixed_point(tokenizer):
+    """Shown the expert plan as its draft, the model writes it again: the inner loop stops at once."""
+    from planner.drafts import DraftKind, DraftMix
+    from planner.equilibria import solve
+
+    model = build_model(TINY, tokenizer, seed=0)
+    mix = DraftMix(share=0.5, kinds=(DraftKind.IDENTITY,))
+    batch = next(Batcher([_example()] * 8, tokenizer, 8, relabel_p=0.0, history=3, seed=0, augment=mix).epoch())
+    assert 0 < int((batch["input_ids"] == tokenizer.id_of("[walk]")).any(dim=1).sum())
+    _fit(model, batch, steps=200)
+    (solution,) = solve(model.eval(), tokenizer, [_example(draft=PLAN)], max_iters=5, history=3, progress=False)
+    assert solution.converged and solution.drafts == (PLAN, PLAN)
