@@ -307,7 +307,8 @@ def test_a_model_trained_with_identity_drafts_has_the_expert_plan_as_a_fixed_poi
     model = build_model(TINY, tokenizer, seed=0)
     mix = DraftMix(share=0.5, kinds=(DraftKind.IDENTITY,))
     batch = next(Batcher([_example()] * 8, tokenizer, 8, relabel_p=0.0, history=3, seed=0, augment=mix).epoch())
-    assert 0 < int((batch["input_ids"] == tokenizer.id_of("[walk]")).any(dim=1).sum())
+    walks = (batch["input_ids"] == tokenizer.id_of("[walk]")).sum(dim=1).tolist()
+    assert len(set(walks)) == 2  # rows with the plan as their draft, and rows with a Null draft
     _fit(model, batch, steps=200)
     (solution,) = solve(model.eval(), tokenizer, [_example(draft=PLAN)], max_iters=5, history=3, progress=False)
     assert solution.converged and solution.drafts == (PLAN, PLAN)
