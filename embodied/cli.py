@@ -156,7 +156,16 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
                        goal_feedback=args.goal_feedback, replan_from=args.replan_from)  # fmt: skip
     given = {"checkpoint": args.checkpoint, "max_iters": args.max_iters, "history": args.history}
     options = replace(PlannerOptions(), **{k: v for k, v in given.items() if v is not None})  # unset flags keep the planner defaults
-    cfg = EvalConfig(planner=args.planner, split=args.split, episodes=args.episodes, dataset=args.dataset, episode=ep,
+    dataset = args.dataset
+    if args.fresh_scenes is not None:
+        from embodied.tasks.fresh import check_fresh_split, fresh_dataset
+
+        if dataset is not None:
+            raise UsageError("--fresh-scenes builds its own dataset; give it or --dataset, not both")
+        check_fresh_split(args.split)
+        dataset = str(fresh_dataset(args.fresh_scenes, args.seed))
+        print(f"{args.fresh_scenes} fresh houses drawn with seed {args.seed}: dataset {dataset}", file=sys.stderr)
+    cfg = EvalConfig(planner=args.planner, split=args.split, episodes=args.episodes, dataset=dataset, episode=ep,
                      videos=args.videos, workers=args.workers, backend=args.backend, seed=args.seed, planner_options=options,
                      world_model=args.world_model)  # fmt: skip
     summary = evaluate(cfg, Path(args.json), fresh=args.fresh)
@@ -337,7 +346,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--videos", default=None, help="folder for one MP4 per episode")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--backend", choices=BACKENDS, default="local")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="the order of the tasks, and the draw of --fresh-scenes")
+    p.add_argument(
+        "--fresh-scenes", type=int, default=None, help="N houses never used before, drawn with --seed (built once into runs/fresh/)"
+    )
     p.add_argument("--json", required=True, help="summary JSON path; episodes go to <json stem>.episodes.jsonl")
     p.add_argument("--fresh", action="store_true", help="start over: move an existing episode log aside (.prev) instead of resuming it")
     p.set_defaults(func=cmd_evaluate)

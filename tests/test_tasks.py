@@ -7,9 +7,10 @@ from functools import cache
 import numpy as np
 import pytest
 
+from embodied.errors import UsageError
 from embodied.execution.symbolic import SymbolicExecutor
 from embodied.state.declared import declared_state
-from embodied.tasks.dataset import SPLITS, DatasetConfig, build_dataset, make_task, novel_templates, split_plan, task_by_id
+from embodied.tasks.dataset import SPLITS, DatasetConfig, build_dataset, load_split, make_task, novel_templates, split_plan, task_by_id
 from embodied.tasks.pddl import NoPlanError, expert_plan
 from embodied.tasks.spec import GoalCondition, TaskSpec, task_scene
 from embodied.tasks.templates import TEMPLATES
@@ -159,3 +160,19 @@ def test_expert_plans_do_not_depend_on_the_hash_seed():
     runs = [subprocess.run([sys.executable, "-c", code], env=env(s), capture_output=True, text=True, check=True).stdout for s in ("1", "2")]
     assert runs[0] == runs[1]
     assert runs[0].count("[WALK]") >= 4  # the tasks exist and have plans
+
+
+def test_fresh_houses_are_drawn_reproducibly_from_seeds_no_dataset_or_training_run_uses(tmp_path):
+    from embodied.tasks.fresh import FRESH_SEEDS, check_fresh_split, fresh_dataset, fresh_seeds
+    from planner.train_data import TrainingData
+
+    seeds = fresh_seeds(30, seed=3)
+    assert seeds == fresh_seeds(30, seed=3) != fresh_seeds(30, seed=4) and len(set(seeds)) == 30
+    used = {*DatasetConfig().train_scenes, *DatasetConfig().novel_scenes, *TrainingData().scenes, *TrainingData().validation_scenes}
+    assert all(s in FRESH_SEEDS for s in seeds) and not used & set(seeds) and min(FRESH_SEEDS) > max(used)
+    folder = fresh_dataset(1, seed=3, root=tmp_path)
+    tasks = load_split(folder / "novel_scene.jsonl")
+    assert tasks and {t.scene.seed for t in tasks} == set(fresh_seeds(1, seed=3))
+    assert (folder / "train.jsonl").read_text() == ""
+    with pytest.raises(UsageError, match="valid: novel_scene, both_novel"):
+        check_fresh_split("train")
