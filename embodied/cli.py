@@ -284,7 +284,12 @@ def cmd_dataset(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from embodied.bench import bench_main
 
-    result = bench_main(args.target)(args.quick, Path(args.json), args.workers)
+    if args.fresh_scenes is None:
+        result = bench_main(args.target)(args.quick, Path(args.json), args.workers)
+    elif args.target != "skills":
+        raise UsageError(f"--fresh-scenes applies to `bench skills` only, not `bench {args.target}`")
+    else:
+        result = bench_main(args.target)(args.quick, Path(args.json), args.workers, fresh=(args.fresh_scenes, args.seed))
     print(json.dumps({k: v for k, v in result.items() if k not in ("per_seed", "infeasible_mistakes", "cases")}, indent=2))
     print(f"wrote {args.json}")
     return 0
@@ -412,6 +417,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="a short run (under a minute)")
     p.add_argument("--json", required=True, help="output JSON path")
     p.add_argument("--workers", type=int, default=None, help="worker processes (bench skills)")
+    p.add_argument("--fresh-scenes", type=int, default=None, help="bench skills: N houses never used before, drawn with --seed")
+    p.add_argument("--seed", type=int, default=0, help="the draw of --fresh-scenes")
     p.set_defaults(func=cmd_bench)
     return parser
 

@@ -287,3 +287,14 @@ def test_a_megabyte_line_gives_a_short_feedback_sentence(dataset, tmp_path, line
     step = json.loads(out.read_text())["rounds"][0]["steps"][0]
     assert not step["success"] and len(step["message"]) < 800, step["message"][:500]
     assert "more characters" in step["message"]
+
+
+def test_fresh_houses_are_refused_where_they_cannot_apply(capsys, tmp_path):
+    from embodied.cli import main
+
+    out = str(tmp_path / "x.json")
+    rc = main(["evaluate", "--fresh-scenes", "2", "--split", "train", "--json", out])
+    _one_line_refusal(capsys, rc, "valid: novel_scene, both_novel")
+    _one_line_refusal(capsys, main(["evaluate", "--fresh-scenes", "2", "--dataset", out, "--json", out]), "not both")
+    _one_line_refusal(capsys, main(["evaluate", "--fresh-scenes", "0", "--json", out]), "at least 1")
+    _one_line_refusal(capsys, main(["bench", "world", "--fresh-scenes", "2", "--json", out]), "bench skills")

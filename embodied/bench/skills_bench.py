@@ -42,14 +42,22 @@ MAIN_SKILLS = ("navigate", "grab", "putback", "putin", "open", "close", "switcho
 
 @dataclass(frozen=True)
 class SkillBenchConfig:
-    seeds: tuple[int, ...] = tuple(range(8))
-    trials_per_skill: int = 104  # for each main skill, spread over the seeds (others get a quarter)
+    # Many houses, a few trials each: a rate over 8 houses measured those houses' quirks.
+    seeds: tuple[int, ...] = tuple(range(40))
+    trials_per_skill: int = 120  # for each main skill, spread over the seeds (others get a quarter)
     workers: int = 2
     videos: bool = True
 
     @classmethod
     def quick(cls) -> SkillBenchConfig:
         return cls(seeds=(0, 1), trials_per_skill=2, workers=2, videos=False)
+
+    @classmethod
+    def fresh(cls, n: int, seed: int) -> SkillBenchConfig:
+        """`n` houses from seeds no dataset uses (`embodied.tasks.fresh`), drawn with `seed`."""
+        from embodied.tasks.fresh import fresh_seeds
+
+        return cls(seeds=fresh_seeds(n, seed), trials_per_skill=3 * n)
 
 
 def run_trial(world: World, trial: Trial, recorder: VideoRecorder | None = None) -> dict:
@@ -229,8 +237,11 @@ def record_videos(feasible: list[Trial], out_dir: Path) -> dict[str, str]:
     return paths
 
 
-def main(quick: bool, out: Path, workers: int | None = None) -> dict:
-    cfg = SkillBenchConfig.quick() if quick else SkillBenchConfig()
+def main(quick: bool, out: Path, workers: int | None = None, fresh: tuple[int, int] | None = None) -> dict:
+    """`fresh`: (houses, seed) of fresh houses instead of the fixed ones."""
+    cfg = SkillBenchConfig.fresh(*fresh) if fresh else SkillBenchConfig()
+    if quick:  # two houses (fresh ones, if asked), two trials per skill
+        cfg = replace(SkillBenchConfig.quick(), **({"seeds": cfg.seeds[:2]} if fresh else {}))
     if workers:
         cfg = replace(cfg, workers=workers)
     out = Path(out)
