@@ -64,6 +64,7 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
     room, and the next stroke pushes it shut from there."""
     art = ctx.world.scene.index.articulations[node][0]
     d = ctx.world.data
+    near_before = _close_to(ctx, node)
     if target_fraction > art.open_fraction(d.qpos):
         stuck: SkillFailure | None = None
         for stroke in range(OPEN_STROKES):
@@ -78,15 +79,38 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
                 if failure.kind is not FailureKind.BLOCKED or stroke == OPEN_STROKES - 1 or gained < STROKE_PROGRESS:
                     raise
                 stuck = failure
-        return _finish_opening(ctx, node, art, target_fraction, verb)
+        _finish_opening(ctx, node, art, target_fraction, verb)
+        return _stay_close(ctx, node, near_before)
     strokes = CLOSE_STROKES if art.kind == "hinge" else 1
     for stroke in range(strokes):
         before = art.open_fraction(d.qpos)
         try:
-            return _articulate_once(ctx, node, target_fraction, verb)
+            _articulate_once(ctx, node, target_fraction, verb)
+            return _stay_close(ctx, node, near_before)
         except SkillFailure as failure:
             gained = before - art.open_fraction(d.qpos)
             if failure.kind is not FailureKind.BLOCKED or stroke == strokes - 1 or gained < STROKE_PROGRESS:
+                raise
+
+
+def _close_to(ctx: SkillContext, node: int) -> list[int]:
+    """What the robot is CLOSE to now among `node` and what lies inside it."""
+    state = ctx.state()
+    inside = {n for n in state.nodes if state.has(n, "INSIDE", node)}
+    return [n for n in state.targets(state.robot_id, "CLOSE") if n == node or n in inside]
+
+
+def _stay_close(ctx: SkillContext, node: int, near_before: list[int]) -> None:
+    """OPEN and CLOSE leave CLOSE as it was (as the symbolic executor has it): a door's arc can
+    take the base half a metre back and aside, out of reach of what lies at the far side of the
+    shelf, and a GRAB straight after the OPEN would be refused as not close. Step back in then."""
+    near_now = set(_close_to(ctx, node))
+    lost = [n for n in near_before if n not in near_now]
+    if lost:
+        try:
+            walk_to_object(ctx, node if node in lost else lost[0])
+        except SkillFailure as failure:
+            if failure.kind is not FailureKind.PATH_BLOCKED:
                 raise
 
 
@@ -113,9 +137,6 @@ def _finish_opening(ctx: SkillContext, node: int, art: ArticulationBinding, targ
     d, c = ctx.world.data, ctx.controller
     if art.kind != "hinge" or art.open_fraction(d.qpos) >= target_fraction - OPEN_SHORTFALL or c.deadline - ctx.world.time < 20.0:
         return
-    state = ctx.state()
-    inside = {n for n in state.nodes if state.has(n, "INSIDE", node)}
-    near_before = [n for n in state.targets(state.robot_id, "CLOSE") if n == node or n in inside]
     try:
         _articulate_once(ctx, node, target_fraction, verb)
     except SkillFailure as failure:
@@ -124,15 +145,6 @@ def _finish_opening(ctx: SkillContext, node: int, art: ArticulationBinding, targ
         if art.open_fraction(d.qpos) < ctx.config.open_success_fraction:
             raise
         fold_arm(ctx)
-    state = ctx.state()
-    near_now = set(state.targets(state.robot_id, "CLOSE"))
-    lost = [n for n in near_before if n not in near_now]
-    if lost:  # the stroke took the robot away from the door or what lies behind it: step back
-        try:
-            walk_to_object(ctx, node if node in lost else lost[0])
-        except SkillFailure as failure:
-            if failure.kind is not FailureKind.PATH_BLOCKED:
-                raise
 
 
 def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb: str) -> None:

@@ -484,3 +484,20 @@ def test_the_bench_motion_checks_fail_when_the_skill_did_nothing(kind):
     assert not check(world, trial, log)
     with pytest.raises(ValueError, match="needs the MotionLog"):
         check(world, trial)
+
+
+def test_open_leaves_the_robot_close_to_what_lies_at_the_far_side_of_the_shelf():
+    """A cup at the hinge-side end of a closed cabinet's shelf: the door's arc takes the base half a
+    metre back and aside, out of CLOSE range of the cup. OPEN steps back in, so the GRAB the
+    symbolic executor allows straight after it is not refused as not close."""
+    d = SceneDraft("far_side", rooms=[("kitchen", 4.0, 4.0)])
+    cabinet = d.add_fixture("kitchencabinet", 2.0, 0.34, FACING["+y"], states={"CLOSED"})
+    cup = d.add_prop("cup", inside=cabinet, at=(0.3, 0.0))
+    d.place_robot(2.0, 1.6, math.pi / 2)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    for action in (Action("WALK", (cabinet,)), Action("OPEN", (cabinet,))):
+        assert ex.execute(action).success
+    assert world.state().has(ROBOT, "CLOSE", cup)
+    result = ex.execute(Action("GRAB", (cup,)))
+    assert result.success, result.message
