@@ -4,7 +4,8 @@ The benchmark's train split has 239 tasks in 20 houses; a model trained from scr
 `TrainingData` draws the same training templates (never a held-out one) in further procedural
 houses (never a held-out house: a seed of a held-out split is refused), with the dataset
 builder's own rules, and keeps a few houses apart for validation loss. Building takes minutes, so
-the tasks and their start graphs are cached as JSONL under `cache_dir`, keyed by the config.
+the tasks and their start graphs are cached as JSONL under `cache_dir`, keyed by the config and
+the houses' fingerprints.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from tqdm import tqdm
 from embodied.errors import UsageError
 from embodied.evaluation.identity import digest
 from embodied.tasks.dataset import DatasetConfig, iter_tasks, split_plan
-from embodied.tasks.spec import TaskSpec
+from embodied.tasks.spec import SceneRef, TaskSpec, load_scene, scene_fingerprint
 from planner.data import Example, Role, example_of
 
 FORMAT = 3  # of the cached examples; bumped when `Example` gains a field or the task text changes
@@ -46,7 +47,13 @@ class TrainingData:
         """Supervised examples of `split` ("train" or "validation"), built once and cached."""
         self.check()
         scenes = self.scenes if split == "train" else self.validation_scenes
-        key = digest({"scenes": scenes, "tasks_per_pair": self.tasks_per_pair, "templates": self.templates(), "format": FORMAT})
+        # Keyed by the houses themselves, not only their seeds: a generator change that re-draws a house rebuilds the cache.
+        houses = [
+            scene_fingerprint(load_scene(SceneRef("procedural", s)))
+            for s in tqdm(scenes, desc=f"houses ({split})", unit="house", leave=False)
+        ]
+        key = digest({"scenes": scenes, "houses": houses, "tasks_per_pair": self.tasks_per_pair, "templates": self.templates(),
+                      "format": FORMAT})  # fmt: skip
         path = Path(self.cache_dir) / f"{split}-{key}.jsonl"
         if path.is_file():
             return [_from_json(json.loads(line)) for line in path.read_text().splitlines() if line.strip()]

@@ -260,3 +260,31 @@ def test_a_door_that_walls_in_the_robot_pulling_it_is_caught(counter, mirrored, 
     feet = [fixture_footprint(fridge)] + ([box(4.5, 1.91, 5.70, 2.67)] if counter else [])
     house.free = box(4.5, 0.05, 8.9, 4.3).buffer(-cfg.robot_radius).difference(unary_union(feet).buffer(cfg.robot_radius))
     assert house.pull_walls_in(fridge) is walled_in
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1001, 1016])  # training houses whose open fixture doors walled other fixtures off
+def test_an_open_fixture_door_leaves_every_other_fixture_reachable(seed):
+    """With the room doors open and any one floor fixture's doors open as far as OPEN opens them,
+    the base can still drive to every other floor fixture (the skills' own grid and approach
+    poses, not the generator's floor polygons). Before the rule, a fridge door opened in house
+    1001 and a bathroom cabinet's in house 1016 cut the robot off from the rest of the house."""
+    from embodied.physics.world import World
+    from embodied.tasks.spec import StateEdit, apply_edits
+    from skills.executor import SkillExecutor
+    from skills.locomotion import node_bounds
+    from skills.navigation import approach_poses, can_dock_from, reachable_region
+
+    house = generate_house(seed)
+    doors = tuple(StateEdit(d.door_id, "OPEN") for d in house.doorways if d.door_id is not None)
+    floor = [f for f in house.fixtures if f.mounted_on is None]
+    cut_off = []
+    for fx in (f for f in floor if open_leaves(f)):
+        ctx = SkillExecutor(World.from_spec(apply_edits(house, (*doors, StateEdit(fx.id, "OPEN"))))).ctx
+        grid, here = ctx.grid(), ctx.base_pose()
+        region = reachable_region(grid, here.xy, ctx.config.nav, here.yaw)
+        for other in (o for o in floor if o.id != fx.id):
+            lo, hi = node_bounds(ctx, other.id)
+            if not any(can_dock_from(region, grid, p) for p in approach_poses(grid, lo[:2], hi[:2], ctx.config.nav, here)):
+                cut_off.append(f"{other.class_name} {other.id} with {fx.class_name} {fx.id} open")
+    assert not cut_off, cut_off

@@ -83,6 +83,13 @@ class GeneratorConfig:
     attempts: int = 40
 
 
+def _part_of(free, points: list[Point]) -> list[int | None]:
+    """For each point, the index of the part of `free` (a polygon or several) that holds it, or None."""
+    parts = list(free.geoms) if free.geom_type == "MultiPolygon" else [free]
+    grown = [part.buffer(0.02) for part in parts]
+    return [next((i for i, part in enumerate(grown) if part.contains(p)), None) for p in points]
+
+
 class GenerationError(RuntimeError):
     """The generator could not satisfy its constraints (widen the config ranges)."""
 
@@ -139,7 +146,7 @@ class _House:
         self.choose_hinge_sides()
         if any(self.door_covers_zone(fx) for fx in self.fixtures):  # the hinge chosen for other neighbours walls one off
             raise _Retry
-        if any(self.front_is_crowded(fx) or self.pull_walls_in(fx) for fx in self.fixtures):
+        if any(self.front_is_crowded(fx) or self.pull_walls_in(fx) or self.leaves_cut_off(fx) for fx in self.fixtures):
             raise _Retry
         self.draw_states()
         self.scene = self._spec(self._placeholder_robot())
@@ -277,6 +284,20 @@ class _House:
                 return True
         return False
 
+    def leaves_cut_off(self, fx: FixtureSpec) -> bool:
+        """Whether the doors of floor fixture `fx`, opened as far as tasks open them, cut the floor
+        where the robot works at another fixture off the floor where it works at a third, with the
+        room doors hung as chosen (`free_with_doors`). A dishwasher by a doorway, its door swung
+        open towards the room door's leaf, walls the doorway in: nothing beyond is reachable."""
+        leaves = open_leaves(fx, self.cfg.task_open_fraction)
+        if fx.mounted_on is not None or not leaves:
+            return False
+        stands = [self.stand_point(o) for o in self.fixtures if o.id != fx.id and o.mounted_on is None]
+        before = _part_of(self.free_with_doors, stands)
+        after = _part_of(self.free_with_doors.difference(unary_union(leaves).buffer(self.cfg.robot_radius)), stands)
+        joined_before = {(a, b) for a in range(len(stands)) for b in range(a) if before[a] == before[b] is not None}
+        return any(after[a] is None or after[a] != after[b] for a, b in joined_before)
+
     def _floor_beside(self, leaves) -> Polygon:
         """The free floor of the house (`self.free`) less what open `leaves` stand on or cut off."""
         free = self.free.difference(unary_union(leaves).buffer(self.cfg.robot_radius))
@@ -382,6 +403,7 @@ class _House:
             _, d.opens_into, d.hinge_side, leaf = best
             taken.append(leaf.buffer(pad))
             free = free.difference(leaf.buffer(r))
+        self.free_with_doors = free  # the free floor with every room door open as hung
 
     def stand_point(self, fx: FixtureSpec) -> Point:
         """Where the robot's base centre stands to use a fixture: in front, clear of its face."""

@@ -4,8 +4,8 @@ The held-out splits' houses (seeds 100-107) are fixed, so every bug found in the
 makes them a little less held out. `fresh_dataset(n, seed)` draws `n` seeds from a range far
 from every seed the project uses (`FRESH_SEEDS`), builds their tasks with the dataset builder's
 own rules (the training templates as `novel_scene`, the held-out ones as `both_novel`) and caches
-the dataset folder by (n, seed), so anyone can check how skills and planners generalize to houses
-nobody has looked at:
+the dataset folder by (n, seed), rebuilt when the generator has changed one of its houses since,
+so anyone can check how skills and planners generalize to houses nobody has looked at:
 
     embodied evaluate --planner oracle --fresh-scenes 20 --seed 7 --split novel_scene --json ...
 """
@@ -19,7 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from embodied.errors import UsageError
-from embodied.tasks.dataset import DatasetConfig, build_dataset
+from embodied.tasks.dataset import DatasetConfig, build_dataset, check_fresh, load_split
+from embodied.tasks.spec import StaleTaskError
 
 FRESH_SEEDS = range(1_000_000, 2**31 - 1)  # procedural seeds below 1,000,000 are the project's (datasets, training houses)
 FRESH_SPLITS = ("novel_scene", "both_novel")  # a fresh house is never a training house
@@ -47,10 +48,19 @@ def fresh_dataset(n: int, seed: int, root: str | Path = FRESH_ROOT) -> Path:
     cfg = fresh_config(n, seed)
     folder = Path(root) / f"n{n}-seed{seed}"
     card = folder / "data_card.json"
-    if card.is_file() and json.loads(card.read_text()).get("held_out_scenes") == list(cfg.novel_scenes):
+    if card.is_file() and json.loads(card.read_text()).get("held_out_scenes") == list(cfg.novel_scenes) and _current(folder):
         return folder
     build_dataset(folder, cfg)
     return folder
+
+
+def _current(folder: Path) -> bool:
+    """Whether the cached tasks were built in the houses the generator builds today."""
+    try:
+        check_fresh([t for split in FRESH_SPLITS for t in load_split(folder / f"{split}.jsonl")])
+    except (StaleTaskError, UsageError):
+        return False
+    return True
 
 
 def check_fresh_split(split: str) -> None:
