@@ -18,8 +18,8 @@ from tqdm import tqdm
 
 from embodied.errors import UsageError
 from embodied.evaluation.identity import digest
-from embodied.tasks.dataset import DatasetConfig, iter_tasks, split_plan
-from embodied.tasks.spec import SceneRef, TaskSpec, load_scene, scene_fingerprint
+from embodied.tasks.dataset import DatasetConfig, house_fingerprint, iter_tasks, split_plan
+from embodied.tasks.spec import TaskSpec
 from planner.data import Example, Role, example_of
 
 FORMAT = 3  # of the cached examples; bumped when `Example` gains a field or the task text changes
@@ -48,10 +48,7 @@ class TrainingData:
         self.check()
         scenes = self.scenes if split == "train" else self.validation_scenes
         # Keyed by the houses themselves, not only their seeds: a generator change that re-draws a house rebuilds the cache.
-        houses = [
-            scene_fingerprint(load_scene(SceneRef("procedural", s)))
-            for s in tqdm(scenes, desc=f"houses ({split})", unit="house", leave=False)
-        ]
+        houses = [house_fingerprint(s) for s in tqdm(scenes, desc=f"houses ({split})", unit="house", leave=False)]
         key = digest({"scenes": scenes, "houses": houses, "tasks_per_pair": self.tasks_per_pair, "templates": self.templates(),
                       "format": FORMAT})  # fmt: skip
         path = Path(self.cache_dir) / f"{split}-{key}.jsonl"

@@ -83,9 +83,13 @@ class GeneratorConfig:
     attempts: int = 40
 
 
-def _part_of(free, points: list[Point]) -> list[int | None]:
-    """For each point, the index of the part of `free` (a polygon or several) that holds it, or None."""
-    parts = list(free.geoms) if free.geom_type == "MultiPolygon" else [free]
+def _parts(free) -> list[Polygon]:
+    """The polygons of `free` (one, or the parts of a MultiPolygon)."""
+    return list(free.geoms) if free.geom_type == "MultiPolygon" else [free]
+
+
+def _part_of(parts: list[Polygon], points: list[Point]) -> list[int | None]:
+    """For each point, the index of the part (within 2 cm) that holds it, or None."""
     grown = [part.buffer(0.02) for part in parts]
     return [next((i for i, part in enumerate(grown) if part.contains(p)), None) for p in points]
 
@@ -293,16 +297,18 @@ class _House:
         if fx.mounted_on is not None or not leaves:
             return False
         stands = [self.stand_point(o) for o in self.fixtures if o.id != fx.id and o.mounted_on is None]
-        before = _part_of(self.free_with_doors, stands)
-        after = _part_of(self.free_with_doors.difference(unary_union(leaves).buffer(self.cfg.robot_radius)), stands)
-        joined_before = {(a, b) for a in range(len(stands)) for b in range(a) if before[a] == before[b] is not None}
-        return any(after[a] is None or after[a] != after[b] for a, b in joined_before)
+        before = _part_of(_parts(self.free_with_doors), stands)
+        after = _part_of(_parts(self.free_with_doors.difference(unary_union(leaves).buffer(self.cfg.robot_radius))), stands)
+        for home in set(before) - {None}:  # stands joined before must still be joined, and on the floor
+            now = [a for b, a in zip(before, after, strict=True) if b == home]
+            if len(now) > 1 and (None in now or len(set(now)) > 1):
+                return True
+        return False
 
     def _floor_beside(self, leaves) -> Polygon:
         """The free floor of the house (`self.free`) less what open `leaves` stand on or cut off."""
         free = self.free.difference(unary_union(leaves).buffer(self.cfg.robot_radius))
-        parts = list(free.geoms) if free.geom_type == "MultiPolygon" else [free]
-        return max(parts, key=lambda part: part.area).buffer(0.02)
+        return max(_parts(free), key=lambda part: part.area).buffer(0.02)
 
     def front_depth(self, cls) -> float:
         """Free floor in front of a fixture: the approach depth, or more for a hinged door that
@@ -333,15 +339,9 @@ class _House:
         r = self.cfg.robot_radius
         floor = unary_union([_rect_poly(room.rect) for room in self.layout.rooms] + self.layout.passages())
         free = floor.buffer(-r).difference(unary_union(self.footprints).buffer(r))
-        parts = list(free.geoms) if free.geom_type == "MultiPolygon" else [free]
-        stands = [self.stand_point(fx) for fx in self.fixtures]
-        homes = set()
-        for p in stands:
-            home = next((i for i, part in enumerate(parts) if part.buffer(0.02).contains(p)), None)
-            if home is None:
-                raise _Retry
-            homes.add(home)
-        if len(homes) != 1:
+        parts = _parts(free)
+        homes = set(_part_of(parts, [self.stand_point(fx) for fx in self.fixtures]))
+        if None in homes or len(homes) != 1:
             raise _Retry
         self.free = parts[homes.pop()]
 
@@ -393,7 +393,7 @@ class _House:
                     leaf = room_door_leaf(d, centers[into])
                     swept = leaf.buffer(pad)
                     left = free.difference(leaf.buffer(r))
-                    parts = sorted(left.geoms if left.geom_type == "MultiPolygon" else [left], key=lambda p: -p.area)
+                    parts = sorted(_parts(left), key=lambda p: -p.area)
                     split = sum(1 for p in stands if not parts[0].buffer(0.02).contains(p))  # stands cut off
                     overlap = sum(swept.intersection(z).area for z in self.work_zones.values())
                     overlap += sum(swept.intersection(z).area for z in [*self.footprints, *taken])

@@ -25,7 +25,7 @@ import zlib
 from collections import Counter, defaultdict
 from collections.abc import Iterator
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -91,8 +91,9 @@ def _scene(seed: int) -> SceneSpec:
     return load_scene(SceneRef("procedural", seed))
 
 
-@lru_cache(maxsize=64)
-def _fingerprint(seed: int) -> str:
+@cache
+def house_fingerprint(seed: int) -> str:
+    """`scene_fingerprint` of procedural house `seed` as the generator builds it today (kept per process)."""
     return scene_fingerprint(_scene(seed))
 
 
@@ -132,7 +133,7 @@ def make_task(template: TaskTemplate, seed: int, k: int, split: str, cfg: Datase
         id=f"{template.name}-s{seed}-{k}", title=title[0].upper() + title[1:], description=description, template=template.name,
         scene=SceneRef("procedural", seed), goal=draft.goal, initial_edits=edits,
         expert_plan=tuple(a.script(names) for a in plan), split=split,
-        metadata={"tools": list(draft.tools), "steps": len(plan), "scene_fingerprint": _fingerprint(seed)},
+        metadata={"tools": list(draft.tools), "steps": len(plan), "scene_fingerprint": house_fingerprint(seed)},
     )  # fmt: skip
 
 
@@ -281,6 +282,6 @@ def check_fresh(tasks: list[TaskSpec]) -> None:
     """Refuse tasks whose house the generator no longer builds the same way (`StaleTaskError`)."""
     for t in tasks:
         expected = t.metadata.get("scene_fingerprint")
-        if expected and t.scene.kind == "procedural" and _fingerprint(t.scene.seed) != expected:
+        if expected and t.scene.kind == "procedural" and house_fingerprint(t.scene.seed) != expected:
             raise StaleTaskError(f"task {t.id}: house {t.scene.key()} is not the one the task was built in (the generator changed "
                                  "since); rebuild the dataset with `embodied dataset build`")  # fmt: skip
