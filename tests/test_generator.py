@@ -262,6 +262,31 @@ def test_a_door_that_walls_in_the_robot_pulling_it_is_caught(counter, mirrored, 
     assert house.pull_walls_in(fridge) is walled_in
 
 
+@pytest.mark.parametrize("stove_x, fridge_y, walled_in", [(2.30, 1.13, True), (None, 1.13, False), (2.30, 2.60, False)])
+def test_a_door_pulled_open_along_a_wall_that_pins_the_robot_is_caught(stove_x, fridge_y, walled_in):
+    """A fridge on the east wall of a kitchen, hinged on its south edge near the south wall, a
+    stove on that wall: pulled open, the door lies along the wall, too close to it for the base's
+    usual stand, and the base ends squeezed between leaf and wall with the stove closing the way
+    round the tip (walled in, in house 1018 and fresh house 172010760; the fridge stuck part-way,
+    in house 15). Without the stove the base walks out round the tip; with the fridge further
+    north it stands in the open room."""
+    from shapely.geometry import box
+    from shapely.ops import unary_union
+
+    from embodied.scene.generator import _House
+    from embodied.scene.spec import FixtureSpec
+
+    cfg = GeneratorConfig()
+    house = _House(np.random.default_rng(0), cfg, 0)
+    fridge = FixtureSpec(id=2, class_name="fridge", room_id=1, x=4.06, y=fridge_y, yaw=math.pi / 2)
+    feet = [fixture_footprint(fridge)] + ([box(stove_x - 0.38, 0.06, stove_x + 0.38, 0.71)] if stove_x else [])
+    room = box(0.05, 0.05, 4.42, 4.48)
+    house.free = room.buffer(-cfg.robot_radius).difference(unary_union(feet).buffer(cfg.robot_radius))
+    s = cfg.squeeze_radius
+    house.free_squeezed = room.buffer(-s).difference(unary_union(feet).buffer(s))
+    assert house.pull_walls_in(fridge) is walled_in
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [1001, 1016])  # training houses whose open fixture doors walled other fixtures off
 def test_an_open_fixture_door_leaves_every_other_fixture_reachable(seed):

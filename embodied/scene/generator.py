@@ -76,11 +76,23 @@ class GeneratorConfig:
     leaf_clearance: float = 0.12  # m kept between a fixture door left open and where the robot works at other fixtures
     task_open_fraction: float = 0.9  # of a door's travel: how far the OPEN skill opens it
     pull_standoff: float = 0.5  # m from a door's outer face to the base centre when the robot has pulled it open
+    squeeze_radius: float = 0.25  # m: the half-width of the narrowest gap the base passes, edging out of a pocket
     hinge_conflict_area: float = 0.02  # m^2 of neighbours' floor an open door may cover before it is hinged the other way...
     hinge_clear_area: float = 0.01  # ...where, hinged the other way, it covers no more than this
     switch_on_probability: float = 0.3
     dirty_probability: float = 0.3
     attempts: int = 40
+
+
+def _handle_and_outer_normal(fx: FixtureSpec, leaf) -> tuple[np.ndarray, np.ndarray]:
+    """The handle of an open `leaf` of `fx` (world xy, 10 cm in from its tip) and the unit normal
+    of the leaf's outer face, the one that looks away from the fixture's body."""
+    hinge, tip = (np.array(c) for c in leaf.coords)
+    along = (tip - hinge) / max(float(np.linalg.norm(tip - hinge)), 1e-9)
+    out = np.array([-along[1], along[0]])
+    if float(np.dot(out, np.array([fx.x, fx.y]) - hinge)) > 0:
+        out = -out
+    return tip - 0.1 * along, out
 
 
 def _parts(free) -> list[Polygon]:
@@ -268,25 +280,50 @@ class _House:
 
     def pull_walls_in(self, fx: FixtureSpec) -> bool:
         """Whether pulling a door of floor fixture `fx` open walls the robot in: where its base
-        ends the pull (`pull_standoff` out from the leaf's outer face, by the handle at its tip)
-        is free floor that the open leaves cut off from the rest of the house. A fridge hinged
-        next to a counter, its door pulled open into the gap between them, is the case. (Where
-        that point lies off the free floor, by a wall, the robot pulls from elsewhere, and the
-        rule does not judge.)"""
+        ends the pull is floor that the open leaves cut off from the rest of the house. It ends
+        `pull_standoff` out from the leaf's outer face, by the handle at its tip, and the rule
+        asks whether that point is cut off. Where a wall or a neighbour stands closer, the base
+        ends squeezed in between or round the leaf's tip (`squeezed_pull_stands`), and the rule
+        asks whether every such point is cut off even for a base edging out at `squeeze_radius`.
+        A fridge hinged next to a counter, its door pulled open into the gap between them, is the
+        first case; a fridge by a wall, its door pulled open along it towards a neighbour that
+        closes the way round the tip, the second."""
         leaves = open_leaves(fx, self.cfg.task_open_fraction)
         if fx.mounted_on is not None or not leaves:
             return False
-        floor = self._floor_beside(leaves)
+        floor, squeezed = self._floor_beside(leaves), None
         for leaf in leaves:
-            hinge, tip = (np.array(c) for c in leaf.coords)
-            along = (tip - hinge) / max(float(np.linalg.norm(tip - hinge)), 1e-9)
-            out = np.array([-along[1], along[0]])
-            if float(np.dot(out, np.array([fx.x, fx.y]) - hinge)) > 0:  # the outer face looks away from the body
-                out = -out
-            stand = Point(*(tip - 0.1 * along + self.cfg.pull_standoff * out))
-            if self.free.contains(stand) and not floor.contains(stand):
+            handle, out = _handle_and_outer_normal(fx, leaf)
+            stand = Point(*(handle + self.cfg.pull_standoff * out))
+            if self.free.contains(stand):
+                if not floor.contains(stand):
+                    return True
+                continue
+            stands = self.squeezed_pull_stands(handle, out, leaf)
+            if not stands:
+                continue
+            if squeezed is None:
+                r = self.cfg.squeeze_radius
+                parts = _parts(self.free_squeezed.difference(unary_union(leaves).buffer(r)))
+                squeezed = max(parts, key=lambda part: part.area).buffer(0.02)
+            if not any(squeezed.contains(p) for p in stands):
                 return True
         return False
+
+    def squeezed_pull_stands(self, handle: np.ndarray, out: np.ndarray, leaf) -> list[Point]:
+        """Where a base squeezed to `squeeze_radius` may end a pull whose nominal stand is taken:
+        the points within arm's reach of `handle` (`pull_standoff`, and a little less), on the
+        side of the leaf's outer face and round its tip, that are clear of the floor's edges and
+        the open leaf."""
+        hinge, tip = (np.array(c) for c in leaf.coords)
+        along = (tip - hinge) / max(float(np.linalg.norm(tip - hinge)), 1e-9)
+        clear = self.free_squeezed.difference(leaf.buffer(self.cfg.squeeze_radius))
+        points = []
+        for distance in (self.cfg.pull_standoff, 0.8 * self.cfg.pull_standoff):
+            for angle in np.radians(np.linspace(-60.0, 90.0, 11)):  # from the outer normal towards the hinge (-) and past the tip (+)
+                p = handle + distance * (math.cos(angle) * out + math.sin(angle) * along)
+                points.append(Point(*p))
+        return [p for p in points if clear.contains(p)]
 
     def leaves_cut_off(self, fx: FixtureSpec) -> bool:
         """Whether the doors of floor fixture `fx`, opened as far as tasks open them, cut the floor
@@ -344,6 +381,8 @@ class _House:
         if None in homes or len(homes) != 1:
             raise _Retry
         self.free = parts[homes.pop()]
+        s = self.cfg.squeeze_radius  # the same floor, for a base squeezing through
+        self.free_squeezed = floor.buffer(-s).difference(unary_union(self.footprints).buffer(s))
 
     def choose_hinge_sides(self) -> None:
         """Hinge each fixture door on the edge from which, opened as far as tasks open it, it stands
