@@ -29,6 +29,7 @@ DROP_HEIGHTS = (DROP_HEIGHT, 0.05)  # release heights tried in interiors, lowest
 WRIST_ABOVE_SITE = 0.25  # m of gripper and wrist above the grasp site in a top grasp
 PALM_MARGIN = 0.09  # m kept between an object and the side walls of a cabinet (the palm is 0.17 m wide)
 PALM_WIDTH = 0.17  # m, across the palm
+WIPE_CLEARANCE = 0.06  # m between a wiped patch and its neighbours: the palm above overhangs the object by about this
 PALM_BAND = 0.05  # m above and below the grasp height that a level hand and its wrist fill
 LANE_BLOCKED_PENALTY = 10.0  # spot score added where a prop stands between the spot and the opening
 BASIN_RELEASE_ABOVE_RIM = 0.02  # m between an open basin's rim and the bottom of an object let go into it from a level hand
@@ -97,8 +98,11 @@ def footprint(held: HeldGeometry, gripper: np.ndarray) -> tuple[np.ndarray, np.n
     return corners, np.abs(corners).max(axis=0)
 
 
-def free_spots(ctx: SkillContext, regions: list[RegionBinding], held: HeldGeometry, gripper_at) -> list[Spot]:
-    """Collision-free object positions in the regions, the most reachable first.
+def free_spots(
+    ctx: SkillContext, regions: list[RegionBinding], held: HeldGeometry, gripper_at, clearance: float = PLACE_CLEARANCE
+) -> list[Spot]:
+    """Collision-free object positions in the regions, the most reachable first, `clearance` (m)
+    clear of the neighbours all round.
 
     `gripper_at(region, position)` gives the gripper rotation the object would be placed with, so
     the object's real (rotated) footprint is checked. Obstacles are the other props and appliances
@@ -114,13 +118,15 @@ def free_spots(ctx: SkillContext, regions: list[RegionBinding], held: HeldGeomet
                 obstacles.append(world_aabb(m, d, geoms))
     base = ctx.base_pose()
     for step in SPOT_GRID:  # a finer grid only where the coarse one finds no room (a tight cabinet)
-        spots = _spots_on_grid(ctx, regions, held, gripper_at, obstacles, base.xy, step)
+        spots = _spots_on_grid(ctx, regions, held, gripper_at, obstacles, base.xy, step, clearance)
         if spots:
             break
     return spots
 
 
-def _spots_on_grid(ctx: SkillContext, regions, held: HeldGeometry, gripper_at, obstacles, base_xy: np.ndarray, step: float) -> list[Spot]:
+def _spots_on_grid(
+    ctx: SkillContext, regions, held: HeldGeometry, gripper_at, obstacles, base_xy: np.ndarray, step: float, clearance: float
+) -> list[Spot]:
     spots = []
     obstacle_lo = np.array([o[0] for o in obstacles], float).reshape(-1, 3)  # (N, 3) world boxes, tested all at once
     obstacle_hi = np.array([o[1] for o in obstacles], float).reshape(-1, 3)
@@ -140,8 +146,8 @@ def _spots_on_grid(ctx: SkillContext, regions, held: HeldGeometry, gripper_at, o
                 local = (corners + p[:2] - center[:2]) @ rot[:2, :2]
                 if np.any(np.abs(local[:, 0]) > hx - side) or np.any(np.abs(local[:, 1]) > hy - 0.005):
                     continue
-                lo = np.array([*(p[:2] - half - PLACE_CLEARANCE), p[2] + 0.002])
-                hi = np.array([*(p[:2] + half + PLACE_CLEARANCE), p[2] + held.height])
+                lo = np.array([*(p[:2] - half - clearance), p[2] + 0.002])
+                hi = np.array([*(p[:2] + half + clearance), p[2] + held.height])
                 if np.any(np.all(lo < obstacle_hi, axis=1) & np.all(obstacle_lo < hi, axis=1)):
                     continue
                 lane_blocked = band is not None and _lane_blocked(
@@ -477,36 +483,60 @@ def put_back(ctx: SkillContext) -> None:
 
 
 def wipe(ctx: SkillContext, target: int, strokes: int = 2, stroke: float = 0.12) -> None:
-    """Lower the held object onto a surface of `target` and rub it back and forth in contact."""
+    """Lower the held object onto a surface of `target` and rub it back and forth in contact.
+
+    The palm above the object is wider than the object: patches `WIPE_CLEARANCE` clear of the
+    neighbours come first, and where the arm still cannot get down to one (by a microwave's
+    handle) it backs out and tries the next (`spots_to_try`), up to `approach_attempts` of them."""
     assert ctx.held is not None
-    idx, c = ctx.world.scene.index, ctx.controller
+    idx = ctx.world.scene.index
     regions = [r for r in idx.regions_of(target) if r.kind == "surface"]
     held = held_geometry(ctx)
     site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
-    spots = free_spots(ctx, regions, held, lambda region, p: _gripper_rotation(ctx, region, p, site, _reach_from(ctx, region)))
+
+    def gripper_at(region, p):
+        return _gripper_rotation(ctx, region, p, site, _reach_from(ctx, region))
+
+    # Patches with room for the palm first; on a crowded surface, any patch the object fits.
+    spots = free_spots(ctx, regions, held, gripper_at, WIPE_CLEARANCE) or free_spots(ctx, regions, held, gripper_at)
     if not spots:
         raise SkillFailure(FailureKind.NO_SPACE, "plan", "there is no clear patch of {0} to wipe")
-    spot = spots[0]
+    tries = spots_to_try(spots)[: ctx.config.approach_attempts]
+    for k, spot in enumerate(tries):
+        try:
+            return _wipe_at(ctx, target, spot, min(stroke, _free_run(ctx, spots, spot, region_world(ctx, spot.region)[1][:, 0])), strokes)
+        except SkillFailure as failure:
+            if failure.kind is not FailureKind.UNREACHABLE or k == len(tries) - 1:
+                raise
+
+
+def _wipe_at(ctx: SkillContext, target: int, spot: Spot, stroke: float, strokes: int) -> None:
+    """WIPE at one spot: position the base, lower the object into contact, rub `strokes` times
+    `stroke` m either way along the region's width, lift it off. UNREACHABLE after backing out."""
+    idx, c = ctx.world.scene.index, ctx.controller
+    held = held_geometry(ctx)
+    site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
     _, region_rot = region_world(ctx, spot.region)
-    stroke = min(stroke, _free_run(ctx, spots, spot, region_rot[:, 0]))
     poses = _place_poses(ctx, spot, site, held)
     lo, hi = host_bounds(ctx, target, [])
     avoid = support_geoms(ctx, target, spot.position[2])
     near = poses["place"].translation()
     position_for(ctx, lambda xy: _listed(_place_poses(ctx, spot, site, held, xy)), lo[:2], hi[:2], near=near, avoid=avoid, host=target)
     poses = _place_poses(ctx, spot, site, held)
-    transfer(ctx, poses["entry"], "approach", near=near, avoid=avoid)
-    reach(ctx, poses["pre"], "approach", near=near, avoid=avoid)
-    contact = poses["place"].translation() - [0, 0, DROP_HEIGHT + 0.004]
-    rot = poses["place"].rotation().as_matrix()
-    reach(ctx, se3(contact, rot), "wipe", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02, track_tolerance=0.04)
-    lateral = region_rot[:, 0]
-    touched = False
-    held_body = idx.props[ctx.held.node_id].body_id
-    for k in range(2 * strokes):
-        end = contact + lateral * (stroke if k % 2 == 0 else -stroke)
-        reach(ctx, se3(end, rot), "wipe", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02, track_tolerance=0.04)
-        touched |= _touches(ctx, held_body, target)
+    held_body, touched = idx.props[ctx.held.node_id].body_id, False
+    try:
+        transfer(ctx, poses["entry"], "approach", near=near, avoid=avoid)
+        reach(ctx, poses["pre"], "approach", near=near, avoid=avoid)
+        contact = poses["place"].translation() - [0, 0, DROP_HEIGHT + 0.004]
+        rot = poses["place"].rotation().as_matrix()
+        for k in range(2 * strokes + 1):  # down into contact, then the strokes
+            end = contact + region_rot[:, 0] * (0.0 if k == 0 else stroke if k % 2 else -stroke)
+            reach(ctx, se3(end, rot), "wipe", speed=ctx.config.fine_speed, near=near, avoid=avoid, tolerance=0.02, track_tolerance=0.04)
+            touched |= _touches(ctx, held_body, target)
+    except SkillFailure as failure:
+        if failure.kind is FailureKind.UNREACHABLE:
+            back_out(ctx, [poses["pre"], poses["entry"]], "wipe", near=near, avoid=avoid)
+        raise
     reach(ctx, poses["pre"], "retreat", near=near, avoid=avoid, tolerance=0.03)
     reach(ctx, poses["exit"], "retreat", near=near, avoid=avoid, tolerance=0.03)
     fold_arm(ctx)

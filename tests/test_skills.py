@@ -501,3 +501,21 @@ def test_open_leaves_the_robot_close_to_what_lies_at_the_far_side_of_the_shelf()
     assert world.state().has(ROBOT, "CLOSE", cup)
     result = ex.execute(Action("GRAB", (cup,)))
     assert result.success, result.message
+
+
+def test_wipe_by_a_microwave_finds_a_patch_the_palm_can_get_down_to():
+    """A sponge wiped on a counter beside a microwave: the patch the object alone fits next to
+    the microwave leaves the palm above it against the microwave (stopped by it here; 2.5 cm short
+    of the counter, by its door handle, in fresh house 371731414). WIPE takes a patch with room
+    for the palm (and would back out and try another), and the counter comes out clean."""
+    d = SceneDraft("wipe_by_microwave", rooms=[("kitchen", 4.3, 4.4)])
+    counter = d.add_fixture("kitchencounter", 0.36, 3.4, FACING["+x"], states={"DIRTY"})
+    d.add_fixture("microwave", 0.29, 3.47, FACING["+x"], mounted_on=counter, states={"CLOSED", "OFF"})
+    sponge = d.add_prop("washingsponge", on=counter, at=(0.4, 0.04))
+    d.place_robot(1.3, 3.0, math.pi)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    for action in (Action("WALK", (sponge,)), Action("GRAB", (sponge,)), Action("WALK", (counter,)), Action("WIPE", (counter,))):
+        result = ex.execute(action)
+        assert result.success, (action.verb, result.message)
+    assert "CLEAN" in world.state().nodes[counter].states
