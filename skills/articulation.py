@@ -187,14 +187,15 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
         try:
             position_for(ctx, handle_poses, lo, hi, near=pos, avoid=touch,
                          what="the handle of {0}", host=node, facing=-rot[:, 0], max_path=limit)  # fmt: skip
+            _wait_at_rest(ctx, art)
+            pos, rot = grip_frame(ctx, art, site)
+            pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
+            transfer(ctx, se3(pre, rot), "approach", near=pos, avoid=touch, fingers=0.04)
             break
-        except SkillFailure as failure:
+        except SkillFailure as failure:  # no base pose, or the arm got stuck on its way: the next site
             if failure.kind is not FailureKind.UNREACHABLE or k == len(attempts) - 1:
                 raise
-    _wait_at_rest(ctx, art)
-    pos, rot = grip_frame(ctx, art, site)
-    pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
-    transfer(ctx, se3(pre, rot), "approach", near=pos, avoid=touch, fingers=0.04)
+            fold_arm(ctx)
     _wait_at_rest(ctx, art)
     pos, rot = grip_frame(ctx, art, site)  # the leaf may have been nudged on the way
     if float(np.linalg.norm(pos - rot[:, 0] * ctx.config.pregrasp_offset - pre)) > 0.01:

@@ -519,3 +519,30 @@ def test_wipe_by_a_microwave_finds_a_patch_the_palm_can_get_down_to():
         result = ex.execute(action)
         assert result.success, (action.verb, result.message)
     assert "CLEAN" in world.state().nodes[counter].states
+
+
+def test_close_takes_the_door_another_way_when_the_arm_gets_stuck_on_its_way_to_the_handle(monkeypatch):
+    """The base pose for a handle is chosen by offline IK; from there the arm may still get stuck
+    on its way to the handle (by the fridge's own side, fresh house 1139884534). CLOSE then folds
+    the arm and takes the next way to hold the door (the leaf's edge, or the handle from a base
+    pose further off) instead of giving up."""
+    import skills.articulation as articulation
+
+    calls = []
+
+    def stuck_once(ctx, target, phase, **kw):
+        calls.append(phase)
+        if len(calls) == 1:
+            raise articulation.SkillFailure(FailureKind.UNREACHABLE, phase, "the arm cannot reach the required pose")
+        return real_transfer(ctx, target, phase, **kw)
+
+    real_transfer = articulation.transfer
+    world = World.from_spec(SPEC)
+    ex = SkillExecutor(world)
+    fridge = IDS["fridge"]
+    for action in (Action("WALK", (fridge,)), Action("OPEN", (fridge,))):
+        assert ex.execute(action).success
+    monkeypatch.setattr(articulation, "transfer", stuck_once)
+    result = ex.execute(Action("CLOSE", (fridge,)))
+    assert result.success, result.message
+    assert len(calls) >= 2 and _state(world, fridge, "CLOSED")
