@@ -1,7 +1,8 @@
 """A 2-D occupancy grid from the compiled model's geometry, inflated by the robot's footprint.
 
 Every collision geom that the base could hit (walls, fixtures, door leaves and drawers at their
-current joint values, props lying on the floor) is rasterised by its world bounding box. The grid
+current joint values, props lying on the floor) is rasterised by its world bounding box, or, for
+a box turned away from the world axes (a door leaf part-way open), by its own outline. The grid
 is inflated with a Euclidean distance transform: a cell is free when the robot's circumscribed
 circle centred there touches nothing. Path costs grow near obstacles so paths keep clear.
 """
@@ -14,6 +15,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import ConvexHull, QhullError
+from skimage.draw import polygon, polygon_perimeter
 
 from embodied.physics.world import World
 from embodied.state.readout import geom_aabbs
@@ -53,10 +56,17 @@ class OccupancyGrid:
         geoms = np.flatnonzero(solid)
         lo, hi = geom_aabbs(m, d, geoms)  # (n, 3) each, all geoms at once
         low = (lo[:, 2] <= cfg.max_height) & ~(is_prop[body[geoms]] & (lo[:, 2] > cfg.prop_height))
+        outlines = footprint_outlines(m, d, geoms[low])
         cells_lo = np.round((lo[low, :2] - self.origin) / cfg.resolution).astype(int)  # every cell the box touches
         cells_hi = np.round((hi[low, :2] - self.origin) / cfg.resolution).astype(int)  # (cell i spans (i -+ 0.5) * resolution)
-        for (i0, j0), (i1, j1) in zip(cells_lo.tolist(), cells_hi.tolist(), strict=True):
-            occupied[max(i0, 0) : max(i1 + 1, 0), max(j0, 0) : max(j1 + 1, 0)] = True
+        for (i0, j0), (i1, j1), outline in zip(cells_lo.tolist(), cells_hi.tolist(), outlines, strict=True):
+            if outline is None:
+                occupied[max(i0, 0) : max(i1 + 1, 0), max(j0, 0) : max(j1 + 1, 0)] = True
+            else:  # a turned box (a door leaf part-way open): its own outline, not its much larger bounding box
+                cells = (outline - self.origin) / cfg.resolution
+                for draw in (polygon, polygon_perimeter):
+                    ii, jj = draw(cells[:, 0], cells[:, 1], shape=self.shape)
+                    occupied[ii, jj] = True
         # Outside the house counts as occupied.
         inside = np.zeros(self.shape, dtype=bool)
         for rect in idx.rooms.values():
@@ -131,3 +141,30 @@ class OccupancyGrid:
         a, b = np.asarray(a, float), np.asarray(b, float)
         n = int(np.ceil(np.linalg.norm(b - a) / (0.5 * self.config.resolution))) + 1
         return all(self.is_free(a + (b - a) * t) for t in np.linspace(0.0, 1.0, n))
+
+
+AXIS_ALIGNED_FILL = 0.9  # outline area over bounding-box area above which the bounding box is rasterised
+
+
+def footprint_outlines(model: mujoco.MjModel, data: mujoco.MjData, geoms: np.ndarray) -> list[np.ndarray | None]:
+    """For each geom, the convex outline (k, 2) (world xy, counter-clockwise) of its bounding box
+    (in its own frame) seen from above, or None where that outline is its world bounding box
+    (furniture square to the walls) or nearly fills it (`AXIS_ALIGNED_FILL`)."""
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)  # (8, 3)
+    rot = data.geom_xmat[geoms].reshape(-1, 3, 3)
+    centre = data.geom_xpos[geoms] + np.einsum("nij,nj->ni", rot, model.geom_aabb[geoms, :3])
+    corners = centre[:, None, :2] + np.einsum("nij,knj->nki", rot[:, :2, :], signs[:, None, :] * model.geom_aabb[geoms, 3:][None])
+    square = np.all(np.abs(np.abs(rot) - np.round(np.abs(rot))) < 1e-3, axis=(1, 2))  # turned by quarter turns only
+    out: list[np.ndarray | None] = []
+    for pts, exact in zip(corners, square, strict=True):
+        if exact:
+            out.append(None)
+            continue
+        span = pts.max(axis=0) - pts.min(axis=0)
+        try:
+            hull = ConvexHull(pts)
+        except QhullError:  # flat from above: the bounding box is exact enough
+            out.append(None)
+            continue
+        out.append(None if hull.volume >= AXIS_ALIGNED_FILL * float(span[0] * span[1]) else pts[hull.vertices])
+    return out

@@ -252,3 +252,31 @@ def test_base_turns_to_an_axis_of_a_leg_it_would_not_fit_along_at_its_heading():
     assert all(t <= 1e-9 for t in turns)  # only clockwise
     plain = list(time_parameterize(pts, math.pi / 2, None, cfg, dt, clockwise_only, lambda a, b, yaw: True))
     assert all(abs(yaw - math.pi / 2) < 1e-6 for _, _, yaw in plain)  # where it fits, it strafes as before
+
+
+def _leaf_panel(world) -> int:
+    m = world.model
+    return next(g for g in range(m.ngeom) if (m.geom(g).name or "").startswith("door_") and m.geom(g).name.endswith("panel"))
+
+
+def test_occupancy_grid_marks_an_open_door_by_its_outline_not_its_bounding_box(world):
+    """A room door open part-way stands across the world's axes: its bounding box is a third of a
+    metre wide, the leaf 4 cm. The grid marks the cells the leaf touches, so the floor in the
+    empty corner of that box stays usable (a box there closed the way to a cabinet between a
+    door leaf and a fridge's open door), and it never marks less than the leaf."""
+    m, d = world.model, world.data
+    panel = _leaf_panel(world)
+    grid = OccupancyGrid(world)
+    lo, hi = world_aabb(m, d, [panel])
+    assert min(hi[:2] - lo[:2]) > 0.2  # turned well away from the axes
+    rot, half, centre = d.geom_xmat[panel].reshape(3, 3)[:2, :2], m.geom_size[panel][:2], d.geom_xpos[panel][:2]
+    leaf_corners = [centre + rot @ (np.array(s) * half) for s in ((1, 1), (1, -1), (-1, 1), (-1, -1))]
+    box_corners = [lo[:2], np.array([lo[0], hi[1]]), hi[:2], np.array([hi[0], lo[1]])]
+    empty = max(box_corners, key=lambda c: min(float(np.linalg.norm(c - q)) for q in leaf_corners))
+    assert not grid.occupied[grid.to_cell(empty)]
+    (i0, j0), (i1, j1) = grid.to_cell(lo[:2]), grid.to_cell(hi[:2])
+    for i in range(i0, i1 + 1):
+        for j in range(j0, j1 + 1):
+            local = rot.T @ (grid.to_world((i, j)) - centre)
+            if np.all(np.abs(local) <= half):  # a cell whose centre lies on the leaf is marked
+                assert grid.occupied[i, j], (i, j)
