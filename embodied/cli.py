@@ -284,7 +284,13 @@ def cmd_dataset(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from embodied.bench import bench_main
 
-    if args.fresh_scenes is None:
+    if args.checkpoint is not None and args.target != "world-model":
+        raise UsageError(f"--checkpoint applies to `bench world-model` only, not `bench {args.target}`")
+    if args.checkpoint is not None:
+        if not Path(args.checkpoint).is_dir():
+            raise UsageError(f"--checkpoint {args.checkpoint}: no such checkpoint folder")
+        result = bench_main(args.target)(args.quick, Path(args.json), args.workers, checkpoint=args.checkpoint)
+    elif args.fresh_scenes is None:
         result = bench_main(args.target)(args.quick, Path(args.json), args.workers)
     elif args.target != "skills":
         raise UsageError(f"--fresh-scenes applies to `bench skills` only, not `bench {args.target}`")
@@ -419,6 +425,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="worker processes (bench skills)")
     p.add_argument("--fresh-scenes", type=int, default=None, help="bench skills: N houses never used before, drawn with --seed")
     p.add_argument("--seed", type=int, default=0, help="the draw of --fresh-scenes")
+    p.add_argument("--checkpoint", default=None, help="bench world-model: the checkpoint folder (default: the committed world model)")
     p.set_defaults(func=cmd_bench)
     return parser
 

@@ -298,3 +298,12 @@ def test_fresh_houses_are_refused_where_they_cannot_apply(capsys, tmp_path):
     _one_line_refusal(capsys, main(["evaluate", "--fresh-scenes", "2", "--dataset", out, "--json", out]), "not both")
     _one_line_refusal(capsys, main(["evaluate", "--fresh-scenes", "0", "--json", out]), "at least 1")
     _one_line_refusal(capsys, main(["bench", "world", "--fresh-scenes", "2", "--json", out]), "bench skills")
+
+
+def test_a_world_model_checkpoint_is_refused_where_it_cannot_apply(capsys, tmp_path):
+    from embodied.cli import main
+
+    out = str(tmp_path / "x.json")
+    _one_line_refusal(capsys, main(["bench", "world", "--checkpoint", str(tmp_path), "--json", out]), "bench world-model")
+    _one_line_refusal(capsys, main(["bench", "world-model", "--checkpoint", str(tmp_path / "none"), "--json", out]), "no such")
+    assert not (tmp_path / "x.json").exists()

@@ -11,7 +11,7 @@ verdict right), failure-kind accuracy, and exact sentence matches.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -106,12 +106,15 @@ def physical_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
     return rows
 
 
-def main(quick: bool, out: Path, workers: int | None = None) -> dict:
-    """The bench's entry point; runs in this process (`workers` unused)."""
+def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | None = None) -> dict:
+    """The bench's entry point; runs in this process (`workers` unused). `checkpoint`: a world
+    model's folder (default: the committed one)."""
     from planner.model import set_threads
     from planner.world_model import LearnedWorldModel
 
     cfg = WorldModelBenchConfig.quick() if quick else WorldModelBenchConfig()
+    if checkpoint is not None:
+        cfg = replace(cfg, checkpoint=str(checkpoint))
     set_threads(2)
     model = LearnedWorldModel(Path(cfg.checkpoint))
     sym, phys = symbolic_rows(model, cfg), physical_rows(model, cfg)
