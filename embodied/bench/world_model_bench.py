@@ -22,6 +22,7 @@ from embodied.manifest import write_manifest
 from embodied.paths import ASSETS_DIR
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import Corruption, corrupt
+from embodied.tasks.dataset import check_fresh
 
 HELD_OUT = ("novel_scene", "novel_task", "both_novel")
 SUCCESS, GOAL_UNMET = "success", "goal_unmet"
@@ -72,6 +73,7 @@ def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
     rng, kinds, rows = np.random.default_rng(cfg.seed), list(Corruption), []
     for split in cfg.splits:
         tasks = sorted(split_tasks(split, cfg.dataset), key=lambda t: t.id)[: cfg.tasks_per_split]
+        check_fresh(tasks)  # a dataset the generator has moved on from: one line, not a traceback mid-run
         for task in tqdm(tasks, desc=f"world model on {split}", unit="task"):
             e = example_of(task)
             plans = [e.target] + [corrupt(e.target, kinds[k % 3], SymbolicState.from_graph(e.graph), rng) for k in range(cfg.corruptions)]
