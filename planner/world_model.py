@@ -33,7 +33,7 @@ MAX_OUTCOME_TOKENS = 96
 
 @dataclass(frozen=True)
 class WorldModelConfig:
-    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=1.0))
+    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0))  # 1 epoch: success/failure 0.67, 3: 0.72
     data: TrainingData = field(default_factory=TrainingData)
     corruptions: int = 2  # corrupted copies of each expert plan (kinds in turn)
     pairs: str | None = None  # a planner's rounds' world_model_pairs.jsonl: its equilibria, labelled too
