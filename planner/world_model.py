@@ -33,7 +33,8 @@ MAX_OUTCOME_TOKENS = 96
 
 @dataclass(frozen=True)
 class WorldModelConfig:
-    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0))  # 1 epoch: success/failure 0.67, 3: 0.72
+    # 3 epochs: success/failure 0.72 and first failing step 0.17 on held-out plans (1 epoch: 0.67, 0.07)
+    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0))
     data: TrainingData = field(default_factory=TrainingData)
     corruptions: int = 2  # corrupted copies of each expert plan (kinds in turn)
     pairs: str | None = None  # a planner's rounds' world_model_pairs.jsonl: its equilibria, labelled too
