@@ -284,18 +284,18 @@ def cmd_dataset(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from embodied.bench import bench_main
 
-    if args.checkpoint is not None and args.target != "world-model":
-        raise UsageError(f"--checkpoint applies to `bench world-model` only, not `bench {args.target}`")
+    options: dict = {}  # what only some benches take
     if args.checkpoint is not None:
+        if args.target != "world-model":
+            raise UsageError(f"--checkpoint applies to `bench world-model` only, not `bench {args.target}`")
         if not Path(args.checkpoint).is_dir():
             raise UsageError(f"--checkpoint {args.checkpoint}: no such checkpoint folder")
-        result = bench_main(args.target)(args.quick, Path(args.json), args.workers, checkpoint=args.checkpoint)
-    elif args.fresh_scenes is None:
-        result = bench_main(args.target)(args.quick, Path(args.json), args.workers)
-    elif args.target != "skills":
-        raise UsageError(f"--fresh-scenes applies to `bench skills` only, not `bench {args.target}`")
-    else:
-        result = bench_main(args.target)(args.quick, Path(args.json), args.workers, fresh=(args.fresh_scenes, args.seed))
+        options["checkpoint"] = args.checkpoint
+    if args.fresh_scenes is not None:
+        if args.target != "skills":
+            raise UsageError(f"--fresh-scenes applies to `bench skills` only, not `bench {args.target}`")
+        options["fresh"] = (args.fresh_scenes, args.seed)
+    result = bench_main(args.target)(args.quick, Path(args.json), args.workers, **options)
     print(json.dumps({k: v for k, v in result.items() if k not in ("per_seed", "infeasible_mistakes", "cases")}, indent=2))
     print(f"wrote {args.json}")
     return 0

@@ -504,19 +504,21 @@ def wipe(ctx: SkillContext, target: int, strokes: int = 2, stroke: float = 0.12)
     tries = spots_to_try(spots)[: ctx.config.approach_attempts]
     for k, spot in enumerate(tries):
         try:
-            return _wipe_at(ctx, target, spot, min(stroke, _free_run(ctx, spots, spot, region_world(ctx, spot.region)[1][:, 0])), strokes)
+            return _wipe_at(ctx, target, spots, spot, held, site, stroke, strokes)
         except SkillFailure as failure:
             if failure.kind is not FailureKind.UNREACHABLE or k == len(tries) - 1:
                 raise
 
 
-def _wipe_at(ctx: SkillContext, target: int, spot: Spot, stroke: float, strokes: int) -> None:
-    """WIPE at one spot: position the base, lower the object into contact, rub `strokes` times
-    `stroke` m either way along the region's width, lift it off. UNREACHABLE after backing out."""
+def _wipe_at(
+    ctx: SkillContext, target: int, spots: list[Spot], spot: Spot, held: HeldGeometry, site: np.ndarray, stroke: float, strokes: int
+) -> None:
+    """WIPE at `spot` (one of the free `spots`): position the base, lower the object into contact,
+    rub `strokes` times up to `stroke` m either way along the region's width (as far as free spots
+    run), lift it off. UNREACHABLE after backing out."""
     idx, c = ctx.world.scene.index, ctx.controller
-    held = held_geometry(ctx)
-    site = ctx.world.data.site_xmat[idx.robot.grasp_site_id].reshape(3, 3)
     _, region_rot = region_world(ctx, spot.region)
+    stroke = min(stroke, _free_run(ctx, spots, spot, region_rot[:, 0]))
     poses = _place_poses(ctx, spot, site, held)
     lo, hi = host_bounds(ctx, target, [])
     avoid = support_geoms(ctx, target, spot.position[2])

@@ -84,15 +84,16 @@ class GeneratorConfig:
     attempts: int = 40
 
 
-def _handle_and_outer_normal(fx: FixtureSpec, leaf) -> tuple[np.ndarray, np.ndarray]:
-    """The handle of an open `leaf` of `fx` (world xy, 10 cm in from its tip) and the unit normal
-    of the leaf's outer face, the one that looks away from the fixture's body."""
+def _handle_frame(fx: FixtureSpec, leaf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(handle, out, along) of an open `leaf` of `fx`, world xy: the handle 10 cm in from the
+    leaf's tip, the unit normal of its outer face (the one that looks away from the fixture's
+    body), and the unit vector from hinge to tip."""
     hinge, tip = (np.array(c) for c in leaf.coords)
     along = (tip - hinge) / max(float(np.linalg.norm(tip - hinge)), 1e-9)
     out = np.array([-along[1], along[0]])
     if float(np.dot(out, np.array([fx.x, fx.y]) - hinge)) > 0:
         out = -out
-    return tip - 0.1 * along, out
+    return tip - 0.1 * along, out, along
 
 
 def _parts(free) -> list[Polygon]:
@@ -293,13 +294,13 @@ class _House:
             return False
         floor, squeezed = self._floor_beside(leaves), None
         for leaf in leaves:
-            handle, out = _handle_and_outer_normal(fx, leaf)
+            handle, out, along = _handle_frame(fx, leaf)
             stand = Point(*(handle + self.cfg.pull_standoff * out))
             if self.free.contains(stand):
                 if not floor.contains(stand):
                     return True
                 continue
-            stands = self.squeezed_pull_stands(handle, out, leaf)
+            stands = self.squeezed_pull_stands(handle, out, along, leaf)
             if not stands:
                 continue
             if squeezed is None:
@@ -310,13 +311,11 @@ class _House:
                 return True
         return False
 
-    def squeezed_pull_stands(self, handle: np.ndarray, out: np.ndarray, leaf) -> list[Point]:
+    def squeezed_pull_stands(self, handle: np.ndarray, out: np.ndarray, along: np.ndarray, leaf) -> list[Point]:
         """Where a base squeezed to `squeeze_radius` may end a pull whose nominal stand is taken:
         the points within arm's reach of `handle` (`pull_standoff`, and a little less), on the
         side of the leaf's outer face and round its tip, that are clear of the floor's edges and
-        the open leaf."""
-        hinge, tip = (np.array(c) for c in leaf.coords)
-        along = (tip - hinge) / max(float(np.linalg.norm(tip - hinge)), 1e-9)
+        the open leaf (`_handle_frame` gives `handle`, `out`, `along`)."""
         clear = self.free_squeezed.difference(leaf.buffer(self.cfg.squeeze_radius))
         points = []
         for distance in (self.cfg.pull_standoff, 0.8 * self.cfg.pull_standoff):
@@ -375,14 +374,15 @@ class _House:
         """Every approach zone must be reachable from every other through the doorways."""
         r = self.cfg.robot_radius
         floor = unary_union([_rect_poly(room.rect) for room in self.layout.rooms] + self.layout.passages())
-        free = floor.buffer(-r).difference(unary_union(self.footprints).buffer(r))
+        furniture = unary_union(self.footprints)
+        free = floor.buffer(-r).difference(furniture.buffer(r))
         parts = _parts(free)
         homes = set(_part_of(parts, [self.stand_point(fx) for fx in self.fixtures]))
         if None in homes or len(homes) != 1:
             raise _Retry
         self.free = parts[homes.pop()]
         s = self.cfg.squeeze_radius  # the same floor, for a base squeezing through
-        self.free_squeezed = floor.buffer(-s).difference(unary_union(self.footprints).buffer(s))
+        self.free_squeezed = floor.buffer(-s).difference(furniture.buffer(s))
 
     def choose_hinge_sides(self) -> None:
         """Hinge each fixture door on the edge from which, opened as far as tasks open it, it stands
