@@ -16,6 +16,11 @@ from skills.ik import IKConfig, WholeBodyIK
 from skills.navigation import BasePose, NavConfig
 from skills.occupancy import GridConfig, OccupancyGrid
 
+# The grid is rebuilt once a door, drawer or prop has moved this far (m; quaternion units for
+# turns). Building one is a few milliseconds, asked for several times per skill with only the robot
+# moving; a millimetre is far below the 5 cm cells, so reusing it changes nothing the robot can use.
+GRID_REUSE_TOLERANCE = 0.001
+
 
 @dataclass(frozen=True)
 class SkillConfig:
@@ -63,6 +68,9 @@ class SkillContext:
         }
         self.gripper_body = m.body("robot/gripper").id
         self._grid: OccupancyGrid | None = None
+        self._grid_key: tuple | None = None
+        robot = world.scene.index.robot.body_ids
+        self._movable_bodies = np.array([b for b in range(m.nbody) if m.body_weldid[b] != 0 and b not in robot], dtype=int)
         self.ik.base_free = self._base_free
 
     # ---- queries ------------------------------------------------------------------------------
@@ -70,18 +78,24 @@ class SkillContext:
         return self.world.state()
 
     def grid(self) -> OccupancyGrid:
-        """A fresh occupancy grid of the current state (the held object does not count)."""
+        """An occupancy grid of the current state (the held object does not count): the last one
+        while nothing but the robot has moved by GRID_REUSE_TOLERANCE, else a fresh one."""
         ignore = frozenset({self.world.scene.index.props[self.held.node_id].body_id}) if self.held else frozenset()
-        self._grid = OccupancyGrid(self.world, self.config.grid, ignore_bodies=ignore)
+        d, bodies = self.world.data, self._movable_bodies
+        key = (ignore, np.round(d.xpos[bodies] / GRID_REUSE_TOLERANCE).astype(int).tobytes(),
+               np.round(d.xquat[bodies] / GRID_REUSE_TOLERANCE).astype(int).tobytes())  # fmt: skip
+        if self._grid is None or key != self._grid_key:
+            self._grid, self._grid_key = OccupancyGrid(self.world, self.config.grid, ignore_bodies=ignore), key
         return self._grid
 
     def forget_grid(self) -> None:
         """Furniture moved (a door opened): the cached grid is stale."""
-        self._grid = None
+        self._grid = self._grid_key = None
 
-    def _base_free(self, x: float, y: float, yaw: float) -> bool:
+    def _base_free(self, poses: np.ndarray) -> np.ndarray:
+        """Whether the base's footprint is clear at each pose (n, 3) of (x, y, yaw): (n,) bool."""
         grid = self._grid or self.grid()
-        return grid.footprint_free(x, y, yaw, self.config.grid.base_half)
+        return grid.footprints_free(poses, self.config.grid.base_half)
 
     def base_pose(self) -> BasePose:
         q = self.controller.q()

@@ -58,7 +58,8 @@ def top_rotation(closing_axis: np.ndarray, tilt: float = 0.0, away: np.ndarray |
     if away is not None and float(np.dot(w[:2], away[:2])) < 0:
         w = -w
     x = np.array([0.0, 0.0, -math.cos(tilt)]) + math.sin(tilt) * w
-    return np.column_stack([x, y, np.cross(x, y)])
+    z = np.array([x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]])  # x cross y
+    return np.column_stack([x, y, z])  # (written out: np.cross costs 10x more, and this runs for every spot weighed)
 
 
 def front_rotation(direction: np.ndarray) -> np.ndarray:

@@ -29,6 +29,7 @@ BASE_LINKS = ("base_body", "base_bumper", "mast", "carriage")
 BASE_STEP = 0.02  # m between footprint checks when fitting the base window
 PLAN_STEP = 0.1  # m between waypoints when `plan` checks a straight gripper path
 PLAN_WAYPOINT_TOLERANCE = 0.03  # m allowed at intermediate waypoints
+PLAN_CHECK_EVERY = 2  # IK iterations between convergence checks in `plan` (most waypoints take 1 to 3)
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,13 @@ def pose_error(a: mink.SE3, b: mink.SE3) -> tuple[float, float]:
     """(position m, rotation rad) distance between two poses."""
     delta = a.inverse() @ b
     return float(np.linalg.norm(a.translation() - b.translation())), float(np.linalg.norm(delta.rotation().log()))
+
+
+def interpolator(a: mink.SE3, b: mink.SE3) -> Callable[[float], mink.SE3]:
+    """`a.interpolate(b, alpha)` as a function of alpha, with the log taken once: a reach asks for
+    a waypoint on the same segment every IK step."""
+    delta = (a.inverse() @ b).log()
+    return lambda alpha: a @ mink.SE3.exp(alpha * delta)
 
 
 class WholeBodyIK:
@@ -97,7 +105,8 @@ class WholeBodyIK:
         del held
         self.model = spec.compile()
         self._held_geom = self.model.geom("robot/held").id
-        self.base_free: Callable[[float, float, float], bool] | None = None  # footprint check, set by the skill context
+        # footprint check, set by the skill context: base poses (n, 3) of (x, y, yaw) -> free (n,) bool
+        self.base_free: Callable[[np.ndarray], np.ndarray] | None = None
         self._holding = False
         self._parts = [(self.model.body(f"part/{b}").mocapid[0], b) for b in parts]
         self._scene_ids = np.array(list(self.static_names.values()), dtype=int)
@@ -196,27 +205,23 @@ class WholeBodyIK:
         corners creep into furniture a few millimetres per step."""
         m, cfg = self.model, self.config
         x, y, yaw = (float(v) for v in q_robot[:3])
+        steps = np.arange(BASE_STEP, cfg.base_window + 1e-9, BASE_STEP)
         for j, axis in (("base_x", 0), ("base_y", 1)):
             jid = m.joint(f"robot/{j}").id
             lo, hi = m.jnt_range[jid]
             for sign in (-1.0, 1.0):
-                reach = 0.0
-                for step in np.arange(BASE_STEP, cfg.base_window + 1e-9, BASE_STEP):
-                    dx, dy = (sign * step, 0.0) if axis == 0 else (0.0, sign * step)
-                    if not self.base_free(x + dx, y + dy, yaw):
-                        break
-                    reach = float(step)
+                poses = np.tile([x, y, yaw], (len(steps), 1))
+                poses[:, axis] += sign * steps
+                reach = _free_run(steps, self.base_free(poses))
                 if sign < 0:
                     lo = max(lo, (x if axis == 0 else y) - reach)
                 else:
                     hi = min(hi, (x if axis == 0 else y) + reach)
             m.jnt_range[jid] = (lo, hi)
         jid = m.joint("robot/base_yaw").id
-        turn = 0.0
-        for step in np.arange(0.1, cfg.base_yaw_window + 1e-9, 0.1):
-            if not (self.base_free(x, y, yaw + step) and self.base_free(x, y, yaw - step)):
-                break
-            turn = float(step)
+        turns = np.arange(0.1, cfg.base_yaw_window + 1e-9, 0.1)
+        both = self.base_free(np.array([[x, y, yaw + sign * t] for sign in (1.0, -1.0) for t in turns]))
+        turn = _free_run(turns, both[: len(turns)] & both[len(turns) :])
         m.jnt_range[jid] = (yaw - turn, yaw + turn)
 
     def recenter_base(self, q_robot: np.ndarray | None = None) -> None:
@@ -285,11 +290,12 @@ class WholeBodyIK:
         for k, target in enumerate(path):
             # Follow the straight segment in steps, as the arm will under physics.
             steps = max(1, int(np.ceil(pose_error(here, target)[0] / PLAN_STEP)))
+            along = interpolator(here, target)
             for i in range(1, steps + 1):
-                waypoint = here.interpolate(target, i / steps)
+                waypoint = along(i / steps)
                 tol = cfg.position_tolerance if i == steps else PLAN_WAYPOINT_TOLERANCE
-                for _ in range(iterations // 10):
-                    pos, rot = self.solve(waypoint, dt=0.05, iterations=10, orientation=orientation)
+                for _ in range(iterations // PLAN_CHECK_EVERY):
+                    pos, rot = self.solve(waypoint, dt=0.05, iterations=PLAN_CHECK_EVERY, orientation=orientation)
                     if pos < tol and rot < (cfg.orientation_tolerance if i == steps else 0.3):
                         break
                 else:
@@ -302,6 +308,13 @@ class WholeBodyIK:
     def converged(self, target: mink.SE3, orientation: bool = True, tolerance: float | None = None) -> bool:
         pos, rot = pose_error(self.site_pose(), target)
         return pos < (tolerance or self.config.position_tolerance) and (not orientation or rot < self.config.orientation_tolerance)
+
+
+def _free_run(steps: np.ndarray, free: np.ndarray) -> float:
+    """The last of `steps` before the first one that is not `free` (0 when the first is not)."""
+    blocked = np.flatnonzero(~free)
+    k = int(blocked[0]) if blocked.size else len(steps)
+    return float(steps[k - 1]) if k else 0.0
 
 
 def _mat_to_quat(mat: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ import numpy as np
 from embodied.scene.builder import STOW_LIFT, STOW_POSTURE
 from skills.context import SkillContext
 from skills.control import ROBOT_JOINTS
-from skills.ik import pose_error
+from skills.ik import interpolator, pose_error
 from skills.navigation import (
     BasePose,
     approach_poses,
@@ -228,9 +228,10 @@ def reach(
     n = max(1, int(math.ceil(max(dist / speed, rot / 1.2) / dt)))
     if fingers is not None:
         c.command_fingers(fingers)
+    along = interpolator(start, target)
     for k in range(1, n + 1):
         if k % IK_EVERY == 0 or k == n:  # IK at half the control rate; the joint servos interpolate
-            waypoint = start.interpolate(target, k / n)
+            waypoint = along(k / n)
             c.timed_ik(ik.solve, waypoint, IK_EVERY * dt, 1, orientation)
             _command_arm(ctx)
         c.step(phase)

@@ -327,14 +327,17 @@ def leg_fits(grid: OccupancyGrid, a, b, yaw: float, step: float = 0.05) -> bool:
     """Whether the bare base (`base_half_tight`), held at `yaw`, stays clear along the straight leg a -> b."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     n = max(1, int(math.ceil(float(np.linalg.norm(b - a)) / step)))
-    return all(grid.footprint_free(*(a + (b - a) * (i / n)), yaw, grid.config.base_half_tight) for i in range(n + 1))
+    points = a + (b - a) * (np.arange(n + 1) / n)[:, None]
+    return bool(grid.footprints_free(np.column_stack([points, np.full(n + 1, yaw)]), grid.config.base_half_tight).all())
 
 
 def turn_is_free(grid: OccupancyGrid, xy, yaw_from: float, yaw_to: float, step: float = 0.15) -> bool:
     """Whether the base's footprint stays clear of obstacles while it turns in place at `xy`."""
     delta = wrap(yaw_to - yaw_from)
     n = max(1, int(math.ceil(abs(delta) / step)))
-    return all(grid.footprint_free(float(xy[0]), float(xy[1]), yaw_from + delta * k / n, grid.config.base_half) for k in range(1, n + 1))
+    yaws = yaw_from + delta * np.arange(1, n + 1) / n
+    poses = np.column_stack([np.full(n, float(xy[0])), np.full(n, float(xy[1])), yaws])
+    return bool(grid.footprints_free(poses, grid.config.base_half).all())
 
 
 def _turn(pos, yaw: float, target: float, config: NavConfig, dt: float):

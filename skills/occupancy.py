@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 from scipy import ndimage
 from scipy.spatial import ConvexHull, QhullError
-from skimage.draw import polygon, polygon_perimeter
+from skimage.draw import line, polygon
 
 from embodied.physics.world import World
 from embodied.state.readout import geom_aabbs
@@ -64,8 +64,7 @@ class OccupancyGrid:
                 occupied[max(i0, 0) : max(i1 + 1, 0), max(j0, 0) : max(j1 + 1, 0)] = True
             else:  # a turned box (a door leaf part-way open): its own outline, not its much larger bounding box
                 cells = (outline - self.origin) / cfg.resolution
-                for draw in (polygon, polygon_perimeter):
-                    ii, jj = draw(cells[:, 0], cells[:, 1], shape=self.shape)
+                for ii, jj in (polygon(cells[:, 0], cells[:, 1], shape=self.shape), _perimeter(cells, self.shape)):
                     occupied[ii, jj] = True
         # Outside the house counts as occupied.
         inside = np.zeros(self.shape, dtype=bool)
@@ -128,19 +127,54 @@ class OccupancyGrid:
 
     def footprint_free(self, x: float, y: float, yaw: float, half: tuple[float, float]) -> bool:
         """True when the base rectangle (half extents along its x, y) at (x, y, yaw) covers no obstacle."""
-        c, s = np.cos(yaw), np.sin(yaw)
+        return bool(self.footprints_free(np.array([[x, y, yaw]], float), half)[0])
+
+    def footprints_free(self, poses: np.ndarray, half: tuple[float, float]) -> np.ndarray:
+        """`footprint_free` for many base poses (n, 3) of (x, y, yaw) at once: (n,) bool."""
+        poses = np.asarray(poses, float).reshape(-1, 3)
+        # A pose whose centre cell is further from every obstacle cell than any footprint point's
+        # cell can be (half-diagonal plus two cell roundings) is free without looking at the points.
+        res = self.config.resolution
+        centre = np.round((poses[:, :2] - self.origin) / res).astype(int)
+        known = (centre >= 0).all(axis=1) & (centre[:, 0] < self.shape[0]) & (centre[:, 1] < self.shape[1])
+        far = np.zeros(len(poses), dtype=bool)
+        far[known] = self.clearance[centre[known, 0], centre[known, 1]] > float(np.hypot(*half)) + res * np.sqrt(2)
+        if far.all():
+            return far
+        free = far.copy()
+        free[~far] = self._footprints_free_exact(poses[~far], half)
+        return free
+
+    def _footprints_free_exact(self, poses: np.ndarray, half: tuple[float, float]) -> np.ndarray:
+        c, s = np.cos(poses[:, 2:3]), np.sin(poses[:, 2:3])
         uu, vv = self._rectangle(half)
-        pts = np.stack([x + c * uu - s * vv, y + s * uu + c * vv], axis=-1)
+        pts = np.stack([poses[:, 0:1] + c * uu - s * vv, poses[:, 1:2] + s * uu + c * vv], axis=-1)  # (n, k, 2)
         ij = np.round((pts - self.origin) / self.config.resolution).astype(int)
-        if (ij < 0).any() or (ij[:, 0] >= self.shape[0]).any() or (ij[:, 1] >= self.shape[1]).any():
-            return False
-        return not self.occupied[ij[:, 0], ij[:, 1]].any()
+        inside = (ij >= 0).all(axis=(1, 2)) & (ij[..., 0] < self.shape[0]).all(axis=1) & (ij[..., 1] < self.shape[1]).all(axis=1)
+        free = np.zeros(len(poses), dtype=bool)
+        free[inside] = ~self.occupied[ij[inside, :, 0], ij[inside, :, 1]].any(axis=1)
+        return free
 
     def segment_free(self, a, b) -> bool:
         """True when the straight segment a -> b (world xy) stays in free cells."""
         a, b = np.asarray(a, float), np.asarray(b, float)
         n = int(np.ceil(np.linalg.norm(b - a) / (0.5 * self.config.resolution))) + 1
-        return all(self.is_free(a + (b - a) * t) for t in np.linspace(0.0, 1.0, n))
+        points = a + (b - a) * np.linspace(0.0, 1.0, n)[:, None]
+        ij = np.round((points - self.origin) / self.config.resolution).astype(int)
+        if (ij < 0).any() or (ij[:, 0] >= self.shape[0]).any() or (ij[:, 1] >= self.shape[1]).any():
+            return False
+        return bool(self.free[ij[:, 0], ij[:, 1]].all())
+
+
+def _perimeter(cells: np.ndarray, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Grid cells (rows, cols) on the edges of the closed polygon `cells` (k, 2), within `shape`:
+    `skimage.draw.polygon_perimeter`'s cells, without its clipping through matplotlib (which
+    took most of the grid's build time)."""
+    ij = np.round(cells).astype(int)
+    edges = [line(*ij[k], *ij[(k + 1) % len(ij)]) for k in range(len(ij))]
+    rr, cc = np.concatenate([e[0] for e in edges]), np.concatenate([e[1] for e in edges])
+    inside = (rr >= 0) & (rr < shape[0]) & (cc >= 0) & (cc < shape[1])
+    return rr[inside], cc[inside]
 
 
 AXIS_ALIGNED_FILL = 0.9  # outline area over bounding-box area above which the bounding box is rasterised

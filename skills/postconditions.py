@@ -52,12 +52,12 @@ def pointing_error(world: World, node: int) -> float:
 def robot_touches(world: World, node: int) -> bool:
     """True when a robot geom is in contact with a geom of `node` now."""
     m, d, idx = world.model, world.data, world.scene.index
-    robot = idx.robot.geom_ids
-    for c in d.contact[: d.ncon]:
-        for mine, other in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
-            if mine in robot and idx.body_owner.get(int(m.geom_bodyid[other])) == node:
-                return True
-    return False
+    if d.ncon == 0:
+        return False
+    pairs = d.contact.geom[: d.ncon]  # (n, 2); a frame hook, so no Python loop over contacts
+    robot = np.isin(pairs, list(idx.robot.geom_ids))
+    others = np.concatenate([pairs[robot[:, 0] & ~robot[:, 1], 1], pairs[robot[:, 1] & ~robot[:, 0], 0]])
+    return any(idx.body_owner.get(int(b)) == node for b in np.unique(m.geom_bodyid[others]))
 
 
 class MotionLog:

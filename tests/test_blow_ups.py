@@ -105,3 +105,13 @@ def test_the_episode_ends_on_the_blow_up_and_the_next_one_is_unaffected(monkeypa
     keys = ("sr", "gcr", "exec", "env_interactions", "sim_seconds")
     assert {k: after[k] for k in keys} == {k: before[k] for k in keys}
     assert [s["message"] for s in after["rounds"][0]["steps"]] == [s["message"] for s in before["rounds"][0]["steps"]]
+
+
+@pytest.mark.parametrize("field, value", [("qpos", np.nan), ("qpos", -np.inf), ("qvel", np.nan), ("qvel", np.inf)])
+def test_check_health_sees_a_nan_or_an_infinity_in_the_state(field, value):
+    world = World.from_spec(SPEC)
+    data = mujoco.MjData(world.model)
+    getattr(data, field)[3] = value
+    health = check_health(data)
+    assert not health.finite and "NaN or infinite" in health.problem()
+    assert check_health(mujoco.MjData(world.model)).problem() is None

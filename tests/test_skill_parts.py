@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 from scipy import ndimage
+from scipy.spatial import ConvexHull
 
 from embodied.physics.world import World
 from embodied.scene.draft import FACING, SceneDraft
@@ -280,3 +281,63 @@ def test_occupancy_grid_marks_an_open_door_by_its_outline_not_its_bounding_box(w
             local = rot.T @ (grid.to_world((i, j)) - centre)
             if np.all(np.abs(local) <= half):  # a cell whose centre lies on the leaf is marked
                 assert grid.occupied[i, j], (i, j)
+
+
+def test_footprints_free_agrees_with_every_cell_under_each_footprint(world):
+    """The batched footprint check, with its shortcut for poses far from everything, gives the
+    answer of looking up every cell under each footprint, near furniture and in open floor."""
+    grid = OccupancyGrid(world)
+    half = grid.config.base_half
+    rng = np.random.default_rng(0)
+    ext = world.scene.spec.extent()
+    poses = np.column_stack([rng.uniform(ext.xmin, ext.xmax, 600), rng.uniform(ext.ymin, ext.ymax, 600), rng.uniform(-np.pi, np.pi, 600)])
+    step = 0.5 * grid.config.resolution
+
+    def cell_by_cell(x: float, y: float, yaw: float) -> bool:
+        for u in np.arange(-half[0], half[0] + 1e-9, step):
+            for v in np.arange(-half[1], half[1] + 1e-9, step):
+                ij = grid.to_cell((x + math.cos(yaw) * u - math.sin(yaw) * v, y + math.sin(yaw) * u + math.cos(yaw) * v))
+                if not grid.in_bounds(ij) or grid.occupied[ij]:
+                    return False
+        return True
+
+    expected = np.array([cell_by_cell(*p) for p in poses])
+    assert 0.2 < expected.mean() < 0.8  # both answers are exercised
+    np.testing.assert_array_equal(grid.footprints_free(poses, half), expected)
+    assert [grid.footprint_free(*p, half) for p in poses[:50]] == list(expected[:50])
+
+
+def test_open_door_outline_cells_are_skimage_polygon_perimeter_cells():
+    from skimage.draw import polygon_perimeter
+
+    from skills.occupancy import _perimeter
+
+    rng = np.random.default_rng(1)
+    shape = (60, 70)
+    for _ in range(300):
+        pts = rng.uniform(0, 50, (6, 2)) * rng.uniform(0.05, 1.0, 2) + rng.uniform(-5, 50, 2)  # thin ones, ones off the grid
+        hull = pts[ConvexHull(pts).vertices]
+        expected, got = np.zeros(shape, bool), np.zeros(shape, bool)
+        expected[polygon_perimeter(hull[:, 0], hull[:, 1], shape=shape)] = True
+        got[_perimeter(hull, shape)] = True
+        np.testing.assert_array_equal(got, expected)
+
+
+def test_the_grid_is_reused_while_only_the_robot_moves_and_rebuilt_once_a_door_moves(world):
+    m, d = world.model, world.data
+    saved = d.qpos.copy()
+    try:
+        ctx = SkillContext(world)
+        first = ctx.grid()
+        ctx_q = ctx.controller.qadr
+        d.qpos[ctx_q[0]] += 0.4  # the base drives on
+        mujoco.mj_forward(m, d)
+        assert ctx.grid() is first
+        hinge = next(j for j in range(m.njnt) if (m.joint(j).name or "").startswith("door_"))
+        d.qpos[m.jnt_qposadr[hinge]] += 0.5
+        mujoco.mj_forward(m, d)
+        rebuilt = ctx.grid()
+        assert rebuilt is not first and (rebuilt.occupied != first.occupied).any()
+    finally:
+        d.qpos[:] = saved
+        mujoco.mj_forward(m, d)

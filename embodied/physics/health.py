@@ -10,6 +10,7 @@ mark reports a reset (the counters went up, or time went backwards) as `was_rese
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mujoco
@@ -21,6 +22,7 @@ RESET_WARNINGS: tuple[mujoco.mjtWarning, ...] = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
+_RESET_INDICES = np.array([int(w) for w in RESET_WARNINGS])
 
 
 @dataclass(frozen=True)
@@ -43,7 +45,7 @@ class StepMark:
 
 def reset_warnings(data: mujoco.MjData) -> int:
     """How many times MuJoCo has reset this data after a bad qpos, qvel or qacc."""
-    return int(sum(data.warning[int(w)].number for w in RESET_WARNINGS))
+    return int(data.warning.number[_RESET_INDICES].sum())
 
 
 @dataclass(frozen=True)
@@ -76,7 +78,10 @@ def max_penetration(data: mujoco.MjData) -> float:
 
 def check_health(data: mujoco.MjData, since: StepMark | None = None) -> PhysicsHealth:
     """The state's health now; with `since`, also whether MuJoCo reset it after that mark."""
-    finite = bool(np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all())
-    speed = float(np.abs(data.qvel).max()) if finite and data.qvel.size else 0.0
+    # It runs after every control step, so as few array passes as will do: a NaN or an infinity
+    # anywhere makes the sum (qpos) or the largest magnitude (qvel) non-finite.
+    speed = float(np.abs(data.qvel).max()) if data.qvel.size else 0.0
+    finite = math.isfinite(float(data.qpos.sum())) and math.isfinite(speed)
+    speed = speed if finite else 0.0
     was_reset = since is not None and (reset_warnings(data) > since.resets or float(data.time) < since.time)
     return PhysicsHealth(finite, max_penetration(data) if finite else float("inf"), speed, was_reset)
