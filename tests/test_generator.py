@@ -288,12 +288,13 @@ def test_a_door_pulled_open_along_a_wall_that_pins_the_robot_is_caught(stove_x, 
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [1001, 1016])  # training houses whose open fixture doors walled other fixtures off
-def test_an_open_fixture_door_leaves_every_other_fixture_reachable(seed):
+@pytest.mark.parametrize("seed", [1001, 1016])  # training houses whose open fixture doors walled fixtures off
+def test_an_open_fixture_door_leaves_every_fixture_reachable(seed):
     """With the room doors open and any one floor fixture's doors open as far as OPEN opens them,
-    the base can still drive to every other floor fixture (the skills' own grid and approach
-    poses, not the generator's floor polygons). Before the rule, a fridge door opened in house
-    1001 and a bathroom cabinet's in house 1016 cut the robot off from the rest of the house."""
+    the base can still drive to every floor fixture, that one included (the skills' own grid and
+    approach poses, not the generator's floor polygons). Before the rule, a fridge door opened in
+    house 1001 and a bathroom cabinet's in house 1016 cut the robot off from the rest of the
+    house."""
     from embodied.physics.world import World
     from embodied.tasks.spec import StateEdit, apply_edits
     from skills.executor import SkillExecutor
@@ -308,8 +309,31 @@ def test_an_open_fixture_door_leaves_every_other_fixture_reachable(seed):
         ctx = SkillExecutor(World.from_spec(apply_edits(house, (*doors, StateEdit(fx.id, "OPEN"))))).ctx
         grid, here = ctx.grid(), ctx.base_pose()
         region = reachable_region(grid, here.xy, ctx.config.nav, here.yaw)
-        for other in (o for o in floor if o.id != fx.id):
+        for other in floor:
             lo, hi = node_bounds(ctx, other.id)
             if not any(can_dock_from(region, grid, p) for p in approach_poses(grid, lo[:2], hi[:2], ctx.config.nav, here)):
                 cut_off.append(f"{other.class_name} {other.id} with {fx.class_name} {fx.id} open")
     assert not cut_off, cut_off
+
+
+@pytest.mark.slow
+def test_the_robot_walks_to_each_fixture_of_training_house_5_with_its_doors_open():
+    """As tasks start (room doors open, a fixture's doors open), WALK reaches that fixture. Before
+    the own-front rule of `leaves_cut_off`, house 5's stove door, opened beside a room door's
+    leaf, left its front a pocket the base collided its way into; a kitchen cabinet in a fresh
+    house the same, where WALK found no path."""
+    from embodied.physics.world import World
+    from embodied.tasks.spec import StateEdit, apply_edits
+    from skills.actions import Action
+    from skills.executor import SkillExecutor
+
+    house = generate_house(5)
+    doors = tuple(StateEdit(d.door_id, "OPEN") for d in house.doorways if d.door_id is not None)
+    failed = []
+    for fx in (f for f in house.fixtures if f.mounted_on is None and open_leaves(f)):
+        world = World.from_spec(apply_edits(house, (*doors, StateEdit(fx.id, "OPEN"))))
+        world.settle(0.3)
+        result = SkillExecutor(world).execute(Action("WALK", (fx.id,)))
+        if not result.success:
+            failed.append(result.message)
+    assert not failed, failed

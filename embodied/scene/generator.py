@@ -334,12 +334,17 @@ class _House:
             return False
         stands = [self.stand_point(o) for o in self.fixtures if o.id != fx.id and o.mounted_on is None]
         before = _part_of(_parts(self.free_with_doors), stands)
-        after = _part_of(_parts(self.free_with_doors.difference(unary_union(leaves).buffer(self.cfg.robot_radius))), stands)
+        parts_after = _parts(self.free_with_doors.difference(unary_union(leaves).buffer(self.cfg.robot_radius)))
+        after = _part_of(parts_after, stands)
         for home in set(before) - {None}:  # stands joined before must still be joined, and on the floor
             now = [a for b, a in zip(before, after, strict=True) if b == home]
             if len(now) > 1 and (None in now or len(set(now)) > 1):
                 return True
-        return False
+        # Its own front too: the robot reaches in there with the doors open. A stand too near its
+        # own leaf for this floor is not judged (the base docks closer than `robot_radius`).
+        (own,) = _part_of(parts_after, [self.stand_point(fx)])
+        joined = {a for b, a in zip(before, after, strict=True) if b is not None and a is not None}
+        return own is not None and bool(joined) and own not in joined
 
     def _floor_beside(self, leaves) -> Polygon:
         """The free floor of the house (`self.free`) less what open `leaves` stand on or cut off."""
