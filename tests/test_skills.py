@@ -546,3 +546,37 @@ def test_close_takes_the_door_another_way_when_the_arm_gets_stuck_on_its_way_to_
     result = ex.execute(Action("CLOSE", (fridge,)))
     assert result.success, result.message
     assert len(calls) >= 2 and _state(world, fridge, "CLOSED")
+
+
+def test_a_remote_put_on_a_nightstand_leaves_room_for_a_book_either_way_round():
+    """Two things for one small nightstand: the remote control goes down aside, not in the middle
+    of the front where the spot ranking put it for reach, so a square the size of a book with its
+    clearance (22 cm) stays free for the next object, whichever way the arm will hold it (a fresh
+    house's nightstand gave NO_SPACE for the book brought after the remote)."""
+    from embodied.state.readout import world_aabb
+
+    d = SceneDraft("two_for_a_nightstand", rooms=[("bedroom", 4.0, 4.0)])
+    table = d.add_fixture("kitchentable", 2.0, 2.6)
+    nightstand = d.add_fixture("nightstand", 2.0, 0.27, FACING["+y"], states={"CLOSED"})
+    remote = d.add_prop("remotecontrol", on=table, at=(-0.2, -0.25))
+    d.place_robot(2.0, 1.4, math.pi / 2)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    for action in (
+        Action("WALK", (remote,)),
+        Action("GRAB", (remote,)),
+        Action("WALK", (nightstand,)),
+        Action("PUTBACK", (remote, nightstand)),
+    ):
+        result = ex.execute(action)
+        assert result.success, result.message
+    assert world.state().has(remote, "ON", nightstand)
+    (top,) = [r for r in world.scene.index.regions_of(nightstand) if r.kind == "surface"]
+    m, dd = world.model, world.data
+    center = dd.xpos[top.body_id] + dd.xmat[top.body_id].reshape(3, 3) @ top.center
+    lo, hi = world_aabb(m, dd, world.scene.index.props[remote].geom_ids)
+    side, step = 0.22, 0.005
+    xs = np.arange(center[0] - top.half[0], center[0] + top.half[0] - side + 1e-9, step)
+    ys = np.arange(center[1] - top.half[1], center[1] + top.half[1] - side + 1e-9, step)
+    clear = [(x, y) for x in xs for y in ys if x >= hi[0] or x + side <= lo[0] or y >= hi[1] or y + side <= lo[1]]
+    assert clear, f"no {side} m square left beside the remote at x {lo[0]:.3f}..{hi[0]:.3f}, y {lo[1]:.3f}..{hi[1]:.3f}"

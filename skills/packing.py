@@ -1,0 +1,57 @@
+"""How much room a placement leaves on its region: the side of the largest free square after it.
+
+A spot chosen only for reach (the middle of the front) can leave a small surface with no room for
+the next object a task brings there: a remote control in the middle of a nightstand, and the book
+after it fits on neither side. Spots that leave less than ROOM_WANTED are ranked down by how much
+less, so the first object goes aside where the surface is small, and nothing changes where it is
+large. The raster is in the region's own frame, at ROOM_CELL, from the obstacles' world boxes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+ROOM_CELL = 0.01  # m per raster cell
+ROOM_WANTED = 0.25  # m: the side of the free square a placement should leave (a book with its clearance) where it can
+ROOM_WEIGHT = 10.0  # spot score per metre of room short of ROOM_WANTED
+ROOM_CANDIDATES = 20  # best-ranked spots of a large region whose room is worked out (a raster each)
+ROOM_ALL_CELLS = 4000  # cells (0.4 m^2) up to which every spot's room is worked out (nightstands, shelves, cabinets)
+
+
+def local_boxes(lo: np.ndarray, hi: np.ndarray, center: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World boxes (n, 2) `lo`, `hi` (xy) as (lo, hi) boxes in the region's (u, v) frame: centre
+    `center` (2,) and rotation `rot` (3, 3); the bounding box of each box's turned corners."""
+    corners = np.stack([np.column_stack([x, y]) for x in (lo[:, 0], hi[:, 0]) for y in (lo[:, 1], hi[:, 1])], axis=1)  # (n, 4, 2)
+    uv = (corners - center[:2]) @ rot[:2, :2]
+    return uv.min(axis=1), uv.max(axis=1)
+
+
+def free_raster(half: np.ndarray, lo_uv: np.ndarray, hi_uv: np.ndarray) -> np.ndarray:
+    """(nu, nv) bool raster of the region (half extents `half` (2,), m) with the boxes taken."""
+    shape = np.maximum(1, np.floor(2 * np.asarray(half[:2], float) / ROOM_CELL).astype(int))
+    free = np.ones(tuple(shape), dtype=bool)
+    for a, b in zip(lo_uv, hi_uv, strict=True):
+        i0, j0 = np.floor((a + half[:2]) / ROOM_CELL).astype(int)
+        i1, j1 = np.ceil((b + half[:2]) / ROOM_CELL).astype(int)
+        free[max(i0, 0) : max(i1, 0), max(j0, 0) : max(j1, 0)] = False
+    return free
+
+
+def largest_square(free: np.ndarray) -> float:
+    """Side (m) of the largest square of free cells in the raster."""
+    if not free.any():
+        return 0.0
+    padded = np.pad(free, 1, constant_values=False)  # the region's edges bound the square too
+    depth = ndimage.distance_transform_cdt(padded, metric="chessboard")
+    return float(2 * int(depth.max()) - 1) * ROOM_CELL
+
+
+def shortfall(free: np.ndarray, half: np.ndarray, lo_uv: np.ndarray, hi_uv: np.ndarray) -> float:
+    """Score to add for a footprint (lo_uv, hi_uv) (2,) each placed on the raster `free`: ROOM_WEIGHT
+    per metre by which the largest square left falls short of ROOM_WANTED."""
+    after = free.copy()
+    i0, j0 = np.floor((lo_uv + half[:2]) / ROOM_CELL).astype(int)
+    i1, j1 = np.ceil((hi_uv + half[:2]) / ROOM_CELL).astype(int)
+    after[max(i0, 0) : max(i1, 0), max(j0, 0) : max(j1, 0)] = False
+    return ROOM_WEIGHT * max(0.0, ROOM_WANTED - largest_square(after))
