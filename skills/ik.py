@@ -29,7 +29,7 @@ BASE_LINKS = ("base_body", "base_bumper", "mast", "carriage")
 BASE_STEP = 0.02  # m between footprint checks when fitting the base window
 PLAN_STEP = 0.1  # m between waypoints when `plan` checks a straight gripper path
 PLAN_WAYPOINT_TOLERANCE = 0.03  # m allowed at intermediate waypoints
-PLAN_CHECK_EVERY = 2  # IK iterations between convergence checks in `plan` (most waypoints take 1 to 3)
+PLAN_CHECK_EVERY = 10  # IK iterations between convergence checks in `plan` (fewer changed a door closing: see git log)
 
 
 @dataclass(frozen=True)
