@@ -1,4 +1,4 @@
-"""How much room a placement leaves on its region: the side of the largest free square after it.
+"""How much room a placement leaves on a surface: the side of the largest free square after it.
 
 A spot chosen only for reach (the middle of the front) can leave a small surface with no room for
 the next object a task brings there: a remote control in the middle of a nightstand, and the book
@@ -16,7 +16,7 @@ ROOM_CELL = 0.01  # m per raster cell
 ROOM_WANTED = 0.25  # m: the side of the free square a placement should leave (a book with its clearance) where it can
 ROOM_WEIGHT = 10.0  # spot score per metre of room short of ROOM_WANTED
 ROOM_CANDIDATES = 20  # best-ranked spots of a large region whose room is worked out (a raster each)
-ROOM_ALL_CELLS = 4000  # cells (0.4 m^2) up to which every spot's room is worked out (nightstands, shelves, cabinets)
+ROOM_ALL_CELLS = 4000  # cells (0.4 m^2) up to which every spot's room is worked out (nightstands, shelves)
 
 
 def local_boxes(lo: np.ndarray, hi: np.ndarray, center: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -169,12 +169,13 @@ def _spots_on_grid(
                 spots.append(Spot(region, p, score))
                 footprints[id(spots[-1])] = (local.min(axis=0), local.max(axis=0), room, region.half)
     spots.sort(key=lambda s: s.score)
-    # Ranked down where they would leave the region without room for another object: every spot of a
-    # small region, the best few of a large one (which has room but would take a raster each).
+    # Ranked down where they would leave a surface without room for another object: every spot of a
+    # small one, the best few of a large one (which has room but would take a raster each). Not in
+    # interiors: aside there is against a side wall, where the fingers meet it.
     ranked = []
     for k, spot in enumerate(spots):
         lo_uv, hi_uv, room, half = footprints[id(spot)]
-        if k < packing.ROOM_CANDIDATES or room.size <= packing.ROOM_ALL_CELLS:
+        if spot.region.kind == "surface" and (k < packing.ROOM_CANDIDATES or room.size <= packing.ROOM_ALL_CELLS):
             spot = dataclasses.replace(spot, score=spot.score + packing.shortfall(room, half, lo_uv, hi_uv))
         ranked.append(spot)
     return sorted(ranked, key=lambda s: s.score)
