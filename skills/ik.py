@@ -29,7 +29,9 @@ BASE_LINKS = ("base_body", "base_bumper", "mast", "carriage")
 BASE_STEP = 0.02  # m between footprint checks when fitting the base window
 PLAN_STEP = 0.1  # m between waypoints when `plan` checks a straight gripper path
 PLAN_WAYPOINT_TOLERANCE = 0.03  # m allowed at intermediate waypoints
-PLAN_CHECK_EVERY = 10  # IK iterations between convergence checks in `plan` (fewer changed a door closing: see git log)
+# IK iterations between convergence checks in `plan`: checking every 2 was faster, but it ends a plan
+# less converged, and CLOSE of a door taken by its free edge was then stopped by the door.
+PLAN_CHECK_EVERY = 10
 
 
 @dataclass(frozen=True)

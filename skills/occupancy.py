@@ -98,6 +98,11 @@ class OccupancyGrid:
     def to_world(self, ij) -> np.ndarray:
         return self.origin + np.asarray(ij, float) * self.config.resolution
 
+    def _cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Cells (..., 2) of world points `xy` (..., 2), and whether each lies on the grid (...)."""
+        ij = np.round((xy - self.origin) / self.config.resolution).astype(int)
+        return ij, (ij >= 0).all(axis=-1) & (ij[..., 0] < self.shape[0]) & (ij[..., 1] < self.shape[1])
+
     def in_bounds(self, ij) -> bool:
         return 0 <= ij[0] < self.shape[0] and 0 <= ij[1] < self.shape[1]
 
@@ -134,11 +139,9 @@ class OccupancyGrid:
         poses = np.asarray(poses, float).reshape(-1, 3)
         # A pose whose centre cell is further from every obstacle cell than any footprint point's
         # cell can be (half-diagonal plus two cell roundings) is free without looking at the points.
-        res = self.config.resolution
-        centre = np.round((poses[:, :2] - self.origin) / res).astype(int)
-        known = (centre >= 0).all(axis=1) & (centre[:, 0] < self.shape[0]) & (centre[:, 1] < self.shape[1])
+        centre, known = self._cells(poses[:, :2])
         far = np.zeros(len(poses), dtype=bool)
-        far[known] = self.clearance[centre[known, 0], centre[known, 1]] > float(np.hypot(*half)) + res * np.sqrt(2)
+        far[known] = self.clearance[centre[known, 0], centre[known, 1]] > float(np.hypot(*half)) + self.config.resolution * np.sqrt(2)
         if far.all():
             return far
         free = far.copy()
@@ -149,8 +152,8 @@ class OccupancyGrid:
         c, s = np.cos(poses[:, 2:3]), np.sin(poses[:, 2:3])
         uu, vv = self._rectangle(half)
         pts = np.stack([poses[:, 0:1] + c * uu - s * vv, poses[:, 1:2] + s * uu + c * vv], axis=-1)  # (n, k, 2)
-        ij = np.round((pts - self.origin) / self.config.resolution).astype(int)
-        inside = (ij >= 0).all(axis=(1, 2)) & (ij[..., 0] < self.shape[0]).all(axis=1) & (ij[..., 1] < self.shape[1]).all(axis=1)
+        ij, on_grid = self._cells(pts)
+        inside = on_grid.all(axis=1)
         free = np.zeros(len(poses), dtype=bool)
         free[inside] = ~self.occupied[ij[inside, :, 0], ij[inside, :, 1]].any(axis=1)
         return free
@@ -159,11 +162,8 @@ class OccupancyGrid:
         """True when the straight segment a -> b (world xy) stays in free cells."""
         a, b = np.asarray(a, float), np.asarray(b, float)
         n = int(np.ceil(np.linalg.norm(b - a) / (0.5 * self.config.resolution))) + 1
-        points = a + (b - a) * np.linspace(0.0, 1.0, n)[:, None]
-        ij = np.round((points - self.origin) / self.config.resolution).astype(int)
-        if (ij < 0).any() or (ij[:, 0] >= self.shape[0]).any() or (ij[:, 1] >= self.shape[1]).any():
-            return False
-        return bool(self.free[ij[:, 0], ij[:, 1]].all())
+        ij, on_grid = self._cells(a + (b - a) * np.linspace(0.0, 1.0, n)[:, None])
+        return bool(on_grid.all() and self.free[ij[:, 0], ij[:, 1]].all())
 
 
 def _perimeter(cells: np.ndarray, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:

@@ -32,10 +32,15 @@ def free_raster(half: np.ndarray, lo_uv: np.ndarray, hi_uv: np.ndarray) -> np.nd
     shape = np.maximum(1, np.floor(2 * np.asarray(half[:2], float) / ROOM_CELL).astype(int))
     free = np.ones(tuple(shape), dtype=bool)
     for a, b in zip(lo_uv, hi_uv, strict=True):
-        i0, j0 = np.floor((a + half[:2]) / ROOM_CELL).astype(int)
-        i1, j1 = np.ceil((b + half[:2]) / ROOM_CELL).astype(int)
-        free[max(i0, 0) : max(i1, 0), max(j0, 0) : max(j1, 0)] = False
+        _take(free, half, a, b)
     return free
+
+
+def _take(free: np.ndarray, half: np.ndarray, lo_uv: np.ndarray, hi_uv: np.ndarray) -> None:
+    """Mark the cells the box (lo_uv, hi_uv) (2,) each touches as taken, in place."""
+    i0, j0 = np.floor((lo_uv + half[:2]) / ROOM_CELL).astype(int)
+    i1, j1 = np.ceil((hi_uv + half[:2]) / ROOM_CELL).astype(int)
+    free[max(i0, 0) : max(i1, 0), max(j0, 0) : max(j1, 0)] = False
 
 
 def largest_square(free: np.ndarray) -> float:
@@ -51,7 +56,5 @@ def shortfall(free: np.ndarray, half: np.ndarray, lo_uv: np.ndarray, hi_uv: np.n
     """Score to add for a footprint (lo_uv, hi_uv) (2,) each placed on the raster `free`: ROOM_WEIGHT
     per metre by which the largest square left falls short of ROOM_WANTED."""
     after = free.copy()
-    i0, j0 = np.floor((lo_uv + half[:2]) / ROOM_CELL).astype(int)
-    i1, j1 = np.ceil((hi_uv + half[:2]) / ROOM_CELL).astype(int)
-    after[max(i0, 0) : max(i1, 0), max(j0, 0) : max(j1, 0)] = False
+    _take(after, half, lo_uv, hi_uv)
     return ROOM_WEIGHT * max(0.0, ROOM_WANTED - largest_square(after))

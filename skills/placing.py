@@ -129,7 +129,7 @@ def _spots_on_grid(
     ctx: SkillContext, regions, held: HeldGeometry, gripper_at, obstacles, base_xy: np.ndarray, step: float, clearance: float
 ) -> list[Spot]:
     spots = []
-    footprints: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}  # id(spot) -> local box, raster, half
+    boxes = []  # per spot: its footprint's (lo, hi) in the region frame and the region's raster (surfaces only)
     obstacle_lo = np.array([o[0] for o in obstacles], float).reshape(-1, 3)  # (N, 3) world boxes, tested all at once
     obstacle_hi = np.array([o[1] for o in obstacles], float).reshape(-1, 3)
     for region in regions:
@@ -137,8 +137,10 @@ def _spots_on_grid(
         if region.kind == "interior" and held.height > 2 * region.half[2] - 0.01:
             continue
         support_z = center[2] - region.half[2] if region.kind == "interior" else center[2]
-        standing = (obstacle_lo[:, 2] < support_z + held.height) & (obstacle_hi[:, 2] > support_z + 0.002)  # on this region
-        room = packing.free_raster(region.half, *packing.local_boxes(obstacle_lo[standing], obstacle_hi[standing], center, rot))
+        room = None
+        if region.kind == "surface":
+            standing = (obstacle_lo[:, 2] < support_z + held.height) & (obstacle_hi[:, 2] > support_z + 0.002)  # on this region
+            room = packing.free_raster(region.half, *packing.local_boxes(obstacle_lo[standing], obstacle_hi[standing], center, rot))
         hx, hy = float(region.half[0]), float(region.half[1])
         side = PALM_MARGIN if ceiling_of(ctx, region) is not None else 0.005  # room for the palm between side walls
         band = _lane_band(ctx, region, held, gripper_at(region, center), support_z) if ctx.held is not None else None
@@ -167,16 +169,14 @@ def _spots_on_grid(
                     + LANE_BLOCKED_PENALTY * lane_blocked  # behind another prop: tried only when nothing else is free
                 )
                 spots.append(Spot(region, p, score))
-                footprints[id(spots[-1])] = (local.min(axis=0), local.max(axis=0), room, region.half)
-    spots.sort(key=lambda s: s.score)
+                boxes.append((local.min(axis=0), local.max(axis=0), room))
     # Ranked down where they would leave a surface without room for another object: every spot of a
     # small one, the best few of a large one (which has room but would take a raster each). Not in
     # interiors: aside there is against a side wall, where the fingers meet it.
     ranked = []
-    for k, spot in enumerate(spots):
-        lo_uv, hi_uv, room, half = footprints[id(spot)]
-        if spot.region.kind == "surface" and (k < packing.ROOM_CANDIDATES or room.size <= packing.ROOM_ALL_CELLS):
-            spot = dataclasses.replace(spot, score=spot.score + packing.shortfall(room, half, lo_uv, hi_uv))
+    for k, (spot, (lo_uv, hi_uv, room)) in enumerate(sorted(zip(spots, boxes, strict=True), key=lambda sb: sb[0].score)):
+        if room is not None and (k < packing.ROOM_CANDIDATES or room.size <= packing.ROOM_ALL_CELLS):
+            spot = dataclasses.replace(spot, score=spot.score + packing.shortfall(room, spot.region.half, lo_uv, hi_uv))
         ranked.append(spot)
     return sorted(ranked, key=lambda s: s.score)
 
