@@ -14,13 +14,15 @@ from skills.context import SkillContext
 from skills.grips import EDGE, EDGE_MIN_FRACTION, grip_frame, handle_frame
 from skills.ik import se3
 from skills.locomotion import walk_to_object
-from skills.motion import fold_arm, position_for, reach, transfer
+from skills.motion import back_off, fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
 HANDLE_SPEED = 0.15  # m/s of the handle along its path
 CLOSED_FRACTION = 0.1  # at or below this a door or drawer reads CLOSED (see ReadoutConfig)
 DETOUR_LIMIT = 3.0  # m of driving to a handle before the other handle is tried
 LAG_LIMIT = 0.12  # rad (hinge) or m/4 (slide) the joint may trail its reference before it counts as BLOCKED
+LEAF_BACK_OFF = 0.15  # m the base steps back from a hinged leaf it has let go of
+LEAF_PULL_IN = 0.3  # m from the base's centre (its front edge): see fold_arm's pull_in_beyond
 GRIP_ATTEMPTS = 2  # closings on a handle or edge; a finger that pushed the part first gets another, aimed where it stopped
 
 
@@ -219,7 +221,8 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
         pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
         reach(ctx, se3(pre, rot), "approach", near=pos, avoid=touch)
     weld = ctx.attach(art.body_id) if ctx.config.assisted_grasp else -1
-    ctx.ik.base_free = None  # the door moves: its own constraints keep the base off the leaf
+    # The leaf moves: IK's own constraints keep the base off it; walls and furniture stay in the footprint check.
+    ctx.ik.base_free = ctx.base_free_ignoring(frozenset({art.body_id}))
     q_now = float(d.qpos[art.qpos_adr])
     direction = 1.0
     if art.double_acting:  # open towards the robot (pull); close from whichever side it is open
@@ -234,7 +237,7 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
         c.timed_ik(ctx.ik.begin, c.q(), pos, part_geoms, leaf)
         for k, (q_ref, p, r) in enumerate(_joint_path(ctx, art, q_now, q_goal, pos, rot)):
             if k % 25 == 0:
-                ctx.ik.recenter_base(c.q())
+                ctx.ik.recenter_base()
             ctx.ik.follow_parts()
             target = se3(p, r)
             c.timed_ik(ctx.ik.solve, target, c.config.control_dt, 2)
@@ -257,7 +260,12 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
         c.hold(0.25, "release")
     pos_after, rot_after = d.site_xpos[idx.robot.grasp_site_id].copy(), d.site_xmat[idx.robot.grasp_site_id].reshape(3, 3).copy()
     _let_go(ctx, pos_after, rot_after, touch)
-    fold_arm(ctx)
+    # A free leaf stands just beside the hand that let it go, and the base that followed its arc
+    # may be pressed up to it: the joint-space fold's fingers would swing it back part-way. The
+    # base steps back from it first, and a hand still ahead of the base's front edge comes in straight.
+    if art.kind == "hinge":
+        back_off(ctx, LEAF_BACK_OFF, "retreat", leaving=frozenset({art.body_id}))
+    fold_arm(ctx, pull_in_beyond=LEAF_PULL_IN)
     fraction = art.open_fraction(d.qpos)
     if opening and fraction < ctx.config.open_success_fraction:
         raise SkillFailure(FailureKind.BLOCKED, "verify", f"{{0}} swung back to {100 * fraction:.0f}% open")

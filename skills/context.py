@@ -3,6 +3,7 @@ between skills (the held object and where it came from), plus the assisted-grasp
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -96,6 +97,14 @@ class SkillContext:
         """Whether the base's footprint is clear at each pose (n, 3) of (x, y, yaw): (n,) bool."""
         grid = self._grid or self.grid()
         return grid.footprints_free(poses, self.config.grid.base_half)
+
+    def base_free_ignoring(self, bodies: frozenset[int]) -> Callable[[np.ndarray], np.ndarray]:
+        """A footprint check like `_base_free` against the current state without `bodies` (a door
+        leaf being pulled, which IK keeps the base off by its own constraints as it moves)."""
+        held = {self.world.scene.index.props[self.held.node_id].body_id} if self.held else set()
+        grid = OccupancyGrid(self.world, self.config.grid, ignore_bodies=frozenset(held) | bodies)
+        half = self.config.grid.base_half
+        return lambda poses: grid.footprints_free(poses, half)
 
     def base_pose(self) -> BasePose:
         q = self.controller.q()

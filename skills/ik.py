@@ -226,15 +226,19 @@ class WholeBodyIK:
         turn = _free_run(turns, both[: len(turns)] & both[len(turns) :])
         m.jnt_range[jid] = (yaw - turn, yaw + turn)
 
-    def recenter_base(self, q_robot: np.ndarray | None = None) -> None:
-        """Move the base window to the reference base pose (long motions such as a door's arc)."""
-        del q_robot
+    def recenter_base(self) -> None:
+        """Move the base window to the reference base pose (long motions such as a door's arc),
+        shrunk to where the footprint stays clear (walls beside a door the base backs away with).
+        A reference pose already off the free floor keeps the full window: fitting would freeze it."""
         cfg, m = self.config, self.model
         q = self.configuration.q
         for j, w in (("base_x", cfg.base_window), ("base_y", cfg.base_window), ("base_yaw", cfg.base_yaw_window)):
             jid = m.joint(f"robot/{j}").id
             center = q[m.jnt_qposadr[jid]]
             m.jnt_range[jid] = (center - w, center + w)
+        q_robot = q[self.qadr]
+        if self.base_free is not None and bool(self.base_free(q_robot[None, :3])[0]):
+            self._fit_base_window(q_robot)
         self._limits[0] = mink.ConfigurationLimit(m)
 
     def _nearby_static(self, near: np.ndarray, avoid: frozenset[int], also: np.ndarray | None = None) -> list[int]:

@@ -37,6 +37,7 @@ STOW_ARM = {"torso_lift": STOW_LIFT, **{k: v for k, v in STOW_POSTURE.items() if
 JOINT_SPEED = {"torso_lift": 0.3, "default": 1.2}  # m/s, rad/s for joint-space moves
 
 
+BACK_OFF_STEP = 0.02  # m between footprint checks along a back-off
 IK_EVERY = 2  # control steps per IK update while following a straight gripper path
 COMFORT_REACH = (0.3, 0.75)  # m, horizontal base-centre-to-target distances the arm works well at
 
@@ -125,11 +126,15 @@ def arm_folded(ctx: SkillContext, posture: dict[str, float], tol: float = 0.05) 
     return all(abs(q[ROBOT_JOINTS.index(j)] - v) < tol for j, v in posture.items())
 
 
-def fold_arm(ctx: SkillContext, phase: str = "stow") -> None:
+PULL_IN_BEYOND = 0.45  # m from the base's centre: a gripper further out is pulled in before the fold
+
+
+def fold_arm(ctx: SkillContext, phase: str = "stow", pull_in_beyond: float = PULL_IN_BEYOND) -> None:
     """Stow the arm, or take the carry posture when holding something.
 
-    A gripper far out is first pulled back in a straight line above the base's front edge (with
-    collision avoidance), so the joint-space fold does not sweep through furniture."""
+    A gripper more than `pull_in_beyond` (m) from the base's centre is first pulled back in a
+    straight line above the base's front edge (with collision avoidance), so the joint-space fold
+    does not sweep through furniture."""
     posture = CARRY_POSTURE if ctx.held else STOW_ARM
     if arm_folded(ctx, posture):
         return
@@ -137,7 +142,7 @@ def fold_arm(ctx: SkillContext, phase: str = "stow") -> None:
     site = d.site_xpos[ctx.world.scene.index.robot.grasp_site_id].copy()
     base = ctx.base_pose()
     heading = np.array([math.cos(base.yaw), math.sin(base.yaw)])
-    if float(np.linalg.norm(site[:2] - base.xy)) > 0.45:
+    if float(np.linalg.norm(site[:2] - base.xy)) > pull_in_beyond:
         rot = d.site_xmat[ctx.world.scene.index.robot.grasp_site_id].reshape(3, 3).copy()
         home = np.array([*(base.xy + heading * 0.3), float(np.clip(site[2] + 0.05, 0.7, 1.3))])
         try:
@@ -147,6 +152,30 @@ def fold_arm(ctx: SkillContext, phase: str = "stow") -> None:
             if failure.kind is not FailureKind.UNREACHABLE:
                 raise
     move_joints(ctx, posture, phase, settle=0.1)
+
+
+def back_off(ctx: SkillContext, distance: float, phase: str, leaving: frozenset[int] = frozenset()) -> float:
+    """Slide the base straight back (against its heading, yaw held) by up to `distance` (m), as far
+    as its footprint stays clear of all but the bodies it is `leaving` (the base moves away from
+    them); returns how far it went. The arm keeps its posture: the hand comes away with the base."""
+    c = ctx.controller
+    here = ctx.base_pose()
+    back = -np.array([math.cos(here.yaw), math.sin(here.yaw)])
+    steps = np.arange(BACK_OFF_STEP, distance + 1e-9, BACK_OFF_STEP)
+    poses = np.column_stack([here.x + back[0] * steps, here.y + back[1] * steps, np.full(len(steps), here.yaw)])
+    free = ctx.base_free_ignoring(leaving)(poses)
+    blocked = np.flatnonzero(~free)
+    run = float(steps[blocked[0] - 1]) if blocked.size and blocked[0] > 0 else (0.0 if blocked.size else float(steps[-1]))
+    if run <= 0.0:
+        return 0.0
+    start = c.targets()[:2].copy()
+    n = max(1, int(math.ceil(run / (ctx.config.nav.dock_speed * c.config.control_dt))))
+    for k in range(1, n + 1):
+        q = c.targets()
+        q[0:2] = start + back * run * (k / n)
+        c.command(q)
+        c.step(phase)
+    return run
 
 
 def drive_base(ctx: SkillContext, goal: BasePose, phase: str = "navigate", face_goal: bool = True) -> None:

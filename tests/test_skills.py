@@ -580,3 +580,25 @@ def test_a_remote_put_on_a_nightstand_leaves_room_for_a_book_either_way_round():
     ys = np.arange(center[1] - top.half[1], center[1] + top.half[1] - side + 1e-9, step)
     clear = [(x, y) for x in xs for y in ys if x >= hi[0] or x + side <= lo[0] or y >= hi[1] or y + side <= lo[1]]
     assert clear, f"no {side} m square left beside the remote at x {lo[0]:.3f}..{hi[0]:.3f}, y {lo[1]:.3f}..{hi[1]:.3f}"
+
+
+def test_a_fridge_door_that_swings_along_a_side_wall_opens_and_stays_open():
+    """A fridge in a corner, hinged on the side wall, with a stove 1.55 m across its front: the
+    base following the handle's arc squeezes between the wall and the leaf. It keeps its footprint
+    off the wall (unchecked while the leaf moved, it was pinned between wall and leaf at 64 %), and
+    steps back from the leaf before folding the arm (the fold's fingers swung it back to 66 %)."""
+    from embodied.scene.draft import WALL_THICKNESS
+
+    d = SceneDraft("fridge_in_a_corner", rooms=[("kitchen", 4.0, 4.4)])
+    east, north = 4.0 - WALL_THICKNESS / 2, 4.4 - WALL_THICKNESS / 2
+    fridge = d.add_fixture("fridge", east - 0.435, north - 0.36, FACING["-y"], states={"CLOSED"})
+    d.add_fixture("stove", east - 0.335, north - 2.66, FACING["-x"], states={"CLOSED", "OFF"})
+    d.fixtures[-1].mirrored = True
+    d.place_robot(1.5, 2.0, 0.0)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    for action in (Action("WALK", (fridge,)), Action("OPEN", (fridge,))):
+        result = ex.execute(action)
+        assert result.success, (action.verb, result.message)
+    door = world.scene.index.articulations[fridge][0]
+    assert door.open_fraction(world.data.qpos) >= SkillConfig().open_success_fraction
