@@ -132,6 +132,12 @@ def _let_go(ctx: SkillContext, pos: np.ndarray, rot: np.ndarray, touch: frozense
                 raise
 
 
+# What may stop the extra stroke without failing the OPEN: the door stuck, no way to its handle
+# (nor a path to one: a drive to another base pose that bumps a room door is stopped), no grip.
+OPTIONAL_STROKE_FAILURES = frozenset({FailureKind.BLOCKED, FailureKind.UNREACHABLE, FailureKind.GRASP_FAILED, FailureKind.COLLISION,
+                                      FailureKind.PATH_BLOCKED})  # fmt: skip
+
+
 def _finish_opening(ctx: SkillContext, node: int, art: ArticulationBinding, target_fraction: float, verb: str) -> None:
     """A door that stopped well short of `target_fraction` (though past the success fraction) is
     taken again from where it stands: a leaf left half-way across the front of a cabinet blocks
@@ -140,17 +146,16 @@ def _finish_opening(ctx: SkillContext, node: int, art: ArticulationBinding, targ
     if art.kind != "hinge" or art.open_fraction(d.qpos) >= target_fraction - OPEN_SHORTFALL or c.deadline - ctx.world.time < 20.0:
         return
     try:
-        _articulate_once(ctx, node, target_fraction, verb)
+        _articulate_once(ctx, node, target_fraction, verb, detours=False)  # not worth a walk round the house
     except SkillFailure as failure:
-        if failure.kind not in (FailureKind.BLOCKED, FailureKind.UNREACHABLE, FailureKind.GRASP_FAILED):
-            raise
-        if art.open_fraction(d.qpos) < ctx.config.open_success_fraction:
+        if failure.kind not in OPTIONAL_STROKE_FAILURES or art.open_fraction(d.qpos) < ctx.config.open_success_fraction:
             raise
         fold_arm(ctx)
 
 
-def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb: str) -> None:
-    """One stroke: grasp a handle, move it along the joint's path towards `target_fraction`, let go."""
+def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb: str, detours: bool = True) -> None:
+    """One stroke: grasp a handle, move it along the joint's path towards `target_fraction`, let go.
+    Without `detours` the handle is only driven to from base poses within DETOUR_LIMIT."""
     idx = ctx.world.scene.index
     art = idx.articulations[node][0]
     c, d = ctx.controller, ctx.world.data
@@ -173,7 +178,7 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
     handle_geoms = frozenset(g for g in part_geoms if "handle" in (m.geom(g).name or ""))
     # The handle on the other face when there is no room at the first (the grasp holds either way);
     # first without long detours (the other face of a room door may be a walk round the house away).
-    attempts = [(site, limit) for limit in (DETOUR_LIMIT, math.inf) for site in sites]
+    attempts = [(site, limit) for limit in ((DETOUR_LIMIT, math.inf) if detours else (DETOUR_LIMIT,)) for site in sites]
     for k, (site, limit) in enumerate(attempts):
         pos, rot = grip_frame(ctx, art, site)
         touch = part_geoms if site == EDGE else handle_geoms  # what the fingers may touch
@@ -221,8 +226,7 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
         pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
         reach(ctx, se3(pre, rot), "approach", near=pos, avoid=touch)
     weld = ctx.attach(art.body_id) if ctx.config.assisted_grasp else -1
-    # The leaf moves: IK's own constraints keep the base off it; walls and furniture stay in the footprint check.
-    ctx.ik.base_free = ctx.base_free_ignoring(frozenset({art.body_id}))
+    ctx.ik.base_free = ctx.static_base_free()  # the leaf moves: the base window keeps off walls and furniture only
     q_now = float(d.qpos[art.qpos_adr])
     direction = 1.0
     if art.double_acting:  # open towards the robot (pull); close from whichever side it is open

@@ -98,13 +98,19 @@ class SkillContext:
         grid = self._grid or self.grid()
         return grid.footprints_free(poses, self.config.grid.base_half)
 
-    def base_free_ignoring(self, bodies: frozenset[int]) -> Callable[[np.ndarray], np.ndarray]:
-        """A footprint check like `_base_free` against the current state without `bodies` (a door
-        leaf being pulled, which IK keeps the base off by its own constraints as it moves)."""
+    def base_free_without(self, bodies: frozenset[int]) -> Callable[[np.ndarray], np.ndarray]:
+        """A footprint check like `_base_free` against the current state without `bodies` (and
+        without the held object), on a grid of its own."""
         held = {self.world.scene.index.props[self.held.node_id].body_id} if self.held else set()
         grid = OccupancyGrid(self.world, self.config.grid, ignore_bodies=frozenset(held) | bodies)
         half = self.config.grid.base_half
         return lambda poses: grid.footprints_free(poses, half)
+
+    def static_base_free(self) -> Callable[[np.ndarray], np.ndarray]:
+        """A footprint check against what cannot give way: walls and the fixed carcasses of
+        furniture. Doors, drawers and props are left out: while a door is pulled, IK's own
+        constraints keep the base off its leaf, and a room door's free leaf swings aside."""
+        return self.base_free_without(frozenset(self._movable_bodies.tolist()))
 
     def base_pose(self) -> BasePose:
         q = self.controller.q()

@@ -101,10 +101,12 @@ class WholeBodyIK:
                     parts[body] = spec.worldbody.add_body(name=f"part/{body}", mocap=True)
                 parts[body].add_geom(pos=list(m.geom_pos[g]), quat=list(m.geom_quat[g]), **kwargs)
             self.static_names[name] = g
-        held = spec.body("robot/gripper").add_geom(
-            name="robot/held", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.01, 0.01, 0.01], contype=0, conaffinity=0
-        )  # stands in for a held object
-        del held
+        # Stands in for a held object. Collision bits as a prop's: mink pairs only geoms whose bits
+        # would collide, and with (0, 0) it silently drops every pair of the held object. (The IK
+        # model is never stepped, so the bits serve those distance checks only.)
+        spec.body("robot/gripper").add_geom(
+            name="robot/held", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.01, 0.01, 0.01], contype=cg.PROP[0], conaffinity=cg.PROP[1]
+        )
         self.model = spec.compile()
         self._held_geom = self.model.geom("robot/held").id
         # footprint check, set by the skill context: base poses (n, 3) of (x, y, yaw) -> free (n,) bool
@@ -135,6 +137,7 @@ class WholeBodyIK:
         m.geom_pos[g], m.geom_size[g], m.geom_quat[g] = center, half, quat
         m.geom_rbound[g] = float(np.linalg.norm(half))
         m.geom_aabb[g] = np.concatenate([np.zeros(3), half])
+        m.geom_sameframe[g] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE  # compiled as "at the body's frame", which ignores geom_pos
         self._holding = True
 
     def release(self) -> None:
@@ -181,6 +184,8 @@ class WholeBodyIK:
             pairs = self._nearby_static(near, avoid | base_only, also=base_xyz)
             if pairs:
                 groups.append((self._arm_geoms + ([self._held_geom] if self._holding else []), pairs))
+        if self._holding:  # a wide object brought out of a low shelf would swing into the robot's own base
+            groups.append(([self._held_geom], self._base_geoms))
         if base_only:
             groups.append((self._base_geoms, [m.geom(f"static/{g}").id for g in base_only if f"static/{g}" in self.static_names]))
         if groups:
@@ -188,6 +193,13 @@ class WholeBodyIK:
                 m, groups, minimum_distance_from_collisions=cfg.collision_distance,
                 collision_detection_distance=cfg.collision_distance + 0.04,
             ))  # fmt: skip
+
+    def avoided_pairs(self) -> list[tuple[str, str]]:
+        """Names of the geom pairs the current manipulation keeps apart, as mink kept them (it drops
+        pairs whose collision bits would never collide, and pairs on one body or parent and child)."""
+        m = self.model
+        limits = [lim for lim in self._limits if isinstance(lim, mink.CollisionAvoidanceLimit)]
+        return [(m.geom(a).name, m.geom(b).name) for lim in limits for a, b in lim.geom_id_pairs]
 
     def _sync_parts(self) -> None:
         wd = self.world.data
@@ -229,15 +241,18 @@ class WholeBodyIK:
     def recenter_base(self) -> None:
         """Move the base window to the reference base pose (long motions such as a door's arc),
         shrunk to where the footprint stays clear (walls beside a door the base backs away with).
-        A reference pose already off the free floor keeps the full window: fitting would freeze it."""
+        A reference whose footprint is no longer clear (the yaw the window allowed turned a corner
+        into a cell) keeps the window it has: a window fitted from there could not be trusted."""
         cfg, m = self.config, self.model
         q = self.configuration.q
+        q_robot = q[self.qadr]
+        if self.base_free is not None and not bool(self.base_free(q_robot[None, :3])[0]):
+            return
         for j, w in (("base_x", cfg.base_window), ("base_y", cfg.base_window), ("base_yaw", cfg.base_yaw_window)):
             jid = m.joint(f"robot/{j}").id
             center = q[m.jnt_qposadr[jid]]
             m.jnt_range[jid] = (center - w, center + w)
-        q_robot = q[self.qadr]
-        if self.base_free is not None and bool(self.base_free(q_robot[None, :3])[0]):
+        if self.base_free is not None:
             self._fit_base_window(q_robot)
         self._limits[0] = mink.ConfigurationLimit(m)
 

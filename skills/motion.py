@@ -163,11 +163,14 @@ def back_off(ctx: SkillContext, distance: float, phase: str, leaving: frozenset[
     back = -np.array([math.cos(here.yaw), math.sin(here.yaw)])
     steps = np.arange(BACK_OFF_STEP, distance + 1e-9, BACK_OFF_STEP)
     poses = np.column_stack([here.x + back[0] * steps, here.y + back[1] * steps, np.full(len(steps), here.yaw)])
-    free = ctx.base_free_ignoring(leaving)(poses)
-    blocked = np.flatnonzero(~free)
-    run = float(steps[blocked[0] - 1]) if blocked.size and blocked[0] > 0 else (0.0 if blocked.size else float(steps[-1]))
-    if run <= 0.0:
+    if not len(steps):
         return 0.0
+    free = ctx.base_free_without(leaving)(poses)
+    blocked = np.flatnonzero(~free)
+    k = int(blocked[0]) if blocked.size else len(steps)
+    if k == 0:
+        return 0.0
+    run = float(steps[k - 1])
     start = c.targets()[:2].copy()
     n = max(1, int(math.ceil(run / (ctx.config.nav.dock_speed * c.config.control_dt))))
     for k in range(1, n + 1):

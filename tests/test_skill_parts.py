@@ -341,3 +341,27 @@ def test_the_grid_is_reused_while_only_the_robot_moves_and_rebuilt_once_a_door_m
     finally:
         d.qpos[:] = saved
         mujoco.mj_forward(m, d)
+
+
+def test_ik_keeps_the_held_object_where_it_is_held_off_furniture_and_off_the_base(world):
+    """The box that stands in for a held object sits in the gripper's frame where it was put (a
+    geom compiled "at its body's frame" ignores a later offset), and IK pairs it with the furniture
+    near the target and with the robot's own base (with no collision bits, mink silently dropped
+    every pair of it: a plate brought out of a low shelf was driven into the base)."""
+    ctx = SkillContext(world)
+    ik, m = ctx.ik, world.model
+    table = next(n for n in world.scene.index.nodes.values() if n.class_name == "kitchentable")
+    table_geoms = {f"static/{g}" for g in range(m.ngeom) if m.geom_bodyid[g] == table.body_id and m.geom_contype[g]}
+    center = np.array([0.2, 0.0, 0.0])
+    ik.hold(center, np.array([0.08, 0.08, 0.05]), np.array([1.0, 0.0, 0.0, 0.0]))
+    ik.begin(ctx.controller.q(), near=np.array([2.6, 1.75, 0.8]))
+    im, idata = ik.model, ik.configuration.data
+    held, gripper = im.geom("robot/held").id, im.body("robot/gripper").id
+    expected = idata.xpos[gripper] + idata.xmat[gripper].reshape(3, 3) @ center
+    np.testing.assert_allclose(idata.geom_xpos[held], expected, atol=1e-6)
+    partners = {b if a == "robot/held" else a for a, b in ik.avoided_pairs() if "robot/held" in (a, b)}
+    assert partners & table_geoms, "the held object is not kept off the table"
+    assert "robot/base_body" in partners, "the held object is not kept off the robot's base"
+    ik.release()
+    ik.begin(ctx.controller.q(), near=np.array([2.6, 1.75, 0.8]))
+    assert not any("robot/held" in pair for pair in ik.avoided_pairs())  # nothing held, nothing to keep off
