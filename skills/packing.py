@@ -2,18 +2,24 @@
 
 A spot chosen only for reach (the middle of the front) can leave a small surface with no room for
 the next object a task brings there: a remote control in the middle of a nightstand, and the book
-after it fits on neither side. Spots that leave less than ROOM_WANTED are ranked down by how much
+after it fits on neither side. Spots that leave less than the room wanted (`wanted_room`: the
+largest object the catalog puts on that furniture, with its clearance) are ranked down by how much
 less, so the first object goes aside where the surface is small, and nothing changes where it is
 large. The raster is in the region's own frame, at ROOM_CELL, from the obstacles' world boxes.
 """
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy import ndimage
 
+from embodied.scene.catalog import PROP_CLASSES
+
 ROOM_CELL = 0.01  # m per raster cell
-ROOM_WANTED = 0.25  # m: the side of the free square a placement should leave (a book with its clearance) where it can
+ROOM_WANTED = 0.25  # m: the most room a placement is asked to leave (a book with its clearance)
+ROOM_SLACK = 0.07  # m added to the longest side of the largest object a host receives: its clearance either side, and some
 ROOM_WEIGHT = 10.0  # spot score per metre of room short of ROOM_WANTED
 ROOM_CANDIDATES = 20  # best-ranked spots of a large region whose room is worked out (a raster each)
 ROOM_ALL_CELLS = 4000  # cells (0.4 m^2) up to which every spot's room is worked out (nightstands, shelves)
@@ -52,9 +58,19 @@ def largest_square(free: np.ndarray) -> float:
     return float(2 * int(depth.max()) - 1) * ROOM_CELL
 
 
-def shortfall(free: np.ndarray, half: np.ndarray, lo_uv: np.ndarray, hi_uv: np.ndarray) -> float:
+@functools.cache
+def wanted_room(host_class: str) -> float:
+    """Side (m) of the free square worth leaving on furniture of class `host_class`: room for the
+    largest prop class placed there (its longest side, plus ROOM_SLACK), at most ROOM_WANTED. A
+    sink, which takes dishes, need not keep a book's room: asked to, it sent the last cup to the back."""
+    hosted = [c for c in PROP_CLASSES.values() if host_class in c.hosts]
+    longest = [2 * c.size[0] if c.shape == "cylinder" else 2 * max(c.size[0], c.size[1]) for c in hosted]
+    return min(ROOM_WANTED, max(longest, default=ROOM_WANTED) + ROOM_SLACK)
+
+
+def shortfall(free: np.ndarray, half: np.ndarray, lo_uv: np.ndarray, hi_uv: np.ndarray, wanted: float = ROOM_WANTED) -> float:
     """Score to add for a footprint (lo_uv, hi_uv) (2,) each placed on the raster `free`: ROOM_WEIGHT
-    per metre by which the largest square left falls short of ROOM_WANTED."""
+    per metre by which the largest square left falls short of `wanted` (m)."""
     after = free.copy()
     _take(after, half, lo_uv, hi_uv)
-    return ROOM_WEIGHT * max(0.0, ROOM_WANTED - largest_square(after))
+    return ROOM_WEIGHT * max(0.0, wanted - largest_square(after))

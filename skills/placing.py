@@ -138,7 +138,7 @@ def _spots_on_grid(
             continue
         support_z = center[2] - region.half[2] if region.kind == "interior" else center[2]
         room = None
-        if region.kind == "surface":
+        if _keeps_room(ctx, region):
             standing = (obstacle_lo[:, 2] < support_z + held.height) & (obstacle_hi[:, 2] > support_z + 0.002)  # on this region
             room = packing.free_raster(region.half, *packing.local_boxes(obstacle_lo[standing], obstacle_hi[standing], center, rot))
         hx, hy = float(region.half[0]), float(region.half[1])
@@ -170,15 +170,24 @@ def _spots_on_grid(
                 )
                 spots.append(Spot(region, p, score))
                 boxes.append((local.min(axis=0), local.max(axis=0), room))
-    # Ranked down where they would leave a surface without room for another object: every spot of a
-    # small one, the best few of a large one (which has room but would take a raster each). Not in
-    # interiors: aside there is against a side wall, where the fingers meet it.
+    # Ranked down where they would leave a surface or a basin without room for another object: every
+    # spot of a small one, the best few of a large one (which has room but would take a raster each).
     ranked = []
     for k, (spot, (lo_uv, hi_uv, room)) in enumerate(sorted(zip(spots, boxes, strict=True), key=lambda sb: sb[0].score)):
         if room is not None and (k < packing.ROOM_CANDIDATES or room.size <= packing.ROOM_ALL_CELLS):
-            spot = dataclasses.replace(spot, score=spot.score + packing.shortfall(room, spot.region.half, lo_uv, hi_uv))
+            wanted = packing.wanted_room(ctx.world.scene.index.nodes[spot.region.node_id].class_name)
+            spot = dataclasses.replace(spot, score=spot.score + packing.shortfall(room, spot.region.half, lo_uv, hi_uv, wanted))
         ranked.append(spot)
     return sorted(ranked, key=lambda s: s.score)
+
+
+def _keeps_room(ctx: SkillContext, region: RegionBinding) -> bool:
+    """Whether spots in `region` are ranked by the room they leave (`packing`): surfaces, and fixed
+    basins open above (a sink: a plate in the middle of its front left a cup only the back, beyond
+    the arm's reach). Not drawers and shelves: aside there is against a side wall, where the fingers meet it."""
+    if region.kind == "surface":
+        return True
+    return ceiling_of(ctx, region) is None and int(ctx.world.model.body_weldid[region.body_id]) == 0
 
 
 def _lane_band(

@@ -33,3 +33,13 @@ def test_boxes_turn_into_the_region_frame():
     lo, hi = packing.local_boxes(np.array([[0.0, 0.0]]), np.array([[0.2, 0.1]]), np.zeros(3), quarter)
     np.testing.assert_allclose(lo[0], [0.0, -0.2], atol=1e-12)
     np.testing.assert_allclose(hi[0], [0.1, 0.0], atol=1e-12)
+
+
+def test_the_room_wanted_is_the_largest_object_a_host_receives_with_its_clearance():
+    from embodied.scene.catalog import PROP_CLASSES
+
+    plate, book = PROP_CLASSES["plate"], PROP_CLASSES["book"]
+    assert "sink" in plate.hosts and "nightstand" in book.hosts
+    assert packing.wanted_room("sink") >= 2 * plate.size[0] + packing.ROOM_SLACK - 1e-9  # a dish's room, at least
+    assert packing.wanted_room("sink") < packing.wanted_room("nightstand") == packing.ROOM_WANTED  # a book's is capped
+    assert packing.wanted_room("no-such-furniture") == packing.ROOM_WANTED

@@ -602,3 +602,31 @@ def test_a_fridge_door_that_swings_along_a_side_wall_opens_and_stays_open():
         assert result.success, (action.verb, result.message)
     door = world.scene.index.articulations[fridge][0]
     assert door.open_fraction(world.data.qpos) >= SkillConfig().open_success_fraction
+
+
+def test_a_plate_put_in_a_sink_leaves_the_front_of_the_basin_for_the_cup_after_it():
+    """A plate and then a cup into one sink: the plate goes in aside, not in the middle of the
+    front where reach alone put it, so the cup too goes in at the front of the basin (behind the
+    plate it was at the back, beyond the arm's reach in a fresh house). The room wanted is a
+    dish's, not a book's: with a book's, the cup itself was sent to the back to keep it."""
+    from embodied.state.readout import world_aabb
+
+    d = SceneDraft("sink_for_two", rooms=[("kitchen", 4.0, 4.0)])
+    table = d.add_fixture("kitchentable", 2.0, 2.4)
+    sink = d.add_fixture("sink", 2.0, 0.35, FACING["+y"])
+    plate = d.add_prop("plate", on=table, at=(-0.2, -0.2))
+    cup = d.add_prop("cup", on=table, at=(0.2, -0.2))
+    d.place_robot(2.0, 1.4, math.pi / 2)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    for action in (Action("GRAB", (plate,)), Action("WALK", (sink,)), Action("PUTIN", (plate, sink)), Action("WALK", (cup,)),
+                   Action("GRAB", (cup,)), Action("WALK", (sink,)), Action("PUTIN", (cup, sink))):  # fmt: skip
+        result = ex.execute(action)
+        assert result.success, (action.verb, result.message)
+    (basin,) = [r for r in world.scene.index.regions_of(sink) if r.kind == "interior"]
+    dd = world.data
+    center, rot = dd.xpos[basin.body_id] + dd.xmat[basin.body_id].reshape(3, 3) @ basin.center, dd.xmat[basin.body_id].reshape(3, 3)
+    for prop in (plate, cup):
+        lo, hi = world_aabb(world.model, dd, world.scene.index.props[prop].geom_ids)
+        depth = float((0.5 * (lo + hi) - center) @ rot[:, 1])  # along the sink's front (+): m ahead of the basin's middle
+        assert depth > 0.0, f"{world.scene.index.nodes[prop].class_name} put {-depth:.3f} m behind the basin's middle"
