@@ -163,6 +163,20 @@ class SkillContext:
         mujoco.mju_mat2Quat(quat, (g_rot.T @ b_rot).reshape(9))
         self.ik.hold(center, half * 1.05, quat)
 
+    def finger_props(self) -> list[int]:
+        """Node ids of the props either finger touches now."""
+        m, d = self.world.model, self.world.data
+        rb = self.world.scene.index.robot
+        fingers = set(rb.left_finger_geom_ids) | set(rb.right_finger_geom_ids)
+        by_body = {p.body_id: node for node, p in self.world.scene.index.props.items()}
+        touched: list[int] = []
+        for c in d.contact[: d.ncon]:
+            for mine, other in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                node = by_body.get(int(m.geom_bodyid[other]))
+                if mine in fingers and node is not None and node not in touched:
+                    touched.append(node)
+        return touched
+
     def finger_contacts(self, body: int) -> tuple[bool, bool]:
         """Whether the left and the right finger touch `body`."""
         m, d = self.world.model, self.world.data

@@ -311,8 +311,12 @@ def close_on(ctx: SkillContext, prop: int, plan: GraspPlan) -> None:
     site = ctx.world.data.site_xpos[ctx.world.scene.index.robot.grasp_site_id]
     offset = abs(float(np.dot(ctx.world.data.xpos[body] - site, plan.closing_axis)))
     if not (left and right) or offset > 0.5 * prop_class(ctx.world.scene.index.nodes[prop].class_name).grasp_width + 0.02:
+        in_the_way = [n for n in ctx.finger_props() if n != prop]  # a neighbour between a finger and the prop
         c.command_fingers(plan.opening)
         c.hold(0.3, "grasp")
+        if in_the_way:
+            reason = f"the gripper closed on {{node:{in_the_way[0]}}}, which is in the way of {{0}}"
+            raise SkillFailure(FailureKind.GRASP_FAILED, "grasp", reason, touching=in_the_way)
         touched = "one finger" if left != right else "neither finger"
         raise SkillFailure(FailureKind.GRASP_FAILED, "grasp", f"the gripper closed but {touched} touched {{0}}")
 

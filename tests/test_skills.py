@@ -630,3 +630,21 @@ def test_a_plate_put_in_a_sink_leaves_the_front_of_the_basin_for_the_cup_after_i
         lo, hi = world_aabb(world.model, dd, world.scene.index.props[prop].geom_ids)
         depth = float((0.5 * (lo + hi) - center) @ rot[:, 1])  # along the sink's front (+): m ahead of the basin's middle
         assert depth > 0.0, f"{world.scene.index.nodes[prop].class_name} put {-depth:.3f} m behind the basin's middle"
+
+
+def test_a_grab_whose_fingers_close_on_a_neighbour_names_it():
+    """A mug behind a bag of chips in a kitchen cabinet: a grasp's approach is not checked for
+    props in the fingers' way (a known limitation), and a finger closes on the chips. The failure
+    names them, so the feedback tells a planner what is in the way (it said the gripper closed with
+    one finger, or neither, on the mug). Once grasps go round neighbours, this set-up should succeed."""
+    d = SceneDraft("chips_in_the_way", rooms=[("kitchen", 4.0, 4.0)])
+    cabinet = d.add_fixture("kitchencabinet", 2.0, 0.34, FACING["+y"], states={"OPEN"})
+    mug = d.add_prop("mug", inside=cabinet, at=(0.0, -0.02))
+    chips = d.add_prop("chips", inside=cabinet, at=(0.0, 0.09))
+    d.place_robot(2.0, 1.6, math.pi / 2)
+    world = World.from_spec(d.finish())
+    ex = SkillExecutor(world)
+    assert ex.execute(Action("WALK", (cabinet,))).success
+    result = ex.execute(Action("GRAB", (mug,)))
+    assert not result.success and result.kind is FailureKind.GRASP_FAILED, result.message
+    assert f"<chips> ({chips})" in result.message and "in the way" in result.message, result.message
