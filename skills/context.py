@@ -81,7 +81,7 @@ class SkillContext:
     def grid(self) -> OccupancyGrid:
         """An occupancy grid of the current state (the held object does not count): the last one
         while nothing but the robot has moved by GRID_REUSE_TOLERANCE, else a fresh one."""
-        ignore = frozenset({self.world.scene.index.props[self.held.node_id].body_id}) if self.held else frozenset()
+        ignore = self._held_bodies()
         d, bodies = self.world.data, self._movable_bodies
         key = (ignore, np.round(d.xpos[bodies] / GRID_REUSE_TOLERANCE).astype(int).tobytes(),
                np.round(d.xquat[bodies] / GRID_REUSE_TOLERANCE).astype(int).tobytes())  # fmt: skip
@@ -98,11 +98,14 @@ class SkillContext:
         grid = self._grid or self.grid()
         return grid.footprints_free(poses, self.config.grid.base_half)
 
+    def _held_bodies(self) -> frozenset[int]:
+        """The held object's body, which no occupancy grid counts."""
+        return frozenset({self.world.scene.index.props[self.held.node_id].body_id}) if self.held else frozenset()
+
     def base_free_without(self, bodies: frozenset[int]) -> Callable[[np.ndarray], np.ndarray]:
         """A footprint check like `_base_free` against the current state without `bodies` (and
         without the held object), on a grid of its own."""
-        held = {self.world.scene.index.props[self.held.node_id].body_id} if self.held else set()
-        grid = OccupancyGrid(self.world, self.config.grid, ignore_bodies=frozenset(held) | bodies)
+        grid = OccupancyGrid(self.world, self.config.grid, ignore_bodies=self._held_bodies() | bodies)
         half = self.config.grid.base_half
         return lambda poses: grid.footprints_free(poses, half)
 
@@ -163,28 +166,26 @@ class SkillContext:
         mujoco.mju_mat2Quat(quat, (g_rot.T @ b_rot).reshape(9))
         self.ik.hold(center, half * 1.05, quat)
 
-    def finger_props(self) -> list[int]:
-        """Node ids of the props either finger touches now."""
+    def _finger_bodies(self) -> tuple[set[int], set[int]]:
+        """Body ids the left and the right finger touch now."""
         m, d = self.world.model, self.world.data
         rb = self.world.scene.index.robot
-        fingers = set(rb.left_finger_geom_ids) | set(rb.right_finger_geom_ids)
-        by_body = {p.body_id: node for node, p in self.world.scene.index.props.items()}
-        touched: list[int] = []
+        left: set[int] = set()
+        right: set[int] = set()
         for c in d.contact[: d.ncon]:
             for mine, other in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
-                node = by_body.get(int(m.geom_bodyid[other]))
-                if mine in fingers and node is not None and node not in touched:
-                    touched.append(node)
-        return touched
+                if mine in rb.left_finger_geom_ids:
+                    left.add(int(m.geom_bodyid[other]))
+                elif mine in rb.right_finger_geom_ids:
+                    right.add(int(m.geom_bodyid[other]))
+        return left, right
+
+    def finger_props(self) -> list[int]:
+        """Node ids of the props either finger touches now."""
+        left, right = self._finger_bodies()
+        return [node for node, p in self.world.scene.index.props.items() if p.body_id in left | right]
 
     def finger_contacts(self, body: int) -> tuple[bool, bool]:
         """Whether the left and the right finger touch `body`."""
-        m, d = self.world.model, self.world.data
-        rb = self.world.scene.index.robot
-        left = right = False
-        for c in d.contact[: d.ncon]:
-            for mine, other in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
-                if m.geom_bodyid[other] == body:
-                    left |= mine in rb.left_finger_geom_ids
-                    right |= mine in rb.right_finger_geom_ids
-        return left, right
+        left, right = self._finger_bodies()
+        return body in left, body in right

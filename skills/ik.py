@@ -226,7 +226,7 @@ class WholeBodyIK:
             for sign in (-1.0, 1.0):
                 poses = np.tile([x, y, yaw], (len(steps), 1))
                 poses[:, axis] += sign * steps
-                reach = _free_run(steps, self.base_free(poses))
+                reach = free_run(steps, self.base_free(poses))
                 if sign < 0:
                     lo = max(lo, (x if axis == 0 else y) - reach)
                 else:
@@ -235,7 +235,7 @@ class WholeBodyIK:
         jid = m.joint("robot/base_yaw").id
         turns = np.arange(0.1, cfg.base_yaw_window + 1e-9, 0.1)
         both = self.base_free(np.array([[x, y, yaw + sign * t] for sign in (1.0, -1.0) for t in turns]))
-        turn = _free_run(turns, both[: len(turns)] & both[len(turns) :])
+        turn = free_run(turns, both[: len(turns)] & both[len(turns) :])
         m.jnt_range[jid] = (yaw - turn, yaw + turn)
 
     def recenter_base(self) -> None:
@@ -331,7 +331,7 @@ class WholeBodyIK:
         return pos < (tolerance or self.config.position_tolerance) and (not orientation or rot < self.config.orientation_tolerance)
 
 
-def _free_run(steps: np.ndarray, free: np.ndarray) -> float:
+def free_run(steps: np.ndarray, free: np.ndarray) -> float:
     """The last of `steps` before the first one that is not `free` (0 when the first is not)."""
     blocked = np.flatnonzero(~free)
     k = int(blocked[0]) if blocked.size else len(steps)

@@ -12,7 +12,7 @@ import numpy as np
 from embodied.scene.builder import STOW_LIFT, STOW_POSTURE
 from skills.context import SkillContext
 from skills.control import ROBOT_JOINTS
-from skills.ik import interpolator, pose_error
+from skills.ik import free_run, interpolator, pose_error
 from skills.navigation import (
     BasePose,
     approach_poses,
@@ -163,14 +163,9 @@ def back_off(ctx: SkillContext, distance: float, phase: str, leaving: frozenset[
     back = -np.array([math.cos(here.yaw), math.sin(here.yaw)])
     steps = np.arange(BACK_OFF_STEP, distance + 1e-9, BACK_OFF_STEP)
     poses = np.column_stack([here.x + back[0] * steps, here.y + back[1] * steps, np.full(len(steps), here.yaw)])
-    if not len(steps):
+    run = free_run(steps, ctx.base_free_without(leaving)(poses)) if len(steps) else 0.0
+    if run <= 0.0:
         return 0.0
-    free = ctx.base_free_without(leaving)(poses)
-    blocked = np.flatnonzero(~free)
-    k = int(blocked[0]) if blocked.size else len(steps)
-    if k == 0:
-        return 0.0
-    run = float(steps[k - 1])
     start = c.targets()[:2].copy()
     n = max(1, int(math.ceil(run / (ctx.config.nav.dock_speed * c.config.control_dt))))
     for k in range(1, n + 1):

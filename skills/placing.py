@@ -137,12 +137,13 @@ def _spots_on_grid(
         if region.kind == "interior" and held.height > 2 * region.half[2] - 0.01:
             continue
         support_z = center[2] - region.half[2] if region.kind == "interior" else center[2]
+        ceiling = ceiling_of(ctx, region)
         room = None
-        if _keeps_room(ctx, region):
+        if _keeps_room(ctx, region, ceiling):
             standing = (obstacle_lo[:, 2] < support_z + held.height) & (obstacle_hi[:, 2] > support_z + 0.002)  # on this region
             room = packing.free_raster(region.half, *packing.local_boxes(obstacle_lo[standing], obstacle_hi[standing], center, rot))
         hx, hy = float(region.half[0]), float(region.half[1])
-        side = PALM_MARGIN if ceiling_of(ctx, region) is not None else 0.005  # room for the palm between side walls
+        side = PALM_MARGIN if ceiling is not None else 0.005  # room for the palm between side walls
         band = _lane_band(ctx, region, held, gripper_at(region, center), support_z) if ctx.held is not None else None
         for u in np.arange(-hx, hx + 1e-9, step):
             for v in np.arange(-hy, hy + 1e-9, step):
@@ -181,13 +182,14 @@ def _spots_on_grid(
     return sorted(ranked, key=lambda s: s.score)
 
 
-def _keeps_room(ctx: SkillContext, region: RegionBinding) -> bool:
-    """Whether spots in `region` are ranked by the room they leave (`packing`): surfaces, and fixed
-    basins open above (a sink: a plate in the middle of its front left a cup only the back, beyond
-    the arm's reach). Not drawers and shelves: aside there is against a side wall, where the fingers meet it."""
+def _keeps_room(ctx: SkillContext, region: RegionBinding, ceiling: float | None) -> bool:
+    """Whether spots in `region` (closed above at `ceiling`, or None) are ranked by the room they
+    leave (`packing`): surfaces, and fixed basins open above (a sink: a plate in the middle of its
+    front left a cup only the back, beyond the arm's reach). Not drawers and shelves: aside there
+    is against a side wall, where the fingers meet it."""
     if region.kind == "surface":
         return True
-    return ceiling_of(ctx, region) is None and int(ctx.world.model.body_weldid[region.body_id]) == 0
+    return ceiling is None and int(ctx.world.model.body_weldid[region.body_id]) == 0
 
 
 def _lane_band(
