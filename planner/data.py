@@ -23,7 +23,7 @@ import torch
 from embodied.scene.spec import SceneSpec
 from embodied.state.declared import declared_state
 from embodied.tasks.spec import SceneRef, TaskSpec, apply_edits, load_scene
-from planner.labels import IdScheme, class_ids, model_ids, random_ids, renamed
+from planner.labels import IdScheme, model_ids, random_ids, renamed
 from planner.text import prompt_text, target_text, world_model_prompt
 from planner.tokenizer import PlanTokenizer
 
@@ -71,24 +71,27 @@ def example_of(task: TaskSpec) -> Example:
 def start_graph(task: TaskSpec) -> dict:
     """The scene graph a planner sees at the task's start (initial edits applied). Houses are kept
     per scene reference, since tasks come grouped by house and generating one takes a while."""
-    return declared_state(apply_edits(_house(task.scene), task.initial_edits)).to_graph()
+    return declared_state(apply_edits(house(task.scene), task.initial_edits)).to_graph()
 
 
 @lru_cache(maxsize=4)
-def _house(ref: SceneRef) -> SceneSpec:
+def house(ref: SceneRef) -> SceneSpec:
+    """The house of a scene reference, kept for the next tasks of the same house."""
     return load_scene(ref)
 
 
 def relabel(example: Example, rng: np.random.Generator, scheme: IdScheme = IdScheme.RAW) -> Example:
     """`example` with its ids drawn at random: RAW, every node a distinct random id below
-    NUMBER_TOKENS; CLASS, the class scheme with ranks shuffled (`planner.labels`)."""
-    ids = class_ids(example.graph, rng) if IdScheme(scheme) is IdScheme.CLASS else random_ids(example.graph, rng)
-    return renamed(example, ids)
+    NUMBER_TOKENS; CLASS and MENTION, the class scheme with ranks shuffled (MENTION: after the
+    objects the words name, `planner.labels`)."""
+    if IdScheme(scheme) is IdScheme.RAW:
+        return renamed(example, random_ids(example.graph, rng))
+    return renamed(example, model_ids(scheme, example.graph, rng, (example.title, example.description)))
 
 
 def in_model_ids(example: Example, scheme: IdScheme) -> Example:
     """`example` as a model of `scheme` reads it at inference (CLASS: ranks in id order)."""
-    ids = model_ids(scheme, example.graph)
+    ids = model_ids(scheme, example.graph, words=(example.title, example.description))
     return example if ids is None else renamed(example, ids)
 
 

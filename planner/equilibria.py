@@ -45,7 +45,7 @@ def solve(model, tok: PlanTokenizer, examples: list[Example], max_iters: int, hi
     drafts = [[e.draft] if e.draft is not None else [] for e in examples]
     current = [e.draft for e in examples]
     converged = [False] * len(examples)
-    maps = [model_ids(scheme, e.graph) for e in examples]
+    maps = [model_ids(scheme, e.graph, words=(e.title, e.description)) for e in examples]
     shown = [e if m is None else renamed(replace(e, draft=None), m) for e, m in zip(examples, maps, strict=True)]
     grammars = [PlanGrammar(tok, e.graph) for e in shown]
     bar = tqdm(total=max_iters, desc="inner loop", unit="iteration", disable=not progress, leave=False)

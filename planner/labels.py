@@ -9,6 +9,14 @@ the classes and the objects the words pick out. Ranks are drawn at random while 
 telling two plates apart has to come from the words and the scene) and follow the scene's own id
 order at inference. The renaming is a bijection per scene: what the model writes is mapped back to
 the scene's ids before anyone else sees it. The model's text format is unchanged.
+
+The MENTION scheme is the class scheme with the ranks canonicalised by the task's words (as entity
+anonymisation in semantic parsing): the objects the title and description name by id come first
+in their class, in the order named, then the hosts they stand on or in, then the rest (shuffled
+while training, in id order at inference). "the table lamp (150)" is then the first table lamp,
+and the nightstand holding "the candy bar (220)" the first nightstand, so that a plan's ids follow
+from the words instead of from a lookup a small model does poorly. The map reads only what every
+planner reads (the words and the scene), never the goal.
 """
 
 from __future__ import annotations
@@ -31,6 +39,7 @@ _ID = re.compile(r"\((\d+)\)")
 class IdScheme(StrEnum):
     RAW = "raw"  # the scene's own ids (training may relabel them at random)
     CLASS = "class"  # base(class) + rank
+    MENTION = "mention"  # base(class) + rank, objects the task's words name (and their hosts) ranked first
 
 
 @cache
@@ -76,17 +85,20 @@ def _rename(s: str, mapping: dict[int, int]) -> str:
     return _ID.sub(lambda m: f"({mapping.get(int(m.group(1)), int(m.group(1)))})", s)
 
 
-def class_ids(graph: dict, rng: np.random.Generator | None = None) -> IdMap:
+def class_ids(graph: dict, rng: np.random.Generator | None = None, first: tuple[int, ...] = ()) -> IdMap:
     """The CLASS scheme's map for a scene: each node to base(class) + its rank within the class,
-    ranks in id order (or shuffled with `rng`). Unknown classes and ranks beyond PER_CLASS take the
-    ids no class uses, lowest first."""
+    ranks in id order (or shuffled with `rng`), except that the nodes of `first` lead their class
+    in the order given. Unknown classes and ranks beyond PER_CLASS take the ids no class uses,
+    lowest first."""
     by_class: dict[str, list[int]] = {}
     for n in sorted(graph["nodes"], key=lambda n: int(n["id"])):
         by_class.setdefault(n["class_name"], []).append(int(n["id"]))
+    lead = {node: k for k, node in enumerate(dict.fromkeys(first))}
     forward: dict[int, int] = {}
     spill: list[int] = []
     for cls, ids in by_class.items():
         order = [ids[int(i)] for i in rng.permutation(len(ids))] if rng is not None else ids
+        order = sorted(order, key=lambda node: lead.get(node, len(lead)))  # stable: the rest keep their order
         base = _base(cls)
         for rank, node in enumerate(order):
             if base is not None and rank < PER_CLASS:
@@ -106,9 +118,23 @@ def random_ids(graph: dict, rng: np.random.Generator) -> IdMap:
     return IdMap({old: int(n) for old, n in zip(ids, new, strict=True)})
 
 
-def model_ids(scheme: IdScheme | str, graph: dict, rng: np.random.Generator | None = None) -> IdMap | None:
-    """The map a model of `scheme` reads its scene through (None: the scene's ids as they are)."""
-    return class_ids(graph, rng) if IdScheme(scheme) is IdScheme.CLASS else None
+def mentioned(graph: dict, *texts: str) -> tuple[int, ...]:
+    """The scene's nodes that `texts` name by `(id)`, in the order named, then the hosts (ON or
+    INSIDE) of those, in the same order: the MENTION scheme's leading ranks."""
+    nodes = {int(n["id"]) for n in graph["nodes"]}
+    named = [i for t in texts for i in map(int, _ID.findall(t)) if i in nodes]
+    host = {int(e["from_id"]): int(e["to_id"]) for e in graph["edges"] if e["relation_type"] in ("ON", "INSIDE")}
+    hosts = [host[i] for i in named if host.get(i) in nodes]
+    return tuple(dict.fromkeys([*named, *hosts]))
+
+
+def model_ids(scheme: IdScheme | str, graph: dict, rng: np.random.Generator | None = None, words: tuple[str, ...] = ()) -> IdMap | None:
+    """The map a model of `scheme` reads its scene through (None: the scene's ids as they are);
+    `words` are the task's title and description, which the MENTION scheme ranks by."""
+    scheme = IdScheme(scheme)
+    if scheme is IdScheme.RAW:
+        return None
+    return class_ids(graph, rng, mentioned(graph, *words) if scheme is IdScheme.MENTION else ())
 
 
 def scheme_of(manifest: dict) -> IdScheme:

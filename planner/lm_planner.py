@@ -66,7 +66,7 @@ class LMPlanner:
 
     def prefix(self, inp: PlannerInput) -> Context:
         """The round's context: the prompt up to the draft header, in the model's ids, cached."""
-        ids = model_ids(self.scheme, inp.scene_graph)
+        ids = model_ids(self.scheme, inp.scene_graph, words=(inp.title, inp.description))
         graph = ids.graph(inp.scene_graph) if ids else inp.scene_graph
         title, description, feedback = (inp.title, inp.description, inp.feedback) if ids is None else \
             (ids.text(inp.title), ids.text(inp.description), ids.lines(inp.feedback))  # fmt: skip

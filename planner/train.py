@@ -37,7 +37,7 @@ class TrainConfig:
     out: str = "runs/train/supervised"
     data: TrainingData = field(default_factory=TrainingData)
     model: ModelConfig = field(default_factory=ModelConfig)
-    epochs: float = 6.0  # passes over the training examples (fractions allowed)
+    epochs: float = 5.0  # passes over the training examples (fractions allowed)
     batch_size: int = 8
     lr: float = 2e-3
     min_lr_fraction: float = 0.1  # cosine decay ends at this fraction of `lr`
@@ -45,7 +45,7 @@ class TrainConfig:
     weight_decay: float = 0.01
     grad_clip: float = 1.0
     relabel: float = 1.0  # probability that an example's ids are drawn at random (planner.labels)
-    ids: IdScheme = IdScheme.CLASS  # the ids the model reads and writes
+    ids: IdScheme = IdScheme.MENTION  # the ids the model reads and writes
     drafts: DraftMix = field(default_factory=DraftMix)  # planner examples given the expert plan or a corruption as the draft
     history: int = 3  # feedback sentences kept in the prompt
     eval_every: int = 200  # steps between validation losses

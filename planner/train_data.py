@@ -3,7 +3,9 @@
 The benchmark's train split has 239 tasks in 20 houses; a model trained from scratch needs more.
 `TrainingData` draws the same training templates (never a held-out one) in further procedural
 houses (never a held-out house: a seed of a held-out split is refused), with the dataset
-builder's own rules, and keeps a few houses apart for validation loss. Building takes minutes, so
+builder's own rules, adds `state_variants` per training task (`planner.state_variants`: the same
+task with the start states of its objects drawn afresh, and its own expert plan), and keeps a few
+houses apart for validation loss (no variants there, so that it stays comparable). Building takes minutes, so
 the tasks and their start graphs are cached as JSONL under `cache_dir`, keyed by the config and
 the houses' fingerprints.
 """
@@ -21,6 +23,7 @@ from embodied.evaluation.identity import digest
 from embodied.tasks.dataset import DatasetConfig, house_fingerprint, iter_tasks, split_plan
 from embodied.tasks.spec import TaskSpec
 from planner.data import Example, Role, example_of
+from planner.state_variants import state_variants
 
 FORMAT = 3  # of the cached examples; bumped when `Example` gains a field or the task text changes
 
@@ -30,6 +33,7 @@ class TrainingData:
     scenes: tuple[int, ...] = (*range(20), *range(1000, 1200))  # the benchmark's training houses and 200 more
     validation_scenes: tuple[int, ...] = tuple(range(1200, 1210))  # for the validation loss only
     tasks_per_pair: int = 3  # drafts per (house, template), as in the dataset
+    state_variants: int = 1  # draws of flipped start states per training task (fewer are kept when one repeats or has no plan)
     cache_dir: str = "runs/train/data"
 
     def check(self) -> None:
@@ -49,8 +53,9 @@ class TrainingData:
         scenes = self.scenes if split == "train" else self.validation_scenes
         # Keyed by the houses themselves, not only their seeds: a generator change that re-draws a house rebuilds the cache.
         houses = [house_fingerprint(s) for s in tqdm(scenes, desc=f"houses ({split})", unit="house", leave=False)]
+        variants = self.state_variants if split == "train" else 0
         key = digest({"scenes": scenes, "houses": houses, "tasks_per_pair": self.tasks_per_pair, "templates": self.templates(),
-                      "format": FORMAT})  # fmt: skip
+                      "format": FORMAT, **({"state_variants": variants} if variants else {})})  # fmt: skip
         path = Path(self.cache_dir) / f"{split}-{key}.jsonl"
         if path.is_file():
             return [_from_json(json.loads(line)) for line in path.read_text().splitlines() if line.strip()]
@@ -58,6 +63,8 @@ class TrainingData:
         drafts = len(scenes) * len(self.templates()) * self.tasks_per_pair
         drafted = tqdm(iter_tasks(cfg, ("train",)), total=drafts, desc=f"tasks ({split})", unit="draft")
         tasks = [t for t in drafted if isinstance(t, TaskSpec)]
+        if variants:
+            tasks += [v for t in tqdm(tasks, desc="state variants", unit="task") for v in state_variants(t, variants)]
         examples = [example_of(t) for t in tqdm(tasks, desc="scenes")]
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text("".join(json.dumps(asdict(e)) + "\n" for e in examples))
@@ -66,7 +73,8 @@ class TrainingData:
     def card(self, train: list[Example], validation: list[Example]) -> dict:
         """What the model was trained on, for the checkpoint's manifest."""
         return {"training_houses": list(self.scenes), "validation_houses": list(self.validation_scenes), "templates": self.templates(),
-                "train_examples": len(train), "validation_examples": len(validation),
+                "train_examples": len(train), "state_variant_examples": sum("-v" in e.task_id for e in train),
+                "validation_examples": len(validation),
                 "held_out_houses_excluded": list(DatasetConfig().novel_scenes)}  # fmt: skip
 
 

@@ -92,7 +92,7 @@ class LearnedWorldModel:
         from planner.decoding import PrefixCache, decode
         from planner.text import world_model_prompt
 
-        ids = model_ids(self.scheme, graph)
+        ids = model_ids(self.scheme, graph, words=(title, description))
         if ids is not None:
             title, description, graph, plan = ids.text(title), ids.text(description), ids.graph(graph), list(ids.lines(plan))
         prompt = [self.tok.bos_id, *self.tok.encode(world_model_prompt(title, description, graph, plan))]

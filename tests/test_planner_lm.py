@@ -13,7 +13,7 @@ from embodied.state.symbolic import SymbolicState
 from planner.base import PlannerInput
 from planner.data import IGNORE, Batcher, Example, collate, encode, relabel
 from planner.decoding import PlanGrammar, PrefixCache, decode
-from planner.labels import IdScheme, class_ids
+from planner.labels import IdScheme, class_ids, mentioned, model_ids
 from planner.model import ModelConfig, build_model, checkpoint_hash, load_checkpoint, save_checkpoint
 from planner.registry import PlannerOptions, make_planner
 from planner.text import END, NULL, prompt_text, scene_text, target_text
@@ -91,6 +91,31 @@ def test_class_ids_are_a_bijection_that_names_classes_the_same_in_every_scene():
     assert a.back(a.text(line)) == line and a.text(line) != line
     shuffled = {class_ids(GRAPH, np.random.default_rng(s)).forward[IDS["fridge"]] for s in range(5)}
     assert shuffled == {a.forward[IDS["fridge"]]}  # one fridge: shuffling ranks cannot move it
+
+
+def _with_second_cup_in_second_cabinet(graph: dict) -> tuple[dict, int, int]:
+    """`graph` plus a cup inside a second kitchen cabinet, both with ids above every other node's."""
+    cup, cabinet = 900, 901
+    nodes = {n["class_name"]: n for n in graph["nodes"]}
+    extra = [{**nodes["cup"], "id": cup}, {**nodes["kitchencabinet"], "id": cabinet}]
+    edges = [{"from_id": cup, "to_id": cabinet, "relation_type": "INSIDE"},
+             {"from_id": cabinet, "to_id": IDS["room"], "relation_type": "INSIDE"}]  # fmt: skip
+    return {**graph, "nodes": [*graph["nodes"], *extra], "edges": [*graph["edges"], *edges]}, cup, cabinet
+
+
+def test_mention_ids_rank_the_named_object_and_its_host_first_in_their_class():
+    graph, cup, cabinet = _with_second_cup_in_second_cabinet(GRAPH)
+    words = ("Tidy up", f"Put the cup ({cup}) on the table.")
+    assert mentioned(graph, *words) == (cup, cabinet)  # the named cup, then what it is inside
+    by_class = class_ids(graph)  # id order: the other cup and cabinet come first
+    for rng in (None, *(np.random.default_rng(s) for s in range(4))):
+        ids = model_ids(IdScheme.MENTION, graph, rng, words)
+        assert ids.forward[cup] == by_class.forward[IDS["cup"]] and ids.forward[cabinet] == by_class.forward[IDS["cabinet"]]
+        assert sorted(ids.forward.values()) == sorted(by_class.forward.values())  # the same ids, only the ranks moved
+    line = f"[GRAB] <cup> ({cup})"
+    assert ids.back(ids.text(line)) == line
+    assert model_ids(IdScheme.MENTION, graph, None, ("no ids here",)).forward == by_class.forward
+    assert model_ids(IdScheme.RAW, graph) is None
 
 
 def test_a_class_scheme_planner_learns_in_class_ids_and_writes_the_scenes_own(tokenizer, tmp_path):
