@@ -296,7 +296,8 @@ def test_the_committed_checkpoints_load_fit_their_budget_and_say_how_they_were_m
     manifests = {}
     for name, folder in folders.items():
         model, tok, manifests[name] = load_checkpoint(folder)
-        assert scheme_of(manifests[name]) is IdScheme.CLASS and manifests[name]["versions"]["torch"] and "seed" in manifests[name]
+        assert scheme_of(manifests[name]) is not IdScheme.RAW and manifests[name]["versions"]["torch"] and "seed" in manifests[name]
+    assert scheme_of(manifests["planner-equilibrium"]) is scheme_of(manifests["planner-supervised"])  # the rounds keep the ids they start from
     assert manifests["planner-equilibrium"]["init"]["manifest"]["stage"] == "supervised"
     assert manifests["world-model"]["kind"] == "world_model" and manifests["planner-supervised"]["stage"] == "supervised"
 
