@@ -74,19 +74,33 @@ def train_step(model, optimizer: torch.optim.Optimizer, batch: dict[str, torch.T
     return float(loss.detach())
 
 
+@dataclass(frozen=True)
+class Validation:
+    loss: float  # mean target-token loss (nats)
+    id_accuracy: float  # argmax right on the target's object ids, the class before each id given (teacher forcing)
+
+
 @torch.no_grad()
-def validation_loss(model, examples: list[Example], tokenizer: PlanTokenizer, cfg: TrainConfig) -> float:
-    """Mean target-token loss over `examples` (ids relabelled with a fixed seed, as in training)."""
+def validate(model, examples: list[Example], tokenizer: PlanTokenizer, cfg: TrainConfig) -> Validation:
+    """Loss and id accuracy over `examples` (ids relabelled with a fixed seed, as in training). The id
+    accuracy is the issue's "id right given the right class": it shows copying (or, under the class
+    schemes, picking the right rank) appear long before whole plans come out right."""
     model.eval()
     batcher = Batcher(examples, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, seed=12345, scheme=cfg.ids)
-    total, count = 0.0, 0
+    open_id = tokenizer.id_of("(")
+    total, count, right, ids = 0.0, 0, 0, 0
     for batch in batcher.epoch():
         batch = {k: v.to(cfg.device) for k, v in batch.items()}
-        n = int((batch["labels"][:, 1:] != -100).sum())
-        total += float(model(**batch).loss) * n
+        out = model(**batch)
+        labels = batch["labels"][:, 1:]
+        n = int((labels != -100).sum())
+        total += float(out.loss) * n
         count += n
+        after_open = (batch["input_ids"][:, :-1] == open_id) & (labels != -100)  # the token after `(` in the target: an id
+        right += int((out.logits[:, :-1].argmax(-1) == labels)[after_open].sum())
+        ids += int(after_open.sum())
     model.train()
-    return total / max(1, count)
+    return Validation(total / max(1, count), right / max(1, ids))
 
 
 def train_supervised(cfg: TrainConfig, progress: bool = True) -> Path:
@@ -108,7 +122,7 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
     optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, betas=(0.9, 0.95))
     total = max(1, int(cfg.epochs * len(batcher)))
     # -- loop
-    log: dict[str, list] = {"step": [], "loss": [], "lr": [], "val_step": [], "val_loss": []}
+    log: dict[str, list] = {"step": [], "loss": [], "lr": [], "val_step": [], "val_loss": [], "val_id_accuracy": []}
     step, tokens, t0 = 0, 0, time.perf_counter()
     bar = tqdm(total=total, desc=f"train {about.get('stage', '')}", unit="step", disable=not progress)
     model.train()
@@ -124,8 +138,10 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
             log["lr"].append(optimizer.param_groups[0]["lr"])
             step += 1
             if step % cfg.eval_every == 0 or step == total:
+                check = validate(model, validation, tokenizer, cfg)
                 log["val_step"].append(step)
-                log["val_loss"].append(validation_loss(model, validation, tokenizer, cfg))
+                log["val_loss"].append(check.loss)
+                log["val_id_accuracy"].append(check.id_accuracy)
             bar.set_postfix(loss=f"{np.mean(log['loss'][-50:]):.3f}", val=f"{log['val_loss'][-1]:.3f}" if log["val_loss"] else "-")
             bar.update(1)
     bar.close()
@@ -136,6 +152,7 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
         "parameters": parameter_count(model),
         "vocab_size": tokenizer.vocab_size, "steps": step, "tokens": tokens, "wall_s": wall, "tokens_per_s": tokens / max(wall, 1e-9),
         "final_val_loss": log["val_loss"][-1] if log["val_loss"] else None,
+        "final_val_id_accuracy": log["val_id_accuracy"][-1] if log["val_id_accuracy"] else None,
         "mean_prompt_tokens": float(np.mean([encode(e, tokenizer, cfg.history).prompt_length for e in (validation or train)[:200]])),
     }  # fmt: skip
     save_checkpoint(out, model, tokenizer, manifest)
@@ -162,7 +179,13 @@ def plot_loss(log: dict[str, list], path: Path) -> None:
     ax.set_xlabel("step")
     ax.set_ylabel("loss (target tokens)")
     ax.set_yscale("log")
-    ax.legend()
+    ax.legend(loc="lower left")
+    if log.get("val_id_accuracy"):
+        acc = ax.twinx()
+        acc.plot(log["val_step"], log["val_id_accuracy"], "s:", color="tab:green", label="validation id accuracy")
+        acc.set_ylim(0, 1)
+        acc.set_ylabel("id accuracy (class given)")
+        acc.legend(loc="upper right")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -147,6 +147,18 @@ def test_a_tiny_model_learns_a_tiny_batch_and_the_same_seed_gives_the_same_weigh
     assert float(a(**batch).loss.detach()) < 0.3 * first
 
 
+def test_id_accuracy_counts_the_ids_a_model_gets_right_after_their_class(tokenizer):
+    """`validate`'s id accuracy: near chance for a fresh model, 1.0 once it has learnt the plan."""
+    from planner.train import TrainConfig, validate
+
+    cfg = TrainConfig(relabel=0.0, ids=IdScheme.RAW, batch_size=4)
+    model = build_model(TINY, tokenizer, seed=0)
+    before = validate(model, [_example()] * 4, tokenizer, cfg)
+    _fit(model, next(Batcher([_example()] * 4, tokenizer, 4, relabel_p=0.0, history=3, seed=0).epoch()), steps=200)
+    after = validate(model, [_example()] * 4, tokenizer, cfg)
+    assert before.id_accuracy < 0.5 and after.id_accuracy == 1.0 and after.loss < before.loss
+
+
 def test_checkpoints_round_trip(tokenizer, tmp_path):
     model = build_model(TINY, tokenizer, seed=0).eval()
     save_checkpoint(tmp_path, model, tokenizer, {"stage": "test"})
@@ -203,6 +215,7 @@ def test_training_runs_end_to_end_and_repeats_itself(tmp_path):
 
     log, manifest = json.loads((out / "loss.json").read_text()), json.loads((out / "manifest.json").read_text())
     assert np.mean(log["loss"][-3:]) < np.mean(log["loss"][:3])
+    assert len(log["val_id_accuracy"]) == len(log["val_loss"]) and all(0 <= a <= 1 for a in log["val_id_accuracy"])
     assert manifest["data"]["held_out_houses_excluded"] and manifest["config"]["seed"] == 0
     again = train_supervised(TrainConfig(**{**cfg.__dict__, "out": str(tmp_path / "b")}), progress=False)
     assert checkpoint_hash(out) == checkpoint_hash(again)
@@ -297,7 +310,8 @@ def test_the_committed_checkpoints_load_fit_their_budget_and_say_how_they_were_m
     for name, folder in folders.items():
         model, tok, manifests[name] = load_checkpoint(folder)
         assert scheme_of(manifests[name]) is not IdScheme.RAW and manifests[name]["versions"]["torch"] and "seed" in manifests[name]
-    assert scheme_of(manifests["planner-equilibrium"]) is scheme_of(manifests["planner-supervised"])  # the rounds keep the ids they start from
+    # the rounds keep the ids they start from
+    assert scheme_of(manifests["planner-equilibrium"]) is scheme_of(manifests["planner-supervised"])
     assert manifests["planner-equilibrium"]["init"]["manifest"]["stage"] == "supervised"
     assert manifests["world-model"]["kind"] == "world_model" and manifests["planner-supervised"]["stage"] == "supervised"
 
