@@ -47,7 +47,8 @@ class EquilibriumConfig:
     supervised_mix: float = 0.5  # supervised (Null draft) examples added, as a share of the round's own
     batch_size: int = 8
     solve_batch: int = 16
-    lr: float = 5e-4
+    # The supervised stage's final rate. At 5e-4 the rounds cut single-pass SR on the validation houses 0.45 -> 0.34 (2e-4: 0.41).
+    lr: float = 2e-4
     warmup_steps: int = 20
     min_lr_fraction: float = 1.0  # constant after warm-up: each round continues the last
     weight_decay: float = 0.01
