@@ -121,10 +121,11 @@ def random_ids(graph: dict, rng: np.random.Generator) -> IdMap:
 def mentioned(graph: dict, *texts: str) -> tuple[int, ...]:
     """The scene's nodes that `texts` name by `(id)`, in the order named, then the hosts (ON or
     INSIDE) of those, in the same order: the MENTION scheme's leading ranks."""
-    nodes = {int(n["id"]) for n in graph["nodes"]}
-    named = [i for t in texts for i in map(int, _ID.findall(t)) if i in nodes]
-    host = {int(e["from_id"]): int(e["to_id"]) for e in graph["edges"] if e["relation_type"] in ("ON", "INSIDE")}
-    hosts = [host[i] for i in named if host.get(i) in nodes]
+    kind = {int(n["id"]): n.get("kind") for n in graph["nodes"]}
+    named = [i for t in texts for i in map(int, _ID.findall(t)) if i in kind]
+    host = {int(e["from_id"]): int(e["to_id"]) for e in graph["edges"]
+            if e["relation_type"] in ("ON", "INSIDE") and kind.get(int(e["to_id"])) not in (None, "room")}  # fmt: skip
+    hosts = [host[i] for i in named if i in host]
     return tuple(dict.fromkeys([*named, *hosts]))
 
 

@@ -99,6 +99,7 @@ def _with_second_cup_in_second_cabinet(graph: dict) -> tuple[dict, int, int]:
     nodes = {n["class_name"]: n for n in graph["nodes"]}
     extra = [{**nodes["cup"], "id": cup}, {**nodes["kitchencabinet"], "id": cabinet}]
     edges = [{"from_id": cup, "to_id": cabinet, "relation_type": "INSIDE"},
+             {"from_id": cup, "to_id": IDS["room"], "relation_type": "INSIDE"},  # after its host: the room is no host
              {"from_id": cabinet, "to_id": IDS["room"], "relation_type": "INSIDE"}]  # fmt: skip
     return {**graph, "nodes": [*graph["nodes"], *extra], "edges": [*graph["edges"], *edges]}, cup, cabinet
 
