@@ -7,8 +7,8 @@ model sees few pairs that differ in one state and nothing else. A state variant 
 the same house, title and description, with the OPEN/CLOSED and ON/OFF states of the objects the
 task involves (`pddl.relevant_objects`: goal objects, tools and their hosts; room doors and the
 states the template itself sets left as they are) drawn afresh, and the expert plan the classical
-planner gives for that start. Variants whose goal already holds, or that have no plan, are dropped. They are training data only, drawn from
-training houses and templates, never from a held-out split.
+planner gives for that start. Variants whose goal already holds, or that have no plan, are dropped.
+They are training data only, drawn from training houses and templates, never from a held-out split.
 """
 
 from __future__ import annotations
@@ -25,6 +25,11 @@ from planner.data import house
 
 FLIPPABLE = ("OPEN", "CLOSED", "ON", "OFF")  # states a plan acts on (CLEAN / DIRTY only WIPE changes, rarely)
 FLIP_P = 0.5  # chance that each flippable state of a task's object is flipped in a variant
+_SUFFIX = "-v"  # a variant's id: its task's id, this, and the draw
+
+
+def is_variant(task_id: str) -> bool:
+    return _SUFFIX in task_id  # task ids are template-s<seed>-<k>; template names have no hyphen
 
 
 def state_variants(task: TaskSpec, count: int, seed: int = 0) -> list[TaskSpec]:
@@ -54,6 +59,6 @@ def state_variants(task: TaskSpec, count: int, seed: int = 0) -> list[TaskSpec]:
             plan = expert_plan(state, task.goal, tools)
         except NoPlanError:
             continue
-        out.append(replace(task, id=f"{task.id}-v{k}", initial_edits=task.initial_edits + edits,
+        out.append(replace(task, id=f"{task.id}{_SUFFIX}{k}", initial_edits=task.initial_edits + edits,
                            expert_plan=tuple(a.script(names) for a in plan)))  # fmt: skip
     return out

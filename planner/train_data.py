@@ -5,9 +5,9 @@ The benchmark's train split has 239 tasks in 20 houses; a model trained from scr
 houses (never a held-out house: a seed of a held-out split is refused), with the dataset
 builder's own rules, adds `state_variants` per training task (`planner.state_variants`: the same
 task with the start states of its objects drawn afresh, and its own expert plan), and keeps a few
-houses apart for validation loss (no variants there, so that it stays comparable). Building takes minutes, so
-the tasks and their start graphs are cached as JSONL under `cache_dir`, keyed by the config and
-the houses' fingerprints.
+houses apart for validation loss (no variants there, so that it stays comparable). Building takes
+minutes, so the tasks and their start graphs are cached as JSONL under `cache_dir`, keyed by the
+config and the houses' fingerprints.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from embodied.evaluation.identity import digest
 from embodied.tasks.dataset import DatasetConfig, house_fingerprint, iter_tasks, split_plan
 from embodied.tasks.spec import TaskSpec
 from planner.data import Example, Role, example_of
-from planner.state_variants import state_variants
+from planner.state_variants import is_variant, state_variants
 
 FORMAT = 3  # of the cached examples; bumped when `Example` gains a field or the task text changes
 
@@ -73,7 +73,7 @@ class TrainingData:
     def card(self, train: list[Example], validation: list[Example]) -> dict:
         """What the model was trained on, for the checkpoint's manifest."""
         return {"training_houses": list(self.scenes), "validation_houses": list(self.validation_scenes), "templates": self.templates(),
-                "train_examples": len(train), "state_variant_examples": sum("-v" in e.task_id for e in train),
+                "train_examples": len(train), "state_variant_examples": sum(is_variant(e.task_id) for e in train),
                 "validation_examples": len(validation),
                 "held_out_houses_excluded": list(DatasetConfig().novel_scenes)}  # fmt: skip
 

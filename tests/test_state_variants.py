@@ -3,14 +3,12 @@ states of its objects; each keeps the task's words and gets its own expert plan.
 
 import pytest
 
-from embodied.execution.symbolic import SymbolicExecutor
-from embodied.script.parser import parse_line
 from embodied.state.declared import declared_state
 from embodied.tasks.dataset import DatasetConfig, iter_tasks
 from embodied.tasks.spec import StateEdit, TaskSpec, apply_edits
-from planner.data import house
-from planner.state_variants import FLIPPABLE, state_variants
-from skills.actions import Action
+from planner.data import example_of, house
+from planner.equilibria import symbolic_feedback
+from planner.state_variants import FLIPPABLE, is_variant, state_variants
 
 
 @pytest.fixture(scope="module")
@@ -21,15 +19,6 @@ def tasks() -> list[TaskSpec]:
 
 def _start(task: TaskSpec):
     return declared_state(apply_edits(house(task.scene), task.initial_edits))
-
-
-def _reaches_goal(task: TaskSpec) -> bool:
-    ex = SymbolicExecutor(_start(task))
-    for text in task.expert_plan:
-        line = parse_line(text)
-        if not ex.execute(Action(line.verb, tuple(int(a.id) for a in line.args))).success:
-            return False
-    return all(g.holds(ex.state) for g in task.goal)
 
 
 def test_a_variant_differs_in_flippable_states_only_and_its_own_expert_plan_reaches_the_goal(tasks):
@@ -47,7 +36,8 @@ def test_a_variant_differs_in_flippable_states_only_and_its_own_expert_plan_reac
             assert before.nodes[n].kind != "door"
         assert before.edges == after.edges  # nothing moved: only states
         assert not all(g.holds(after) for g in variant.goal)
-        assert _reaches_goal(variant)
+        assert symbolic_feedback(example_of(variant), variant.expert_plan) is None  # its own plan reaches the goal
+        assert is_variant(variant.id) and not is_variant(task.id)
         changed_plans += variant.expert_plan != task.expert_plan
     assert changed_plans >= len(variants) // 2  # a flipped state mostly changes what has to be done
 
