@@ -39,6 +39,7 @@ class FixtureClass:
     mount_hosts: tuple[str, ...] = ()
     aliases: tuple[str, ...] = ()
     mount_front: bool = False  # mounted at the host's front edge (its switch or interior is used), else at the back
+    wall_mounted: bool = False  # its parts hang on the wall at the height its template gives (a light switch), over free floor
 
     def geometry(self, size: Vec3 | None = None) -> FixtureGeometry:
         return TEMPLATES[self.template](size or self.size, self.params)
@@ -149,6 +150,13 @@ _COMPUTER = [
     ("neck", (0, -0.25, 0.15), (0.05, 0.1, 0.12), BLACK),
     ("monitor", (0, -0.1, 0.62), (0.5, 0.12, 0.38), BLACK),
 ]
+_SWITCH_PLATE = [("plate", (0, 0, 0.96), (0.5, 0.5, 0.04))]  # a plate at the top of a floor-to-plate footprint on the wall
+_FAUCET = [
+    ("base", (0, -0.1, 0.1), (0.4, 0.4, 0.1), STEEL),
+    ("column", (0, -0.2, 0.5), (0.15, 0.15, 0.4), STEEL),
+    ("spout", (0, 0.1, 0.85), (0.12, 0.4, 0.08), STEEL),
+]
+_RADIO = [("body", (0, 0, 0.5), (0.5, 0.5, 0.5)), ("speaker", (-0.25, 0.48, 0.5), (0.2, 0.03, 0.3), BLACK)]
 _COFFEEMAKER = [
     ("base", (0, 0.1, 0.06), (0.5, 0.4, 0.06)),
     ("tower", (0, -0.25, 0.55), (0.5, 0.25, 0.45)),
@@ -343,6 +351,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             {"boxes": _LAMP, "rocker": (0.0, 0.12)},
             mount_front=True,
             mount_hosts=("nightstand", "desk"),
+            aliases=("lamp", "table_lamp"),
         ),
         FixtureClass(
             "computer",
@@ -377,6 +386,55 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             WHITE,
             {"boxes": _COUNTER, "surface": ("top", "countertop")},
             aliases=("bathroom_counter",),
+        ),
+        FixtureClass(
+            "closet",
+            "Furniture",
+            _p("CAN_OPEN", "CONTAINERS"),
+            "cabinet",
+            (1.0, 0.6, 2.0),
+            "wall",
+            LIGHT_WOOD,
+            {"closure": "door", "levels": 3, "plinth": 0.05, "top_surface": False, "handle_z": 1.05},
+            aliases=("wardrobe",),
+        ),
+        FixtureClass(
+            "lightswitch",
+            "Electronics",
+            _p("HAS_SWITCH"),
+            "block",
+            (0.1, 0.04, 1.25),
+            "wall",
+            WHITE,
+            {"boxes": _SWITCH_PLATE, "rocker": (0.0, 0.96)},
+            wall_mounted=True,
+            aliases=("light_switch", "light", "lighting"),
+        ),
+        FixtureClass(
+            "faucet",
+            "Furniture",
+            _p("HAS_SWITCH"),
+            "block",
+            (0.12, 0.16, 0.25),
+            "mounted",
+            STEEL,
+            {"boxes": _FAUCET, "rocker": (0.0, 0.1)},
+            mount_front=True,
+            mount_hosts=("kitchencounter", "bathroomcounter"),
+            aliases=("tap",),
+        ),
+        FixtureClass(
+            "radio",
+            "Electronics",
+            _p("HAS_SWITCH", "HAS_PLUG"),
+            "block",
+            (0.3, 0.18, 0.2),
+            "mounted",
+            BLACK,
+            {"boxes": _RADIO, "rocker": (0.3, 0.5)},
+            mount_front=True,
+            mount_hosts=("nightstand", "desk", "coffeetable", "tvstand"),
+            aliases=("stereo", "cd_player"),
         ),
         FixtureClass("toilet", "Furniture", _p("SITTABLE"), "block", (0.42, 0.65, 0.75), "wall", WHITE, {"boxes": _TOILET}),
         FixtureClass("chair", "Furniture", _p("SITTABLE"), "block", (0.45, 0.45, 0.9), "wall", LIGHT_WOOD, {"boxes": _CHAIR}),

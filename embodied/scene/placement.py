@@ -70,19 +70,15 @@ def _drawer_front_v(host: FixtureSpec, region: str) -> float:
     raise ValueError(f"{host.class_name} {host.id} has no drawer region {region!r}")
 
 
-def free_spot(
-    scene: SceneSpec, frame: RegionFrame, cls: PropClass, rng: np.random.Generator, cfg: PlacementConfig | None = None
-) -> tuple[float, float, float] | None:
-    """World (x, y, yaw) for a prop of `cls` in `frame`, or None when nothing fits."""
+def spot_bounds(
+    scene: SceneSpec, frame: RegionFrame, cls: PropClass, quarter: float, cfg: PlacementConfig | None = None
+) -> tuple[float, float, float, float] | None:
+    """(u_lo, u_hi, v_lo, v_hi): where in `frame`'s own coordinates (m) the centre of a prop of
+    `cls` turned by `quarter` (0 or pi/2 from the frame) may go; None when it cannot fit."""
     cfg = cfg or PlacementConfig()
     if frame.kind == "interior" and cls.height > 2 * frame.half[2] - 0.02:
         return None
     host = scene.fixture(frame.node_id)
-    quarter = float(rng.choice([0.0, math.pi / 2]))
-    if frame.kind == "interior" and frame.name != "drawer":  # grasped from the front: the side across the opening must fit the gripper
-        fits = [q for q, across in ((0.0, cls.half_xy[0]), (math.pi / 2, cls.half_xy[1])) if 2 * across <= MAX_GRASP_WIDTH]
-        if fits and quarter not in fits:
-            quarter = fits[0]
     hx, hy = cls.half_xy if quarter == 0.0 else cls.half_xy[::-1]
     m = cfg.margin
     lo_v = -frame.half[1] + hy + m
@@ -95,13 +91,65 @@ def free_spot(
             lo_u = max(lo_u, -frame.half[0] + hx + cfg.palm_clearance)  # leave room for the palm beside the prop
         else:  # the back of an open drawer stays under the carcass: keep the hand clear of its front
             lo_v = max(lo_v, -frame.half[1] + hy + 0.1, _drawer_front_v(host, frame.name) + cfg.hand_clearance)
-    if -lo_u < lo_u or frame.half[1] - hy - m < lo_v:
+    hi_v = frame.half[1] - hy - m
+    if -lo_u < lo_u or hi_v < lo_v:
         return None
-    taken = occupied(scene, frame)
+    return lo_u, -lo_u, lo_v, hi_v
+
+
+def grasp_quarters(frame: RegionFrame, cls: PropClass) -> list[float]:
+    """The turns (0, pi/2 from the frame) a prop may take in `frame`: in a front-opening interior,
+    only those whose side across the opening fits between the fingers (all, when none does)."""
+    both = [0.0, math.pi / 2]
+    if frame.kind != "interior" or frame.name == "drawer":
+        return both
+    fits = [q for q, across in ((0.0, cls.half_xy[0]), (math.pi / 2, cls.half_xy[1])) if 2 * across <= MAX_GRASP_WIDTH]
+    return fits or both
+
+
+def is_free(scene: SceneSpec, frame: RegionFrame, cls: PropClass, u: float, v: float, quarter: float, gap: float) -> bool:
+    """Whether a prop of `cls` at (u, v) of `frame`, turned by `quarter`, keeps `gap` (m) from what is there."""
+    hx, hy = cls.half_xy if quarter == 0.0 else cls.half_xy[::-1]
+    return all(abs(u - a) > hx + ax + gap or abs(v - b) > hy + ay + gap for a, b, ax, ay in occupied(scene, frame))
+
+
+def free_spot(
+    scene: SceneSpec, frame: RegionFrame, cls: PropClass, rng: np.random.Generator, cfg: PlacementConfig | None = None
+) -> tuple[float, float, float] | None:
+    """World (x, y, yaw) for a prop of `cls` in `frame`, or None when nothing fits."""
+    cfg = cfg or PlacementConfig()
+    if frame.kind == "interior" and cls.height > 2 * frame.half[2] - 0.02:
+        return None  # before drawing anything, so that the generator's draws stay as they were
+    quarter = float(rng.choice([0.0, math.pi / 2]))
+    fits = grasp_quarters(frame, cls)
+    if quarter not in fits:
+        quarter = fits[0]
+    bounds = spot_bounds(scene, frame, cls, quarter, cfg)
+    if bounds is None:
+        return None
+    u_lo, u_hi, v_lo, v_hi = bounds
     for _ in range(cfg.tries):
-        u = float(rng.uniform(lo_u, -lo_u))
-        v = float(rng.uniform(lo_v, frame.half[1] - hy - m))
-        if all(abs(u - a) > hx + ax + cfg.gap or abs(v - b) > hy + ay + cfg.gap for a, b, ax, ay in taken):
+        u = float(rng.uniform(u_lo, u_hi))
+        v = float(rng.uniform(v_lo, v_hi))
+        if is_free(scene, frame, cls, u, v, quarter, cfg.gap):
             x, y = frame.to_world(u, v)
             return x, y, frame.yaw + quarter
     return None
+
+
+def spot_near(
+    scene: SceneSpec, frame: RegionFrame, cls: PropClass, x: float, y: float, rng: np.random.Generator, cfg: PlacementConfig | None = None
+) -> tuple[float, float, float] | None:
+    """World (x, y, yaw) for a prop of `cls` in `frame` as near the wanted world point (x, y) as the
+    placement rules allow, else a free spot (`free_spot`), else None."""
+    cfg = cfg or PlacementConfig()
+    u, v = frame.to_local(x, y)
+    for quarter in grasp_quarters(frame, cls):
+        bounds = spot_bounds(scene, frame, cls, quarter, cfg)
+        if bounds is None:
+            continue
+        cu, cv = min(max(u, bounds[0]), bounds[1]), min(max(v, bounds[2]), bounds[3])
+        if is_free(scene, frame, cls, cu, cv, quarter, cfg.gap):
+            wx, wy = frame.to_world(cu, cv)
+            return wx, wy, frame.yaw + quarter
+    return free_spot(scene, frame, cls, rng, cfg)

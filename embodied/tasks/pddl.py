@@ -77,7 +77,7 @@ class NoPlanError(RuntimeError):
 
 def relevant_objects(state: SymbolicState, goal: tuple[GoalCondition, ...], tools: tuple[int, ...] = ()) -> list[int]:
     """Goal nodes and tools, plus everything they stand on or are inside (floors too, rooms not)."""
-    seeds = {g.node for g in goal} | {int(g.target) for g in goal if g.relation != "STATE"} | set(tools)
+    seeds = {g.node for g in goal if g.relation != "HOLDS"} | {int(g.target) for g in goal if g.relation != "STATE"} | set(tools)
     out, frontier = set(seeds), list(seeds)
     while frontier:
         n = frontier.pop()
@@ -113,6 +113,8 @@ def problem_pddl(state: SymbolicState, goal: tuple[GoalCondition, ...], objects:
     for g in goal:
         if g.relation == "STATE":
             goals.append(f"({_GOAL_STATE[str(g.target)]} {name(g.node)})")
+        elif g.relation == "HOLDS":
+            goals.append(f"(holding {name(int(g.target))})")
         else:
             goals.append(f"({g.relation.lower()} {name(g.node)} {name(int(g.target))})")
     objs = " ".join(["start", *(name(n) for n in objects)])

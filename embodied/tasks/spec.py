@@ -5,7 +5,8 @@ JSONL files a person can read. Goals are predicates in the symbolic vocabulary:
 
 - `GoalCondition("INSIDE", 12, 5)`: prop 12 is inside container 5;
 - `GoalCondition("ON", 12, 7)`: prop 12 is on surface 7;
-- `GoalCondition("STATE", 5, "CLOSED")`: node 5 is CLOSED (OPEN / CLOSED / ON / OFF / CLEAN / DIRTY).
+- `GoalCondition("STATE", 5, "CLOSED")`: node 5 is CLOSED (OPEN / CLOSED / ON / OFF / CLEAN / DIRTY);
+- `GoalCondition("HOLDS", 1, 12)`: the robot (node 1) holds prop 12 (VirtualHome programs that end holding something).
 """
 
 from __future__ import annotations
@@ -17,13 +18,13 @@ from embodied.errors import UsageError
 from embodied.scene.spec import PropSpec, SceneSpec
 from embodied.state.symbolic import NODE_STATES, SymbolicState
 
-GOAL_RELATIONS = ("ON", "INSIDE", "STATE")
+GOAL_RELATIONS = ("ON", "INSIDE", "STATE", "HOLDS")
 OPPOSITE = {"OPEN": "CLOSED", "CLOSED": "OPEN", "ON": "OFF", "OFF": "ON", "CLEAN": "DIRTY", "DIRTY": "CLEAN"}
 
 
 @dataclass(frozen=True)
 class GoalCondition:
-    relation: str  # ON, INSIDE or STATE
+    relation: str  # ON, INSIDE, STATE or HOLDS
     node: int
     target: int | str  # a node id, or a state name for STATE
 
@@ -39,10 +40,12 @@ class GoalCondition:
         return state.has(self.node, self.relation, int(self.target))
 
     def describe(self, class_names: dict[int, str]) -> str:
-        """`<apple> (12) is INSIDE <fridge> (5)` or `<fridge> (5) is CLOSED`."""
+        """`<apple> (12) is INSIDE <fridge> (5)`, `<fridge> (5) is CLOSED` or `the robot holds <book> (12)`."""
         a = f"<{class_names.get(self.node, 'object')}> ({self.node})"
         if self.relation == "STATE":
             return f"{a} is {self.target}"
+        if self.relation == "HOLDS":
+            return f"the robot holds <{class_names.get(int(self.target), 'object')}> ({self.target})"
         return f"{a} is {self.relation} <{class_names.get(int(self.target), 'object')}> ({self.target})"
 
 
@@ -74,7 +77,7 @@ class EditError(ValueError):
 
 @dataclass(frozen=True)
 class SceneRef:
-    """Which scene a task happens in: a procedural house by seed (VirtualHome scenes come later)."""
+    """Which scene a task happens in: a procedural house by `seed`, or a VirtualHome apartment by `name` ('TestScene3')."""
 
     kind: str = "procedural"
     seed: int = 0
@@ -154,7 +157,12 @@ def load_scene(ref: SceneRef) -> SceneSpec:
         from embodied.scene.generator import generate_house
 
         return generate_house(ref.seed)
-    raise ValueError(f"unknown scene kind {ref.kind!r}; valid kinds: procedural")
+    if ref.kind == "virtualhome":
+        from embodied.paths import virtualhome_dir
+        from embodied.virtualhome.tasks import load_apartment_scene
+
+        return load_apartment_scene(ref.name, str(virtualhome_dir()))
+    raise ValueError(f"unknown scene kind {ref.kind!r}; valid kinds: procedural, virtualhome")
 
 
 def apply_edits(scene: SceneSpec, edits: tuple[Edit, ...]) -> SceneSpec:
