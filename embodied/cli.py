@@ -7,7 +7,8 @@ embodied run --task ID --plan FILE [--symbolic]  execute a script a person wrote
 embodied tasks list --split S                    task ids and titles
 embodied dataset build --out DIR                 the four splits as JSONL, with a data card
 embodied train supervised|planner|world-model    train the planner from scratch, then in equilibrium rounds; the world model
-embodied render [--seed S] --out house.png       a labelled floor plan or a camera image
+embodied render [--seed S] --out house.png       a labelled floor plan or a camera image (--suite virtualhome --scene N)
+embodied virtualhome import [--data DIR]         VirtualHome's apartments in physics and its programs as tasks
 embodied state  [--seed S] [--json OUT]          the symbolic state after settling
 embodied bench NAME --json OUT                   benchmark figures (world, skills, symbolic, ...)
 """
@@ -21,16 +22,44 @@ from pathlib import Path
 from typing import NoReturn
 
 from embodied.errors import Interrupted, UsageError
-from embodied.paths import ASSETS_DIR
+from embodied.paths import ASSETS_DIR, virtualhome_dir
 
 DEFAULT_SEED = 0
 
 
-def _settled_world(seed: int, preset_seconds: float = 2.0):
-    from embodied.physics.world import World
+VIRTUALHOME_SUITE = Path("runs/virtualhome")  # where `embodied virtualhome import` writes the task suite
+
+
+def _use_virtualhome_data(data: str | None) -> Path:
+    """Point VIRTUALHOME_DIR at `--data` (worker processes inherit it); error out when the data is missing."""
+    import os
+
+    from embodied.paths import virtualhome_dir
+    from embodied.virtualhome.graph import data_file
+
+    if data:
+        os.environ["VIRTUALHOME_DIR"] = str(Path(data).resolve())
+    root = virtualhome_dir()
+    data_file(root, "programs.jsonl")
+    return root
+
+
+def _scene_spec(suite: str, seed: int, scene: int | None):
+    if suite == "virtualhome":
+        from embodied.virtualhome.importer import cached_apartment
+
+        if scene is None:
+            raise UsageError("--suite virtualhome needs --scene N (1 to 7)")
+        return cached_apartment(str(virtualhome_dir()), scene).scene
     from embodied.scene.generator import generate_house
 
-    world = World.from_spec(generate_house(seed))
+    return generate_house(seed)
+
+
+def _settled_world(seed: int, preset_seconds: float = 2.0, suite: str = "procedural", scene: int | None = None):
+    from embodied.physics.world import World
+
+    world = World.from_spec(_scene_spec(suite, seed, scene))
     report = world.settle(preset_seconds)
     return world, report
 
@@ -41,7 +70,9 @@ def cmd_render(args: argparse.Namespace) -> int:
     from embodied.render.floorplan import render_floor_plan
     from embodied.render.renderer import RenderConfig, SceneRenderer
 
-    world, _ = _settled_world(args.seed)
+    if args.suite == "virtualhome":
+        _use_virtualhome_data(args.data)
+    world, _ = _settled_world(args.seed, suite=args.suite, scene=args.scene)
     out = Path(args.out)
     if args.camera == "floorplan":
         render_floor_plan(world.scene, world.data, out, preset=args.preset)
@@ -157,6 +188,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     given = {"checkpoint": args.checkpoint, "max_iters": args.max_iters, "history": args.history}
     options = replace(PlannerOptions(), **{k: v for k, v in given.items() if v is not None})  # unset flags keep the planner defaults
     dataset = args.dataset
+    if args.suite == "virtualhome":
+        dataset = str(_virtualhome_suite(args.data, dataset))
     if args.fresh_scenes is not None:
         from embodied.tasks.fresh import check_fresh_split, fresh_dataset
 
@@ -177,6 +210,30 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if summary["errors"]:
         print(f"{len(summary['errors'])} episodes ended in an error (listed in {args.json}); they run again on resume", file=sys.stderr)
         return 1
+    return 0
+
+
+def _virtualhome_suite(data: str | None, dataset: str | None) -> Path:
+    """The VirtualHome task suite folder: `dataset`, else VIRTUALHOME_SUITE, built there when missing."""
+    root = _use_virtualhome_data(data)
+    out = Path(dataset) if dataset else VIRTUALHOME_SUITE
+    if not (out / "data_card.json").is_file():
+        from embodied.virtualhome.tasks import build_suite
+
+        print(f"building the VirtualHome task suite into {out} (once)", file=sys.stderr)
+        build_suite(str(root), out)
+    return out
+
+
+def cmd_virtualhome(args: argparse.Namespace) -> int:
+    from embodied.virtualhome.report import import_report, print_report, write_report
+
+    root = _use_virtualhome_data(args.data)
+    report = import_report(str(root), Path(args.out))
+    print_report(report)
+    if args.json:
+        write_report(report, Path(args.json))
+        print(f"wrote {args.json}; the task suite is in {args.out}")
     return 0
 
 
@@ -335,6 +392,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--split", choices=SPLITS, default="novel_scene")
     p.add_argument("--episodes", type=int, default=None, help="how many tasks of the split (default: all)")
     p.add_argument("--dataset", default=None, help="folder from `embodied dataset build` (default: generate the split)")
+    p.add_argument(
+        "--suite",
+        choices=("procedural", "virtualhome"),
+        default="procedural",
+        help=f"virtualhome: VirtualHome's programs in its apartments (the suite in --dataset, default {VIRTUALHOME_SUITE})",
+    )
+    p.add_argument("--data", default=None, help="the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)")
     p.add_argument("--symbolic", action="store_true", help="execute in the symbolic executor instead of physics")
     p.add_argument("--feedback", choices=FEEDBACK_MODES, default="none", help="wm and env+wm need --world-model")
     p.add_argument("--max-corrections", type=int, default=0)
@@ -406,12 +470,22 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("render", help="render a labelled floor plan or a camera view of a house")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED)
+    p.add_argument("--suite", choices=("procedural", "virtualhome"), default="procedural")
+    p.add_argument("--scene", type=int, default=None, help="--suite virtualhome: the apartment, 1 to 7")
+    p.add_argument("--data", default=None, help="the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)")
     p.add_argument("--out", required=True)
     p.add_argument("--camera", default="floorplan", help="floorplan, overview, follow, robot/head or robot/wrist")
     p.add_argument("--preset", choices=("fast", "quality"), default="fast")
     p.add_argument("--width", type=int, default=640)
     p.add_argument("--height", type=int, default=480)
     p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser("virtualhome", help="import VirtualHome's apartments into physics and ground its programs as tasks")
+    p.add_argument("action", choices=("import",))
+    p.add_argument("--data", default=None, help="the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)")
+    p.add_argument("--json", default=None, help="write the import report here")
+    p.add_argument("--out", default=str(VIRTUALHOME_SUITE), help="folder for the task suite ({split}.jsonl and a data card)")
+    p.set_defaults(func=cmd_virtualhome)
 
     p = sub.add_parser("state", help="print the symbolic state of a settled house")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED)

@@ -67,8 +67,8 @@ def sr_at_corrections(records: list[dict]) -> dict[str, float]:
 
 
 def summarize(records: list[dict]) -> dict:
-    """Aggregate episode records: SR / GCR / Exec (strict and lax) overall, per split and per
-    template, the costs, SR against corrections used, why episodes ended, failure kinds, per-verb
+    """Aggregate episode records: SR / GCR / Exec (strict and lax) overall, per split, per scene and
+    per template, the costs, SR against corrections used, why episodes ended, failure kinds, per-verb
     skill outcomes, the time per episode and symbolic/physical agreement on expert plans."""
     out = {
         "episodes": len(records),
@@ -79,10 +79,10 @@ def summarize(records: list[dict]) -> dict:
         "sr_at_corrections": sr_at_corrections(records),
         "ended_because": dict(Counter(r["ended_because"] for r in records).most_common()),
     }
-    for key in ("split", "template"):
+    for key in ("split", "scene", "template"):
         groups: dict[str, list[dict]] = defaultdict(list)
         for r in records:
-            groups[r[key]].append(r)
+            groups[r.get(key, "unknown")].append(r)  # logs written before episodes named their scene: "unknown"
         out[f"by_{key}"] = {k: {"episodes": len(v), **_rates(v)} for k, v in sorted(groups.items())}
     kinds: Counter = Counter()
     verbs: dict[str, Counter] = defaultdict(Counter)

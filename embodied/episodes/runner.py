@@ -109,7 +109,8 @@ def episode_record(task: TaskSpec, planner: Planner, world_model: WorldModel | N
     lax = strict or last.failure.kind == FailureKind.PRECONDITION.value
     traces = [a.trace for a in loop.attempts if a.trace is not None]
     return {
-        "task_id": task.id, "split": task.split, "template": task.template, "title": task.title, "planner": planner.name,
+        "task_id": task.id, "split": task.split, "scene": task.scene.key(), "template": task.template, "title": task.title,
+        "planner": planner.name,
         "world_model": world_model.name if world_model is not None and cfg.feedback.uses_world_model else None,
         "mode": loop.backend.kind, "feedback": cfg.feedback.value, "replan_from": cfg.replan_from.value,
         "max_corrections": cfg.max_corrections,

@@ -27,6 +27,8 @@ MAX_DEPTH_RATIO = 1.6  # a wall fixture deeper than this times its class's depth
 SQUARE_RATIO = 1.15  # box sides closer than this ratio: the fixture's orientation is read from the walls alone
 MAX_TRIM = 0.3  # fraction of a side that may be trimmed away to clear an overlap
 MIN_SIDE = 0.1  # m
+MAX_HEIGHT_RATIO = 1.25  # of the class's height: a taller box holds more than the class (a counter's box with its backsplash)
+MOUNT_GAP = 0.02  # m between two appliances on one surface
 MIN_RUN = 0.3  # m: a piece of a counter run narrower than this is not kept
 RUNS = ("kitchencounter", "bathroomcounter")  # counter runs that a sink or dishwasher set into them splits in two
 MIN_SCALE = 0.4  # of the class's own width and depth: a template narrower than this has no room for its parts
@@ -91,9 +93,9 @@ def back_wall_run(fx: FixtureSpec, node: VHNode) -> FixtureSpec:
     limit = MAX_DEPTH_RATIO * fixture_class(fx.class_name).size[1]
     if d <= limit:
         return fx
-    bx, by = -math.sin(fx.yaw), math.cos(fx.yaw)  # the front direction; the back is opposite
+    fx_, fy_ = -math.sin(fx.yaw), math.cos(fx.yaw)  # the front direction: the centre moves the other way, towards the back
     shift = 0.5 * (d - limit)
-    return replace(fx, x=fx.x + bx * shift, y=fx.y + by * shift, size=(w, limit, h))
+    return replace(fx, x=fx.x - fx_ * shift, y=fx.y - fy_ * shift, size=(w, limit, h))
 
 
 def floor_fixture(node: VHNode, class_name: str, room_id: int, room: Rect) -> FixtureSpec | LeftOut:
@@ -101,7 +103,8 @@ def floor_fixture(node: VHNode, class_name: str, room_id: int, room: Rect) -> Fi
     if node.bottom > MAX_FLOOR_GAP and not fixture_class(class_name).wall_mounted:
         return LeftOut(node.id, node.class_name, Reason.WALL_MOUNTED, f"its box starts {node.bottom:.2f} m above the floor")
     yaw, (w, d, h) = orient(node, class_name, room)
-    cw, cd, _ = fixture_class(class_name).size
+    cw, cd, ch = fixture_class(class_name).size
+    h = min(h, MAX_HEIGHT_RATIO * ch)
     w, d = max(w, MIN_SCALE * cw, MIN_SIDE), max(d, MIN_SCALE * cd, MIN_SIDE)
     fx = FixtureSpec(node.id, class_name, room_id, node.center[0], node.center[1], yaw, size=(w, d, h), prefab_name=node.prefab_name)
     if fixture_class(class_name).placement == "wall":
@@ -201,8 +204,10 @@ def resolve_overlaps(
 
 
 def mount(scene: SceneSpec, node: VHNode, class_name: str, host_ids: list[int]) -> FixtureSpec | LeftOut:
-    """An appliance standing on the first host surface (of `host_ids`, its ON edges) that holds it."""
+    """An appliance standing on the first host surface (of `host_ids`) with room for it beside the
+    appliances already there, as near its box as that allows."""
     floor = {f.id: f for f in scene.fixtures if f.mounted_on is None}
+    full = False
     for host_id in host_ids:
         host = floor.get(host_id)
         if host is None:
@@ -213,14 +218,32 @@ def mount(scene: SceneSpec, node: VHNode, class_name: str, host_ids: list[int]) 
             frame = region_frame(scene, host_id, name)
             even = _quarter_even(host.yaw)
             w, d = (node.size[0], node.size[1]) if even else (node.size[1], node.size[0])
+            cw, cd, ch = fixture_class(class_name).size  # a box far larger than the class is more than it (a PC tower, not a monitor)
+            w, d, h = min(w, MAX_DEPTH_RATIO * cw), min(d, MAX_DEPTH_RATIO * cd), min(max(node.size[2], MIN_SIDE), MAX_HEIGHT_RATIO * ch)
             w, d = min(max(w, MIN_SIDE), 2 * frame.half[0] - 0.01), min(max(d, MIN_SIDE), 2 * frame.half[1] - 0.01)
             u, v = frame.to_local(node.center[0], node.center[1])
-            u = min(max(u, -frame.half[0] + 0.5 * w), frame.half[0] - 0.5 * w)
             v = min(max(v, -frame.half[1] + 0.5 * d), frame.half[1] - 0.5 * d)
-            x, y = frame.to_world(u, v)
-            return FixtureSpec(node.id, class_name, host.room_id, x, y, host.yaw, size=(w, d, max(node.size[2], MIN_SIDE)),
-                               mounted_on=host_id, surface=name, prefab_name=node.prefab_name)  # fmt: skip
+            if fixture_class(class_name).mount_front:  # its switch or opening is used: at the front edge, where the arm reaches
+                v = frame.half[1] - 0.5 * d
+            others = [Footprint.of(f).rect for f in scene.fixtures if f.mounted_on == host_id and f.surface == name]
+            for cu in _along(u, frame.half[0] - 0.5 * w):
+                x, y = frame.to_world(cu, v)
+                fx = FixtureSpec(node.id, class_name, host.room_id, x, y, host.yaw, size=(w, d, h),
+                                 mounted_on=host_id, surface=name, prefab_name=node.prefab_name)  # fmt: skip
+                mine = Footprint.of(fx).rect.expanded(MOUNT_GAP)
+                if not any(_overlap(mine, o) for o in others):
+                    return fx
+            full = True
+    if full:
+        return LeftOut(node.id, node.class_name, Reason.NO_FIT, "no room beside the appliances already on its host")
     return LeftOut(node.id, node.class_name, Reason.NO_HOST, "stands on nothing the scene kept")
+
+
+def _along(u: float, limit: float, step: float = 0.05) -> list[float]:
+    """Positions in [-limit, limit] (m), the one nearest `u` first."""
+    n = int(limit / step)
+    options = [min(max(u, -limit), limit)] + [k * step for k in range(-n, n + 1)]
+    return sorted(options, key=lambda c: abs(c - u))
 
 
 def host_ids(graph: VHGraph, node: VHNode, scene: SceneSpec) -> list[int]:

@@ -15,17 +15,20 @@ from functools import cache
 from pathlib import Path
 
 from shapely.geometry import Point
-from shapely.ops import unary_union
+from shapely.geometry.base import BaseGeometry
+from shapely.ops import nearest_points
 
 from embodied.scene.catalog import fixture_class
-from embodied.scene.regions import fixture_footprint, room_polygon
-from embodied.scene.spec import FixtureSpec, RobotSpec, SceneSpec
+from embodied.scene.regions import fixture_geometry
+from embodied.scene.spec import FixtureSpec, RobotSpec, SceneSpec, rotate_xy
 from embodied.scene.validate import validate_scene
 from embodied.virtualhome.furniture import fixture_class_of, floor_fixture, host_ids, mount, resolve_overlaps
 from embodied.virtualhome.graph import VHGraph, load_graph, scene_name
 from embodied.virtualhome.left_out import LeftOut, Reason
-from embodied.virtualhome.props import place_prop, prop_class_of
+from embodied.virtualhome.props import place_prop, prop_class_of, standing_floor, within_reach
 from embodied.virtualhome.rooms import build_layout
+from embodied.virtualhome.swings import choose_door_swings, choose_hinge_sides
+from skills.occupancy import GridConfig
 
 STRUCTURE_CATEGORIES = ("Walls", "Ceiling", "Floor", "Floors", "Windows", "Rooms", "Doors")
 ROBOT_CLEARANCE = 0.45  # m from the robot's start to any furniture or wall
@@ -40,7 +43,8 @@ class ImportedApartment:
     left_out: list[LeftOut]
 
     def imported_ids(self) -> set[int]:
-        return set(self.scene.node_ids()) & set(self.graph.nodes)
+        """The graph's nodes that are in the scene (the character's id is the robot's, not imported)."""
+        return (set(self.scene.node_ids()) - {self.scene.robot.id}) & set(self.graph.nodes)
 
     def left_out_by_class(self) -> dict[str, dict[str, int]]:
         """class -> {reason name: count} for every node not imported."""
@@ -116,34 +120,41 @@ def import_apartment(data_dir: Path, number: int) -> ImportedApartment:
         else:
             fx.states = _initial_states(fx, node.states)
             scene.fixtures.append(fx)
+    choose_hinge_sides(scene)
+    choose_door_swings(scene)
+    floor = standing_floor(scene)
+    for fx in [f for f in scene.fixtures if not switch_in_reach(f, floor)]:
+        scene.fixtures.remove(fx)
+        left.append(LeftOut(fx.id, graph.nodes[fx.id].class_name, Reason.OUT_OF_REACH, "its switch is out of the arm's reach"))
     for node, cls in props:
-        p = place_prop(scene, graph, node, cls)
+        p = place_prop(scene, graph, node, cls, floor)
         (left if isinstance(p, LeftOut) else scene.props).append(p)
-    scene.robot = _robot(scene, graph)
+    scene.robot = _robot(scene, graph, floor)
     validate_scene(scene)
     return ImportedApartment(number, graph, scene, sorted(left, key=lambda lo: lo.node))
 
 
-def _robot(scene: SceneSpec, graph: VHGraph) -> RobotSpec:
-    """The robot at the free floor point nearest the character (the first room's centre if none)."""
+def switch_in_reach(fx: FixtureSpec, floor: BaseGeometry) -> bool:
+    """False for an appliance on a host or a wall (a lamp, a faucet, a light switch) whose switch is
+    farther than REACH_RADIUS from the standing floor; True for everything else."""
+    rocker = fixture_geometry(fx).rocker
+    if rocker is None or not (fx.mounted_on is not None or fixture_class(fx.class_name).wall_mounted):
+        return True
+    dx, dy = rotate_xy(rocker.anchor[0], rocker.anchor[1], fx.yaw)
+    return within_reach(floor, fx.x + dx, fx.y + dy)
+
+
+def _robot(scene: SceneSpec, graph: VHGraph, floor: BaseGeometry) -> RobotSpec:
+    """The robot where the character stands, moved to the nearest point of `floor` (the standing
+    floor) with ROBOT_CLEARANCE around it (the first room's centre when there is no character)."""
     character = next(iter(graph.of_class(CHARACTER_CLASS)), None)
     robot_id = character.id if character is not None else max(graph.nodes) + 1
     target = Point(character.center[:2]) if character is not None else Point(scene.rooms[0].rect.center)
-    best = None
-    for room in scene.rooms:
-        blocked = unary_union([fixture_footprint(f) for f in scene.fixtures if f.room_id == room.id and f.mounted_on is None])
-        free = room_polygon(scene, room.id).buffer(-ROBOT_CLEARANCE)
-        free = free.difference(blocked.buffer(ROBOT_CLEARANCE)) if not blocked.is_empty else free
-        if free.is_empty:
-            continue
-        d = free.distance(target)
-        if best is None or d < best[0]:
-            best = (d, room, free)
-    assert best is not None, f"{scene.name}: no free floor for the robot in any room"
-    _, room, free = best
-    from shapely.ops import nearest_points
-
-    p = nearest_points(free, target)[0] if not free.contains(target) else target
+    roomy = floor.buffer(-(ROBOT_CLEARANCE - GridConfig().tight_radius))
+    spot = roomy if not roomy.is_empty else floor
+    p = target if spot.contains(target) else nearest_points(spot, target)[0]
+    room = scene.room_at(p.x, p.y)
+    assert room is not None, f"{scene.name}: the robot's start ({p.x:.2f}, {p.y:.2f}) is in no room"
     return RobotSpec(robot_id, room.id, float(p.x), float(p.y))
 
 

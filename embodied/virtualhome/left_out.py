@@ -17,6 +17,7 @@ class Reason(Enum):
     TOO_BIG = "larger than the room it is in"
     OVERLAP = "its footprint overlaps furniture kept in its place (chairs tucked under tables, fittings inside counters)"
     NO_HOST = "a mounted appliance or prop whose host (what it stands on or is in) is not in the scene"
+    OUT_OF_REACH = "every spot its host offers is out of the robot arm's reach (a high shelf, a seat walled in by furniture)"
     NO_FIT = "no free spot for it on or in its host (too tall for the interior, or the region is full)"
     OUTSIDE_DOOR = "the front door, on an outside wall: it leads nowhere in the apartment"
 

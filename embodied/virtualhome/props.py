@@ -9,15 +9,53 @@ from a generator seeded by the node id.
 from __future__ import annotations
 
 import numpy as np
+from shapely.geometry import Point, Polygon, box
+from shapely.geometry.base import BaseGeometry
+from shapely.ops import unary_union
 
 from embodied.scene.catalog import PROP_CLASSES, canonical_class, prop_class
-from embodied.scene.placement import spot_near
-from embodied.scene.regions import region_frame, region_names
-from embodied.scene.spec import PlacementRelation, PropSpec, SceneSpec
+from embodied.scene.placement import free_spot, spot_near
+from embodied.scene.regions import fixture_footprint, region_frame, region_names, room_polygon
+from embodied.scene.spec import DoorwaySpec, PlacementRelation, PropSpec, SceneSpec
 from embodied.virtualhome.graph import VHGraph, VHNode
 from embodied.virtualhome.left_out import LeftOut, Reason
+from embodied.virtualhome.rooms import WALL_THICKNESS
+from skills.occupancy import GridConfig
 
 PROP_STATES = ("OPEN", "CLOSED", "ON", "OFF")
+# Where the arm reaches, as the procedural houses and the skill benchmarks use it: supports up to the fridge's top shelf
+# (1.18 m), and props within this distance of floor the base can stand on (the navigation's approach radii plus the
+# depth the arm reaches over a surface).
+MAX_SUPPORT_Z = 1.25  # m
+REACH_RADIUS = 0.6  # m, horizontal, from the base centre (the oracle's grasps fail from 0.6 m on in these apartments)
+RETRIES = 8  # free spots drawn when the wanted one is out of reach
+
+
+def standing_floor(scene: SceneSpec) -> BaseGeometry:
+    """Floor the base centre can stand on and reach from the rest of the apartment: the rooms less
+    the floor fixtures, by the clearance the navigation squeezes through, joined through the
+    doorways; the largest connected part (pockets walled in by furniture are not)."""
+    r = GridConfig().tight_radius
+    blocked = unary_union([fixture_footprint(f) for f in scene.fixtures if f.mounted_on is None]).buffer(r)
+    rooms = unary_union([room_polygon(scene, room.id).buffer(-r) for room in scene.rooms] + [_passage(d, r) for d in scene.doorways])
+    free = rooms.difference(blocked)
+    parts = list(getattr(free, "geoms", [free]))
+    return max(parts, key=lambda p: p.area)
+
+
+def _passage(d: DoorwaySpec, r: float) -> Polygon:
+    """Where the base centre passes through a doorway, bridging the wall and the clearance on either side."""
+    half_w, half_t = 0.5 * d.width - r, 0.5 * WALL_THICKNESS + r + 0.05
+    cx, cy = d.center
+    return (
+        box(cx - half_w, cy - half_t, cx + half_w, cy + half_t)
+        if d.axis == "x"
+        else box(cx - half_t, cy - half_w, cx + half_t, cy + half_w)
+    )
+
+
+def within_reach(floor: BaseGeometry, x: float, y: float) -> bool:
+    return floor.distance(Point(x, y)) <= REACH_RADIUS
 
 
 def prop_class_of(node: VHNode) -> str | None:
@@ -59,8 +97,9 @@ def _regions(scene: SceneSpec, host_id: int, relation: PlacementRelation, z: flo
     return relation, sorted(names, key=lambda n: abs(region_frame(scene, host_id, n).support_z - z))
 
 
-def place_prop(scene: SceneSpec, graph: VHGraph, node: VHNode, class_name: str) -> PropSpec | LeftOut:
-    """The prop for `node` on or in the first of its hosts with a free spot (added to nothing: the caller appends)."""
+def place_prop(scene: SceneSpec, graph: VHGraph, node: VHNode, class_name: str, floor: BaseGeometry) -> PropSpec | LeftOut:
+    """The prop for `node` on or in the first of its hosts with a free spot within the arm's reach
+    (`floor`: `standing_floor(scene)`); the caller appends it."""
     fixtures = {f.id: f for f in scene.fixtures}
     centres = {f.id: (f.x, f.y) for f in scene.fixtures}
     candidates = placements(graph, node, centres, scene.metadata.get("pieces", {}))
@@ -68,12 +107,20 @@ def place_prop(scene: SceneSpec, graph: VHGraph, node: VHNode, class_name: str) 
         return LeftOut(node.id, node.class_name, Reason.NO_HOST, "nothing it is on or in is in the scene")
     cls = prop_class(class_name)
     rng = np.random.default_rng(node.id)
+    too_high = unreachable = False
     for wanted, host_id in candidates:
         relation, regions = _regions(scene, host_id, wanted, node.bottom)
         for region in regions:
             frame = region_frame(scene, host_id, region)
+            if frame.support_z > MAX_SUPPORT_Z:
+                too_high = True
+                continue
             spot = spot_near(scene, frame, cls, node.center[0], node.center[1], rng)
-            if spot is None:
+            for _ in range(RETRIES):
+                if spot is None or within_reach(floor, spot[0], spot[1]):
+                    break
+                unreachable, spot = True, free_spot(scene, frame, cls, rng)
+            if spot is None or not within_reach(floor, spot[0], spot[1]):
                 continue
             x, y, yaw = spot
             states = {s for s in node.states if s in PROP_STATES}
@@ -82,4 +129,8 @@ def place_prop(scene: SceneSpec, graph: VHGraph, node: VHNode, class_name: str) 
             host = fixtures[host_id]
             return PropSpec(node.id, class_name, host.room_id, relation, host_id, region, (x, y, frame.support_z), yaw, states,
                             prefab_name=node.prefab_name)  # fmt: skip
-    return LeftOut(node.id, node.class_name, Reason.NO_FIT, f"no free spot on or in {[h for _, h in candidates]}")
+    hosts = [h for _, h in candidates]
+    if too_high or unreachable:
+        where = f"above {MAX_SUPPORT_Z} m" if too_high else f"farther than {REACH_RADIUS} m from floor the robot can stand on"
+        return LeftOut(node.id, node.class_name, Reason.OUT_OF_REACH, f"every free spot on or in {hosts} is {where}")
+    return LeftOut(node.id, node.class_name, Reason.NO_FIT, f"no free spot on or in {hosts}")

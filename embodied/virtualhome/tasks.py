@@ -53,6 +53,8 @@ class SuiteConfig:
     """Which apartment is the novel scene, how many titles are novel tasks, and plan length bounds."""
 
     novel_scenes: tuple[int, ...] = (6,)
+    scenes: tuple[int, ...] = SCENE_NUMBERS  # apartments the programs are grounded in
+    programs: int | None = None  # only the first N programs of programs.jsonl (tests, quick looks); None: all
     novel_task_fraction: float = 0.4
     split_seed: int = 42
     max_steps: int = 40
@@ -166,11 +168,12 @@ def build_suite(data_dir: str, out: Path | None = None, cfg: SuiteConfig | None 
     """Every program in every apartment; write `{split}.jsonl` and a data card to `out`; return the card."""
     cfg = cfg or SuiteConfig()
     programs = load_programs(data_dir)
-    novel = novel_titles(programs, cfg)
+    novel = novel_titles(programs, cfg)  # drawn over all titles, so that a limited run keeps the full run's splits
+    programs = programs[: cfg.programs] if cfg.programs is not None else programs
     tasks: dict[str, list[TaskSpec]] = {s: [] for s in SPLITS}
     dropped: Counter = Counter()
     grounded: set[int] = set()
-    for number in SCENE_NUMBERS:
+    for number in cfg.scenes:
         goals: set[tuple] = set()
         for record in tqdm(programs, desc=f"TestScene{number}", unit="program", leave=False):
             split = split_of(record.title, number, novel, cfg)
@@ -184,7 +187,7 @@ def build_suite(data_dir: str, out: Path | None = None, cfg: SuiteConfig | None 
                 continue
             goals.add((task.template, task.goal))
             tasks[split].append(task)
-    card = suite_card(tasks, dropped, len(programs), len(grounded), novel, cfg)
+    card = suite_card(tasks, dropped, len(programs), grounded, novel, cfg)
     if out is not None:
         out = Path(out)
         out.mkdir(parents=True, exist_ok=True)
@@ -196,11 +199,14 @@ def build_suite(data_dir: str, out: Path | None = None, cfg: SuiteConfig | None 
     return card
 
 
-def suite_card(tasks: dict[str, list[TaskSpec]], dropped: Counter, programs: int, grounded: int, novel: set[str], cfg: SuiteConfig) -> dict:
+def suite_card(
+    tasks: dict[str, list[TaskSpec]], dropped: Counter, programs: int, grounded: set[int], novel: set[str], cfg: SuiteConfig
+) -> dict:
     return {
         "programs": programs,
-        "programs_grounded": grounded,
-        "programs_grounded_fraction": grounded / programs if programs else 0.0,
+        "programs_grounded": len(grounded),
+        "programs_grounded_fraction": len(grounded) / programs if programs else 0.0,
+        "grounded_programs": sorted(grounded),
         "tasks_grounded": sum(len(v) for v in tasks.values()),
         "tasks_per_split": {s: len(v) for s, v in tasks.items()},
         "tasks_per_scene": dict(sorted(Counter(t.scene.name for v in tasks.values() for t in v).items())),

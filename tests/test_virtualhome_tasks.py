@@ -1,0 +1,139 @@
+"""VirtualHome programs as tasks: binding, the two-handed effect replay, the goal, splits, and the
+grounded suite (the last group skips without the data)."""
+
+from __future__ import annotations
+
+import pytest
+
+from embodied.execution.symbolic import SymbolicExecutor
+from embodied.scene.draft import FACING, SceneDraft
+from embodied.state.declared import declared_state
+from embodied.tasks.pddl import expert_plan
+from embodied.tasks.spec import GoalCondition
+from embodied.virtualhome.programs import (
+    ProgramDoesNotRun,
+    ProgramRecord,
+    bind_program,
+    object_goal,
+    parse_steps,
+    physical_steps,
+    replay_effects,
+)
+from embodied.virtualhome.tasks import SuiteConfig, novel_titles, split_of, title_key
+from skills.actions import Action
+
+EQUIVALENCE = {"cup": ("mug", "waterglass"), "dining_room": ("kitchen",)}
+
+
+@pytest.fixture()
+def kitchen():
+    """A kitchen with a fridge, a table, two mugs and an apple on the table."""
+    d = SceneDraft("vh_kitchen", rooms=[("kitchen", 5.0, 4.0)])
+    fridge = d.add_fixture("fridge", 1.0, 0.4, FACING["+y"])
+    table = d.add_fixture("kitchentable", 3.0, 2.0)
+    ids = {"fridge": fridge, "table": table}
+    for i, cls in enumerate(("mug", "mug", "apple")):
+        ids[f"{cls}{i}"] = d.add_prop(cls, on=table, at=(-0.3 + 0.3 * i, 0.0))
+    d.place_robot(2.5, 3.0)
+    return d.finish(), ids
+
+
+def run(scene, lines):
+    steps = parse_steps(tuple(lines))
+    binding = bind_program(steps, scene, EQUIVALENCE)
+    steps = physical_steps(steps, binding)
+    start = declared_state(scene)
+    return binding, replay_effects(steps, binding.nodes, scene, {n: set(s.states) for n, s in start.nodes.items()})
+
+
+def test_instances_bind_to_different_nodes_of_equivalent_classes(kitchen):
+    scene, ids = kitchen
+    binding = bind_program(parse_steps(("[GRAB] <cup> (1.1)", "[GRAB] <cup> (2.1)", "[WALK] <dining_room> (1.2)")), scene, EQUIVALENCE)
+    assert binding.nodes[("cup", "1.1")] == ids["mug0"] and binding.nodes[("cup", "2.1")] == ids["mug1"]
+    assert scene.room(binding.nodes[("dining_room", "1.2")]).class_name == "kitchen" and not binding.missing
+
+
+def test_effects_replay_with_two_hands_and_the_goal_is_the_difference(kitchen):
+    scene, ids = kitchen
+    lines = ["[WALK] <sofa> (1.9)", "[GRAB] <cup> (1.1)", "[GRAB] <apple> (1.3)", "[OPEN] <fridge> (1.2)",
+             "[PUTBACK] <apple> (1.3) <fridge> (1.2)", "[SIT] <sofa> (1.9)"]  # fmt: skip
+    binding, effects = run(scene, lines)
+    assert binding.missing == [("sofa", "1.9")]  # no sofa: its WALK and SIT (character facts) are left out
+    assert effects.placed == {ids["apple2"]: ("INSIDE", ids["fridge"])}  # PUTBACK into a host without a surface: INSIDE
+    assert effects.states == {ids["fridge"]: "OPEN"} and effects.held == [ids["mug0"]]
+    goal = object_goal(effects, scene.robot.id)
+    assert GoalCondition("HOLDS", scene.robot.id, ids["mug0"]) in goal and len(goal) == 3
+
+
+def test_steps_virtualhome_would_refuse_mean_the_program_does_not_run(kitchen):
+    scene, _ = kitchen
+    with pytest.raises(ProgramDoesNotRun, match="both hands"):
+        run(scene, ["[GRAB] <mug> (1.1)", "[GRAB] <mug> (2.1)", "[GRAB] <apple> (1.3)"])
+    with pytest.raises(ProgramDoesNotRun, match="not a prop"):
+        run(scene, ["[GRAB] <fridge> (1.2)"])
+    with pytest.raises(ProgramDoesNotRun, match="does not hold"):
+        run(scene, ["[PUTBACK] <apple> (1.3) <kitchen_table> (1.4)"])
+    with pytest.raises(ProgramDoesNotRun, match="cannot be"):
+        run(scene, ["[OPEN] <kitchen_table> (1.4)"])
+    with pytest.raises(ProgramDoesNotRun, match="lacks"):
+        run(scene, ["[SWITCHON] <light> (1.5)"])  # a change to something the scene does not model
+
+
+def test_a_put_back_object_leaves_no_goal(kitchen):
+    scene, _ = kitchen
+    _, effects = run(scene, ["[GRAB] <apple> (1.3)", "[PUTOBJBACK] <apple> (1.3)", "[OPEN] <fridge> (1.2)", "[CLOSE] <fridge> (1.2)"])
+    assert object_goal(effects, scene.robot.id) == ()
+
+
+def test_holds_goal_is_planned_for_and_read(kitchen):
+    scene, ids = kitchen
+    start = declared_state(scene)
+    goal = (GoalCondition("HOLDS", scene.robot.id, ids["apple2"]),)
+    assert not goal[0].holds(start)
+    ex = SymbolicExecutor(start)
+    for action in expert_plan(start, goal):
+        assert ex.execute(action).success
+    assert goal[0].holds(ex.state) and goal[0].describe({ids["apple2"]: "apple"}) == f"the robot holds <apple> ({ids['apple2']})"
+    assert not GoalCondition("HOLDS", scene.robot.id, ids["mug0"]).holds(ex.state)
+    assert ex.execute(Action("PUTBACK", (ids["apple2"], ids["table"]))).success
+
+
+def test_splits_hold_out_the_novel_scene_and_forty_percent_of_titles():
+    records = tuple(ProgramRecord(i, str(i), f"Title {i % 50}", "", (), ()) for i in range(200))
+    cfg = SuiteConfig()
+    novel = novel_titles(records, cfg)
+    assert len(novel) == 20 and novel == novel_titles(records, cfg)
+    seen = next(f"Title {i}" for i in range(50) if title_key(f"Title {i}") not in novel)
+    held = next(f"Title {i}" for i in range(50) if title_key(f"Title {i}") in novel)
+    assert (split_of(seen, 1, novel, cfg), split_of(seen, 6, novel, cfg)) == ("train", "novel_scene")
+    assert (split_of(held, 1, novel, cfg), split_of(held, 6, novel, cfg)) == ("novel_task", "both_novel")
+
+
+# ---- the real programs (skip without the data) ------------------------------------------------
+
+
+def test_grounded_tasks_have_plans_that_reach_their_goals(virtualhome_data):
+    from embodied.episodes.runner import EpisodeConfig, run_episode
+    from embodied.virtualhome.programs import load_programs
+    from embodied.virtualhome.tasks import ground
+    from planner.registry import make_planner
+
+    programs = load_programs(str(virtualhome_data))
+    tasks = [t for r in programs[:120] if not isinstance(t := ground(r, 2, "train", str(virtualhome_data), SuiteConfig()), str)]
+    assert len(tasks) >= 10
+    for task in tasks:
+        assert task.scene.kind == "virtualhome" and task.metadata["program"] and task.expert_plan
+        record = run_episode(task, make_planner("oracle"), EpisodeConfig(symbolic=True))
+        assert record["sr"] == 1.0, (task.id, record["rounds"][0]["failure"])
+
+
+def test_suite_card_counts_and_the_suite_loads(virtualhome_data, tmp_path):
+    from embodied.tasks.dataset import load_split
+    from embodied.virtualhome.tasks import build_suite
+
+    card = build_suite(str(virtualhome_data), tmp_path, SuiteConfig(programs=150, scenes=(2, 6)))
+    assert card["programs"] == 150 and card["programs_grounded"] >= 30
+    assert sum(card["tasks_per_split"].values()) == card["tasks_grounded"]
+    novel_scene = load_split(tmp_path / "novel_scene.jsonl")
+    assert novel_scene and {t.scene.name for t in novel_scene} == {"TestScene6"}
+    assert "TestScene6" not in {t.scene.name for t in load_split(tmp_path / "train.jsonl")}
