@@ -3,6 +3,8 @@ grounded suite (the last group skips without the data)."""
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from embodied.execution.symbolic import SymbolicExecutor
@@ -127,13 +129,50 @@ def test_grounded_tasks_have_plans_that_reach_their_goals(virtualhome_data):
         assert record["sr"] == 1.0, (task.id, record["rounds"][0]["failure"])
 
 
-def test_suite_card_counts_and_the_suite_loads(virtualhome_data, tmp_path):
-    from embodied.tasks.dataset import load_split
+@pytest.fixture(scope="module")
+def small_suite(virtualhome_data, tmp_path_factory):
+    """The first 150 programs grounded in apartments 2 and 6 (the novel scene)."""
     from embodied.virtualhome.tasks import build_suite
 
-    card = build_suite(str(virtualhome_data), tmp_path, SuiteConfig(programs=150, scenes=(2, 6)))
+    out = tmp_path_factory.mktemp("vh_suite")
+    return out, build_suite(str(virtualhome_data), out, SuiteConfig(programs=150, scenes=(2, 6)))
+
+
+def test_suite_card_counts_and_the_suite_loads(small_suite):
+    from embodied.tasks.dataset import load_split
+
+    out, card = small_suite
     assert card["programs"] == 150 and card["programs_grounded"] >= 30
     assert sum(card["tasks_per_split"].values()) == card["tasks_grounded"]
-    novel_scene = load_split(tmp_path / "novel_scene.jsonl")
+    novel_scene = load_split(out / "novel_scene.jsonl")
     assert novel_scene and {t.scene.name for t in novel_scene} == {"TestScene6"}
-    assert "TestScene6" not in {t.scene.name for t in load_split(tmp_path / "train.jsonl")}
+    assert "TestScene6" not in {t.scene.name for t in load_split(out / "train.jsonl")}
+    assert (out / "README.md").read_text().count("|") > 10
+
+
+def test_evaluate_runs_the_virtualhome_suite(small_suite, tmp_path):
+    from embodied.cli import main
+
+    out, _ = small_suite
+    summary = tmp_path / "s.json"
+    argv = ["evaluate", "--suite", "virtualhome", "--dataset", str(out), "--split", "novel_scene", "--symbolic", "--episodes", "4"]
+    assert main([*argv, "--json", str(summary)]) == 0
+    result = json.loads(summary.read_text())
+    assert result["episodes"] == 4 and result["sr"] == 1.0 and list(result["by_scene"]) == ["virtualhome:TestScene6"]
+
+
+def test_virtualhome_commands_refuse_bad_input(tmp_path, capsys, monkeypatch):
+    from embodied.cli import main
+
+    monkeypatch.setenv("VIRTUALHOME_DIR", str(tmp_path / "none"))  # --data sets it for the process: restored after the test
+    assert main(["virtualhome", "import", "--data", str(tmp_path / "none")]) == 2
+    assert "VirtualHome data file" in capsys.readouterr().err
+    assert main(["render", "--suite", "virtualhome", "--out", str(tmp_path / "a.png"), "--data", str(tmp_path / "none")]) == 2
+
+
+def test_render_an_apartment(virtualhome_data, tmp_path):
+    from embodied.cli import main
+
+    assert main(["render", "--suite", "virtualhome", "--scene", "9", "--out", str(tmp_path / "x.png")]) == 2
+    assert main(["render", "--suite", "virtualhome", "--scene", "6", "--out", str(tmp_path / "apt6.png")]) == 0
+    assert (tmp_path / "apt6.png").stat().st_size > 10_000

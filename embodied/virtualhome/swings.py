@@ -10,12 +10,14 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from shapely.geometry import Polygon
+from shapely.geometry import Point, Polygon
 from shapely.ops import unary_union
 
 from embodied.scene.generator import GeneratorConfig
-from embodied.scene.regions import fixture_footprint, open_leaves, room_door_leaf, room_polygon
-from embodied.scene.spec import SceneSpec
+from embodied.scene.regions import fixture_footprint, fixture_geometry, open_leaves, room_door_leaf, room_polygon
+from embodied.scene.spec import FixtureSpec, SceneSpec, rotate_xy
+
+HANDLE_WALL_CLEARANCE = 0.15  # m from a door handle to the wall beside it: closer, the hand cannot close round it
 
 
 def _blocked(scene: SceneSpec, room_id: int, skip: set[int]) -> Polygon:
@@ -26,7 +28,7 @@ def _blocked(scene: SceneSpec, room_id: int, skip: set[int]) -> Polygon:
 
 
 def choose_hinge_sides(scene: SceneSpec, cfg: GeneratorConfig | None = None) -> None:
-    """Mirror each floor fixture whose hinged door, opened, would hit less that way (in place)."""
+    """Mirror each floor fixture whose hinged door, opened, hits furniture or a wall as drawn and is clear mirrored (in place)."""
     cfg = cfg or GeneratorConfig()
     for i, fx in enumerate(scene.fixtures):
         if fx.mounted_on is not None or not open_leaves(fx):
@@ -37,8 +39,23 @@ def choose_hinge_sides(scene: SceneSpec, cfg: GeneratorConfig | None = None) -> 
             leaves = open_leaves(replace(fx, mirrored=mirrored), cfg.task_open_fraction)
             return sum(leaf.buffer(cfg.leaf_clearance).intersection(blocked).area for leaf in leaves)
 
-        if hit(True) < hit(False) - 1e-6:
-            scene.fixtures[i] = replace(fx, mirrored=True)
+        mirrored = replace(fx, mirrored=True)
+        walls = room_polygon(scene, fx.room_id).exterior
+        if min(walls.distance(h) for h in handles(fx)) < HANDLE_WALL_CLEARANCE <= min(walls.distance(h) for h in handles(mirrored)):
+            scene.fixtures[i] = mirrored  # the handle against a wall: the hand cannot close round it
+        # Else the generator's rule: hinged the other way only where that clears a door that stands in the way as drawn.
+        elif hit(False) > cfg.hinge_conflict_area and hit(True) <= cfg.hinge_clear_area:
+            scene.fixtures[i] = mirrored
+
+
+def handles(fx: FixtureSpec) -> list[Point]:
+    """World-xy centres of the handles of the fixture's hinged doors, closed."""
+    out = []
+    for art in fixture_geometry(fx).articulations:
+        if art.joint == "hinge":
+            dx, dy = rotate_xy(art.anchor[0] + art.handle.center[0], art.anchor[1] + art.handle.center[1], fx.yaw)
+            out.append(Point(fx.x + dx, fx.y + dy))
+    return out
 
 
 def choose_door_swings(scene: SceneSpec, cfg: GeneratorConfig | None = None) -> None:

@@ -44,6 +44,7 @@ from embodied.virtualhome.programs import (
     replay_effects,
     scene_classes,
 )
+from embodied.virtualhome.props import standing_floor, within_reach
 
 PRECONDITION_STATES = {"is_on": "ON", "is_off": "OFF", "open": "OPEN", "closed": "CLOSED"}
 
@@ -80,9 +81,10 @@ def split_of(title: str, number: int, novel: set[str], cfg: SuiteConfig) -> str:
 
 def add_missing_props(binding: Binding, scene: SceneSpec, seed: int) -> Binding:
     """`binding` with an instance added for each missing object of a catalog prop class, on the
-    first fixture of one of its class's usual hosts with a free spot (VirtualHome's data places
-    such instances; here the catalog's `hosts` say where a class goes)."""
+    first fixture of one of its class's usual hosts with a free spot the arm reaches (VirtualHome's
+    data places such instances; here the catalog's `hosts` say where a class goes)."""
     trial = copy.deepcopy(scene)
+    floor = standing_floor(scene)
     nodes, missing, added = dict(binding.nodes), [], []
     next_id = max(trial.node_ids()) + 1 + 10_000  # clear of every id VirtualHome's graphs use
     for name, inst in binding.missing:
@@ -92,8 +94,11 @@ def add_missing_props(binding: Binding, scene: SceneSpec, seed: int) -> Binding:
             for relation in ("ON", "INSIDE"):
                 edit = AddProp(next_id, cls, host.id, relation, seed)
                 try:
-                    add_prop(trial, edit)
+                    placed = add_prop(trial, edit)
                 except EditError:
+                    continue
+                if not within_reach(floor, placed.position[0], placed.position[1]):
+                    trial.props.remove(placed)
                     continue
                 nodes[(name, inst)], next_id = edit.id, next_id + 1
                 added.append(edit)
@@ -196,7 +201,21 @@ def build_suite(data_dir: str, out: Path | None = None, cfg: SuiteConfig | None 
                 for t in items:
                     f.write(json.dumps(t.to_json(), sort_keys=True) + "\n")
         (out / "data_card.json").write_text(json.dumps(card, indent=2, sort_keys=True) + "\n")
+        (out / "README.md").write_text(suite_card_markdown(card))
     return card
+
+
+def suite_card_markdown(card: dict) -> str:
+    lines = ["# VirtualHome task suite", "", "Built by `embodied virtualhome import`. Each line of `{split}.jsonl` is one `TaskSpec`; "
+             "`metadata.program` is the VirtualHome program it came from.", "",
+             f"Programs: {card['programs']}, grounded in at least one apartment: {card['programs_grounded']} "
+             f"({card['programs_grounded_fraction']:.1%}); tasks: {card['tasks_grounded']}.", "",
+             "| split | tasks | (title, apartment) items |", "|---|---|---|"]  # fmt: skip
+    lines += [f"| {s} | {n} | {card['items_per_split'][s]} |" for s, n in card["tasks_per_split"].items()]
+    lines += ["", "| apartment | tasks |", "|---|---|"] + [f"| {k} | {v} |" for k, v in card["tasks_per_scene"].items()]
+    lines += ["", "| why a (program, apartment) pair gave no task | pairs |", "|---|---|"]
+    lines += [f"| {k} | {v} |" for k, v in card["dropped"].items()]
+    return "\n".join(lines) + "\n"
 
 
 def suite_card(
