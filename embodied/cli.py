@@ -34,7 +34,6 @@ def _use_virtualhome_data(data: str | None) -> Path:
     """Point VIRTUALHOME_DIR at `--data` (worker processes inherit it); error out when the data is missing."""
     import os
 
-    from embodied.paths import virtualhome_dir
     from embodied.virtualhome.graph import data_file
 
     if data:

@@ -236,7 +236,7 @@ def test_the_equilibrium_planner_iterates_to_a_fixed_point_or_its_cap(tokenizer,
     model = build_model(TINY, tokenizer, seed=0)
     examples = [_example(draft=PLAN, feedback=("it failed",))] * 8  # draft -> the same plan: x* = PLAN is a fixed point
     batch = next(Batcher(examples, tokenizer, 8, relabel_p=0.0, history=3, seed=0).epoch())
-    _fit(model, batch, steps=100)
+    _fit(model, batch, steps=200)  # 100 were enough only by luck of the vocabulary (the catalog's class names are in it)
     save_checkpoint(tmp_path, model, tokenizer, {"stage": "test"})
     task = kitchen_task()
     inp = PlannerInput(task.id, task.title, task.description, "", GRAPH, previous_plans=(PLAN,), feedback=("it failed",))

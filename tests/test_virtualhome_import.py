@@ -83,7 +83,7 @@ def test_wall_fixture_backs_onto_the_nearest_wall_along_its_long_side():
 def test_l_shaped_run_keeps_its_back_wall_leg():
     cls = fixture_class("kitchencounter")
     fx = FixtureSpec(1, "kitchencounter", 1, 2.0, 2.0, 0.0, size=(3.0, 3.0, 0.9))
-    out = back_wall_run(fx, node(1, "kitchencounter", (2.0, 2.0, 0.45), (3.0, 3.0, 0.9)))
+    out = back_wall_run(fx)
     assert out.size[1] == pytest.approx(MAX_DEPTH_RATIO * cls.size[1])
     assert out.y - 0.5 * out.size[1] == pytest.approx(0.5)  # its back stays where the box's back was (yaw 0: back at -y)
 

@@ -62,7 +62,7 @@ def test_effects_replay_with_two_hands_and_the_goal_is_the_difference(kitchen):
     binding, effects = run(scene, lines)
     assert binding.missing == [("sofa", "1.9")]  # no sofa: its WALK and SIT (character facts) are left out
     assert effects.placed == {ids["apple2"]: ("INSIDE", ids["fridge"])}  # PUTBACK into a host without a surface: INSIDE
-    assert effects.states == {ids["fridge"]: "OPEN"} and effects.held == [ids["mug0"]]
+    assert effects.states == [(ids["fridge"], "OPEN")] and effects.held == [ids["mug0"]]
     goal = object_goal(effects, scene.robot.id)
     assert GoalCondition("HOLDS", scene.robot.id, ids["mug0"]) in goal and len(goal) == 3
 
@@ -79,6 +79,15 @@ def test_steps_virtualhome_would_refuse_mean_the_program_does_not_run(kitchen):
         run(scene, ["[OPEN] <kitchen_table> (1.4)"])
     with pytest.raises(ProgramDoesNotRun, match="lacks"):
         run(scene, ["[SWITCHON] <light> (1.5)"])  # a change to something the scene does not model
+
+
+def test_a_node_can_gain_two_states():
+    d = SceneDraft("vh_micro", rooms=[("kitchen", 5.0, 4.0)])
+    counter = d.add_fixture("kitchencounter", 2.5, 0.4, FACING["+y"])
+    micro = d.add_fixture("microwave", 2.5, 0.4, FACING["+y"], mounted_on=counter)
+    d.place_robot(2.5, 3.0)
+    _, effects = run(d.finish(), ["[SWITCHON] <microwave> (1.1)", "[OPEN] <microwave> (1.1)"])
+    assert effects.states == sorted([(micro, "ON"), (micro, "OPEN")])  # both kept, in a fixed order
 
 
 def test_a_put_back_object_leaves_no_goal(kitchen):

@@ -280,8 +280,15 @@ def load_split(path: Path) -> list[TaskSpec]:
 
 def check_fresh(tasks: list[TaskSpec]) -> None:
     """Refuse tasks whose house the generator no longer builds the same way (`StaleTaskError`)."""
+    apartments: dict[str, str] = {}
     for t in tasks:
         expected = t.metadata.get("scene_fingerprint")
+        if expected and t.scene.kind == "virtualhome":
+            if t.scene.name not in apartments:
+                apartments[t.scene.name] = scene_fingerprint(load_scene(t.scene))
+            if apartments[t.scene.name] != expected:
+                raise StaleTaskError(f"task {t.id}: apartment {t.scene.name} is not the one the task was built in (the importer or the "
+                                     "data changed since); rebuild the suite with `embodied virtualhome import`")  # fmt: skip
         if expected and t.scene.kind == "procedural" and house_fingerprint(t.scene.seed) != expected:
             raise StaleTaskError(f"task {t.id}: house {t.scene.key()} is not the one the task was built in (the generator changed "
                                  "since); rebuild the dataset with `embodied dataset build`")  # fmt: skip

@@ -87,7 +87,7 @@ def orient(node: VHNode, class_name: str, room: Rect) -> tuple[float, tuple[floa
     return WALL_YAW[side], ((sx, sy, height) if side.startswith("y") else (sy, sx, height))
 
 
-def back_wall_run(fx: FixtureSpec, node: VHNode) -> FixtureSpec:
+def back_wall_run(fx: FixtureSpec) -> FixtureSpec:
     """`fx` cut to MAX_DEPTH_RATIO times its class's depth, its back kept where the box's back is."""
     w, d, h = fx.size
     limit = MAX_DEPTH_RATIO * fixture_class(fx.class_name).size[1]
@@ -108,7 +108,7 @@ def floor_fixture(node: VHNode, class_name: str, room_id: int, room: Rect) -> Fi
     w, d = max(w, MIN_SCALE * cw, MIN_SIDE), max(d, MIN_SCALE * cd, MIN_SIDE)
     fx = FixtureSpec(node.id, class_name, room_id, node.center[0], node.center[1], yaw, size=(w, d, h), prefab_name=node.prefab_name)
     if fixture_class(class_name).placement == "wall":
-        fx = back_wall_run(fx, node)
+        fx = back_wall_run(fx)
     if not parts_fit(fx):  # grown to the class's own size where the box is smaller
         fx = replace(fx, size=(max(fx.size[0], cw), max(fx.size[1], cd), fx.size[2]))
     r = Footprint.of(fx).rect
@@ -163,7 +163,7 @@ def _split_run(run: FixtureSpec, fitting: Rect, new_id: Callable[[], int]) -> li
     gap = 1e-3
     spans = [(lo, min(a, hi) - gap), (max(b, lo) + gap, hi)]
     spans = [(p, q) for p, q in spans if q - p >= MIN_RUN]
-    if not spans or (len(spans) == 1 and spans[0] == (lo, hi)):
+    if not spans:
         return None
     pieces = []
     for k, (p, q) in enumerate(spans):

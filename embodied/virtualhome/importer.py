@@ -11,13 +11,14 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cached_property
 from pathlib import Path
 
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import nearest_points
 
+from embodied.errors import UsageError
 from embodied.scene.catalog import fixture_class
 from embodied.scene.regions import fixture_geometry
 from embodied.scene.spec import FixtureSpec, RobotSpec, SceneSpec, rotate_xy
@@ -41,6 +42,11 @@ class ImportedApartment:
     graph: VHGraph
     scene: SceneSpec
     left_out: list[LeftOut]
+
+    @cached_property
+    def floor(self) -> BaseGeometry:
+        """`props.standing_floor` of the scene (computed once)."""
+        return standing_floor(self.scene)
 
     def imported_ids(self) -> set[int]:
         """The graph's nodes that are in the scene (the character's id is the robot's, not imported)."""
@@ -148,13 +154,14 @@ def _robot(scene: SceneSpec, graph: VHGraph, floor: BaseGeometry) -> RobotSpec:
     """The robot where the character stands, moved to the nearest point of `floor` (the standing
     floor) with ROBOT_CLEARANCE around it (the first room's centre when there is no character)."""
     character = next(iter(graph.of_class(CHARACTER_CLASS)), None)
-    robot_id = character.id if character is not None else max(graph.nodes) + 1
+    robot_id = character.id if character is not None else scene.next_id()
     target = Point(character.center[:2]) if character is not None else Point(scene.rooms[0].rect.center)
     roomy = floor.buffer(-(ROBOT_CLEARANCE - GridConfig().tight_radius))
     spot = roomy if not roomy.is_empty else floor
     p = target if spot.contains(target) else nearest_points(spot, target)[0]
     room = scene.room_at(p.x, p.y)
-    assert room is not None, f"{scene.name}: the robot's start ({p.x:.2f}, {p.y:.2f}) is in no room"
+    if room is None:
+        raise UsageError(f"{scene.name}: the free floor nearest the character, ({p.x:.2f}, {p.y:.2f}), is in no room")
     return RobotSpec(robot_id, room.id, float(p.x), float(p.y))
 
 

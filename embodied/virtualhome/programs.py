@@ -53,10 +53,10 @@ class Step:
 
 @dataclass
 class Effects:
-    """What a program changed: prop -> (relation, host) for props placed anew, node -> states set, props still held."""
+    """What a program changed: prop -> (relation, host) for props placed anew, the (node, state) pairs set, props still held."""
 
     placed: dict[int, tuple[str, int]] = field(default_factory=dict)
-    states: dict[int, str] = field(default_factory=dict)
+    states: list[tuple[int, str]] = field(default_factory=list)  # (node, state) pairs, sorted
     held: list[int] = field(default_factory=list)
 
 
@@ -176,6 +176,8 @@ def replay_effects(steps: list[Step], bound: dict[tuple[str, str], int], scene: 
     held: list[int] = []
     for step in steps:
         args = [bound[o] for o in step.objects]
+        if step.verb in EFFECT_VERBS and not args:
+            raise ProgramDoesNotRun(f"[{step.verb}] names no object")
         if step.verb == "GRAB":
             x = args[0]
             if x not in props:
@@ -210,7 +212,7 @@ def replay_effects(steps: list[Step], bound: dict[tuple[str, str], int], scene: 
             now[y].add(target)
     effects = Effects(held=list(held))
     effects.placed = {x: p for x, p in place.items() if p != props_of.get(x)}
-    effects.states = {n: s for n, ss in now.items() for s in ss - states.get(n, set()) if s in PAIRS}
+    effects.states = sorted((n, s) for n, ss in now.items() for s in ss - states.get(n, set()) if s in PAIRS)
     return effects
 
 
@@ -218,6 +220,6 @@ def object_goal(effects: Effects, robot: int) -> tuple[GoalCondition, ...]:
     """The physical part of a program's goal: where props end up, the states set, and what the
     robot (node `robot`) holds at the end."""
     goal = [GoalCondition(rel, x, host) for x, (rel, host) in sorted(effects.placed.items())]
-    goal += [GoalCondition("STATE", n, s) for n, s in sorted(effects.states.items())]
+    goal += [GoalCondition("STATE", n, s) for n, s in effects.states]
     goal += [GoalCondition("HOLDS", robot, x) for x in sorted(effects.held)]
     return tuple(goal)

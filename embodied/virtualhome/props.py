@@ -13,6 +13,7 @@ from shapely.geometry import Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 
+from embodied.errors import UsageError
 from embodied.scene.catalog import PROP_CLASSES, canonical_class, prop_class
 from embodied.scene.placement import free_spot, spot_near
 from embodied.scene.regions import fixture_footprint, region_frame, region_names, room_polygon
@@ -21,12 +22,13 @@ from embodied.virtualhome.graph import VHGraph, VHNode
 from embodied.virtualhome.left_out import LeftOut, Reason
 from embodied.virtualhome.rooms import WALL_THICKNESS
 from skills.occupancy import GridConfig
+from skills.placing import COMFORT_HEIGHT
 
 PROP_STATES = ("OPEN", "CLOSED", "ON", "OFF")
 # Where the arm reaches, as the procedural houses and the skill benchmarks use it: supports up to the fridge's top shelf
 # (1.18 m), and props within this distance of floor the base can stand on (the navigation's approach radii plus the
 # depth the arm reaches over a surface).
-MAX_SUPPORT_Z = 1.25  # m
+MAX_SUPPORT_Z = COMFORT_HEIGHT[1]  # m: the highest support the placing skill ranks as reliable
 REACH_RADIUS = 0.6  # m, horizontal, from the base centre (the oracle's grasps fail from 0.6 m on in these apartments)
 RETRIES = 8  # free spots drawn when the wanted one is out of reach
 
@@ -39,7 +41,9 @@ def standing_floor(scene: SceneSpec) -> BaseGeometry:
     blocked = unary_union([fixture_footprint(f) for f in scene.fixtures if f.mounted_on is None]).buffer(r)
     rooms = unary_union([room_polygon(scene, room.id).buffer(-r) for room in scene.rooms] + [_passage(d, r) for d in scene.doorways])
     free = rooms.difference(blocked)
-    parts = list(getattr(free, "geoms", [free]))
+    parts = [p for p in getattr(free, "geoms", [free]) if not p.is_empty]
+    if not parts:
+        raise UsageError(f"{scene.name}: no floor is left for the robot to stand on")
     return max(parts, key=lambda p: p.area)
 
 
@@ -55,6 +59,7 @@ def _passage(d: DoorwaySpec, r: float) -> Polygon:
 
 
 def within_reach(floor: BaseGeometry, x: float, y: float) -> bool:
+    """Whether world point (x, y) (m) lies within REACH_RADIUS of `floor`."""
     return floor.distance(Point(x, y)) <= REACH_RADIUS
 
 

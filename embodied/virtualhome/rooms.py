@@ -132,7 +132,7 @@ def _doorways(graph: VHGraph, shared: list[tuple[Side, Side, tuple[float, float,
         center = (along, fixed) if axis == "x" else (fixed, along)
         door = min(doors, key=lambda d: _dist(d, jamb), default=None)
         door_id = door.id if door is not None and _dist(door, jamb) < DOOR_SEARCH else None
-        states = {"OPEN"} if door is None or "CLOSED" not in door.states else {"CLOSED"}
+        states = {"CLOSED"} if door_id is not None and "CLOSED" in graph.nodes[door_id].states else {"OPEN"}
         out.append(DoorwaySpec((a.room, b.room), center, max(jamb.size[0], jamb.size[1]), axis, door_id, states))
     return out, outside
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from shapely.geometry.base import BaseGeometry
 from tqdm import tqdm
 
 from embodied.scene.catalog import PROP_CLASSES
@@ -44,7 +45,7 @@ from embodied.virtualhome.programs import (
     replay_effects,
     scene_classes,
 )
-from embodied.virtualhome.props import standing_floor, within_reach
+from embodied.virtualhome.props import within_reach
 
 PRECONDITION_STATES = {"is_on": "ON", "is_off": "OFF", "open": "OPEN", "closed": "CLOSED"}
 
@@ -79,12 +80,13 @@ def split_of(title: str, number: int, novel: set[str], cfg: SuiteConfig) -> str:
     ]
 
 
-def add_missing_props(binding: Binding, scene: SceneSpec, seed: int) -> Binding:
+def add_missing_props(binding: Binding, scene: SceneSpec, floor: BaseGeometry, seed: int) -> Binding:
     """`binding` with an instance added for each missing object of a catalog prop class, on the
-    first fixture of one of its class's usual hosts with a free spot the arm reaches (VirtualHome's
+    first fixture of one of its class's usual hosts with a free spot the arm reaches from `floor` (VirtualHome's
     data places such instances; here the catalog's `hosts` say where a class goes)."""
+    if not binding.missing:
+        return binding
     trial = copy.deepcopy(scene)
-    floor = standing_floor(scene)
     nodes, missing, added = dict(binding.nodes), [], []
     next_id = max(trial.node_ids()) + 1 + 10_000  # clear of every id VirtualHome's graphs use
     for name, inst in binding.missing:
@@ -130,10 +132,11 @@ def _precondition_edits(record: ProgramRecord, bound: dict[tuple[str, str], int]
 
 def ground(record: ProgramRecord, number: int, split: str, data_dir: str, cfg: SuiteConfig) -> TaskSpec | str:
     """The physical task for `record` in apartment `number`, or why there is none."""
-    scene = cached_apartment(data_dir, number).scene
+    apartment = cached_apartment(data_dir, number)
+    scene = apartment.scene
     try:
         steps = parse_steps(record.lines)
-        binding = add_missing_props(bind_program(steps, scene, equivalences(data_dir)), scene, record.index)
+        binding = add_missing_props(bind_program(steps, scene, equivalences(data_dir)), scene, apartment.floor, record.index)
         steps = physical_steps(steps, binding)
     except ProgramDoesNotRun as e:
         return f"does not bind: {e}" if "lacks" in str(e) else f"does not run: {e}"
