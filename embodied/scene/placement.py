@@ -19,6 +19,8 @@ from embodied.scene.regions import OPEN_FRACTION_INITIAL, RegionFrame, fixture_g
 from embodied.scene.spec import FixtureSpec, SceneSpec
 from embodied.scene.validate import MAX_GRASP_WIDTH
 
+INTERIOR_HEADROOM = 0.02  # m kept between a prop's top and its interior's ceiling
+
 
 @dataclass(frozen=True)
 class PlacementConfig:
@@ -76,7 +78,7 @@ def spot_bounds(
     """(u_lo, u_hi, v_lo, v_hi): where in `frame`'s own coordinates (m) the centre of a prop of
     `cls` turned by `quarter` (0 or pi/2 from the frame) may go; None when it cannot fit."""
     cfg = cfg or PlacementConfig()
-    if frame.kind == "interior" and cls.height > 2 * frame.half[2] - 0.02:
+    if too_tall(frame, cls):
         return None
     host = scene.fixture(frame.node_id)
     hx, hy = cls.half_xy if quarter == 0.0 else cls.half_xy[::-1]
@@ -107,18 +109,24 @@ def grasp_quarters(frame: RegionFrame, cls: PropClass) -> list[float]:
     return fits or both
 
 
-def is_free(scene: SceneSpec, frame: RegionFrame, cls: PropClass, u: float, v: float, quarter: float, gap: float) -> bool:
-    """Whether a prop of `cls` at (u, v) of `frame`, turned by `quarter`, keeps `gap` (m) from what is there."""
+def too_tall(frame: RegionFrame, cls: PropClass) -> bool:
+    """Whether a prop of `cls` is too tall for interior `frame` (2 cm kept above it)."""
+    return frame.kind == "interior" and cls.height > 2 * frame.half[2] - INTERIOR_HEADROOM
+
+
+def is_free(taken: list[tuple[float, float, float, float]], cls: PropClass, u: float, v: float, quarter: float, gap: float) -> bool:
+    """Whether a prop of `cls` at (u, v) of a region, turned by `quarter`, keeps `gap` (m) from what
+    is there (`taken`: `occupied(scene, frame)`)."""
     hx, hy = cls.half_xy if quarter == 0.0 else cls.half_xy[::-1]
-    return all(abs(u - a) > hx + ax + gap or abs(v - b) > hy + ay + gap for a, b, ax, ay in occupied(scene, frame))
+    return all(abs(u - a) > hx + ax + gap or abs(v - b) > hy + ay + gap for a, b, ax, ay in taken)
 
 
 def free_spot(
     scene: SceneSpec, frame: RegionFrame, cls: PropClass, rng: np.random.Generator, cfg: PlacementConfig | None = None
 ) -> tuple[float, float, float] | None:
-    """World (x, y, yaw) for a prop of `cls` in `frame`, or None when nothing fits."""
+    """World (x m, y m, yaw rad) for a prop of `cls` in `frame`, or None when nothing fits."""
     cfg = cfg or PlacementConfig()
-    if frame.kind == "interior" and cls.height > 2 * frame.half[2] - 0.02:
+    if too_tall(frame, cls):
         return None  # before drawing anything, so that the generator's draws stay as they were
     quarter = float(rng.choice([0.0, math.pi / 2]))
     fits = grasp_quarters(frame, cls)
@@ -128,10 +136,11 @@ def free_spot(
     if bounds is None:
         return None
     u_lo, u_hi, v_lo, v_hi = bounds
+    taken = occupied(scene, frame)
     for _ in range(cfg.tries):
         u = float(rng.uniform(u_lo, u_hi))
         v = float(rng.uniform(v_lo, v_hi))
-        if is_free(scene, frame, cls, u, v, quarter, cfg.gap):
+        if is_free(taken, cls, u, v, quarter, cfg.gap):
             x, y = frame.to_world(u, v)
             return x, y, frame.yaw + quarter
     return None
@@ -140,16 +149,17 @@ def free_spot(
 def spot_near(
     scene: SceneSpec, frame: RegionFrame, cls: PropClass, x: float, y: float, rng: np.random.Generator, cfg: PlacementConfig | None = None
 ) -> tuple[float, float, float] | None:
-    """World (x, y, yaw) for a prop of `cls` in `frame` as near the wanted world point (x, y) as the
+    """World (x m, y m, yaw rad) for a prop of `cls` in `frame` as near the wanted world point (x, y) as the
     placement rules allow, else a free spot (`free_spot`), else None."""
     cfg = cfg or PlacementConfig()
     u, v = frame.to_local(x, y)
+    taken = occupied(scene, frame)
     for quarter in grasp_quarters(frame, cls):
         bounds = spot_bounds(scene, frame, cls, quarter, cfg)
         if bounds is None:
             continue
         cu, cv = min(max(u, bounds[0]), bounds[1]), min(max(v, bounds[2]), bounds[3])
-        if is_free(scene, frame, cls, cu, cv, quarter, cfg.gap):
+        if is_free(taken, cls, cu, cv, quarter, cfg.gap):
             wx, wy = frame.to_world(cu, cv)
             return wx, wy, frame.yaw + quarter
     return free_spot(scene, frame, cls, rng, cfg)

@@ -23,8 +23,7 @@ class PhysicsCheck:
     scene: str
     props: int
     settled: int
-    relations: int
-    relations_read_back: int
+    relations_read_back: int  # of the `props` imported ON / INSIDE edges, one per prop
     stable: bool
     unsettled: list[dict] = field(default_factory=list)  # {node, class, drift_m}
     relations_missed: list[dict] = field(default_factory=list)  # {node, class, relation, host, read}
@@ -35,7 +34,7 @@ class PhysicsCheck:
 
     @property
     def relation_agreement(self) -> float:
-        return self.relations_read_back / self.relations if self.relations else 1.0
+        return self.relations_read_back / self.props if self.props else 1.0
 
 
 def check_apartment(apartment: ImportedApartment, seconds: float = SETTLE_SECONDS) -> PhysicsCheck:
@@ -56,6 +55,6 @@ def check_apartment(apartment: ImportedApartment, seconds: float = SETTLE_SECOND
             read = [(r, t) for r in ("ON", "INSIDE") for t in state.targets(p.id, r) if state.nodes[t].kind != "room"]
             missed.append({"node": p.id, "class": p.class_name, "relation": p.relation, "host": p.host_id, "read": read})
     return PhysicsCheck(
-        scene.name, len(scene.props), len(scene.props) - len(unsettled), len(scene.props), len(scene.props) - len(missed),
+        scene.name, len(scene.props), len(scene.props) - len(unsettled), len(scene.props) - len(missed),
         report.stable, unsettled, missed,
     )  # fmt: skip

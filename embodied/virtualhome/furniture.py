@@ -29,6 +29,7 @@ MAX_TRIM = 0.3  # fraction of a side that may be trimmed away to clear an overla
 MIN_SIDE = 0.1  # m
 MAX_HEIGHT_RATIO = 1.25  # of the class's height: a taller box holds more than the class (a counter's box with its backsplash)
 MOUNT_GAP = 0.02  # m between two appliances on one surface
+CLEARANCE = 1e-3  # m between a trimmed or split fixture and the one it made way for: clear, not touching
 MIN_RUN = 0.3  # m: a piece of a counter run narrower than this is not kept
 RUNS = ("kitchencounter", "bathroomcounter")  # counter runs that a sink or dishwasher set into them splits in two
 MIN_SCALE = 0.4  # of the class's own width and depth: a template narrower than this has no room for its parts
@@ -146,8 +147,7 @@ def _trimmed(fx: FixtureSpec, kept: Rect) -> FixtureSpec | None:
         return None
     r = min(options, key=lambda o: o[0])[1]
     w, d = (r.width, r.depth) if _quarter_even(fx.yaw) else (r.depth, r.width)
-    gap = 1e-3  # clear of the kept one, not touching it
-    w, d = w - gap, d - gap
+    w, d = w - CLEARANCE, d - CLEARANCE
     cw, cd, _ = fixture_class(fx.class_name).size
     out = replace(fx, x=r.center[0], y=r.center[1], size=(w, d, fx.size[2]))
     return out if w >= MIN_SCALE * cw and d >= MIN_SCALE * cd and parts_fit(out) else None
@@ -160,8 +160,7 @@ def _split_run(run: FixtureSpec, fitting: Rect, new_id: Callable[[], int]) -> li
     along_x = _quarter_even(run.yaw)
     lo, hi = (mine.xmin, mine.xmax) if along_x else (mine.ymin, mine.ymax)
     a, b = (fitting.xmin, fitting.xmax) if along_x else (fitting.ymin, fitting.ymax)
-    gap = 1e-3
-    spans = [(lo, min(a, hi) - gap), (max(b, lo) + gap, hi)]
+    spans = [(lo, min(a, hi) - CLEARANCE), (max(b, lo) + CLEARANCE, hi)]
     spans = [(p, q) for p, q in spans if q - p >= MIN_RUN]
     if not spans:
         return None

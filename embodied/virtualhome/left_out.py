@@ -21,10 +21,6 @@ class Reason(Enum):
     NO_FIT = "no free spot for it on or in its host (too tall for the interior, or the region is full)"
     OUTSIDE_DOOR = "the front door, on an outside wall: it leads nowhere in the apartment"
 
-    @property
-    def text(self) -> str:
-        return self.value
-
 
 @dataclass(frozen=True)
 class LeftOut:

@@ -64,6 +64,10 @@ class ProgramDoesNotRun(ValueError):
     """A program step that VirtualHome's executor would refuse in this scene (the message says which)."""
 
 
+class ObjectMissing(ProgramDoesNotRun):
+    """A step would change an object the physical apartment lacks: the program does not bind there."""
+
+
 @cache
 def load_programs(data_dir: str) -> tuple[ProgramRecord, ...]:
     out = []
@@ -158,7 +162,7 @@ def physical_steps(steps: list[Step], binding: Binding) -> list[Step]:
         if not lacking:
             out.append(step)
         elif step.verb in EFFECT_VERBS:
-            raise ProgramDoesNotRun(f"{step.verb} needs <{lacking[0][0]}>, which the physical apartment lacks")
+            raise ObjectMissing(f"{step.verb} needs <{lacking[0][0]}>, which the physical apartment lacks")
     return out
 
 

@@ -42,7 +42,6 @@ def apartment_report(data_dir: str, number: int) -> dict:
         "fixtures": len(apt.scene.fixtures),
         "props": len(apt.scene.props),
         "settled": check.settled,
-        "relations": check.relations,
         "relations_read_back": check.relations_read_back,
         "settled_fraction": check.settled_fraction,
         "relation_agreement": check.relation_agreement,
@@ -69,13 +68,13 @@ def import_report(data_dir: str, suite_out: Path | None, cfg: SuiteConfig | None
             if lo.reason not in NOT_COUNTED:
                 left.setdefault(lo.class_name, Counter())[lo.reason.name] += 1
     props, settled = sum(s["props"] for s in scenes), sum(s["settled"] for s in scenes)
-    relations, read = sum(s["relations"] for s in scenes), sum(s["relations_read_back"] for s in scenes)
+    read = sum(s["relations_read_back"] for s in scenes)
     return {
         "scenes": scenes,
         "nodes_imported_fraction": sum(s["imported_nodes"] for s in scenes) / sum(s["candidate_nodes"] for s in scenes),
         "settled_fraction": settled / props if props else 1.0,
         "settled_drift_m": SETTLED_DRIFT,
-        "relation_agreement": read / relations if relations else 1.0,
+        "relation_agreement": read / props if props else 1.0,
         "programs": card["programs"],
         "programs_grounded": card["programs_grounded"],
         "programs_grounded_fraction": card["programs_grounded_fraction"],
@@ -85,7 +84,7 @@ def import_report(data_dir: str, suite_out: Path | None, cfg: SuiteConfig | None
         "physical_step_fraction": physical_step_fraction(data_dir, set(card["grounded_programs"])),
         "programs_dropped": card["dropped"],
         "left_out_by_class": {k: dict(v) for k, v in sorted(left.items(), key=lambda kv: -sum(kv[1].values()))},
-        "left_out_reasons": {r.name: r.text for r in Reason},
+        "left_out_reasons": {r.name: r.value for r in Reason},
         "suite": str(suite_out) if suite_out else None,
     }
 

@@ -34,6 +34,7 @@ from embodied.virtualhome.importer import cached_apartment
 from embodied.virtualhome.programs import (
     PAIRS,
     Binding,
+    ObjectMissing,
     ProgramDoesNotRun,
     ProgramRecord,
     bind_program,
@@ -139,7 +140,7 @@ def ground(record: ProgramRecord, number: int, split: str, data_dir: str, cfg: S
         binding = add_missing_props(bind_program(steps, scene, equivalences(data_dir)), scene, apartment.floor, record.index)
         steps = physical_steps(steps, binding)
     except ProgramDoesNotRun as e:
-        return f"does not bind: {e}" if "lacks" in str(e) else f"does not run: {e}"
+        return f"does not bind: {e}" if isinstance(e, ObjectMissing) else f"does not run: {e}"
     bound = binding.nodes
     edits = door_edits(scene) + binding.added + _precondition_edits(record, bound, apply_edits(scene, binding.added))
     try:
