@@ -272,21 +272,32 @@ def cmd_train(args: argparse.Namespace) -> int:
     `all` trains the three default checkpoints in order into --out (default: assets/checkpoints)."""
     if args.epochs is not None and args.epochs <= 0:
         raise UsageError(f"--epochs must be more than 0, not {args.epochs}")
+    runs = Path("runs/train/virtualhome" if args.suite == "virtualhome" else "runs/train")
     if args.stage == "all":
-        root = Path(args.out or ASSETS_DIR / "checkpoints")
+        root = Path(args.out or (runs if args.suite == "virtualhome" else ASSETS_DIR / "checkpoints"))
         supervised = _train_supervised(args, root / "planner-supervised")
         equilibrium = _train_rounds(args, supervised, root / "planner-equilibrium")
         _train_world_model(args, root / "world-model", equilibrium / "world_model_pairs.jsonl")
         return 0
     if args.stage == "supervised":
-        _train_supervised(args, Path(args.out or "runs/train/supervised"))
+        _train_supervised(args, Path(args.out or runs / "supervised"))
     elif args.stage == "world-model":
-        _train_world_model(args, Path(args.out or "runs/train/world-model"), Path(args.pairs) if args.pairs else None)
+        _train_world_model(args, Path(args.out or runs / "world-model"), Path(args.pairs) if args.pairs else None)
     else:
         if not Path(args.init).is_dir():
             raise UsageError(f"--init {args.init} is not a checkpoint folder; train one with `embodied train supervised`")
-        _train_rounds(args, Path(args.init), Path(args.out or "runs/train/equilibrium"))
+        _train_rounds(args, Path(args.init), Path(args.out or runs / "equilibrium"))
     return 0
+
+
+def _training_data(args: argparse.Namespace, **fields) -> dict:
+    """`{"data": ...}` for a training config: the VirtualHome suite's train split with `--suite
+    virtualhome`, else nothing (the config's own procedural houses). `fields` override the data's."""
+    if args.suite != "virtualhome":
+        return {}
+    from planner.train_data_virtualhome import VirtualHomeTrainingData
+
+    return {"data": VirtualHomeTrainingData(suite_dir=str(_virtualhome_suite(args.data, args.dataset)), **fields)}
 
 
 def _train_supervised(args: argparse.Namespace, out: Path) -> Path:
@@ -294,7 +305,7 @@ def _train_supervised(args: argparse.Namespace, out: Path) -> Path:
 
     from planner.train import TrainConfig, train_supervised
 
-    cfg = TrainConfig(out=str(out), seed=args.seed, device=args.device)
+    cfg = TrainConfig(out=str(out), seed=args.seed, device=args.device, **_training_data(args))
     out = train_supervised(replace(cfg, epochs=args.epochs) if args.epochs is not None else cfg)
     return _trained(out, ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss"))
 
@@ -304,7 +315,7 @@ def _train_rounds(args: argparse.Namespace, init: Path, out: Path) -> Path:
 
     from planner.train_equilibrium import EquilibriumConfig, train_equilibrium
 
-    cfg = EquilibriumConfig(init=str(init), out=str(out), seed=args.seed)
+    cfg = EquilibriumConfig(init=str(init), out=str(out), seed=args.seed, **_training_data(args))
     return _trained(train_equilibrium(replace(cfg, rounds=args.rounds) if args.rounds is not None else cfg), ("parameters", "rounds"))
 
 
@@ -313,7 +324,7 @@ def _train_world_model(args: argparse.Namespace, out: Path, pairs: Path | None) 
 
     from planner.world_model import WorldModelConfig, train_world_model
 
-    cfg = WorldModelConfig(seed=args.seed, pairs=str(pairs) if pairs else None)
+    cfg = WorldModelConfig(seed=args.seed, pairs=str(pairs) if pairs else None, **_training_data(args, state_variants=0))
     train = replace(cfg.train, out=str(out), device=args.device, **({"epochs": args.epochs} if args.epochs is not None else {}))
     keys = ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss", "data")
     return _trained(train_world_model(replace(cfg, train=train)), keys)
@@ -459,6 +470,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pairs", default=None, help="world-model: the (plan, feedback) pairs of a planner's rounds (world_model_pairs.jsonl)")
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--suite",
+        choices=("procedural", "virtualhome"),
+        default="procedural",
+        help="procedural: the training houses and templates (default); virtualhome: the train split of the VirtualHome suite "
+        f"(in --dataset, default {VIRTUALHOME_SUITE}, built there when missing); outputs default to runs/train/virtualhome/STAGE",
+    )
+    p.add_argument("--dataset", default=None, help="--suite virtualhome: the suite folder")
+    p.add_argument("--data", default=None, help="the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)")
     p.set_defaults(func=cmd_train)
 
     p = sub.add_parser("dataset", help="build the task dataset")

@@ -30,12 +30,13 @@ from planner.labels import IdScheme
 from planner.model import ModelConfig, build_model, parameter_count, save_checkpoint, set_threads
 from planner.tokenizer import PlanTokenizer
 from planner.train_data import TrainingData
+from planner.train_data_virtualhome import VirtualHomeTrainingData
 
 
 @dataclass(frozen=True)
 class TrainConfig:
     out: str = "runs/train/supervised"
-    data: TrainingData = field(default_factory=TrainingData)
+    data: TrainingData | VirtualHomeTrainingData = field(default_factory=TrainingData)
     model: ModelConfig = field(default_factory=ModelConfig)
     epochs: float = 5.0  # passes over the training examples (fractions allowed)
     batch_size: int = 8

@@ -31,13 +31,14 @@ from planner.labels import IdScheme, scheme_of
 from planner.model import load_checkpoint, parameter_count, save_checkpoint, set_threads
 from planner.train import lr_at, train_step
 from planner.train_data import TrainingData
+from planner.train_data_virtualhome import VirtualHomeTrainingData
 
 
 @dataclass(frozen=True)
 class EquilibriumConfig:
     init: str = "runs/train/supervised"  # the supervised checkpoint the rounds start from
     out: str = "runs/train/equilibrium"
-    data: TrainingData = field(default_factory=TrainingData)
+    data: TrainingData | VirtualHomeTrainingData = field(default_factory=TrainingData)
     rounds: int = 2  # the paper ran 6; two of 256 tasks fit this CPU's two-hour budget with the supervised stage
     tasks_per_round: int = 256
     max_iters: int = 10  # inner-loop cap while training (the paper's)

@@ -27,6 +27,7 @@ from planner.equilibria import SUCCESS, symbolic_outcome
 from planner.labels import IdScheme, model_ids, scheme_of
 from planner.train import TrainConfig, fit
 from planner.train_data import TrainingData
+from planner.train_data_virtualhome import VirtualHomeTrainingData
 
 MAX_OUTCOME_TOKENS = 96
 
@@ -36,7 +37,7 @@ class WorldModelConfig:
     # 3 epochs: success/failure 0.72 and first failing step 0.17 on held-out plans (1 epoch: 0.67, 0.07). The committed
     # world model reads class ids and was trained without state variants; these defaults reproduce it.
     train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0, ids=IdScheme.CLASS))
-    data: TrainingData = field(default_factory=lambda: TrainingData(state_variants=0))
+    data: TrainingData | VirtualHomeTrainingData = field(default_factory=lambda: TrainingData(state_variants=0))
     corruptions: int = 2  # corrupted copies of each expert plan (kinds in turn)
     pairs: str | None = None  # a planner's rounds' world_model_pairs.jsonl: its equilibria, labelled too
     seed: int = 0

@@ -154,6 +154,21 @@ def _start_labels(labels: np.ndarray, grids: list[OccupancyGrid], start, config:
     return {int(labels[g.to_cell(s)]) for g, s in starts if s is not None} - {0}
 
 
+def _largest(labels: np.ndarray) -> int:
+    """The label of the largest free region (0 when there is none)."""
+    sizes = np.bincount(labels.ravel())
+    sizes[0] = 0
+    return int(np.argmax(sizes))
+
+
+def house_floor(grid: OccupancyGrid) -> np.ndarray:
+    """Bool mask over the grid of the rest of the house: the largest region of floor free at the
+    grid's `tight_radius`, the one `pocket_exit` leads back to."""
+    labels = _components(_tight(grid))
+    house = _largest(labels)
+    return labels == house if house else np.zeros(grid.shape, dtype=bool)
+
+
 @dataclass(frozen=True)
 class PocketExit:
     grid: OccupancyGrid  # the grid at `pocket_radius`, to plan the way out on
@@ -167,9 +182,7 @@ def pocket_exit(grid: OccupancyGrid, start, config: NavConfig, start_yaw: float 
     or no such gap leads out."""
     tight = _tight(grid)
     labels = _components(tight)
-    sizes = np.bincount(labels.ravel())
-    sizes[0] = 0
-    house = int(np.argmax(sizes))
+    house = _largest(labels)
     if house == 0 or house in _start_labels(labels, [grid, tight], start, config, start_yaw):
         return None
     narrow = grid.relaxed(min(grid.config.pocket_radius, tight.config.robot_radius))

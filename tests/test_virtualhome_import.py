@@ -8,10 +8,14 @@ import math
 import pytest
 
 from embodied.errors import UsageError
+from embodied.physics.world import World
 from embodied.scene.builder import _cut_doorways
 from embodied.scene.catalog import fixture_class
+from embodied.scene.draft import FACING, SceneDraft
+from embodied.scene.generator import GeneratorConfig
 from embodied.scene.spec import FixtureSpec, Rect
 from embodied.tasks.spec import scene_fingerprint
+from embodied.virtualhome.door_pockets import POCKET_AREA, door_floor, hang_doors_clear_of_pockets
 from embodied.virtualhome.furniture import (
     MAX_DEPTH_RATIO,
     Footprint,
@@ -23,6 +27,8 @@ from embodied.virtualhome.furniture import (
 from embodied.virtualhome.graph import VHEdge, VHGraph, VHNode, scene_number, unity_to_world
 from embodied.virtualhome.left_out import LeftOut, Reason
 from embodied.virtualhome.rooms import build_layout
+from skills.navigation import house_floor
+from skills.occupancy import GridConfig, OccupancyGrid
 
 
 def node(i, cls, center, size, category="Furniture", states=()):
@@ -116,6 +122,38 @@ def test_a_sink_splits_the_counter_run_it_is_set_into():
     rects = [Footprint.of(f).rect for f in kept]
     assert all(not r.intersects(s) for i, r in enumerate(rects) for s in rects[i + 1 :])
     assert sum(f.size[0] for f in kept if f.class_name == "kitchencounter") == pytest.approx(2.2, abs=0.01)
+
+
+def _corner_dishwasher(with_fridge: bool):
+    """A dishwasher 0.9 m from the kitchen's left wall, hinged on its left edge as drawn; with
+    `with_fridge`, a fridge on that wall closes the gap above the open door into a pocket."""
+    d = SceneDraft("corner_dishwasher", rooms=[("kitchen", 4.0, 4.0)])
+    dishwasher = d.add_fixture("dishwasher", 1.25, 0.35, FACING["+y"])
+    if with_fridge:
+        d.add_fixture("fridge", 0.45, 1.75, FACING["+x"])
+    d.place_robot(2.5, 2.5)
+    return d.finish(), dishwasher
+
+
+def _door_floor(scene, node):
+    world, grid = World.from_spec(scene), GridConfig()
+    return door_floor(world, node, house_floor(OccupancyGrid(world, grid)), GeneratorConfig().task_open_fraction, grid)
+
+
+def test_a_door_that_opened_walls_a_pocket_in_is_hung_on_its_other_edge():
+    scene, dishwasher = _corner_dishwasher(with_fridge=True)
+    before = _door_floor(scene, dishwasher)
+    assert before.front_joined and before.pocket_area > POCKET_AREA and not before.workable
+    assert hang_doors_clear_of_pockets(scene) == [dishwasher]
+    assert next(f for f in scene.fixtures if f.id == dishwasher).mirrored
+    assert _door_floor(scene, dishwasher).workable
+
+
+def test_a_door_with_open_floor_beside_it_keeps_its_hinge():
+    scene, dishwasher = _corner_dishwasher(with_fridge=False)
+    assert _door_floor(scene, dishwasher).workable
+    assert hang_doors_clear_of_pockets(scene) == []
+    assert not next(f for f in scene.fixtures if f.id == dishwasher).mirrored
 
 
 # ---- the real apartments (skip without the data) ----------------------------------------------

@@ -170,6 +170,32 @@ def test_evaluate_runs_the_virtualhome_suite(small_suite, tmp_path):
     assert result["episodes"] == 4 and result["sr"] == 1.0 and list(result["by_scene"]) == ["virtualhome:TestScene6"]
 
 
+def test_planners_train_on_the_suites_train_split_only(small_suite, tmp_path):
+    """`embodied train supervised --suite virtualhome`: the examples are the train split's tasks
+    (never the novel scene's or a novel title's), validation apart from training, and a checkpoint
+    whose manifest names the suite."""
+    from dataclasses import replace
+
+    from embodied.tasks.dataset import load_split
+    from planner.model import ModelConfig
+    from planner.train import TrainConfig, train_supervised
+    from planner.train_data_virtualhome import VirtualHomeTrainingData
+
+    out, _ = small_suite
+    data = VirtualHomeTrainingData(suite_dir=str(out), state_variants=0, validation_every=4)
+    train, validation = data.examples("train"), data.examples("validation")
+    held_out = {t.id for split in ("novel_scene", "novel_task", "both_novel") for t in load_split(out / f"{split}.jsonl")}
+    ids = [e.task_id for e in train + validation]
+    assert train and validation and len(ids) == len(set(ids)) == len(load_split(out / "train.jsonl"))
+    assert not set(ids) & held_out and not any(i.startswith("vh6-") for i in ids)
+    cfg = TrainConfig(out=str(tmp_path / "vh"), data=data, model=ModelConfig(hidden=32, layers=2, heads=2, intermediate=64),
+                      epochs=0.25, batch_size=4, warmup_steps=1, eval_every=2, threads=1)  # fmt: skip
+    manifest = json.loads((train_supervised(cfg, progress=False) / "manifest.json").read_text())
+    assert manifest["data"]["suite"] == "virtualhome" and manifest["data"]["train_examples"] == len(train)
+    with pytest.raises(ValueError, match="virtualhome import"):
+        replace(data, suite_dir=str(tmp_path / "none")).examples("train")
+
+
 def test_virtualhome_commands_refuse_bad_input(tmp_path, capsys, monkeypatch):
     from embodied.cli import main
 

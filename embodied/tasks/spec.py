@@ -225,6 +225,7 @@ def task_scene(task: TaskSpec) -> SceneSpec:
     scene = load_scene(task.scene)
     expected = task.metadata.get("scene_fingerprint")
     if expected and scene_fingerprint(scene) != expected:
-        raise StaleTaskError(f"task {task.id}: scene {task.scene.key()} differs from the one the task was built in (the generator "
-                             "changed since); rebuild the dataset with `embodied dataset build`")  # fmt: skip
+        rebuild = "embodied virtualhome import" if task.scene.kind == "virtualhome" else "embodied dataset build"
+        raise StaleTaskError(f"task {task.id}: scene {task.scene.key()} differs from the one the task was built in (the scene "
+                             f"builder changed since); rebuild the tasks with `{rebuild}`")  # fmt: skip
     return apply_edits(scene, task.initial_edits)

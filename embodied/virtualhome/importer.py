@@ -2,9 +2,11 @@
 
 `import_apartment(data_dir, number)` runs the steps in order: rooms, walls and doorways from the
 floor tiles (`rooms.py`), floor furniture sized to its boxes with overlaps resolved, appliances
-on their hosts (`furniture.py`), props on or in their hosts (`props.py`), and the robot where the
-character stands (moved to the nearest free floor). Node ids are VirtualHome's, so a program
-grounded in the graph names the same objects in the physical scene.
+on their hosts (`furniture.py`), doors hung (`swings.py`), props on or in their hosts
+(`props.py`), the robot where the character stands (moved to the nearest free floor), and last
+the doors re-hung that, opened, would wall the robot out or in (`door_pockets.py`). Node ids
+are VirtualHome's, so a program grounded in the graph names the same objects in the physical
+scene.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from embodied.scene.catalog import fixture_class
 from embodied.scene.regions import fixture_geometry
 from embodied.scene.spec import FixtureSpec, RobotSpec, SceneSpec, rotate_xy
 from embodied.scene.validate import validate_scene
+from embodied.virtualhome.door_pockets import hang_doors_clear_of_pockets
 from embodied.virtualhome.furniture import fixture_class_of, floor_fixture, host_ids, mount, resolve_overlaps
 from embodied.virtualhome.graph import VHGraph, load_graph, scene_name
 from embodied.virtualhome.left_out import LeftOut, Reason
@@ -136,6 +139,7 @@ def import_apartment(data_dir: Path, number: int) -> ImportedApartment:
         p = place_prop(scene, graph, node, cls, floor)
         (left if isinstance(p, LeftOut) else scene.props).append(p)
     scene.robot = _robot(scene, graph, floor)
+    hang_doors_clear_of_pockets(scene)
     validate_scene(scene)
     return ImportedApartment(number, graph, scene, sorted(left, key=lambda lo: lo.node))
 

@@ -1,0 +1,68 @@
+"""The planner's training tasks from VirtualHome's programs: the train split of the VirtualHome suite.
+
+The suite (`embodied virtualhome import`, folder `suite_dir`) splits as the paper does: TestScene6
+is the novel scene and 40 % of the titles are novel tasks, so its train split holds no held-out
+apartment or title. `VirtualHomeTrainingData` serves that split with the same interface as the
+procedural `TrainingData` (`examples(split)`, `card(...)`): a tenth of the train tasks (by a
+hash of the task id) is kept apart for the validation loss, and each remaining task adds its
+`state_variants`. (Holding out whole titles would cost a third of the data: the split has 43
+titles, a few of them with dozens of programs; the suite's novel_task split measures titles.)
+"""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+from tqdm import tqdm
+
+from embodied.errors import UsageError
+from embodied.tasks.spec import TaskSpec
+from planner.data import Example, example_of
+from planner.state_variants import is_variant, state_variants
+
+SPLIT = "train"  # the only split of the suite training may read
+
+
+@dataclass(frozen=True)
+class VirtualHomeTrainingData:
+    suite_dir: str = "runs/virtualhome"  # built by `embodied virtualhome import` (or by `embodied train --suite virtualhome`)
+    validation_every: int = 10  # about one train task in this many goes to the validation loss
+    state_variants: int = 1  # draws of flipped start states per training task
+
+    def check(self) -> None:
+        if not (Path(self.suite_dir) / f"{SPLIT}.jsonl").is_file():
+            build = f"embodied virtualhome import --out {self.suite_dir}"
+            raise UsageError(f"no VirtualHome suite in {self.suite_dir}; build it with `{build}`")
+        if self.validation_every < 2:
+            raise UsageError(f"validation_every must be 2 or more, not {self.validation_every}")
+
+    def is_validation(self, task: TaskSpec) -> bool:
+        return zlib.crc32(task.id.encode()) % self.validation_every == 0
+
+    def tasks(self, split: str) -> list[TaskSpec]:
+        """The suite's train tasks that go to `split` ("train" or "validation")."""
+        from embodied.evaluation.evaluate import split_tasks
+
+        self.check()
+        tasks = sorted(split_tasks(SPLIT, self.suite_dir), key=lambda t: t.id)
+        return [t for t in tasks if self.is_validation(t) == (split == "validation")]
+
+    def examples(self, split: str) -> list[Example]:
+        """Supervised examples of `split` ("train" or "validation")."""
+        if split not in ("train", "validation"):
+            raise UsageError(f"unknown training split {split!r}; valid: train, validation")
+        tasks = self.tasks(split)
+        if split == "train" and self.state_variants:
+            tasks += [v for t in tqdm(tasks, desc="state variants", unit="task") for v in state_variants(t, self.state_variants)]
+        return [example_of(t) for t in tqdm(tasks, desc=f"scenes ({split})", unit="task", leave=False)]
+
+    def card(self, train: list[Example], validation: list[Example]) -> dict:
+        """What the model was trained on, for the checkpoint's manifest."""
+        base = [e for e in train if not is_variant(e.task_id)]
+        return {"suite": "virtualhome", "suite_dir": self.suite_dir, "split": SPLIT,
+                "apartments": sorted({e.task_id.split("-")[0] for e in base}), "titles": len({e.title for e in base}),
+                "train_examples": len(train), "state_variant_examples": len(train) - len(base),
+                "validation_examples": len(validation),
+                "held_out": "TestScene6 (novel_scene, both_novel) and the novel-task titles are other splits of the suite"}  # fmt: skip
