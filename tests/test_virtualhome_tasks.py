@@ -171,15 +171,18 @@ def test_evaluate_runs_the_virtualhome_suite(small_suite, tmp_path):
 
 
 def test_planners_train_on_the_suites_train_split_only(small_suite, tmp_path):
-    """`embodied train supervised --suite virtualhome`: the examples are the train split's tasks
-    (never the novel scene's or a novel title's), validation apart from training, and a checkpoint
-    whose manifest names the suite."""
+    """`embodied train ... --suite virtualhome`: the examples are the train split's tasks (never the
+    novel scene's or a novel title's), validation apart from training; the supervised model, an
+    equilibrium round and a world model train on them, and their manifests name the suite."""
     from dataclasses import replace
 
     from embodied.tasks.dataset import load_split
+    from planner.labels import IdScheme
     from planner.model import ModelConfig
     from planner.train import TrainConfig, train_supervised
     from planner.train_data_virtualhome import VirtualHomeTrainingData
+    from planner.train_equilibrium import EquilibriumConfig, train_equilibrium
+    from planner.world_model import WorldModelConfig, train_world_model
 
     out, _ = small_suite
     data = VirtualHomeTrainingData(suite_dir=str(out), state_variants=0, validation_every=4)
@@ -190,8 +193,14 @@ def test_planners_train_on_the_suites_train_split_only(small_suite, tmp_path):
     assert not set(ids) & held_out and not any(i.startswith("vh6-") for i in ids)
     cfg = TrainConfig(out=str(tmp_path / "vh"), data=data, model=ModelConfig(hidden=32, layers=2, heads=2, intermediate=64),
                       epochs=0.25, batch_size=4, warmup_steps=1, eval_every=2, threads=1)  # fmt: skip
-    manifest = json.loads((train_supervised(cfg, progress=False) / "manifest.json").read_text())
+    init = train_supervised(cfg, progress=False)
+    manifest = json.loads((init / "manifest.json").read_text())
     assert manifest["data"]["suite"] == "virtualhome" and manifest["data"]["train_examples"] == len(train)
+    rounds = EquilibriumConfig(init=str(init), out=str(tmp_path / "eq"), data=data, rounds=1, tasks_per_round=2, max_iters=2,
+                               depth=1, batch_size=2, solve_batch=2, threads=1)  # fmt: skip
+    assert json.loads((train_equilibrium(rounds, progress=False) / "manifest.json").read_text())["data"]["suite"] == "virtualhome"
+    world = WorldModelConfig(train=replace(cfg, out=str(tmp_path / "wm"), ids=IdScheme.CLASS), data=data, corruptions=1)
+    assert json.loads((train_world_model(world, progress=False) / "manifest.json").read_text())["data"]["suite"] == "virtualhome"
     with pytest.raises(ValueError, match="virtualhome import"):
         replace(data, suite_dir=str(tmp_path / "none")).examples("train")
 
