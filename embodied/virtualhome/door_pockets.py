@@ -38,7 +38,7 @@ class DoorFloor:
     """What one fixture's doors, opened, do to the floor the robot drives on."""
 
     front_joined: bool  # floor in front of the fixture, within the arm's comfortable reach of its inside, is in the house
-    pocket_area: float  # m^2 of floor, free for the base centre with the doors shut, that they cut off the house open
+    pocket_area: float  # m^2 of floor, in the house as the scene starts, that the open doors cut off it
     stroke_room: float  # m, the clearance the base has where the pull that opened a leaf ends (the least over the leaves)
 
     @property
@@ -52,7 +52,7 @@ class DoorFloor:
 
 def door_floor(world: World, node: int, house_shut: np.ndarray, fraction: float, grid_config: GridConfig) -> DoorFloor:
     """`DoorFloor` of fixture `node` with its doors and drawers opened by `fraction` of their travel;
-    `house_shut` is `house_floor` of the scene with every door shut. The world is left as it was."""
+    `house_shut` is `house_floor` of the scene as it starts. The world is left as it was."""
     m, d, idx = world.model, world.data, world.scene.index
     qpos = d.qpos.copy()
     for art in idx.articulations.get(node, []):

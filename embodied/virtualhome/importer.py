@@ -12,7 +12,7 @@ scene.
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache, cached_property
 from pathlib import Path
 
@@ -45,6 +45,7 @@ class ImportedApartment:
     graph: VHGraph
     scene: SceneSpec
     left_out: list[LeftOut]
+    doors_rehung: list[int] = field(default_factory=list)  # fixtures whose doors `door_pockets` hung on the other edge
 
     @cached_property
     def floor(self) -> BaseGeometry:
@@ -139,9 +140,9 @@ def import_apartment(data_dir: Path, number: int) -> ImportedApartment:
         p = place_prop(scene, graph, node, cls, floor)
         (left if isinstance(p, LeftOut) else scene.props).append(p)
     scene.robot = _robot(scene, graph, floor)
-    hang_doors_clear_of_pockets(scene)
+    rehung = hang_doors_clear_of_pockets(scene)
     validate_scene(scene)
-    return ImportedApartment(number, graph, scene, sorted(left, key=lambda lo: lo.node))
+    return ImportedApartment(number, graph, scene, sorted(left, key=lambda lo: lo.node), rehung)
 
 
 def switch_in_reach(fx: FixtureSpec, floor: BaseGeometry) -> bool:

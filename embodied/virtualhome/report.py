@@ -49,6 +49,7 @@ def apartment_report(data_dir: str, number: int) -> dict:
         "unsettled": check.unsettled,
         "relations_missed": check.relations_missed,
         "left_out": dict(Counter(lo.reason.name for lo in apt.left_out)),
+        "doors_rehung": apt.doors_rehung,
     }
 
 
