@@ -62,7 +62,7 @@ class VirtualHomeTrainingData:
         """What the model was trained on, for the checkpoint's manifest."""
         base = [e for e in train if not is_variant(e.task_id)]
         return {"suite": "virtualhome", "suite_dir": self.suite_dir, "split": SPLIT,
-                "apartments": sorted({e.task_id.split("-")[0] for e in base}), "titles": len({e.title for e in base}),
+                "apartments": sorted({t.scene.name for t in self.tasks("train")}), "titles": len({e.title for e in base}),
                 "train_examples": len(train), "state_variant_examples": len(train) - len(base),
                 "validation_examples": len(validation),
                 "held_out": "TestScene6 (novel_scene, both_novel) and the novel-task titles are other splits of the suite"}  # fmt: skip

@@ -196,6 +196,7 @@ def test_planners_train_on_the_suites_train_split_only(small_suite, tmp_path):
     init = train_supervised(cfg, progress=False)
     manifest = json.loads((init / "manifest.json").read_text())
     assert manifest["data"]["suite"] == "virtualhome" and manifest["data"]["train_examples"] == len(train)
+    assert manifest["data"]["apartments"] == ["TestScene2"]  # the small suite's other apartment is the novel scene
     rounds = EquilibriumConfig(init=str(init), out=str(tmp_path / "eq"), data=data, rounds=1, tasks_per_round=2, max_iters=2,
                                depth=1, batch_size=2, solve_batch=2, threads=1)  # fmt: skip
     assert json.loads((train_equilibrium(rounds, progress=False) / "manifest.json").read_text())["data"]["suite"] == "virtualhome"
