@@ -269,9 +269,12 @@ def cmd_tasks(args: argparse.Namespace) -> int:
 
 def cmd_train(args: argparse.Namespace) -> int:
     """Train a planner model; the whole config is a dataclass, the flags override a few fields.
-    `all` trains the three default checkpoints in order into --out (default: assets/checkpoints)."""
+    `all` trains the three default checkpoints in order into --out (default: assets/checkpoints;
+    with --suite virtualhome, runs/train/virtualhome)."""
     if args.epochs is not None and args.epochs <= 0:
         raise UsageError(f"--epochs must be more than 0, not {args.epochs}")
+    if args.suite != "virtualhome" and (args.dataset or args.data):
+        raise UsageError("--dataset and --data name the VirtualHome suite and data: give them with --suite virtualhome")
     runs = Path("runs/train/virtualhome" if args.suite == "virtualhome" else "runs/train")
     if args.stage == "all":
         root = Path(args.out or (runs if args.suite == "virtualhome" else ASSETS_DIR / "checkpoints"))
@@ -284,13 +287,15 @@ def cmd_train(args: argparse.Namespace) -> int:
     elif args.stage == "world-model":
         _train_world_model(args, Path(args.out or runs / "world-model"), Path(args.pairs) if args.pairs else None)
     else:
-        if not Path(args.init).is_dir():
-            raise UsageError(f"--init {args.init} is not a checkpoint folder; train one with `embodied train supervised`")
-        _train_rounds(args, Path(args.init), Path(args.out or runs / "equilibrium"))
+        init = Path(args.init or runs / "supervised")
+        if not init.is_dir():
+            suite = " --suite virtualhome" if args.suite == "virtualhome" else ""
+            raise UsageError(f"--init {init} is not a checkpoint folder; train one with `embodied train supervised{suite}`")
+        _train_rounds(args, init, Path(args.out or runs / "equilibrium"))
     return 0
 
 
-def _training_data(args: argparse.Namespace, **fields) -> dict:
+def _training_data(args: argparse.Namespace, **fields: int) -> dict:
     """`{"data": ...}` for a training config: the VirtualHome suite's train split with `--suite
     virtualhome`, else nothing (the config's own procedural houses). `fields` override the data's."""
     if args.suite != "virtualhome":
@@ -461,11 +466,19 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("supervised", "planner", "world-model", "all"),
         help="all: the three default checkpoints in order (supervised, planner, world-model)",
     )
-    p.add_argument("--out", default=None, help="checkpoint folder (default: runs/train/STAGE; all: assets/checkpoints)")
+    p.add_argument(
+        "--out",
+        default=None,
+        help="checkpoint folder (default: runs/train[/virtualhome]/STAGE; all: assets/checkpoints, or runs/train/virtualhome)",
+    )
     p.add_argument(
         "--epochs", type=float, default=None, help="supervised, world-model: passes over the training examples (default: the config's)"
     )
-    p.add_argument("--init", default="runs/train/supervised", help="planner: the supervised checkpoint the rounds start from")
+    p.add_argument(
+        "--init",
+        default=None,
+        help="planner: the supervised checkpoint the rounds start from (runs/train[/virtualhome]/supervised)",
+    )
     p.add_argument("--rounds", type=int, default=None, help="planner: equilibrium training rounds (default: the config's)")
     p.add_argument("--pairs", default=None, help="world-model: the (plan, feedback) pairs of a planner's rounds (world_model_pairs.jsonl)")
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu")

@@ -44,9 +44,11 @@ class VirtualHomeTrainingData:
     def tasks(self, split: str) -> list[TaskSpec]:
         """The suite's train tasks that go to `split` ("train" or "validation")."""
         from embodied.evaluation.evaluate import split_tasks
+        from embodied.tasks.dataset import check_fresh
 
         self.check()
         tasks = sorted(split_tasks(SPLIT, self.suite_dir), key=lambda t: t.id)
+        check_fresh(tasks)  # a suite built by an older importer would train on apartments that are no longer these
         return [t for t in tasks if self.is_validation(t) == (split == "validation")]
 
     def examples(self, split: str) -> list[Example]:
@@ -61,7 +63,8 @@ class VirtualHomeTrainingData:
     def card(self, train: list[Example], validation: list[Example]) -> dict:
         """What the model was trained on, for the checkpoint's manifest."""
         base = [e for e in train if not is_variant(e.task_id)]
-        return {"suite": "virtualhome", "suite_dir": self.suite_dir, "split": SPLIT,
+        return {"suite": "virtualhome", "suite_dir": self.suite_dir, "split": SPLIT, "validation_every": self.validation_every,
+                "state_variants_per_task": self.state_variants,
                 "apartments": sorted({t.scene.name for t in self.tasks("train")}), "titles": len({e.title for e in base}),
                 "train_examples": len(train), "state_variant_examples": len(train) - len(base),
                 "validation_examples": len(validation),

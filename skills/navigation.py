@@ -140,7 +140,8 @@ def start_cell(grid: OccupancyGrid, start, config: NavConfig, start_yaw: float |
     return s if s is not None else nearest_free(grid, start, config.escape_radius)
 
 
-def _tight(grid: OccupancyGrid) -> OccupancyGrid:
+def tight_grid(grid: OccupancyGrid) -> OccupancyGrid:
+    """`grid` with the clearance of the search through narrow gaps (`tight_radius`), where that is the smaller."""
     return grid.relaxed(grid.config.tight_radius) if grid.config.robot_radius > grid.config.tight_radius else grid
 
 
@@ -164,7 +165,7 @@ def _largest(labels: np.ndarray) -> int:
 def house_floor(grid: OccupancyGrid) -> np.ndarray:
     """Bool mask over the grid of the rest of the house: the largest region of floor free at the
     grid's `tight_radius`, the one `pocket_exit` leads back to."""
-    labels = _components(_tight(grid))
+    labels = _components(tight_grid(grid))
     house = _largest(labels)
     return labels == house if house else np.zeros(grid.shape, dtype=bool)
 
@@ -180,7 +181,7 @@ def pocket_exit(grid: OccupancyGrid, start, config: NavConfig, start_yaw: float 
     the largest free region of the house (the rest of the house), but joined to it at the grid's
     `pocket_radius` (a gap the base passes lengthwise). None when it stands in the house already,
     or no such gap leads out."""
-    tight = _tight(grid)
+    tight = tight_grid(grid)
     labels = _components(tight)
     house = _largest(labels)
     if house == 0 or house in _start_labels(labels, [grid, tight], start, config, start_yaw):
@@ -199,7 +200,7 @@ def reachable_region(grid: OccupancyGrid, start, config: NavConfig, start_yaw: f
     every goal `plan_path` can reach lies in it, so poses in a pocket cut off from the robot
     (behind an open door, say) can be dropped before any is tried. None when the robot is boxed
     in (then nothing is dropped)."""
-    tight = _tight(grid)
+    tight = tight_grid(grid)
     labels = _components(tight)
     seeds = _start_labels(labels, [grid, tight], start, config, start_yaw)
     if not seeds:

@@ -137,7 +137,7 @@ def _corner_dishwasher(with_fridge: bool):
 
 def _door_floor(scene, node):
     world, grid = World.from_spec(scene), GridConfig()
-    return door_floor(world, node, house_floor(OccupancyGrid(world, grid)), GeneratorConfig().task_open_fraction, grid)
+    return door_floor(world, node, house_floor(OccupancyGrid(world, grid)), GeneratorConfig(), grid)
 
 
 def test_a_door_that_opened_walls_a_pocket_in_is_hung_on_its_other_edge():

@@ -191,6 +191,8 @@ def test_planners_train_on_the_suites_train_split_only(small_suite, tmp_path):
     ids = [e.task_id for e in train + validation]
     assert train and validation and len(ids) == len(set(ids)) == len(load_split(out / "train.jsonl"))
     assert not set(ids) & held_out and not any(i.startswith("vh6-") for i in ids)
+    novel_titles = {t.title for t in load_split(out / "novel_task.jsonl")}
+    assert novel_titles and not {e.title for e in train + validation} & novel_titles
     cfg = TrainConfig(out=str(tmp_path / "vh"), data=data, model=ModelConfig(hidden=32, layers=2, heads=2, intermediate=64),
                       epochs=0.25, batch_size=4, warmup_steps=1, eval_every=2, threads=1)  # fmt: skip
     init = train_supervised(cfg, progress=False)

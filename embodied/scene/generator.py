@@ -84,7 +84,7 @@ class GeneratorConfig:
     attempts: int = 40
 
 
-def _handle_frame(fx: FixtureSpec, leaf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def handle_frame(fx: FixtureSpec, leaf) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(handle, out, along) of an open `leaf` of `fx`, world xy: the handle 10 cm in from the
     leaf's tip, the unit normal of its outer face (the one that looks away from the fixture's
     body), and the unit vector from hinge to tip."""
@@ -294,7 +294,7 @@ class _House:
             return False
         floor, squeezed = self._floor_beside(leaves), None
         for leaf in leaves:
-            handle, out, along = _handle_frame(fx, leaf)
+            handle, out, along = handle_frame(fx, leaf)
             stand = Point(*(handle + self.cfg.pull_standoff * out))
             if self.free.contains(stand):
                 if not floor.contains(stand):
@@ -315,7 +315,7 @@ class _House:
         """Where a base squeezed to `squeeze_radius` may end a pull whose nominal stand is taken:
         the points within arm's reach of `handle` (`pull_standoff`, and a little less), on the
         side of the leaf's outer face and round its tip, that are clear of the floor's edges and
-        the open leaf (`_handle_frame` gives `handle`, `out`, `along`)."""
+        the open leaf (`handle_frame` gives `handle`, `out`, `along`)."""
         clear = self.free_squeezed.difference(leaf.buffer(self.cfg.squeeze_radius))
         points = []
         for distance in (self.cfg.pull_standoff, 0.8 * self.cfg.pull_standoff):

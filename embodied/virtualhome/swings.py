@@ -33,19 +33,28 @@ def choose_hinge_sides(scene: SceneSpec, cfg: GeneratorConfig | None = None) -> 
     for i, fx in enumerate(scene.fixtures):
         if fx.mounted_on is not None or not open_leaves(fx):
             continue
-        blocked = _blocked(scene, fx.room_id, {fx.id})
-
-        def hit(mirrored: bool, fx=fx, blocked=blocked) -> float:
-            leaves = open_leaves(replace(fx, mirrored=mirrored), cfg.task_open_fraction)
-            return sum(leaf.buffer(cfg.leaf_clearance).intersection(blocked).area for leaf in leaves)
-
         mirrored = replace(fx, mirrored=True)
-        walls = room_polygon(scene, fx.room_id).exterior
-        if min(walls.distance(h) for h in handles(fx)) < HANDLE_WALL_CLEARANCE <= min(walls.distance(h) for h in handles(mirrored)):
+        if not handles_clear_of_walls(scene, fx) and handles_clear_of_walls(scene, mirrored):
             scene.fixtures[i] = mirrored  # the handle against a wall: the hand cannot close round it
         # Else the generator's rule: hinged the other way only where that clears a door that stands in the way as drawn.
-        elif hit(False) > cfg.hinge_conflict_area and hit(True) <= cfg.hinge_clear_area:
+        elif leaf_overlap(scene, fx, False, cfg) > cfg.hinge_conflict_area and leaf_overlap(scene, fx, True, cfg) <= cfg.hinge_clear_area:
             scene.fixtures[i] = mirrored
+
+
+def leaf_overlap(scene: SceneSpec, fx: FixtureSpec, mirrored: bool, cfg: GeneratorConfig, clearance: float | None = None) -> float:
+    """m^2 of other floor furniture and of what lies outside the room that the fixture's doors,
+    hung `mirrored` and opened as far as the OPEN skill opens them, cover, each leaf grown by
+    `clearance` (m; default the generator's `leaf_clearance`, kept for the robot's work elsewhere)."""
+    blocked = _blocked(scene, fx.room_id, {fx.id})
+    leaves = open_leaves(replace(fx, mirrored=mirrored), cfg.task_open_fraction)
+    grow = cfg.leaf_clearance if clearance is None else clearance
+    return sum(leaf.buffer(grow).intersection(blocked).area for leaf in leaves)
+
+
+def handles_clear_of_walls(scene: SceneSpec, fx: FixtureSpec) -> bool:
+    """Whether every hinged-door handle of `fx` (as hung) is HANDLE_WALL_CLEARANCE or more from its room's walls."""
+    walls = room_polygon(scene, fx.room_id).exterior
+    return all(walls.distance(h) >= HANDLE_WALL_CLEARANCE for h in handles(fx))
 
 
 def handles(fx: FixtureSpec) -> list[Point]:
