@@ -124,14 +124,17 @@ def test_a_sink_splits_the_counter_run_it_is_set_into():
     assert sum(f.size[0] for f in kept if f.class_name == "kitchencounter") == pytest.approx(2.2, abs=0.01)
 
 
-def _corner_dishwasher(with_fridge: bool):
+def _corner_dishwasher(with_fridge: bool, nightstand_x: float | None = None):
     """A dishwasher 0.9 m from the kitchen's left wall, hinged on its left edge as drawn; with
-    `with_fridge`, a fridge on that wall closes the gap above the open door into a pocket."""
+    `with_fridge`, a fridge on that wall closes the gap above the open door into a pocket; a
+    nightstand at `nightstand_x` stands beyond the door's other edge, level with the open leaf's tip."""
     d = SceneDraft("corner_dishwasher", rooms=[("kitchen", 4.0, 4.0)])
     dishwasher = d.add_fixture("dishwasher", 1.25, 0.35, FACING["+y"])
     if with_fridge:
         d.add_fixture("fridge", 0.45, 1.75, FACING["+x"])
-    d.place_robot(2.5, 2.5)
+    if nightstand_x is not None:
+        d.add_fixture("nightstand", nightstand_x, 1.16, FACING["-x"])
+    d.place_robot(3.0, 3.0)
     return d.finish(), dishwasher
 
 
@@ -147,6 +150,16 @@ def test_a_door_that_opened_walls_a_pocket_in_is_hung_on_its_other_edge():
     assert hang_doors_clear_of_pockets(scene) == [dishwasher]
     assert next(f for f in scene.fixtures if f.id == dishwasher).mirrored
     assert _door_floor(scene, dishwasher).workable
+
+
+def test_a_door_is_not_re_hung_where_the_pull_would_end_boxed_in():
+    """Hung on its other edge the corner dishwasher's door would cut no pocket, but the robot would
+    end the pull squeezed between the open leaf and a nightstand: it keeps its hinge. With the
+    nightstand 20 cm further off, the same door is re-hung."""
+    scene, dishwasher = _corner_dishwasher(with_fridge=True, nightstand_x=2.3)
+    assert hang_doors_clear_of_pockets(scene) == []
+    scene, dishwasher = _corner_dishwasher(with_fridge=True, nightstand_x=2.5)
+    assert hang_doors_clear_of_pockets(scene) == [dishwasher]
 
 
 def test_a_door_with_open_floor_beside_it_keeps_its_hinge():
