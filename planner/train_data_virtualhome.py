@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import zlib
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 from tqdm import tqdm
@@ -23,6 +24,17 @@ from planner.data import Example, example_of
 from planner.state_variants import is_variant, state_variants
 
 SPLIT = "train"  # the only split of the suite training may read
+
+
+@lru_cache(maxsize=2)
+def _train_split(suite_dir: str) -> tuple[TaskSpec, ...]:
+    """The suite's train tasks by id, read and checked fresh once per suite (training asks for both halves and the card)."""
+    from embodied.evaluation.evaluate import split_tasks
+    from embodied.tasks.dataset import check_fresh
+
+    tasks = sorted(split_tasks(SPLIT, suite_dir), key=lambda t: t.id)
+    check_fresh(tasks)  # a suite built by an older importer would train on apartments that are no longer these
+    return tuple(tasks)
 
 
 @dataclass(frozen=True)
@@ -43,13 +55,8 @@ class VirtualHomeTrainingData:
 
     def tasks(self, split: str) -> list[TaskSpec]:
         """The suite's train tasks that go to `split` ("train" or "validation")."""
-        from embodied.evaluation.evaluate import split_tasks
-        from embodied.tasks.dataset import check_fresh
-
         self.check()
-        tasks = sorted(split_tasks(SPLIT, self.suite_dir), key=lambda t: t.id)
-        check_fresh(tasks)  # a suite built by an older importer would train on apartments that are no longer these
-        return [t for t in tasks if self.is_validation(t) == (split == "validation")]
+        return [t for t in _train_split(self.suite_dir) if self.is_validation(t) == (split == "validation")]
 
     def examples(self, split: str) -> list[Example]:
         """Supervised examples of `split` ("train" or "validation")."""

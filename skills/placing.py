@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass
 
 import mink
+import mujoco
 import numpy as np
 
 from embodied.scene.bindings import RegionBinding
@@ -50,9 +51,13 @@ class Spot:
 
 def region_world(ctx: SkillContext, region: RegionBinding) -> tuple[np.ndarray, np.ndarray]:
     """(centre (3,), rotation (3, 3)) of a region in the world."""
-    d = ctx.world.data
-    rot = d.xmat[region.body_id].reshape(3, 3)
-    return d.xpos[region.body_id] + rot @ region.center, rot
+    return region_pose(ctx.world.data, region)
+
+
+def region_pose(data: mujoco.MjData, region: RegionBinding) -> tuple[np.ndarray, np.ndarray]:
+    """(centre (3,), rotation (3, 3)) of a region in the world, from the simulation state `data`."""
+    rot = data.xmat[region.body_id].reshape(3, 3)
+    return data.xpos[region.body_id] + rot @ region.center, rot
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,7 @@ from embodied.virtualhome.swings import handles_clear_of_walls, leaf_overlap
 from skills.motion import COMFORT_REACH
 from skills.navigation import house_floor, tight_grid
 from skills.occupancy import GridConfig, OccupancyGrid
+from skills.placing import region_pose
 
 FRONT_CUT_OFF_COST = 100.0  # m^2-equivalent: a fixture whose front the robot cannot get to is worse than any pocket
 POCKET_AREA = 0.1  # m^2 of floor (free for the base centre) an open door may cut off the house before it is hung the other way
@@ -64,8 +65,7 @@ def door_floor(world: World, node: int, house_shut: np.ndarray, cfg: GeneratorCo
     grid = OccupancyGrid(world, grid_config)
     house = house_floor(grid)
     inside = [r for r in idx.regions_of(node) if r.kind == "interior"]
-    body = inside[0].body_id if inside else idx.nodes[node].body_id
-    target = d.xpos[body] + d.xmat[body].reshape(3, 3) @ (inside[0].center if inside else np.zeros(3))
+    target = region_pose(d, inside[0])[0] if inside else d.xpos[idx.nodes[node].body_id]
     front = d.xmat[idx.nodes[node].body_id].reshape(3, 3)[:2, 1]  # the fixture's front faces its local +y
     d.qpos[:] = qpos
     mujoco.mj_forward(m, d)
