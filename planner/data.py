@@ -24,7 +24,7 @@ from embodied.scene.spec import SceneSpec
 from embodied.state.declared import declared_state
 from embodied.tasks.spec import SceneRef, TaskSpec, apply_edits, load_scene
 from planner.labels import IdScheme, model_ids, random_ids, renamed
-from planner.text import prompt_text, target_text, world_model_prompt
+from planner.text import prompt_text, step_world_model_segments, target_text, world_model_prompt
 from planner.tokenizer import PlanTokenizer
 
 IGNORE = -100  # label of a position the loss skips
@@ -34,7 +34,8 @@ class Role(StrEnum):
     """Which model an example trains: the planner (writes plans) or the world model (writes outcomes)."""
 
     PLANNER = "planner"
-    WORLD_MODEL = "world_model"
+    WORLD_MODEL = "world_model"  # reads the whole plan, then writes its outcome
+    STEP_WORLD_MODEL = "step_world_model"  # writes a verdict after each step of the plan, then the outcome
 
 
 @dataclass(frozen=True)
@@ -47,12 +48,26 @@ class Example:
     feedback: tuple[str, ...] = ()
     draft: tuple[str, ...] | None = None
     goal: tuple[tuple, ...] = ()  # the task's goal rows (relation, node, target): never in the prompt; for the feedback it earns
-    role: Role = Role.PLANNER  # a world-model example: `draft` is the plan judged, `target` its (kind, sentence)
+    # A world-model example: `draft` is the plan judged, `target` its (kind, sentence); a step world model's, the
+    # verdicts: an `ok` per step that runs, then the kind and sentence of the failing step or of the whole plan.
+    role: Role = Role.PLANNER
+
+    def segments(self, history: int) -> list[tuple[str, bool]]:
+        """The example's text as (text, written by the model) pieces; the loss counts the written ones."""
+        if self.role is Role.STEP_WORLD_MODEL:
+            return step_world_model_segments(self.title, self.description, self.graph, self.draft or (), self.target)
+        if self.role is Role.WORLD_MODEL:
+            prompt = world_model_prompt(self.title, self.description, self.graph, self.draft or ())
+        else:
+            prompt = prompt_text(self.title, self.description, self.graph, self.feedback, history, self.draft)
+        return [(prompt, False), (target_text(self.target), True)]
+
+    def text(self, history: int) -> str:
+        return "".join(text for text, _ in self.segments(history))
 
     def prompt(self, history: int) -> str:
-        if self.role is Role.WORLD_MODEL:
-            return world_model_prompt(self.title, self.description, self.graph, self.draft or ())
-        return prompt_text(self.title, self.description, self.graph, self.feedback, history, self.draft)
+        """The text before the model's first written token."""
+        return self.segments(history)[0][0]
 
     def target_text(self) -> str:
         return target_text(self.target)
@@ -98,12 +113,17 @@ def in_model_ids(example: Example, scheme: IdScheme) -> Example:
 @dataclass(frozen=True)
 class Encoded:
     ids: list[int]
-    prompt_length: int  # tokens before the target (the [bos] included)
+    prompt_length: int  # tokens before the first one the model writes (the [bos] included)
+    written: tuple[bool, ...]  # per token: written by the model (the loss counts it) or read
 
 
 def encode(example: Example, tokenizer: PlanTokenizer, history: int) -> Encoded:
-    prompt = [tokenizer.bos_id, *tokenizer.encode(example.prompt(history))]
-    return Encoded(prompt + tokenizer.encode(example.target_text()), len(prompt))
+    ids, written = [tokenizer.bos_id], [False]
+    for text, by_model in example.segments(history):
+        tokens = tokenizer.encode(text)
+        ids += tokens
+        written += [by_model] * len(tokens)
+    return Encoded(ids, written.index(True) if True in written else len(ids), tuple(written))
 
 
 Augment = Callable[[Example, np.random.Generator], Example]  # an example as drawn for one epoch (e.g. `drafts.DraftMix`)
@@ -142,6 +162,7 @@ def collate(batch: list[Encoded], pad_id: int) -> dict[str, torch.Tensor]:
     for row, e in enumerate(batch):
         n = len(e.ids)
         ids[row, :n] = torch.tensor(e.ids)
-        labels[row, e.prompt_length : n] = torch.tensor(e.ids[e.prompt_length :])
+        written = torch.tensor(e.written)
+        labels[row, :n] = torch.where(written, torch.tensor(e.ids), IGNORE)
         mask[row, :n] = 1
     return {"input_ids": ids, "attention_mask": mask, "labels": labels}

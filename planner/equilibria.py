@@ -80,19 +80,34 @@ GOAL_UNMET = "goal_unmet"  # the outcome kind of a plan that ran to its end with
 SUCCESS = "success"
 
 
+@dataclass(frozen=True)
+class Outcome:
+    """What the symbolic executor makes of a plan run from an example's start."""
+
+    kind: str  # the failing step's FailureKind value, `goal_unmet` or `success`
+    sentence: str | None  # the executor's sentence (None on success)
+    step: int | None  # index of the failing step (None when every step ran)
+
+
+def symbolic_trace(example: Example, plan: tuple[str, ...] | list[str]) -> Outcome:
+    """The outcome of `plan` run from the example's start, with the index of its failing step."""
+    executor = SymbolicExecutor(SymbolicState.from_graph(example.graph))
+    for i, text in enumerate(plan):
+        action = parse_action(text)
+        if isinstance(action, ParseIssue):
+            return Outcome(FailureKind.INVALID_ARGUMENT.value, action.message, i)
+        result = executor.execute(action)
+        if not result.success:
+            return Outcome(result.kind.value, result.message, i)
+    unmet = [g for g in goal_from_rows([list(g) for g in example.goal]) if not g.holds(executor.state)]
+    return Outcome(GOAL_UNMET, unmet_goal_sentence(unmet, executor.class_names()), None) if unmet else Outcome(SUCCESS, None, None)
+
+
 def symbolic_outcome(example: Example, plan: tuple[str, ...] | list[str]) -> tuple[str, str | None]:
     """(kind, sentence) of `plan` run from the example's start in the symbolic executor: the failing
     step's FailureKind and sentence, `goal_unmet` and the unmet-goal sentence, or (`success`, None)."""
-    executor = SymbolicExecutor(SymbolicState.from_graph(example.graph))
-    for text in plan:
-        action = parse_action(text)
-        if isinstance(action, ParseIssue):
-            return FailureKind.INVALID_ARGUMENT.value, action.message
-        result = executor.execute(action)
-        if not result.success:
-            return result.kind.value, result.message
-    unmet = [g for g in goal_from_rows([list(g) for g in example.goal]) if not g.holds(executor.state)]
-    return (GOAL_UNMET, unmet_goal_sentence(unmet, executor.class_names())) if unmet else (SUCCESS, None)
+    outcome = symbolic_trace(example, plan)
+    return outcome.kind, outcome.sentence
 
 
 def symbolic_feedback(example: Example, plan: tuple[str, ...] | list[str]) -> str | None:

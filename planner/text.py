@@ -138,11 +138,36 @@ PLAN_HEADER = "The plan:"
 OUTCOME_HEADER = "The outcome:"
 
 
+STEP_WORLD_MODEL_INSTRUCTION = (
+    "After each step of the plan say ok, or the kind of its failure and the executor's sentence; after the last, the outcome; end with END."
+)
+STEP_OK = "ok"  # a step world model's verdict on a step that runs
+
+
 def world_model_prompt(title: str, description: str, graph: dict, plan: list[str] | tuple[str, ...]) -> str:
     """The world model reads the task, the scene (states and hosts) and a plan; it writes the
     outcome's kind on one line and the executor's sentence on the next (`target_text`)."""
     parts = [WORLD_MODEL_INSTRUCTION, f"Task: {title}", f"Description: {description}", scene_text(graph), PLAN_HEADER]
     return "\n".join([*parts, *(plan or [NULL]), OUTCOME_HEADER]) + "\n"
+
+
+def step_world_model_segments(title: str, description: str, graph: dict, plan: list[str] | tuple[str, ...],
+                              verdicts: list[str] | tuple[str, ...]) -> list[tuple[str, bool]]:  # fmt: skip
+    """A step world model's text as (text, written by the model) segments: the task and scene, then
+    each step of `plan` followed by its verdict line (`ok`, or the failure's kind and sentence and
+    END, which ends the text), and after the last step `The outcome:` and the outcome's lines.
+    `verdicts` are the lines the model writes: the leading `ok`s, then the kind and sentence."""
+    parts = [STEP_WORLD_MODEL_INSTRUCTION, f"Task: {title}", f"Description: {description}", scene_text(graph), PLAN_HEADER]
+    segments = [("\n".join(parts) + "\n", False)]
+    runs = next((i for i, v in enumerate(verdicts) if v != STEP_OK), len(verdicts))
+    for i, line in enumerate(plan[: runs + 1]):
+        segments.append((line + "\n", False))
+        if i < runs:
+            segments.append((STEP_OK + "\n", True))
+    if runs >= len(plan):
+        segments.append((OUTCOME_HEADER + "\n", False))
+    segments.append((target_text(verdicts[runs:]), True))
+    return segments
 
 
 def target_text(plan: list[str] | tuple[str, ...]) -> str:

@@ -116,7 +116,7 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
     torch.manual_seed(cfg.seed)
     out = Path(cfg.out)
     # -- data
-    tokenizer = PlanTokenizer.train(e.prompt(cfg.history) + e.target_text() for e in train)
+    tokenizer = PlanTokenizer.train(e.text(cfg.history) for e in train)
     batcher = Batcher(train, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, cfg.seed, cfg.ids, cfg.drafts)
     # -- model and optimiser
     model = build_model(cfg.model, tokenizer, cfg.seed).to(cfg.device)

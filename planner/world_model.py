@@ -3,12 +3,18 @@
     embodied train world-model --out runs/train/world-model
 
 It is the planner's kind of model (a small Llama, its own tokenizer), reading the task, the scene
-with states and hosts, and a plan (`text.world_model_prompt`), and writing the outcome's kind
-(a `FailureKind`, `goal_unmet` or `success`) on one line and the executor's sentence on the next.
+with states and hosts, and a plan. Two forms (`Role`): WORLD_MODEL reads the whole plan and writes
+the outcome's kind (a `FailureKind`, `goal_unmet` or `success`) on one line and the executor's
+sentence on the next (`text.world_model_prompt`); STEP_WORLD_MODEL writes a verdict after each step
+(`ok`, or the failure's kind and sentence) and the outcome after the last
+(`text.step_world_model_segments`), so that each step is judged where it is read, with the steps
+before it and their verdicts in view, and every step of every plan is a label. At inference a step
+world model reads the plan with `ok` after each step in one forward pass and writes the outcome
+from the first step it would not pass.
 Its training pairs come from the training houses only: expert plans (success), seeded
 corruptions of them (a step dropped, two swapped, an object replaced), and the planner's own
 equilibria from its training rounds, every one labelled by the symbolic executor. `LearnedWorldModel`
-is what `--world-model DIR` loads; `evaluate_world_model` scores it on held-out tasks.
+is what `--world-model DIR` loads; `embodied bench world-model` scores it on held-out tasks.
 """
 
 from __future__ import annotations
@@ -23,11 +29,13 @@ from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import Corruption, corrupt
 from planner.base import PlannerInput
 from planner.data import Example, Role
-from planner.equilibria import SUCCESS, symbolic_outcome
+from planner.equilibria import GOAL_UNMET, SUCCESS, Outcome, symbolic_trace
 from planner.labels import IdScheme, model_ids, scheme_of
+from planner.text import STEP_OK
 from planner.train import TrainConfig, fit
 from planner.train_data import TrainingData
 from planner.train_data_virtualhome import VirtualHomeTrainingData
+from skills.results import FailureKind
 
 MAX_OUTCOME_TOKENS = 96
 
@@ -38,17 +46,25 @@ class WorldModelConfig:
     # world model reads class ids and was trained without state variants; these defaults reproduce it.
     train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0, ids=IdScheme.CLASS))
     data: TrainingData | VirtualHomeTrainingData = field(default_factory=lambda: TrainingData(state_variants=0))
+    role: Role = Role.WORLD_MODEL  # WORLD_MODEL: the outcome after the whole plan; STEP_WORLD_MODEL: a verdict after each step
     corruptions: int = 2  # corrupted copies of each expert plan (kinds in turn)
     pairs: str | None = None  # a planner's rounds' world_model_pairs.jsonl: its equilibria, labelled too
     seed: int = 0
 
 
-def outcome_example(example: Example, plan: tuple[str, ...], kind: str, sentence: str | None) -> Example:
-    """A world-model example: judge `plan` from the example's start; write (kind, sentence)."""
-    return replace(example, role=Role.WORLD_MODEL, draft=tuple(plan), feedback=(), target=(kind, sentence or "Success."))
+def outcome_example(example: Example, plan: tuple[str, ...], outcome: Outcome, role: Role = Role.WORLD_MODEL) -> Example:
+    """A world-model example: judge `plan` from the example's start. WORLD_MODEL writes (kind,
+    sentence); STEP_WORLD_MODEL writes `ok` for each step that runs, then the kind and sentence."""
+    lines = (outcome.kind, outcome.sentence or "Success.")
+    if role is Role.STEP_WORLD_MODEL:
+        lines = (STEP_OK,) * (len(plan) if outcome.step is None else outcome.step) + lines
+    elif role is not Role.WORLD_MODEL:
+        raise ValueError(f"a world-model example's role is {Role.WORLD_MODEL.value} or {Role.STEP_WORLD_MODEL.value}, not {role.value}")
+    return replace(example, role=role, draft=tuple(plan), feedback=(), target=lines)
 
 
-def world_model_examples(planner_examples: list[Example], corruptions: int, pairs: list[dict], seed: int) -> list[Example]:
+def world_model_examples(planner_examples: list[Example], corruptions: int, pairs: list[dict], seed: int,
+                         role: Role = Role.WORLD_MODEL) -> list[Example]:  # fmt: skip
     """Expert plans, their corruptions and the planner's equilibria, each labelled symbolically."""
     rng = np.random.default_rng(seed)
     kinds = list(Corruption)
@@ -59,22 +75,32 @@ def world_model_examples(planner_examples: list[Example], corruptions: int, pair
         if len(e.target) >= 2:
             state = SymbolicState.from_graph(e.graph)
             plans += [corrupt(e.target, kinds[k % len(kinds)], state, rng) for k in range(corruptions)]
-        out += [outcome_example(e, p, *symbolic_outcome(e, p)) for p in plans]
+        out += [outcome_example(e, p, symbolic_trace(e, p), role) for p in plans]
     for pair in pairs:
         e = by_task.get(pair["task_id"])
         if e is not None and pair.get("depth", 0) == 0:  # only plans judged from the start, where the example's graph is
-            out.append(outcome_example(e, tuple(pair["plan"]), *symbolic_outcome(e, tuple(pair["plan"]))))
+            plan = tuple(pair["plan"])
+            out.append(outcome_example(e, plan, symbolic_trace(e, plan), role))
     return out
 
 
 def train_world_model(cfg: WorldModelConfig, progress: bool = True) -> Path:
     train, validation = cfg.data.examples("train"), cfg.data.examples("validation")
     pairs = [json.loads(line) for line in Path(cfg.pairs).read_text().splitlines()] if cfg.pairs and Path(cfg.pairs).is_file() else []
-    wm_train = world_model_examples(train, cfg.corruptions, pairs, cfg.seed)
-    wm_val = world_model_examples(validation, cfg.corruptions, [], cfg.seed + 1)
-    about = {"kind": "world_model", "stage": "world-model", "data": {**cfg.data.card(train, validation), "examples": len(wm_train),
-             "equilibrium_pairs": len(pairs), "corruptions_per_plan": cfg.corruptions}}  # fmt: skip
+    wm_train = world_model_examples(train, cfg.corruptions, pairs, cfg.seed, cfg.role)
+    wm_val = world_model_examples(validation, cfg.corruptions, [], cfg.seed + 1, cfg.role)
+    about = {"kind": "world_model", "stage": "world-model", "role": cfg.role.value,
+             "data": {**cfg.data.card(train, validation), "examples": len(wm_train), "equilibrium_pairs": len(pairs),
+                      "corruptions_per_plan": cfg.corruptions}}  # fmt: skip
     return fit(wm_train, wm_val, replace(cfg.train, seed=cfg.seed), about, progress)
+
+
+def canonical_kind(written: str) -> str:
+    """A kind as the model writes it (lower case) -> as the executor names it (`PRECONDITION`,
+    `goal_unmet`, `success`); a word that names no kind is kept as written."""
+    if written in (SUCCESS, GOAL_UNMET):
+        return written
+    return written.upper() if written.upper() in FailureKind.__members__ else written
 
 
 class LearnedWorldModel:
@@ -88,21 +114,48 @@ class LearnedWorldModel:
         self.model, self.tok, self.manifest = load_checkpoint(Path(folder), made_by="embodied train world-model")
         self.checkpoint_hash = checkpoint_hash(Path(folder))
         self.scheme = scheme_of(self.manifest)
+        # Checkpoints from before step world models write the outcome after the whole plan.
+        self.role = Role(self.manifest.get("role", Role.WORLD_MODEL.value))
 
     def outcome(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[str, str | None]:
-        """(kind, sentence | None) it predicts for `plan`; the sentence's ids are the scene's."""
+        """(kind, sentence | None) it predicts for `plan`; the kind as the executor names it, the
+        sentence's ids the scene's."""
         from planner.decoding import PrefixCache, decode
-        from planner.text import world_model_prompt
 
         ids = model_ids(self.scheme, graph, words=(title, description))
         if ids is not None:
             title, description, graph, plan = ids.text(title), ids.text(description), ids.graph(graph), list(ids.lines(plan))
-        prompt = [self.tok.bos_id, *self.tok.encode(world_model_prompt(title, description, graph, plan))]
+        prompt = self._judged_prompt(title, description, graph, plan)
         out = decode(PrefixCache(self.model, prompt), [], self.tok, None, MAX_OUTCOME_TOKENS)
         lines, _ = self.tok.decode_lines(out.tokens)
-        kind = lines[0].lower() if lines else SUCCESS
+        kind = canonical_kind(lines[0].lower()) if lines else SUCCESS
         sentence = None if kind == SUCCESS or len(lines) < 2 else lines[1]
         return kind, (ids.back(sentence) if ids is not None and sentence else sentence)
+
+    def _judged_prompt(self, title: str, description: str, graph: dict, plan: list[str]) -> list[int]:
+        """The tokens after which the model writes the outcome's kind and sentence. A step world model
+        reads the plan with `ok` after every step in one forward pass; the first step after which it
+        would not write `ok` is where it judges the plan to fail (greedy decoding would have stopped
+        there too, since every earlier verdict it read is the one it would have written)."""
+        import torch
+
+        from planner.text import step_world_model_segments, world_model_prompt
+
+        if self.role is Role.WORLD_MODEL:
+            return [self.tok.bos_id, *self.tok.encode(world_model_prompt(title, description, graph, plan))]
+        tokens, verdicts = [self.tok.bos_id], []
+        for text, written in step_world_model_segments(title, description, graph, plan, (STEP_OK,) * len(plan) + (SUCCESS,))[:-1]:
+            if written:
+                verdicts.append(len(tokens))  # where the `ok` token sits
+            tokens += self.tok.encode(text)
+        if verdicts:
+            with torch.no_grad():
+                logits = self.model(input_ids=torch.tensor([tokens])).logits[0]
+            ok = self.tok.id_of(STEP_OK)
+            failing = [p for p in verdicts if int(logits[p - 1].argmax()) != ok]
+            if failing:
+                return tokens[: failing[0]]
+        return tokens
 
     def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
         return self.outcome(inp.title, inp.description, inp.scene_graph, plan)[1]

@@ -5,10 +5,11 @@ import pytest
 
 from embodied.bench.world_model_bench import failing_line, score
 from planner.base import PlannerInput
-from planner.data import Role
-from planner.equilibria import symbolic_outcome
-from planner.world_model import outcome_example, world_model_examples
-from tests.test_planner_lm import GRAPH, PLAN, TINY, _example
+from planner.data import IGNORE, Role, collate, encode
+from planner.equilibria import symbolic_outcome, symbolic_trace
+from planner.text import OUTCOME_HEADER, STEP_OK
+from planner.world_model import canonical_kind, outcome_example, world_model_examples
+from tests.test_planner_lm import GRAPH, PLAN, TINY, _example, _fit
 
 
 def _goal_example():
@@ -26,8 +27,65 @@ def test_examples_are_labelled_by_the_symbolic_executor():
         kind, sentence = symbolic_outcome(e, x.draft)
         assert x.target == (kind, sentence or "Success.")
     assert examples[-1].target[0] == "goal_unmet"
-    prompt = outcome_example(e, PLAN, "success", None).prompt(3)
+    prompt = outcome_example(e, PLAN, symbolic_trace(e, PLAN)).prompt(3)
     assert "The plan:\n" + "\n".join(PLAN) + "\nThe outcome:\n" in prompt and "Feedback from past executions" not in prompt
+
+
+def _dropped(plan: tuple[str, ...], i: int) -> tuple[str, ...]:
+    return plan[:i] + plan[i + 1 :]
+
+
+def test_a_step_world_model_example_says_ok_after_each_step_that_runs_and_stops_at_the_failing_one():
+    e = _goal_example()
+    broken = _dropped(PLAN, 1)  # without the GRAB, the PUTIN fails
+    trace = symbolic_trace(e, broken)
+    assert trace.step is not None and trace.sentence.startswith(broken[trace.step])
+    x = outcome_example(e, broken, trace, Role.STEP_WORLD_MODEL)
+    assert x.target == (STEP_OK,) * trace.step + (trace.kind, trace.sentence)
+    text = x.text(3)
+    assert broken[trace.step] + "\n" + trace.kind in text and OUTCOME_HEADER not in text
+    assert all(line not in text for line in broken[trace.step + 1 :] if line not in broken[: trace.step + 1])
+    ok = outcome_example(e, PLAN, symbolic_trace(e, PLAN), Role.STEP_WORLD_MODEL)
+    assert ok.target == (STEP_OK,) * len(PLAN) + ("success", "Success.")
+    assert ok.text(3).endswith(PLAN[-1] + "\n" + STEP_OK + "\n" + OUTCOME_HEADER + "\nsuccess\nSuccess.\nEND")
+
+
+def test_a_step_world_model_learns_only_its_verdicts():
+    from planner.tokenizer import PlanTokenizer
+
+    e = _goal_example()
+    x = outcome_example(e, PLAN, symbolic_trace(e, PLAN), Role.STEP_WORLD_MODEL)
+    tok = PlanTokenizer.train([x.text(3)], min_frequency=1)
+    enc = encode(x, tok, 3)
+    labels = collate([enc], tok.pad_id)["labels"][0]
+    written = [tok.tok.id_to_token(int(t)) for t in labels if t != IGNORE]
+    assert written[: 2 * len(PLAN)] == [STEP_OK, "\n"] * len(PLAN)  # no plan token is a label
+    assert written[2 * len(PLAN) :] == tok.tokens("success\nSuccess.\nEND")
+
+
+def test_a_step_world_model_fitted_to_two_plans_finds_the_failing_step(tmp_path):
+    """Overfitted to a plan that runs and one that fails, the step world model's one-pass reading
+    names the failing step and its kind, and success for the other."""
+    from planner.model import build_model, save_checkpoint
+    from planner.tokenizer import PlanTokenizer
+    from planner.world_model import LearnedWorldModel
+
+    e = _goal_example()
+    broken = _dropped(PLAN, 1)
+    examples = [outcome_example(e, p, symbolic_trace(e, p), Role.STEP_WORLD_MODEL) for p in (PLAN, broken)]
+    tok = PlanTokenizer.train([x.text(3) for x in examples], min_frequency=1)
+    model = build_model(TINY, tok, seed=0)
+    _fit(model, collate([encode(x, tok, 3) for x in examples], tok.pad_id), steps=150)
+    save_checkpoint(tmp_path / "wm", model, tok, {"role": Role.STEP_WORLD_MODEL.value, "ids": "raw"})
+    wm = LearnedWorldModel(tmp_path / "wm")
+    assert wm.outcome(e.title, e.description, e.graph, list(PLAN)) == ("success", None)
+    trace = symbolic_trace(e, broken)
+    assert wm.outcome(e.title, e.description, e.graph, list(broken)) == (trace.kind, trace.sentence)
+
+
+def test_kinds_come_back_as_the_executor_names_them():
+    assert canonical_kind("precondition") == "PRECONDITION" and canonical_kind("goal_unmet") == "goal_unmet"
+    assert canonical_kind("success") == "success" and canonical_kind("banana") == "banana"
 
 
 def test_a_tiny_world_model_trains_and_loads_as_a_world_model(tmp_path):

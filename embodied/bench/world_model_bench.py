@@ -117,10 +117,11 @@ def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | N
     cfg = WorldModelBenchConfig.quick() if quick else WorldModelBenchConfig()
     if checkpoint is not None:
         cfg = replace(cfg, checkpoint=str(checkpoint))
-    set_threads(2)
+    set_threads()  # one per core, or $EMBODIED_TORCH_THREADS
     model = LearnedWorldModel(Path(cfg.checkpoint))
     sym, phys = symbolic_rows(model, cfg), physical_rows(model, cfg)
-    result = {"checkpoint": cfg.checkpoint, "checkpoint_hash": model.checkpoint_hash, "symbolic": score(sym), "physical": score(phys),
+    result = {"checkpoint": cfg.checkpoint, "checkpoint_hash": model.checkpoint_hash, "role": model.role.value,
+              "symbolic": score(sym), "physical": score(phys),
               "symbolic_by_split": {s: score([r for r in sym if r["split"] == s]) for s in cfg.splits}}  # fmt: skip
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
