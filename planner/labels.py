@@ -24,12 +24,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass, replace
 from enum import StrEnum
-from functools import cache
 
 import numpy as np
-
-from embodied.scene.catalog import FIXTURE_CLASSES, PROP_CLASSES
-from embodied.scene.spec import ROOM_CLASSES
 
 LABELS = 1024  # ids below this are single tokens (`planner.tokenizer.NUMBER_TOKENS`)
 PER_CLASS = 14  # ranks reserved per known class; more objects of one class take spare ids
@@ -42,14 +38,28 @@ class IdScheme(StrEnum):
     MENTION = "mention"  # base(class) + rank, objects the task's words name (and their hosts) ranked first
 
 
-@cache
-def known_classes() -> tuple[str, ...]:
-    """Classes with ids of their own, in a fixed order: the catalog's, rooms, floors, doors, the robot."""
-    return tuple(sorted({*FIXTURE_CLASSES, *PROP_CLASSES})) + tuple(sorted(ROOM_CLASSES)) + ("floor", "door", "character")
+# The classes with id blocks of their own (base = 1 + PER_CLASS * position), in the order every checkpoint was
+# trained with. Append only: a trained model knows the blocks by heart, so a class put in the middle (as a sorted
+# catalog would) moves every block after it and the model reads ids it never saw. 73 blocks fill the 1,023 ids.
+ID_CLASSES: tuple[str, ...] = (
+    "apple", "bananas", "barsoap", "bathroomcabinet", "bathroomcounter", "bed", "bellpepper", "book", "bookshelf", "candybar",
+    "cellphone", "cereal", "chair", "chicken", "chips", "coffeemaker", "coffeepot", "coffeetable", "computer", "condimentbottle",
+    "cookingpot", "crackers", "cup", "cupcake", "desk", "dishbowl", "dishwasher", "dishwashingliquid", "facecream", "fridge",
+    "hairproduct", "juice", "kitchencabinet", "kitchencounter", "kitchentable", "lime", "microwave", "milk", "mouse", "mug",
+    "nightstand", "peach", "pear", "plate", "plum", "remotecontrol", "salmon", "sink", "sofa", "stove", "tablelamp", "toaster",
+    "toilet", "toothbrush", "toothpaste", "towel", "tv", "tvstand", "washingmachine", "washingsponge", "waterglass", "wineglass",
+    "bathroom", "bedroom", "kitchen", "livingroom", "floor", "door", "character",
+    "closet", "faucet", "lightswitch", "radio",
+)  # fmt: skip
 
 
-def _base(cls: str) -> int | None:
-    classes = known_classes()
+def classes_of(manifest: dict) -> tuple[str, ...]:
+    """The class table a checkpoint was trained with (checkpoints that do not record one: ID_CLASSES,
+    whose order they were trained with)."""
+    return tuple(manifest.get("id_classes") or ID_CLASSES)
+
+
+def _base(cls: str, classes: tuple[str, ...]) -> int | None:
     return 1 + classes.index(cls) * PER_CLASS if cls in classes else None
 
 
@@ -85,7 +95,8 @@ def _rename(s: str, mapping: dict[int, int]) -> str:
     return _ID.sub(lambda m: f"({mapping.get(int(m.group(1)), int(m.group(1)))})", s)
 
 
-def class_ids(graph: dict, rng: np.random.Generator | None = None, first: tuple[int, ...] = ()) -> IdMap:
+def class_ids(graph: dict, rng: np.random.Generator | None = None, first: tuple[int, ...] = (),
+              classes: tuple[str, ...] = ID_CLASSES) -> IdMap:  # fmt: skip
     """The CLASS scheme's map for a scene: each node to base(class) + its rank within the class,
     ranks in id order (or shuffled with `rng`), except that the nodes of `first` lead their class
     in the order given. Unknown classes and ranks beyond PER_CLASS take the ids no class uses,
@@ -99,7 +110,7 @@ def class_ids(graph: dict, rng: np.random.Generator | None = None, first: tuple[
     for cls, ids in by_class.items():
         order = [ids[int(i)] for i in rng.permutation(len(ids))] if rng is not None else ids
         order = sorted(order, key=lambda node: lead.get(node, len(lead)))  # stable: the rest keep their order
-        base = _base(cls)
+        base = _base(cls, classes)
         for rank, node in enumerate(order):
             if base is not None and rank < PER_CLASS:
                 forward[node] = base + rank
@@ -129,13 +140,15 @@ def mentioned(graph: dict, *texts: str) -> tuple[int, ...]:
     return tuple(dict.fromkeys([*named, *hosts]))
 
 
-def model_ids(scheme: IdScheme | str, graph: dict, rng: np.random.Generator | None = None, words: tuple[str, ...] = ()) -> IdMap | None:
+def model_ids(scheme: IdScheme | str, graph: dict, rng: np.random.Generator | None = None, words: tuple[str, ...] = (),
+              classes: tuple[str, ...] = ID_CLASSES) -> IdMap | None:  # fmt: skip
     """The map a model of `scheme` reads its scene through (None: the scene's ids as they are);
-    `words` are the task's title and description, which the MENTION scheme ranks by."""
+    `words` are the task's title and description, which the MENTION scheme ranks by; `classes` the
+    model's class table (`classes_of` its manifest)."""
     scheme = IdScheme(scheme)
     if scheme is IdScheme.RAW:
         return None
-    return class_ids(graph, rng, mentioned(graph, *words) if scheme is IdScheme.MENTION else ())
+    return class_ids(graph, rng, mentioned(graph, *words) if scheme is IdScheme.MENTION else (), classes)
 
 
 def scheme_of(manifest: dict) -> IdScheme:

@@ -28,7 +28,7 @@ import numpy as np
 from embodied.paths import ASSETS_DIR
 from planner.base import PlannerInput, PlanTrace
 from planner.decoding import PlanGrammar, PrefixCache, decode
-from planner.labels import IdMap, model_ids, scheme_of
+from planner.labels import IdMap, classes_of, model_ids, scheme_of
 from planner.model import checkpoint_hash, load_checkpoint, set_threads
 from planner.registry import PlannerOptions
 from planner.text import draft_text, prompt_parts
@@ -60,13 +60,13 @@ class LMPlanner:
         folder = Path(options.checkpoint) if options.checkpoint else CHECKPOINTS / self.default_checkpoint
         self.model, self.tok, self.manifest = load_checkpoint(folder)
         self.checkpoint_hash = checkpoint_hash(folder)
-        self.scheme = scheme_of(self.manifest)
+        self.scheme, self.classes = scheme_of(self.manifest), classes_of(self.manifest)
         self.options = options
         self.last_trace: PlanTrace | None = None
 
     def prefix(self, inp: PlannerInput) -> Context:
         """The round's context: the prompt up to the draft header, in the model's ids, cached."""
-        ids = model_ids(self.scheme, inp.scene_graph, words=(inp.title, inp.description))
+        ids = model_ids(self.scheme, inp.scene_graph, words=(inp.title, inp.description), classes=self.classes)
         graph = ids.graph(inp.scene_graph) if ids else inp.scene_graph
         title, description, feedback = (inp.title, inp.description, inp.feedback) if ids is None else \
             (ids.text(inp.title), ids.text(inp.description), ids.lines(inp.feedback))  # fmt: skip

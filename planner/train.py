@@ -26,7 +26,7 @@ from tqdm import tqdm
 from embodied.manifest import versions
 from planner.data import Batcher, Example, encode
 from planner.drafts import DraftMix
-from planner.labels import IdScheme
+from planner.labels import ID_CLASSES, IdScheme
 from planner.model import ModelConfig, build_model, parameter_count, save_checkpoint, set_threads
 from planner.tokenizer import PlanTokenizer
 from planner.train_data import TrainingData
@@ -149,7 +149,8 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
     wall = time.perf_counter() - t0
     # -- checkpoint
     manifest = {
-        **about, "config": asdict(cfg), "ids": IdScheme(cfg.ids).value, "seed": cfg.seed, "versions": versions(),
+        **about, "config": asdict(cfg), "ids": IdScheme(cfg.ids).value, "id_classes": list(ID_CLASSES), "seed": cfg.seed,
+        "versions": versions(),
         "parameters": parameter_count(model),
         "vocab_size": tokenizer.vocab_size, "steps": step, "tokens": tokens, "wall_s": wall, "tokens_per_s": tokens / max(wall, 1e-9),
         "final_val_loss": log["val_loss"][-1] if log["val_loss"] else None,

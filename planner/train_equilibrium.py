@@ -24,10 +24,11 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from embodied.errors import UsageError
 from embodied.manifest import versions
 from planner.data import Batcher, Example
 from planner.equilibria import Solution, continued, solve, symbolic_feedback
-from planner.labels import IdScheme, scheme_of
+from planner.labels import ID_CLASSES, IdScheme, classes_of, scheme_of
 from planner.model import load_checkpoint, parameter_count, save_checkpoint, set_threads
 from planner.train import lr_at, train_step
 from planner.train_data import TrainingData
@@ -127,6 +128,8 @@ def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
     rng = np.random.default_rng(cfg.seed)
     model, tok, init_manifest = load_checkpoint(Path(cfg.init))
     scheme = scheme_of(init_manifest)  # the rounds read and write the ids the supervised model learnt
+    if classes_of(init_manifest) != ID_CLASSES:
+        raise UsageError(f"{cfg.init} was trained with another class-id table than planner.labels.ID_CLASSES; the rounds need that table")
     train = cfg.data.examples("train")
     memory: list[list[Example]] = []
     records: list[RoundRecord] = []
@@ -144,7 +147,8 @@ def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
                                    float(np.mean([len(s.drafts) for s in first])), len(examples), len(batch), loss,
                                    time.perf_counter() - t0))  # fmt: skip
         # Saved after every round: a run cut short keeps its last finished round (`rounds` in the manifest says how many).
-        about = {"kind": "planner", "stage": "equilibrium", "config": asdict(cfg), "ids": scheme.value, "seed": cfg.seed,
+        about = {"kind": "planner", "stage": "equilibrium", "config": asdict(cfg), "ids": scheme.value, "id_classes": list(ID_CLASSES),
+                 "seed": cfg.seed,
                  "versions": versions(), "init": {"path": cfg.init, "manifest": init_manifest},
                  "data": cfg.data.card(train, [])}  # fmt: skip
         save_round(Path(cfg.out), model, tok, about, records, pairs)

@@ -30,7 +30,7 @@ from embodied.tasks.corrupt import Corruption, corrupt
 from planner.base import PlannerInput
 from planner.data import Example, Role
 from planner.equilibria import GOAL_UNMET, SUCCESS, Outcome, symbolic_trace
-from planner.labels import IdScheme, model_ids, scheme_of
+from planner.labels import IdScheme, classes_of, model_ids, scheme_of
 from planner.text import STEP_OK
 from planner.train import TrainConfig, fit
 from planner.train_data import TrainingData
@@ -113,7 +113,7 @@ class LearnedWorldModel:
 
         self.model, self.tok, self.manifest = load_checkpoint(Path(folder), made_by="embodied train world-model")
         self.checkpoint_hash = checkpoint_hash(Path(folder))
-        self.scheme = scheme_of(self.manifest)
+        self.scheme, self.classes = scheme_of(self.manifest), classes_of(self.manifest)
         # Checkpoints from before step world models write the outcome after the whole plan.
         self.role = Role(self.manifest.get("role", Role.WORLD_MODEL.value))
 
@@ -122,7 +122,7 @@ class LearnedWorldModel:
         sentence's ids the scene's."""
         from planner.decoding import PrefixCache, decode
 
-        ids = model_ids(self.scheme, graph, words=(title, description))
+        ids = model_ids(self.scheme, graph, words=(title, description), classes=self.classes)
         if ids is not None:
             title, description, graph, plan = ids.text(title), ids.text(description), ids.graph(graph), list(ids.lines(plan))
         prompt = self._judged_prompt(title, description, graph, plan)

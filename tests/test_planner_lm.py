@@ -13,7 +13,7 @@ from embodied.state.symbolic import SymbolicState
 from planner.base import PlannerInput
 from planner.data import IGNORE, Batcher, Example, collate, encode, relabel
 from planner.decoding import PlanGrammar, PrefixCache, decode
-from planner.labels import IdScheme, class_ids, mentioned, model_ids
+from planner.labels import ID_CLASSES, LABELS, PER_CLASS, IdScheme, class_ids, classes_of, mentioned, model_ids
 from planner.model import ModelConfig, build_model, checkpoint_hash, load_checkpoint, save_checkpoint
 from planner.registry import PlannerOptions, make_planner
 from planner.text import END, NULL, prompt_text, scene_text, target_text
@@ -91,6 +91,22 @@ def test_class_ids_are_a_bijection_that_names_classes_the_same_in_every_scene():
     assert a.back(a.text(line)) == line and a.text(line) != line
     shuffled = {class_ids(GRAPH, np.random.default_rng(s)).forward[IDS["fridge"]] for s in range(5)}
     assert shuffled == {a.forward[IDS["fridge"]]}  # one fridge: shuffling ranks cannot move it
+
+
+def test_every_class_a_scene_can_hold_has_an_id_block_below_the_single_tokens():
+    from embodied.scene.catalog import FIXTURE_CLASSES, PROP_CLASSES
+    from embodied.scene.spec import ROOM_CLASSES
+
+    missing = {*FIXTURE_CLASSES, *PROP_CLASSES, *ROOM_CLASSES, "floor", "door", "character"} - set(ID_CLASSES)
+    assert not missing, f"append {sorted(missing)} to planner.labels.ID_CLASSES (never insert: trained models know the blocks)"
+    assert len(set(ID_CLASSES)) == len(ID_CLASSES) and 1 + len(ID_CLASSES) * PER_CLASS <= LABELS
+
+
+def test_a_checkpoint_reads_ids_through_the_class_table_it_records():
+    table = tuple(reversed(ID_CLASSES))
+    ours, theirs = class_ids(GRAPH), class_ids(GRAPH, classes=classes_of({"id_classes": list(table)}))
+    assert ours.forward[IDS["fridge"]] != theirs.forward[IDS["fridge"]]
+    assert classes_of({}) == ID_CLASSES  # checkpoints from before the table was recorded: the order they were trained with
 
 
 def _with_second_cup_in_second_cabinet(graph: dict) -> tuple[dict, int, int]:
