@@ -131,7 +131,8 @@ Augment = Callable[[Example, np.random.Generator], Example]  # an example as dra
 
 class Batcher:
     """Shuffled batches of encoded examples in the ids of `scheme`, drawn at random afresh each
-    epoch with probability `relabel_p` (else as at inference), each first passed through `augment`."""
+    epoch with probability `relabel_p` (else as at inference), each then passed through `augment`
+    (which so sees the ids the model reads: `plan_order` sorts by them)."""
 
     def __init__(self, examples: list[Example], tokenizer: PlanTokenizer, batch_size: int, relabel_p: float, history: int, seed: int,
                  scheme: IdScheme = IdScheme.RAW, augment: Augment | None = None):  # fmt: skip
@@ -143,10 +144,10 @@ class Batcher:
         order = self.rng.permutation(len(self.examples))
         for start in range(0, len(order), self.batch_size):
             chosen = [self.examples[int(i)] for i in order[start : start + self.batch_size]]
-            if self.augment is not None:
-                chosen = [self.augment(e, self.rng) for e in chosen]
             chosen = [relabel(e, self.rng, self.scheme) if self.rng.random() < self.relabel_p else in_model_ids(e, self.scheme)
                       for e in chosen]  # fmt: skip
+            if self.augment is not None:
+                chosen = [self.augment(e, self.rng) for e in chosen]
             yield collate([encode(e, self.tok, self.history) for e in chosen], self.tok.pad_id)
 
     def __len__(self) -> int:

@@ -28,6 +28,7 @@ from planner.data import Batcher, Example, encode
 from planner.drafts import DraftMix
 from planner.labels import ID_CLASSES, IdScheme
 from planner.model import ModelConfig, build_model, parameter_count, save_checkpoint, set_threads
+from planner.plan_order import OrderedTargets
 from planner.tokenizer import PlanTokenizer
 from planner.train_data import TrainingData
 from planner.train_data_virtualhome import VirtualHomeTrainingData
@@ -48,6 +49,7 @@ class TrainConfig:
     relabel: float = 1.0  # probability that an example's ids are drawn at random (planner.labels)
     ids: IdScheme = IdScheme.MENTION  # the ids the model reads and writes
     drafts: DraftMix = field(default_factory=DraftMix)  # planner examples given the expert plan or a corruption as the draft
+    object_order: bool = True  # expert plans move their objects in ascending id (`planner.plan_order`)
     history: int = 3  # feedback sentences kept in the prompt
     eval_every: int = 200  # steps between validation losses
     device: str = "cpu"
@@ -87,7 +89,8 @@ def validate(model, examples: list[Example], tokenizer: PlanTokenizer, cfg: Trai
     accuracy is the issue's "id right given the right class": it shows copying (or, under the class
     schemes, picking the right rank) appear long before whole plans come out right."""
     model.eval()
-    batcher = Batcher(examples, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, seed=12345, scheme=cfg.ids)
+    batcher = Batcher(examples, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, seed=12345, scheme=cfg.ids,
+                      augment=OrderedTargets() if cfg.object_order else None)  # fmt: skip
     open_id = tokenizer.id_of("(")
     total, count, right, ids = 0.0, 0, 0, 0
     for batch in batcher.epoch():
@@ -117,7 +120,8 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
     out = Path(cfg.out)
     # -- data
     tokenizer = PlanTokenizer.train(e.text(cfg.history) for e in train)
-    batcher = Batcher(train, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, cfg.seed, cfg.ids, cfg.drafts)
+    augment = OrderedTargets(cfg.drafts) if cfg.object_order else cfg.drafts
+    batcher = Batcher(train, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, cfg.seed, cfg.ids, augment)
     # -- model and optimiser
     model = build_model(cfg.model, tokenizer, cfg.seed).to(cfg.device)
     optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, betas=(0.9, 0.95))

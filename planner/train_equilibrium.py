@@ -30,6 +30,7 @@ from planner.data import Batcher, Example
 from planner.equilibria import Solution, continued, solve, symbolic_feedback
 from planner.labels import ID_CLASSES, IdScheme, classes_of, scheme_of
 from planner.model import load_checkpoint, parameter_count, save_checkpoint, set_threads
+from planner.plan_order import OrderedTargets
 from planner.train import lr_at, train_step
 from planner.train_data import TrainingData
 from planner.train_data_virtualhome import VirtualHomeTrainingData
@@ -111,8 +112,10 @@ def replayed(memory: list[list[Example]], decay: float, rng: np.random.Generator
     return out
 
 
-def train_epoch(model, tok, examples: list[Example], cfg: EquilibriumConfig, seed: int, scheme: IdScheme = IdScheme.RAW) -> float:
-    batcher = Batcher(examples, tok, cfg.batch_size, cfg.relabel, cfg.history, seed, scheme)
+def train_epoch(model, tok, examples: list[Example], cfg: EquilibriumConfig, seed: int, scheme: IdScheme = IdScheme.RAW,
+                object_order: bool = False) -> float:  # fmt: skip
+    """One epoch over `examples`; `object_order`: targets in id order, as the supervised model was trained (`plan_order`)."""
+    batcher = Batcher(examples, tok, cfg.batch_size, cfg.relabel, cfg.history, seed, scheme, OrderedTargets() if object_order else None)
     optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, betas=(0.9, 0.95))
     losses, total = [], len(batcher)
     model.train()
@@ -128,6 +131,7 @@ def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
     rng = np.random.default_rng(cfg.seed)
     model, tok, init_manifest = load_checkpoint(Path(cfg.init))
     scheme = scheme_of(init_manifest)  # the rounds read and write the ids the supervised model learnt
+    object_order = bool(init_manifest.get("config", {}).get("object_order", False))  # and move objects in its order
     if classes_of(init_manifest) != ID_CLASSES:
         raise UsageError(f"{cfg.init} was trained with another class-id table than planner.labels.ID_CLASSES; the rounds need that table")
     train = cfg.data.examples("train")
@@ -140,7 +144,7 @@ def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
         examples, first = round_examples(model, tok, tasks, cfg, pairs, scheme)
         mix = [train[int(i)] for i in rng.permutation(len(train))[: int(cfg.supervised_mix * len(examples))]]
         batch = examples + replayed(memory, cfg.replay_decay, rng) + mix
-        loss = train_epoch(model, tok, batch, cfg, seed=cfg.seed + r, scheme=scheme)
+        loss = train_epoch(model, tok, batch, cfg, seed=cfg.seed + r, scheme=scheme, object_order=object_order)
         memory.append(examples)
         sr = np.mean([symbolic_feedback(s.example, s.equilibrium) is None for s in first])
         records.append(RoundRecord(r, len(first), float(sr), float(np.mean([s.converged for s in first])),
