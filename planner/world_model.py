@@ -42,11 +42,10 @@ MAX_OUTCOME_TOKENS = 96
 
 @dataclass(frozen=True)
 class WorldModelConfig:
-    # 3 epochs: success/failure 0.72 and first failing step 0.17 on held-out plans (1 epoch: 0.67, 0.07). The committed
-    # world model reads class ids and was trained without state variants; these defaults reproduce it.
+    # The committed world model: a step world model, class ids, no state variants, 3 epochs (`embodied train world-model`).
     train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0, ids=IdScheme.CLASS))
     data: TrainingData | VirtualHomeTrainingData = field(default_factory=lambda: TrainingData(state_variants=0))
-    role: Role = Role.WORLD_MODEL  # WORLD_MODEL: the outcome after the whole plan; STEP_WORLD_MODEL: a verdict after each step
+    role: Role = Role.STEP_WORLD_MODEL  # STEP_WORLD_MODEL: a verdict after each step; WORLD_MODEL: the outcome after the whole plan
     corruptions: int = 2  # corrupted copies of each expert plan (kinds in turn)
     pairs: str | None = None  # a planner's rounds' world_model_pairs.jsonl: its equilibria, labelled too
     seed: int = 0
