@@ -49,7 +49,10 @@ class TrainConfig:
     relabel: float = 1.0  # probability that an example's ids are drawn at random (planner.labels)
     ids: IdScheme = IdScheme.MENTION  # the ids the model reads and writes
     drafts: DraftMix = field(default_factory=DraftMix)  # planner examples given the expert plan or a corruption as the draft
-    object_order: bool = True  # expert plans move their objects in ascending id (`planner.plan_order`)
+    # Expert plans move their objects in ascending id (`planner.plan_order`). Off: the committed checkpoint was trained
+    # without it. One run with it (runs/train/supervised-v5): shelve_things on novel_scene 0/9 -> 5/9, but SR 0.375
+    # there and 0.422 on the validation houses against the committed 0.4125 / 0.453 (it read states worse).
+    object_order: bool = False
     history: int = 3  # feedback sentences kept in the prompt
     eval_every: int = 200  # steps between validation losses
     device: str = "cpu"
