@@ -278,12 +278,13 @@ def cmd_train(args: argparse.Namespace) -> int:
     runs = Path("runs/train/virtualhome" if args.suite == "virtualhome" else "runs/train")
     if args.stage == "all":
         root = Path(args.out or (runs if args.suite == "virtualhome" else ASSETS_DIR / "checkpoints"))
-        supervised = _train_supervised(args, root / "planner-supervised")
-        equilibrium = _train_rounds(args, supervised, root / "planner-equilibrium")
-        _train_world_model(args, root / "world-model", equilibrium / "world_model_pairs.jsonl")
+        first = _train_supervised(args, runs / "supervised-first")
+        supervised = _train_supervised(argparse.Namespace(**{**vars(args), "epochs": None}), root / "planner-supervised", init=first)
+        _train_rounds(args, supervised, root / "planner-equilibrium")
+        _train_world_model(args, root / "world-model", None)  # as committed: without the rounds' pairs (--pairs adds them)
         return 0
     if args.stage == "supervised":
-        _train_supervised(args, Path(args.out or runs / "supervised"))
+        _train_supervised(args, Path(args.out or runs / "supervised"), Path(args.init) if args.init else None)
     elif args.stage == "world-model":
         _train_world_model(args, Path(args.out or runs / "world-model"), Path(args.pairs) if args.pairs else None)
     else:
@@ -305,12 +306,15 @@ def _training_data(args: argparse.Namespace, **fields: int) -> dict:
     return {"data": VirtualHomeTrainingData(suite_dir=str(_virtualhome_suite(args.data, args.dataset)), **fields)}
 
 
-def _train_supervised(args: argparse.Namespace, out: Path) -> Path:
+def _train_supervised(args: argparse.Namespace, out: Path, init: Path | None = None) -> Path:
+    """The supervised stage from scratch, or (`init`) its continuation (`planner.train.continued`)."""
     from dataclasses import replace
 
-    from planner.train import TrainConfig, train_supervised
+    from planner.train import TrainConfig, continued, train_supervised
 
     cfg = TrainConfig(out=str(out), seed=args.seed, device=args.device, **_training_data(args))
+    if init is not None:
+        cfg = continued(cfg, str(init))
     out = train_supervised(replace(cfg, epochs=args.epochs) if args.epochs is not None else cfg)
     return _trained(out, ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss"))
 
@@ -477,7 +481,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--init",
         default=None,
-        help="planner: the supervised checkpoint the rounds start from (runs/train[/virtualhome]/supervised)",
+        help="planner: the supervised checkpoint the rounds start from (runs/train[/virtualhome]/supervised); supervised: a checkpoint "
+        "to go on training one epoch, expert plans in id order (the committed planner's second stage)",
     )
     p.add_argument("--rounds", type=int, default=None, help="planner: equilibrium training rounds (default: the config's)")
     p.add_argument("--pairs", default=None, help="world-model: the (plan, feedback) pairs of a planner's rounds (world_model_pairs.jsonl)")

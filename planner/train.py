@@ -16,18 +16,19 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import torch
 from tqdm import tqdm
 
+from embodied.errors import UsageError
 from embodied.manifest import versions
 from planner.data import Batcher, Example, encode
 from planner.drafts import DraftMix
-from planner.labels import ID_CLASSES, IdScheme
-from planner.model import ModelConfig, build_model, parameter_count, save_checkpoint, set_threads
+from planner.labels import ID_CLASSES, IdScheme, classes_of, scheme_of
+from planner.model import ModelConfig, build_model, load_checkpoint, parameter_count, save_checkpoint, set_threads
 from planner.plan_order import OrderedTargets
 from planner.tokenizer import PlanTokenizer
 from planner.train_data import TrainingData
@@ -49,15 +50,22 @@ class TrainConfig:
     relabel: float = 1.0  # probability that an example's ids are drawn at random (planner.labels)
     ids: IdScheme = IdScheme.MENTION  # the ids the model reads and writes
     drafts: DraftMix = field(default_factory=DraftMix)  # planner examples given the expert plan or a corruption as the draft
-    # Expert plans move their objects in ascending id (`planner.plan_order`). Off: the committed checkpoint was trained
-    # without it. One run with it (runs/train/supervised-v5): shelve_things on novel_scene 0/9 -> 5/9, but SR 0.375
-    # there and 0.422 on the validation houses against the committed 0.4125 / 0.453 (it read states worse).
+    # Expert plans move their objects in ascending id (`planner.plan_order`). Off for the first stage: trained with it from
+    # scratch, one run read states worse (validation SR 0.422 against 0.453); on for the continuation (`continued`).
     object_order: bool = False
     history: int = 3  # feedback sentences kept in the prompt
     eval_every: int = 200  # steps between validation losses
+    init: str | None = None  # a checkpoint to go on training (its tokenizer and weights), else a model from scratch
     device: str = "cpu"
     threads: int | None = None
     seed: int = 0
+
+
+def continued(cfg: TrainConfig, init: str) -> TrainConfig:
+    """The committed planner's second stage: `init` trained one epoch more at a quarter of the rate,
+    with the expert plans in id order (from the first stage's model: validation SR on 30 further
+    houses 0.384 -> 0.460)."""
+    return replace(cfg, init=init, epochs=1.0, lr=5e-4, warmup_steps=20, object_order=True)
 
 
 def lr_at(step: int, total: int, peak: float, warmup_steps: int, min_fraction: float) -> float:
@@ -122,11 +130,21 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
     torch.manual_seed(cfg.seed)
     out = Path(cfg.out)
     # -- data
-    tokenizer = PlanTokenizer.train(e.text(cfg.history) for e in train)
+    if cfg.init:
+        model, tokenizer, init_manifest = load_checkpoint(Path(cfg.init))
+        if classes_of(init_manifest) != ID_CLASSES or scheme_of(init_manifest) != IdScheme(cfg.ids):
+            raise UsageError(
+                f"--init {cfg.init} reads ids another way (scheme or class table) than this training ({IdScheme(cfg.ids).value})"
+            )
+        model = model.to(cfg.device)
+        about = {**about, "init": {"path": cfg.init, "manifest": init_manifest}}
+    else:
+        tokenizer = PlanTokenizer.train(e.text(cfg.history) for e in train)
     augment = OrderedTargets(cfg.drafts) if cfg.object_order else cfg.drafts
     batcher = Batcher(train, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, cfg.seed, cfg.ids, augment)
     # -- model and optimiser
-    model = build_model(cfg.model, tokenizer, cfg.seed).to(cfg.device)
+    if not cfg.init:
+        model = build_model(cfg.model, tokenizer, cfg.seed).to(cfg.device)
     optimizer = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, betas=(0.9, 0.95))
     total = max(1, int(cfg.epochs * len(batcher)))
     # -- loop

@@ -236,6 +236,15 @@ def test_training_runs_end_to_end_and_repeats_itself(tmp_path):
     assert manifest["data"]["held_out_houses_excluded"] and manifest["config"]["seed"] == 0
     again = train_supervised(TrainConfig(**{**cfg.__dict__, "out": str(tmp_path / "b")}), progress=False)
     assert checkpoint_hash(out) == checkpoint_hash(again)
+    from dataclasses import replace
+
+    from planner.train import continued
+
+    more = train_supervised(replace(continued(cfg, str(out)), out=str(tmp_path / "c"), epochs=1, warmup_steps=1), progress=False)
+    second = json.loads((more / "manifest.json").read_text())
+    assert second["init"]["path"] == str(out) and second["config"]["object_order"] and manifest["id_classes"] == second["id_classes"]
+    assert (more / "tokenizer.json").read_text() == (out / "tokenizer.json").read_text()  # the first stage's tokenizer goes on
+    assert checkpoint_hash(more) != checkpoint_hash(out)
 
 
 def test_training_refuses_held_out_houses():
