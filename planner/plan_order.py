@@ -51,11 +51,8 @@ def blocks(plan: tuple[str, ...]) -> list[Block] | None:
             if held is None or a.args[0] != held[0]:
                 return None
             grab = held[1]
-            if out:
-                start = out[-1].end + 1
-            else:
-                walk = grab - 1 if grab > 0 and actions[grab - 1].verb == "WALK" else grab
-                start = walk
+            walked = grab > 0 and actions[grab - 1].verb == "WALK"
+            start = out[-1].end + 1 if out else grab - walked  # the first block starts at the walk to its object
             out.append(Block(start, i, held[0]))
             held = None
     return None if held is not None else out
