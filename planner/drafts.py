@@ -23,7 +23,7 @@ from enum import StrEnum
 import numpy as np
 
 from embodied.state.symbolic import SymbolicState
-from embodied.tasks.corrupt import Corruption, corrupt
+from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, Corruption, corrupt
 from planner.data import Example, Role
 from planner.equilibria import symbolic_feedback
 
@@ -40,29 +40,33 @@ class DraftMix:
 
     share: float = 0.5
     kinds: tuple[DraftKind, ...] = (DraftKind.IDENTITY, DraftKind.REPAIR, DraftKind.REPAIR_WITH_FEEDBACK)
+    corruptions: tuple[Corruption, ...] = DEFAULT_CORRUPTIONS  # how a repair draft is broken (drawn uniformly)
 
     def __post_init__(self):
         if not 0.0 <= self.share <= 1.0:
             raise ValueError(f"DraftMix.share must be in [0, 1], not {self.share}")
         if self.share > 0 and not self.kinds:
             raise ValueError(f"DraftMix.kinds is empty; valid kinds: {', '.join(k.value for k in DraftKind)}")
+        if self.share > 0 and not self.corruptions:
+            raise ValueError(f"DraftMix.corruptions is empty; valid: {', '.join(c.value for c in Corruption)}")
 
     def __call__(self, example: Example, rng: np.random.Generator) -> Example:
         """`example` as drawn for one epoch: unchanged, or with a draft (and maybe feedback)."""
         if example.role is not Role.PLANNER or example.draft is not None or rng.random() >= self.share:
             return example
         kind = DraftKind(self.kinds[int(rng.integers(len(self.kinds)))])
-        return with_draft(example, kind, rng)
+        return with_draft(example, kind, rng, self.corruptions)
 
 
-def with_draft(example: Example, kind: DraftKind, rng: np.random.Generator) -> Example:
+def with_draft(example: Example, kind: DraftKind, rng: np.random.Generator,
+               corruptions: tuple[Corruption, ...] = DEFAULT_CORRUPTIONS) -> Example:  # fmt: skip
     """`example` (a Null-draft planner example) given a draft of `kind`; its target is unchanged.
     A plan too short to corrupt, or a corruption that still reaches the goal (two independent steps
     swapped), becomes an identity draft: a draft that works is to be kept, not rewritten."""
     plan = example.target
     if kind is DraftKind.IDENTITY or len(plan) < 2:
         return replace(example, draft=plan)
-    corruption = list(Corruption)[int(rng.integers(len(Corruption)))]
+    corruption = corruptions[int(rng.integers(len(corruptions)))]
     draft = corrupt(plan, corruption, SymbolicState.from_graph(example.graph), rng)
     sentence = symbolic_feedback(example, draft)
     if sentence is None:

@@ -4,8 +4,9 @@
 
 Each round draws training tasks, solves their equilibria from `Null` with the current model
 (`equilibria.solve`), and executes them in the symbolic executor. Every solution gives the
-example (its context, its equilibrium as the draft) -> the expert plan; a failed one also gives
-(context + the executor's sentence, its equilibrium) -> the expert plan, and a share of the failures
+example (its context, its equilibrium as the draft) -> the expert plan, or, with `keep_working`,
+-> the equilibrium itself where it reaches the goal; a failed one also gives (context + the
+executor's sentence, its equilibrium) -> the expert plan, and a share of the failures
 (`keep`, per depth) is re-solved with that feedback, up to `depth` outer rounds deep. The model
 then trains one epoch on the round's examples, the earlier rounds' replayed with geometric decay
 (`replay_decay`), and a share of supervised examples (`supervised_mix`), continuing from where
@@ -48,6 +49,9 @@ class EquilibriumConfig:
     keep: tuple[float, ...] = (0.3, 0.4, 0.5)  # at most this share of the failures goes one round deeper, per depth
     replay_decay: float = 0.5  # an earlier round's examples are replayed with weight decay**age
     supervised_mix: float = 0.5  # supervised (Null draft) examples added, as a share of the round's own
+    # A solution that reaches the goal is the target of its own iterates, not the expert plan: rewriting a working plan
+    # into the expert's teaches the model that a draft is to be changed whatever it is, so only feedback can say when.
+    keep_working: bool = True
     batch_size: int = 8
     solve_batch: int = 16
     # The supervised stage's final rate. At 5e-4 the rounds cut single-pass SR on the validation houses 0.45 -> 0.34 (2e-4: 0.41).
@@ -91,7 +95,8 @@ def round_examples(model, tok, tasks: list[Example], cfg: EquilibriumConfig, pai
             # The equilibrium in its own context, and every other non-empty iterate the inner loop visited: a model
             # trained from scratch has never seen a draft, answers one with an empty plan and alternates between the
             # two, so the last iterate alone would teach it nothing but `Null` -> plan.
-            examples += [replace(s.example, draft=d) for d in dict.fromkeys((s.equilibrium, *s.drafts)) if d]
+            target = s.equilibrium if fb is None and cfg.keep_working else s.example.target
+            examples += [replace(s.example, draft=d, target=target) for d in dict.fromkeys((s.equilibrium, *s.drafts)) if d]
             if fb is not None:
                 examples.append(continued(s, fb))  # and with the executor's sentence
                 failed.append((s, fb))

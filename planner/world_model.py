@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from embodied.state.symbolic import SymbolicState
-from embodied.tasks.corrupt import Corruption, corrupt
+from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
 from planner.base import PlannerInput
 from planner.data import Example, Role
 from planner.equilibria import GOAL_UNMET, SUCCESS, Outcome, symbolic_trace
@@ -66,7 +66,7 @@ def world_model_examples(planner_examples: list[Example], corruptions: int, pair
                          role: Role = Role.WORLD_MODEL) -> list[Example]:  # fmt: skip
     """Expert plans, their corruptions and the planner's equilibria, each labelled symbolically."""
     rng = np.random.default_rng(seed)
-    kinds = list(Corruption)
+    kinds = DEFAULT_CORRUPTIONS
     out: list[Example] = []
     by_task = {e.task_id: e for e in planner_examples}
     for e in planner_examples:

@@ -60,9 +60,9 @@ def test_corrupted_plans_first_failures_agree(tasks, virtualhome_executor, virtu
     results = PeerResults()
     for task, start in tasks:
         run_task(cfg, task, start, results)
-    plans = sum(results.groups[k.value].plans for k in Corruption)
-    agree = sum(results.groups[k.value].first_failure_agree for k in Corruption)
-    assert plans == TASKS * len(Corruption) * 2 and agree / plans >= FIRST_FAILURE_FLOOR, (agree, plans)
+    plans = sum(results.groups[k.value].plans for k in cfg.corruptions)
+    agree = sum(results.groups[k.value].first_failure_agree for k in cfg.corruptions)
+    assert plans == TASKS * len(cfg.corruptions) * 2 and agree / plans >= FIRST_FAILURE_FLOOR, (agree, plans)
     assert "OTHER" not in results.classes and "expert" not in {g for by in results.classes.values() for g in by}
     result = summary(cfg, results, TASKS, 0)
     assert result["corrupted"]["first_failure_agree"] == agree and result["expert"]["step_agreement"] == 1.0
@@ -75,7 +75,24 @@ def test_corruptions_are_seeded_and_change_the_plan(tasks):
     for kind in Corruption:
         a = corrupt(task.expert_plan, kind, state, np.random.default_rng(3))
         assert a == corrupt(task.expert_plan, kind, state, np.random.default_rng(3))
-        assert len(a) == len(task.expert_plan) - (kind is Corruption.DROP_STEP) and a != task.expert_plan
+        assert len(a) == len(task.expert_plan) - (kind is Corruption.DROP_STEP) + (kind is Corruption.REPEAT_STEP) and a != task.expert_plan
+
+
+def test_a_same_class_replacement_names_another_object_of_that_class(tasks):
+    """The one changed argument is another node of the same class (a task with two of a class has one such slot)."""
+    from embodied.script.parser import parse_line
+
+    replaced = 0
+    for task, state in tasks:
+        for seed in range(3):
+            got = corrupt(task.expert_plan, Corruption.REPLACE_SAME_CLASS, state, np.random.default_rng(seed))
+            ((old, new),) = [(a, b) for a, b in zip(task.expert_plan, got, strict=True) if a != b]
+            before, after = [[o.id for o in parse_line(line).args] for line in (old, new)]
+            changed = [(x, y) for x, y in zip(before, after, strict=True) if x != y]
+            assert len(changed) == 1 and parse_line(old).verb == parse_line(new).verb
+            x, y = changed[0]
+            replaced += state.nodes[int(x)].class_name == state.nodes[int(y)].class_name
+    assert replaced >= len(tasks)  # most tasks have two of some class (rooms, cabinets, lamps)
     with pytest.raises(ValueError, match="valid: drop_step, swap_steps, replace_object"):
         Corruption.parse("shuffle")
 

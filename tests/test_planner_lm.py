@@ -3,6 +3,7 @@ batches, a model whose loss falls on a tiny batch, checkpoints, constrained deco
 `supervised` planner end to end (never the default model: that one is trained by its command)."""
 
 import re
+from dataclasses import replace as replace_
 
 import numpy as np
 import pytest
@@ -324,6 +325,33 @@ def test_equilibrium_rounds_run_end_to_end(tmp_path):
     assert len(pairs) >= 8 and all(p["feedback"] == symbolic_feedback(examples[p["task_id"]], p["plan"]) for p in pairs if p["depth"] == 0)
     loaded, _, manifest = load_checkpoint(out)
     assert manifest["stage"] == "equilibrium" and manifest["init"]["path"] == str(init)
+
+
+def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_where_it_fails(monkeypatch):
+    """A solution that reaches the goal is the target of its iterates (a working plan is kept, not rewritten
+    into the expert's); a failing one is taught the expert plan, with and without the executor's sentence."""
+    from planner import train_equilibrium
+    from planner.equilibria import Solution, symbolic_feedback
+    from planner.train_equilibrium import EquilibriumConfig, round_examples
+
+    task = kitchen_task()
+    goal = tuple((g.relation, g.node, g.target) for g in task.goal)
+    working = (f"[WALK] <kitchencabinet> ({IDS['cabinet']})", *PLAN)  # another plan that reaches the goal
+    failing = PLAN[:-1]  # never puts the apple in
+    tasks = [_example(goal=goal), replace_(_example(goal=goal), task_id="other")]
+    assert symbolic_feedback(tasks[0], working) is None and symbolic_feedback(tasks[0], failing) is not None
+    answers = {tasks[0].task_id: (failing, working), tasks[1].task_id: (working, failing)}
+
+    def solve(model, tok, examples, *args, **kw):
+        return [Solution(e, answers[e.task_id], True) for e in examples]
+
+    monkeypatch.setattr(train_equilibrium, "solve", solve)
+    for keep in (True, False):
+        examples, _ = round_examples(None, None, tasks, EquilibriumConfig(depth=1, keep_working=keep), [])
+        first = [e for e in examples if e.task_id == tasks[0].task_id]
+        second = [e for e in examples if e.task_id == "other"]
+        assert {e.draft for e in first} == {failing, working} and all(e.target == (working if keep else PLAN) for e in first)
+        assert all(e.target == PLAN for e in second) and any(e.feedback for e in second) and not any(e.feedback for e in first)
 
 
 def test_the_committed_checkpoints_load_fit_their_budget_and_say_how_they_were_made():

@@ -29,7 +29,7 @@ from embodied.execution.virtualhome_peer import load_evolving_graph, resources_d
 from embodied.manifest import write_manifest
 from embodied.state.declared import declared_state
 from embodied.state.symbolic import SymbolicState
-from embodied.tasks.corrupt import Corruption, corrupt
+from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, Corruption, corrupt
 from embodied.tasks.dataset import SPLITS, DatasetConfig, iter_tasks, split_plan
 from embodied.tasks.spec import TaskSpec, task_scene
 
@@ -42,7 +42,7 @@ class PeerBenchConfig:
 
     splits: tuple[str, ...] = HELD_OUT
     dataset: DatasetConfig = DatasetConfig()
-    corruptions: tuple[Corruption, ...] = tuple(Corruption)
+    corruptions: tuple[Corruption, ...] = DEFAULT_CORRUPTIONS
     per_corruption: int = 2  # corrupted copies of each expert plan per corruption kind
     seed: int = 0
     examples: int = 3  # examples kept per disagreement class

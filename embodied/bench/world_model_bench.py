@@ -21,7 +21,7 @@ from embodied.evaluation.evaluate import split_tasks
 from embodied.manifest import write_manifest
 from embodied.paths import ASSETS_DIR
 from embodied.state.symbolic import SymbolicState
-from embodied.tasks.corrupt import Corruption, corrupt
+from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
 from embodied.tasks.dataset import check_fresh
 
 HELD_OUT = ("novel_scene", "novel_task", "both_novel")
@@ -70,13 +70,14 @@ def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
     from planner.data import example_of
     from planner.equilibria import symbolic_outcome
 
-    rng, kinds, rows = np.random.default_rng(cfg.seed), list(Corruption), []
+    rng, kinds, rows = np.random.default_rng(cfg.seed), DEFAULT_CORRUPTIONS, []
     for split in cfg.splits:
         tasks = sorted(split_tasks(split, cfg.dataset), key=lambda t: t.id)[: cfg.tasks_per_split]
         check_fresh(tasks)  # a dataset the generator has moved on from: one line, not a traceback mid-run
         for task in tqdm(tasks, desc=f"world model on {split}", unit="task"):
             e = example_of(task)
-            plans = [e.target] + [corrupt(e.target, kinds[k % 3], SymbolicState.from_graph(e.graph), rng) for k in range(cfg.corruptions)]
+            start = SymbolicState.from_graph(e.graph)
+            plans = [e.target] + [corrupt(e.target, kinds[k % len(kinds)], start, rng) for k in range(cfg.corruptions)]
             for plan in plans:
                 kind, sentence = symbolic_outcome(e, plan)
                 pred_kind, pred = model.outcome(e.title, e.description, e.graph, list(plan))
