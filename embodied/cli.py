@@ -184,7 +184,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
     ep = EpisodeConfig(symbolic=args.symbolic, feedback=args.feedback, max_corrections=args.max_corrections,
                        goal_feedback=args.goal_feedback, replan_from=args.replan_from)  # fmt: skip
-    given = {"checkpoint": args.checkpoint, "max_iters": args.max_iters, "history": args.history}
+    given = {"checkpoint": args.checkpoint, "max_iters": args.max_iters, "history": args.history, "restarts": args.restarts}
     options = replace(PlannerOptions(), **{k: v for k, v in given.items() if v is not None})  # unset flags keep the planner defaults
     dataset = args.dataset
     if args.suite == "virtualhome":
@@ -431,6 +431,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint", default=None, help="the planner's checkpoint folder (learned planners)")
     p.add_argument("--max-iters", type=int, default=None, help="inner-iteration cap of iterative planners (default 20)")
     p.add_argument("--history", type=int, default=None, help="feedback sentences a planner keeps in its prompt, the last K (default 3)")
+    p.add_argument("--restarts", type=int, default=None,
+                   help="language-model planners: solve again from a sampled draft when a plan repeats one already tried, "
+                        "up to N times per call (default 0: the paper's protocol, a repeat ends the episode)")  # fmt: skip
     p.add_argument(
         "--goal-feedback",
         action=argparse.BooleanOptionalAction,

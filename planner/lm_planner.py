@@ -10,7 +10,8 @@ prefix, the first draft is sampled from `Null` (top-k, seeded), each next draft 
 greedily from the last, and it stops when a draft repeats the one before it or after
 `max_iters`; in a closed loop it re-solves from its last equilibrium. Decoding is greedy unless
 said otherwise and, by default, constrained to well-formed lines over the scene's objects
-(`planner.decoding`).
+(`planner.decoding`). With `PlannerOptions.restarts` (0 by default, the paper's protocol), any of
+them that comes back with a plan already tried solves again from a sampled `Null` draft.
 
 The checkpoint is `PlannerOptions.checkpoint`, or the committed default under
 `assets/checkpoints/`. Inference uses one torch thread unless $EMBODIED_TORCH_THREADS says
@@ -62,6 +63,7 @@ class LMPlanner:
         self.checkpoint_hash = checkpoint_hash(folder)
         self.scheme, self.classes = scheme_of(self.manifest), classes_of(self.manifest)
         self.options = options
+        self.rng = np.random.default_rng(options.seed)
         self.last_trace: PlanTrace | None = None
 
     def prefix(self, inp: PlannerInput) -> Context:
@@ -75,6 +77,29 @@ class LMPlanner:
         grammar = PlanGrammar(self.tok, graph) if self.options.constrained else None
         return Context(cache, self.tok.encode(header), grammar, ids)
 
+    def plan(self, inp: PlannerInput) -> list[str]:
+        """The planner's solution from its last plan (None: from `Null`). With `restarts`, a solution that
+        repeats a plan already tried (executed, or judged by the world model) is solved again from a
+        sampled `Null` draft, up to `restarts` times; the trace keeps every draft."""
+        ctx = self.prefix(inp)
+        trace = self.solve(ctx, tuple(inp.previous_plans[-1]) if inp.previous_plans else None, sampled=False)
+        tried = {tuple(p) for p in inp.previous_plans}
+        for _ in range(self.options.restarts):
+            if trace.drafts[-1] not in tried:
+                break
+            tried.add(trace.drafts[-1])
+            trace = trace.then(self.solve(ctx, None, sampled=True))
+        self.last_trace = trace
+        return list(trace.drafts[-1])
+
+    def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
+        """The plan for one context from `start` (the last plan; None: none yet); `sampled`: from a sampled `Null` draft."""
+        raise NotImplementedError
+
+    def sampling(self, sampled: bool) -> tuple[int | None, np.random.Generator | None]:
+        """(top_k, rng) of a draft: sampled from the most likely tokens with the planner's seeded generator, or greedy."""
+        return (FIRST_DRAFT_TOP_K, self.rng) if sampled else (None, None)
+
     def draft(self, ctx: Context, previous: tuple[str, ...] | None, top_k: int | None = None, rng: np.random.Generator | None = None):
         """(lines in scene ids, forward passes, tokens written) of one draft after `previous` (None: the Null draft)."""
         shown = ctx.ids.lines(previous) if ctx.ids and previous else previous
@@ -86,10 +111,10 @@ class LMPlanner:
 class SupervisedPlanner(LMPlanner):
     name = "supervised"
 
-    def plan(self, inp: PlannerInput) -> list[str]:
-        lines, passes, written = self.draft(self.prefix(inp), None)
-        self.last_trace = PlanTrace((lines,), False, passes + 1, written)
-        return list(lines)
+    def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
+        """One draft from `Null` (the supervised model re-plans from scratch, the feedback in its prompt)."""
+        lines, passes, written = self.draft(ctx, None, *self.sampling(sampled))
+        return PlanTrace((lines,), False, passes + 1, written)
 
 
 class SelfRefinePlanner(LMPlanner):
@@ -97,11 +122,9 @@ class SelfRefinePlanner(LMPlanner):
 
     name = "self-refine"
 
-    def plan(self, inp: PlannerInput) -> list[str]:
-        previous = inp.previous_plans[-1] if inp.previous_plans else None
-        lines, passes, written = self.draft(self.prefix(inp), previous)
-        self.last_trace = PlanTrace((lines,), False, passes + 1, written)
-        return list(lines)
+    def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
+        lines, passes, written = self.draft(ctx, None if sampled else start, *self.sampling(sampled))
+        return PlanTrace((lines,), False, passes + 1, written)
 
 
 class EquilibriumPlanner(LMPlanner):
@@ -111,16 +134,11 @@ class EquilibriumPlanner(LMPlanner):
     name = "equilibrium"
     default_checkpoint = "planner-equilibrium"
 
-    def __init__(self, options: PlannerOptions):
-        super().__init__(options)
-        self.rng = np.random.default_rng(options.seed)
-
-    def plan(self, inp: PlannerInput) -> list[str]:
-        ctx = self.prefix(inp)
-        passes, written = 1, 0
-        draft = inp.previous_plans[-1] if inp.previous_plans else None
-        if draft is None:  # x_0 = f(Null, c), sampled
-            draft, p, w = self.draft(ctx, None, FIRST_DRAFT_TOP_K, self.rng)
+    def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
+        """The fixed point from `start`, or (None) from a first draft x_0 = f(Null, c), sampled as the paper does."""
+        passes, written, draft = 1, 0, None if sampled else start
+        if draft is None:
+            draft, p, w = self.draft(ctx, None, *self.sampling(True))
             passes, written = passes + p, written + w
         drafts, converged = [draft], False
         for _ in range(self.options.max_iters - 1):
@@ -131,5 +149,4 @@ class EquilibriumPlanner(LMPlanner):
                 converged = True
                 break
             draft = nxt
-        self.last_trace = PlanTrace(tuple(drafts), converged, passes, written)
-        return list(drafts[-1])
+        return PlanTrace(tuple(drafts), converged, passes, written)

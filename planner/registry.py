@@ -23,6 +23,9 @@ class PlannerOptions:
     history: int = 3  # feedback sentences kept in the prompt (the last K)
     seed: int = 0  # sampling seed of the first draft
     constrained: bool = True  # decode only well-formed lines over the scene's objects (language-model planners)
+    # Language-model planners: a plan that repeats one already tried is solved again from a sampled draft, up to this many
+    # times per call. 0 is the paper's protocol (a repeated equilibrium ends the episode).
+    restarts: int = 0
 
 
 def _language_model(cls_name: str) -> Callable[[PlannerOptions], Planner]:

@@ -49,9 +49,11 @@ class EquilibriumConfig:
     keep: tuple[float, ...] = (0.3, 0.4, 0.5)  # at most this share of the failures goes one round deeper, per depth
     replay_decay: float = 0.5  # an earlier round's examples are replayed with weight decay**age
     supervised_mix: float = 0.5  # supervised (Null draft) examples added, as a share of the round's own
-    # A solution that reaches the goal is the target of its own iterates, not the expert plan: rewriting a working plan
-    # into the expert's teaches the model that a draft is to be changed whatever it is, so only feedback can say when.
-    keep_working: bool = True
+    # A solution that reaches the goal as the target of its own iterates, not the expert plan, so that a working draft is kept
+    # and only feedback says when to change one. Off, as the committed rounds were trained: from the committed supervised
+    # model, two rounds with it solved 0.375 of the validation houses' tasks first and 0.391 within 3 corrections (0.42 / 0.43
+    # for the supervised model itself).
+    keep_working: bool = False
     batch_size: int = 8
     solve_batch: int = 16
     # The supervised stage's final rate. At 5e-4 the rounds cut single-pass SR on the validation houses 0.45 -> 0.34 (2e-4: 0.41).

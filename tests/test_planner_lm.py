@@ -11,7 +11,7 @@ import torch
 
 from embodied.state.declared import declared_state
 from embodied.state.symbolic import SymbolicState
-from planner.base import PlannerInput
+from planner.base import PlannerInput, PlanTrace
 from planner.data import IGNORE, Batcher, Example, collate, encode, relabel
 from planner.decoding import PlanGrammar, PrefixCache, decode
 from planner.labels import ID_CLASSES, LABELS, PER_CLASS, IdScheme, class_ids, classes_of, mentioned, model_ids
@@ -273,6 +273,31 @@ def test_the_equilibrium_planner_iterates_to_a_fixed_point_or_its_cap(tokenizer,
     capped = make_planner("equilibrium", PlannerOptions(checkpoint=str(tmp_path), max_iters=1))
     capped.plan(inp)
     assert capped.last_trace.inner_iterations == 1 and not capped.last_trace.converged
+
+
+@pytest.mark.parametrize("name", ["supervised", "self-refine", "equilibrium"])
+def test_a_plan_already_tried_is_solved_again_from_a_sampled_draft_up_to_restarts(name, tokenizer, tmp_path):
+    """With `restarts`, a solution that repeats a tried plan is solved again from a sampled `Null` draft until it is new
+    or the restarts run out; the trace keeps every draft and counts the restarts; a new plan is never re-solved."""
+    save_checkpoint(tmp_path, build_model(TINY, tokenizer, seed=0), tokenizer, {"stage": "test"})
+    task = kitchen_task()
+    other = PLAN[:-1]
+    inp = PlannerInput(task.id, task.title, task.description, "", GRAPH, previous_plans=(other, PLAN), feedback=("a", "b"))
+    for restarts, answers, want, restarted in ((3, (PLAN, other, PLAN[:1]), PLAN[:1], 2), (1, (PLAN, other), other, 1),
+                                               (0, (PLAN,), PLAN, 0), (3, (PLAN[:2],), PLAN[:2], 0)):  # fmt: skip
+        planner = make_planner(name, PlannerOptions(checkpoint=str(tmp_path), restarts=restarts))
+        calls = []
+
+        def solve(ctx, start, sampled, answers=answers, calls=calls):
+            calls.append((start, sampled))
+            return PlanTrace((answers[len(calls) - 1],), True, 2, 5)
+
+        planner.solve = solve
+        assert planner.plan(inp) == list(want)
+        assert calls[0] == (PLAN, False) and all(c == (None, True) for c in calls[1:]) and len(calls) == restarted + 1
+        trace = planner.last_trace
+        assert trace.restarts == restarted and trace.drafts == answers[: restarted + 1] and trace.forward_passes == 2 * (restarted + 1)
+        assert trace.to_json()["restarts"] == restarted
 
 
 def test_batched_decoding_writes_what_one_at_a_time_decoding_writes(tokenizer):

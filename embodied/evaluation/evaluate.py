@@ -89,6 +89,8 @@ def _check_planner_options(o: PlannerOptions) -> None:
         raise UsageError(f"max_iters must be 1 or more, not {o.max_iters}")
     if o.history < 0:
         raise UsageError(f"history must be 0 or more, not {o.history}")
+    if o.restarts < 0:
+        raise UsageError(f"restarts must be 0 or more, not {o.restarts}")
     if o.checkpoint is not None and not Path(o.checkpoint).is_dir():
         raise UsageError(f"checkpoint {o.checkpoint} is not a folder; give the folder `embodied train` wrote")
 
