@@ -7,7 +7,8 @@
 
 What a planner costs, per episode: planner calls and seconds, world-model calls, actions executed
 (`env_interactions`), and for planners with a `PlanTrace` the model's forward passes and generated
-tokens; `mean_inner_iterations` is per planner call, over the calls that have a trace.
+tokens; `mean_inner_iterations` (every draft, restarts' included) and `restarts_per_planner_call`
+are per planner call, over the calls that have a trace.
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ def costs(records: list[dict]) -> dict:
     return {
         "mean_inner_iterations": _mean(t["inner_iterations"] for t in traces) if traces else None,  # None: no planner traced
         "traced_planner_calls": len(traces),
+        "restarts_per_planner_call": _mean(t.get("restarts", 0) for t in traces) if traces else None,  # `--restarts`
         "planner_calls_per_episode": _mean(r["planner_calls"] for r in records),
         "planner_s_per_episode": _mean(r["planner_seconds"] for r in records),
         "forward_passes_per_episode": _mean(r["forward_passes"] for r in records),
