@@ -79,13 +79,13 @@ class LMPlanner:
 
     def plan(self, inp: PlannerInput) -> list[str]:
         """The planner's solution from its last plan (None: from `Null`). With `restarts`, a solution that
-        repeats a plan already tried (executed, or judged by the world model) is solved again from a
-        sampled `Null` draft, up to `restarts` times; the trace keeps every draft."""
+        repeats a plan already tried (executed, or judged by the world model), or is empty, is solved
+        again from a sampled `Null` draft, up to `restarts` times; the trace keeps every draft."""
         ctx = self.prefix(inp)
         trace = self.solve(ctx, tuple(inp.previous_plans[-1]) if inp.previous_plans else None, sampled=False)
         tried = {tuple(p) for p in inp.previous_plans}
         for _ in range(self.options.restarts):
-            if trace.drafts[-1] not in tried:
+            if trace.drafts[-1] and trace.drafts[-1] not in tried:
                 break
             tried.add(trace.drafts[-1])
             trace = trace.then(self.solve(ctx, None, sampled=True))

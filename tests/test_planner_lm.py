@@ -277,14 +277,15 @@ def test_the_equilibrium_planner_iterates_to_a_fixed_point_or_its_cap(tokenizer,
 
 @pytest.mark.parametrize("name", ["supervised", "self-refine", "equilibrium"])
 def test_a_plan_already_tried_is_solved_again_from_a_sampled_draft_up_to_restarts(name, tokenizer, tmp_path):
-    """With `restarts`, a solution that repeats a tried plan is solved again from a sampled `Null` draft until it is new
-    or the restarts run out; the trace keeps every draft and counts the restarts; a new plan is never re-solved."""
+    """With `restarts`, a solution that repeats a tried plan (or is empty) is solved again from a sampled `Null` draft until
+    it is new or the restarts run out; the trace keeps every draft and counts the restarts; a new plan is never re-solved."""
     save_checkpoint(tmp_path, build_model(TINY, tokenizer, seed=0), tokenizer, {"stage": "test"})
     task = kitchen_task()
     other = PLAN[:-1]
     inp = PlannerInput(task.id, task.title, task.description, "", GRAPH, previous_plans=(other, PLAN), feedback=("a", "b"))
-    for restarts, answers, want, restarted in ((3, (PLAN, other, PLAN[:1]), PLAN[:1], 2), (1, (PLAN, other), other, 1),
-                                               (0, (PLAN,), PLAN, 0), (3, (PLAN[:2],), PLAN[:2], 0)):  # fmt: skip
+    cases = ((3, (PLAN, other, PLAN[:1]), PLAN[:1], 2), (1, (PLAN, other), other, 1), (0, (PLAN,), PLAN, 0),
+             (3, (PLAN[:2],), PLAN[:2], 0), (3, ((), PLAN[:2]), PLAN[:2], 1))  # fmt: skip
+    for restarts, answers, want, restarted in cases:
         planner = make_planner(name, PlannerOptions(checkpoint=str(tmp_path), restarts=restarts))
         calls = []
 
