@@ -362,8 +362,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     options: dict = {}  # what only some benches take
     if args.checkpoint is not None:
-        if args.target != "world-model":
-            raise UsageError(f"--checkpoint applies to `bench world-model` only, not `bench {args.target}`")
+        if args.target not in ("world-model", "feedback"):
+            raise UsageError(f"--checkpoint applies to `bench world-model` and `bench feedback` only, not `bench {args.target}`")
         if not Path(args.checkpoint).is_dir():
             raise UsageError(f"--checkpoint {args.checkpoint}: no such checkpoint folder")
         options["checkpoint"] = args.checkpoint
@@ -539,7 +539,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="worker processes (bench skills)")
     p.add_argument("--fresh-scenes", type=int, default=None, help="bench skills: N houses never used before, drawn with --seed")
     p.add_argument("--seed", type=int, default=0, help="the draw of --fresh-scenes")
-    p.add_argument("--checkpoint", default=None, help="bench world-model: the checkpoint folder (default: the committed world model)")
+    p.add_argument("--checkpoint", default=None,
+                   help="bench world-model / feedback: the checkpoint folder (default: the committed one)")  # fmt: skip
     p.set_defaults(func=cmd_bench)
     return parser
 

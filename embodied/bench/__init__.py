@@ -18,6 +18,7 @@ BENCHES: dict[str, str] = {
     "readout": "embodied.bench.readout_bench",
     "peer": "embodied.bench.peer_bench",
     "world-model": "embodied.bench.world_model_bench",
+    "feedback": "embodied.bench.feedback_bench",
 }
 
 
