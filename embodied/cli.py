@@ -372,7 +372,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
             raise UsageError(f"--fresh-scenes applies to `bench skills` only, not `bench {args.target}`")
         options["fresh"] = (args.fresh_scenes, args.seed)
     result = bench_main(args.target)(args.quick, Path(args.json), args.workers, **options)
-    print(json.dumps({k: v for k, v in result.items() if k not in ("per_seed", "infeasible_mistakes", "cases")}, indent=2))
+    print(json.dumps({k: v for k, v in result.items() if k not in ("per_seed", "infeasible_mistakes", "cases", "per_task")}, indent=2))
     print(f"wrote {args.json}")
     return 0
 
