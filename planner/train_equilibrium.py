@@ -6,7 +6,7 @@ Each round draws training tasks, solves their equilibria from `Null` with the cu
 (`equilibria.solve`), and executes them in the symbolic executor. Every solution gives the
 example (its context, its equilibrium as the draft) -> the expert plan, or, with `keep_working`,
 -> the equilibrium itself where it reaches the goal; a failed one also gives (context + the
-executor's sentence, its equilibrium) -> the expert plan, and a share of the failures
+executor's sentence, its equilibrium) -> the expert plan (with `blind_repairs` off, only that), and a share of the failures
 (`keep`, per depth) is re-solved with that feedback, up to `depth` outer rounds deep. The model
 then trains one epoch on the round's examples, the earlier rounds' replayed with geometric decay
 (`replay_decay`), and a share of supervised examples (`supervised_mix`), continuing from where
@@ -54,6 +54,10 @@ class EquilibriumConfig:
     # model, two rounds with it solved 0.375 of the validation houses' tasks first and 0.391 within 3 corrections (0.42 / 0.43
     # for the supervised model itself).
     keep_working: bool = False
+    # A failed solution's iterates, without feedback, -> the expert plan (the paper's). Off, a draft is rewritten only where the
+    # executor's sentence says why: the model can always rewrite its own plan from the prompt alone, so without the sentence
+    # such an example teaches it to edit a draft blindly, and with it, the examples the sentence is needed for are a small share.
+    blind_repairs: bool = True
     batch_size: int = 8
     solve_batch: int = 16
     # The supervised stage's final rate. At 5e-4 the rounds cut single-pass SR on the validation houses 0.45 -> 0.34 (2e-4: 0.41).
@@ -98,7 +102,8 @@ def round_examples(model, tok, tasks: list[Example], cfg: EquilibriumConfig, pai
             # trained from scratch has never seen a draft, answers one with an empty plan and alternates between the
             # two, so the last iterate alone would teach it nothing but `Null` -> plan.
             target = s.equilibrium if fb is None and cfg.keep_working else s.example.target
-            examples += [replace(s.example, draft=d, target=target) for d in dict.fromkeys((s.equilibrium, *s.drafts)) if d]
+            if fb is None or cfg.blind_repairs:
+                examples += [replace(s.example, draft=d, target=target) for d in dict.fromkeys((s.equilibrium, *s.drafts)) if d]
             if fb is not None:
                 examples.append(continued(s, fb))  # and with the executor's sentence
                 failed.append((s, fb))

@@ -355,7 +355,8 @@ def test_equilibrium_rounds_run_end_to_end(tmp_path):
 
 def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_where_it_fails(monkeypatch):
     """A solution that reaches the goal is the target of its iterates (a working plan is kept, not rewritten
-    into the expert's); a failing one is taught the expert plan, with and without the executor's sentence."""
+    into the expert's); a failing one is taught the expert plan, with and without the executor's sentence
+    (only with it when blind repairs are off)."""
     from planner import train_equilibrium
     from planner.equilibria import Solution, symbolic_feedback
     from planner.train_equilibrium import EquilibriumConfig, round_examples
@@ -378,6 +379,11 @@ def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_whe
         second = [e for e in examples if e.task_id == "other"]
         assert {e.draft for e in first} == {failing, working} and all(e.target == (working if keep else PLAN) for e in first)
         assert all(e.target == PLAN for e in second) and any(e.feedback for e in second) and not any(e.feedback for e in first)
+    # Without blind repairs, a failing solution teaches only (its equilibrium + the executor's sentence) -> the expert plan.
+    examples, _ = round_examples(None, None, tasks, EquilibriumConfig(depth=1, keep_working=True, blind_repairs=False), [])
+    second = [e for e in examples if e.task_id == "other"]
+    assert [(e.draft, e.target) for e in second] == [(failing, PLAN)] and second[0].feedback == (symbolic_feedback(tasks[1], failing),)
+    assert {e.draft for e in examples if e.task_id == tasks[0].task_id} == {failing, working}
 
 
 def test_the_feedback_bench_follows_each_task_until_it_succeeds_repeats_itself_or_runs_out(monkeypatch):
