@@ -12,6 +12,10 @@ then trains one epoch on the round's examples, the earlier rounds' replayed with
 (`replay_decay`), and a share of supervised examples (`supervised_mix`), continuing from where
 the last round left it. Every (plan, feedback) pair seen is kept for the world model
 (`world_model_pairs.jsonl`). The run writes the checkpoint, `rounds.json` and `rounds.png`.
+
+Two defaults depart from the paper: a working equilibrium is kept (`keep_working`), and a failed
+one is taught only together with its sentence (`blind_repairs` off). With the paper's settings the
+rounds lowered SR here and the model wrote the same equilibrium again after most failures.
 """
 
 from __future__ import annotations
@@ -42,22 +46,22 @@ class EquilibriumConfig:
     init: str = "runs/train/supervised"  # the supervised checkpoint the rounds start from
     out: str = "runs/train/equilibrium"
     data: TrainingData | VirtualHomeTrainingData = field(default_factory=TrainingData)
-    rounds: int = 2  # the paper ran 6; two of 256 tasks fit this CPU's two-hour budget with the supervised stage
-    tasks_per_round: int = 256
+    rounds: int = 6  # the paper's; about 8 minutes each on this CPU
+    tasks_per_round: int = 512
     max_iters: int = 10  # inner-loop cap while training (the paper's)
     depth: int = 3  # outer rounds a failure is re-solved with its feedback
     keep: tuple[float, ...] = (0.3, 0.4, 0.5)  # at most this share of the failures goes one round deeper, per depth
     replay_decay: float = 0.5  # an earlier round's examples are replayed with weight decay**age
     supervised_mix: float = 0.5  # supervised (Null draft) examples added, as a share of the round's own
     # A solution that reaches the goal as the target of its own iterates, not the expert plan, so that a working draft is kept
-    # and only feedback says when to change one. Off, as the committed rounds were trained: from the committed supervised
-    # model, two rounds with it solved 0.375 of the validation houses' tasks first and 0.391 within 3 corrections (0.42 / 0.43
-    # for the supervised model itself).
-    keep_working: bool = False
+    # and only feedback says when to change one.
+    keep_working: bool = True
     # A failed solution's iterates, without feedback, -> the expert plan (the paper's). Off, a draft is rewritten only where the
     # executor's sentence says why: the model can always rewrite its own plan from the prompt alone, so without the sentence
     # such an example teaches it to edit a draft blindly, and with it, the examples the sentence is needed for are a small share.
-    blind_repairs: bool = True
+    # With both paper settings (keep_working off, blind repairs on) the rounds lowered SR on the validation houses and the
+    # model wrote the same equilibrium again after most failures; BENCHMARKS.md, "Planners", has the figures.
+    blind_repairs: bool = False
     batch_size: int = 8
     solve_batch: int = 16
     # The supervised stage's final rate. At 5e-4 the rounds cut single-pass SR on the validation houses 0.45 -> 0.34 (2e-4: 0.41).
