@@ -374,11 +374,12 @@ def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_whe
 
     monkeypatch.setattr(train_equilibrium, "solve", solve)
     for keep in (True, False):
-        examples, _ = round_examples(None, None, tasks, EquilibriumConfig(depth=1, keep_working=keep), [])
+        examples, _ = round_examples(None, None, tasks, EquilibriumConfig(depth=1, keep_working=keep, blind_repairs=True), [])
         first = [e for e in examples if e.task_id == tasks[0].task_id]
         second = [e for e in examples if e.task_id == "other"]
         assert {e.draft for e in first} == {failing, working} and all(e.target == (working if keep else PLAN) for e in first)
         assert all(e.target == PLAN for e in second) and any(e.feedback for e in second) and not any(e.feedback for e in first)
+        assert any(not e.feedback for e in second)  # the paper's blind repair: the failed iterates without the sentence
     # Without blind repairs, a failing solution teaches only (its equilibrium + the executor's sentence) -> the expert plan.
     examples, _ = round_examples(None, None, tasks, EquilibriumConfig(depth=1, keep_working=True, blind_repairs=False), [])
     second = [e for e in examples if e.task_id == "other"]
