@@ -52,6 +52,7 @@ class PlanTrace:
     forward_passes: int  # model forward passes over all drafts (prefill and decoding steps)
     generated_tokens: int  # tokens decoded over all drafts
     restarts: int = 0  # solves begun again from a sampled draft because the last repeated a plan already tried
+    cycle: int = 0  # the period of the cycle the last solve's drafts entered (0: none); its last draft was not decoded again
 
     @property
     def inner_iterations(self) -> int:
@@ -60,11 +61,12 @@ class PlanTrace:
     def then(self, restart: PlanTrace) -> PlanTrace:
         """This trace followed by a restart's: every draft kept, costs added, converged as the restart."""
         return PlanTrace(self.drafts + restart.drafts, restart.converged, self.forward_passes + restart.forward_passes,
-                         self.generated_tokens + restart.generated_tokens, self.restarts + restart.restarts + 1)  # fmt: skip
+                         self.generated_tokens + restart.generated_tokens, self.restarts + restart.restarts + 1, restart.cycle)  # fmt: skip
 
     def to_json(self) -> dict:
-        return {"drafts": [list(d) for d in self.drafts], "converged": self.converged, "inner_iterations": self.inner_iterations,
-                "forward_passes": self.forward_passes, "generated_tokens": self.generated_tokens, "restarts": self.restarts}  # fmt: skip
+        return {"drafts": [list(d) for d in self.drafts], "converged": self.converged, "cycle": self.cycle,
+                "inner_iterations": self.inner_iterations, "forward_passes": self.forward_passes,
+                "generated_tokens": self.generated_tokens, "restarts": self.restarts}  # fmt: skip
 
 
 class Planner(Protocol):

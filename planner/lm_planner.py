@@ -8,7 +8,10 @@ plan as the draft, once per round, with no equilibrium training behind it. `equi
 the paper's fixed point x_{t+1} = f(x_t, c): the context c (task, scene, feedback) is the cached
 prefix, the first draft is sampled from `Null` (top-k, seeded), each next draft is decoded
 greedily from the last, and it stops when a draft repeats the one before it or after
-`max_iters`; in a closed loop it re-solves from its last equilibrium. Decoding is greedy unless
+`max_iters`; in a closed loop it re-solves from its last equilibrium. A greedy draft depends only
+on the draft before it and the context, so once a draft repeats an earlier one the iterates cycle
+for good: the solve then stops and returns the iterate the cap would have ended on (`cycle_end`),
+the same plan without decoding the rest of the cycle again. Decoding is greedy unless
 said otherwise and, by default, constrained to well-formed lines over the scene's objects
 (`planner.decoding`). With `PlannerOptions.restarts` (0 by default, the paper's protocol), any of
 them that comes back with a plan already tried solves again from a sampled `Null` draft.
@@ -140,7 +143,7 @@ class EquilibriumPlanner(LMPlanner):
         if draft is None:
             draft, p, w = self.draft(ctx, None, *self.sampling(True))
             passes, written = passes + p, written + w
-        drafts, converged = [draft], False
+        drafts, converged, cycle = [draft], False, 0
         for _ in range(self.options.max_iters - 1):
             nxt, p, w = self.draft(ctx, draft)
             passes, written = passes + p, written + w
@@ -148,5 +151,22 @@ class EquilibriumPlanner(LMPlanner):
             if nxt == draft:
                 converged = True
                 break
+            end = cycle_end(drafts, self.options.max_iters)
+            if end is not None:
+                cycle = len(drafts) - 1 - drafts.index(nxt)
+                drafts += [drafts[end]] if drafts[end] != nxt else []
+                break
             draft = nxt
-        return PlanTrace(tuple(drafts), converged, passes, written)
+        return PlanTrace(tuple(drafts), converged, passes, written, cycle=cycle)
+
+
+def cycle_end(drafts: list[tuple[str, ...]], max_iters: int) -> int | None:
+    """Where a cycling inner loop would stop: when the last of `drafts` (drafts[0] the start, each
+    next one decoded from the one before) repeats an earlier draft, the iterates repeat with that
+    period from then on, and the index of the one that running on to `max_iters` drafts would end
+    on is returned; None when the last draft is new."""
+    first = drafts.index(drafts[-1])
+    if first == len(drafts) - 1:
+        return None
+    period = len(drafts) - 1 - first
+    return first + (max_iters - 1 - first) % period

@@ -275,6 +275,38 @@ def test_the_equilibrium_planner_iterates_to_a_fixed_point_or_its_cap(tokenizer,
     assert capped.last_trace.inner_iterations == 1 and not capped.last_trace.converged
 
 
+def test_a_cycling_inner_loop_stops_at_the_repeat_and_returns_the_plan_the_cap_would_end_on(tokenizer, tmp_path):
+    """Greedy drafts are a function of the draft before them, so a draft seen before means a cycle:
+    the solve stops there, having decoded less, with the plan that iterating to `max_iters` gives."""
+    save_checkpoint(tmp_path, build_model(TINY, tokenizer, seed=0), tokenizer, {"stage": "test"})
+    task = kitchen_task()
+    plans = [PLAN[:k] for k in range(1, len(PLAN) + 1)]
+    maps = ({0: 1, 1: 2, 2: 1}, {0: 1, 1: 2, 2: 3, 3: 1}, {0: 0}, {0: 1, 1: 0}, {0: 1, 1: 2, 2: 2})  # cycles of 2, 3; fixed points
+    for step in maps:
+        for cap in (2, 3, 4, 7, 20):
+            planner = make_planner("equilibrium", PlannerOptions(checkpoint=str(tmp_path), max_iters=cap))
+            decoded = []
+
+            def draft(ctx, previous, top_k=None, rng=None, step=step, decoded=decoded):
+                decoded.append(previous)
+                return plans[step[plans.index(previous)]], 1, 1
+
+            planner.draft = draft
+            inp = PlannerInput(task.id, task.title, task.description, "", GRAPH, previous_plans=(plans[0],), feedback=("a",))
+            brute, x = [plans[0]], plans[0]
+            for _ in range(cap - 1):  # the loop without the shortcut
+                x = plans[step[plans.index(x)]]
+                brute.append(x)
+                if brute[-1] == brute[-2]:
+                    break
+            assert planner.plan(inp) == list(brute[-1]), (step, cap)
+            trace = planner.last_trace
+            repeat = next((i for i in range(1, len(brute)) if brute[i] in brute[: i - 1]), None)  # a cycle longer than 1
+            assert trace.converged == (len(brute) > 1 and brute[-1] == brute[-2])
+            assert len(decoded) == (repeat if repeat is not None else len(brute) - 1)
+            assert trace.cycle == (0 if repeat is None else repeat - brute.index(brute[repeat]))
+
+
 @pytest.mark.parametrize("name", ["supervised", "self-refine", "equilibrium"])
 def test_a_plan_already_tried_is_solved_again_from_a_sampled_draft_up_to_restarts(name, tokenizer, tmp_path):
     """With `restarts`, a solution that repeats a tried plan (or is empty) is solved again from a sampled `Null` draft until

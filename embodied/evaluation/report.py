@@ -169,6 +169,12 @@ def write_report(folder: Path) -> Path:
     return path
 
 
+def _settled(trace: dict) -> str:
+    if trace.get("converged"):
+        return "converged"
+    return f"cycling with period {trace['cycle']}" if trace.get("cycle") else "not converged"
+
+
 def episode_section(record: dict) -> list[str]:
     """Each planner call of one episode: its plan (an iterative planner's equilibrium), its inner
     iterations, what the world model predicted, and what executing it gave."""
@@ -177,7 +183,7 @@ def episode_section(record: dict) -> list[str]:
         trace = rnd.get("trace") or {}
         head = f"### Call {k} (environment round {rnd['round']})"
         if trace:
-            head += f": {trace.get('inner_iterations')} inner iterations, {'converged' if trace.get('converged') else 'not converged'}"
+            head += f": {trace.get('inner_iterations')} inner iterations, {_settled(trace)}"
         lines += [head, "", "```", *(rnd["plan"] or ["(an empty plan)"]), "```", ""]
         if rnd.get("wm_asked"):
             lines.append(f"- world model: {rnd.get('wm_prediction') or 'predicts success'}")
