@@ -12,8 +12,10 @@ before it and their verdicts in view, and every step of every plan is a label. A
 world model reads the plan with `ok` after each step in one forward pass and writes the outcome
 from the first step it would not pass.
 Its training pairs come from the training houses only: expert plans (success), seeded
-corruptions of them (a step dropped, two swapped, an object replaced), and the planner's own
-equilibria from its training rounds, every one labelled by the symbolic executor. `LearnedWorldModel`
+corruptions of them (`Corruption`: a step dropped, two swapped, an object replaced, ...), expert
+plans with steps inserted and plans drawn step by step from what the state allows
+(`embodied.tasks.random_plans`: so that a verdict rests on the rules, not on a template's order),
+and the planner's own equilibria from its training rounds, every one labelled by the symbolic executor. `LearnedWorldModel`
 is what `--world-model DIR` loads; `embodied bench world-model` scores it on held-out tasks.
 """
 
@@ -26,7 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from embodied.state.symbolic import SymbolicState
-from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
+from embodied.tasks.corrupt import Corruption, corrupt
+from embodied.tasks.random_plans import random_plan, with_inserted_steps
 from planner.base import PlannerInput
 from planner.data import Example, Role
 from planner.equilibria import GOAL_UNMET, SUCCESS, Outcome, symbolic_trace
@@ -42,11 +45,14 @@ MAX_OUTCOME_TOKENS = 96
 
 @dataclass(frozen=True)
 class WorldModelConfig:
-    # The committed world model: a step world model, class ids, no state variants, 3 epochs (`embodied train world-model`).
-    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0, ids=IdScheme.CLASS))
+    # The committed world model: a step world model, class ids, no state variants, 2 epochs (`embodied train world-model`).
+    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=2.0, ids=IdScheme.CLASS))
     data: TrainingData | VirtualHomeTrainingData = field(default_factory=lambda: TrainingData(state_variants=0))
     role: Role = Role.STEP_WORLD_MODEL  # STEP_WORLD_MODEL: a verdict after each step; WORLD_MODEL: the outcome after the whole plan
-    corruptions: int = 2  # corrupted copies of each expert plan (kinds in turn)
+    corruptions: int = 2  # corrupted copies of each expert plan
+    corruption_kinds: tuple[Corruption, ...] = tuple(Corruption)  # taken in turn over all the copies
+    inserted: int = 1  # copies of each expert plan with steps inserted (`random_plans.with_inserted_steps`)
+    random_plans: int = 1  # plans drawn step by step from each task's start (`random_plans.random_plan`)
     pairs: str | None = None  # a planner's rounds' world_model_pairs.jsonl: its equilibria, labelled too
     seed: int = 0
 
@@ -62,35 +68,40 @@ def outcome_example(example: Example, plan: tuple[str, ...], outcome: Outcome, r
     return replace(example, role=role, draft=tuple(plan), feedback=(), target=lines)
 
 
-def world_model_examples(planner_examples: list[Example], corruptions: int, pairs: list[dict], seed: int,
-                         role: Role = Role.WORLD_MODEL) -> list[Example]:  # fmt: skip
-    """Expert plans, their corruptions and the planner's equilibria, each labelled symbolically."""
+def world_model_examples(planner_examples: list[Example], cfg: WorldModelConfig, pairs: list[dict], seed: int) -> list[Example]:
+    """Expert plans, their corruptions, inserted-step and random plans (`cfg` says how many of each)
+    and the planner's equilibria, each labelled symbolically."""
     rng = np.random.default_rng(seed)
-    kinds = DEFAULT_CORRUPTIONS
+    kinds, drawn = cfg.corruption_kinds, 0
+    if cfg.corruptions and not kinds:
+        raise ValueError(f"WorldModelConfig.corruption_kinds is empty; valid: {', '.join(c.value for c in Corruption)}")
     out: list[Example] = []
     by_task = {e.task_id: e for e in planner_examples}
     for e in planner_examples:
-        plans = [e.target]
+        plans, state = [e.target], SymbolicState.from_graph(e.graph)
         if len(e.target) >= 2:
-            state = SymbolicState.from_graph(e.graph)
-            plans += [corrupt(e.target, kinds[k % len(kinds)], state, rng) for k in range(corruptions)]
-        out += [outcome_example(e, p, symbolic_trace(e, p), role) for p in plans]
+            plans += [corrupt(e.target, kinds[(drawn + k) % len(kinds)], state, rng) for k in range(cfg.corruptions)]
+            drawn += cfg.corruptions
+        plans += [with_inserted_steps(e.target, state, rng) for _ in range(cfg.inserted)]
+        plans += [p for p in (random_plan(state, rng) for _ in range(cfg.random_plans)) if p]
+        out += [outcome_example(e, p, symbolic_trace(e, p), cfg.role) for p in plans]
     for pair in pairs:
         e = by_task.get(pair["task_id"])
         if e is not None and pair.get("depth", 0) == 0:  # only plans judged from the start, where the example's graph is
             plan = tuple(pair["plan"])
-            out.append(outcome_example(e, plan, symbolic_trace(e, plan), role))
+            out.append(outcome_example(e, plan, symbolic_trace(e, plan), cfg.role))
     return out
 
 
 def train_world_model(cfg: WorldModelConfig, progress: bool = True) -> Path:
     train, validation = cfg.data.examples("train"), cfg.data.examples("validation")
     pairs = [json.loads(line) for line in Path(cfg.pairs).read_text().splitlines()] if cfg.pairs and Path(cfg.pairs).is_file() else []
-    wm_train = world_model_examples(train, cfg.corruptions, pairs, cfg.seed, cfg.role)
-    wm_val = world_model_examples(validation, cfg.corruptions, [], cfg.seed + 1, cfg.role)
+    wm_train = world_model_examples(train, cfg, pairs, cfg.seed)
+    wm_val = world_model_examples(validation, cfg, [], cfg.seed + 1)
     about = {"kind": "world_model", "stage": "world-model", "role": cfg.role.value,
              "data": {**cfg.data.card(train, validation), "examples": len(wm_train), "equilibrium_pairs": len(pairs),
-                      "corruptions_per_plan": cfg.corruptions}}  # fmt: skip
+                      "corruptions_per_plan": cfg.corruptions, "corruption_kinds": [k.value for k in cfg.corruption_kinds],
+                      "inserted_step_plans_per_plan": cfg.inserted, "random_plans_per_task": cfg.random_plans}}  # fmt: skip
     return fit(wm_train, wm_val, replace(cfg.train, seed=cfg.seed), about, progress)
 
 

@@ -8,7 +8,7 @@ from planner.base import PlannerInput
 from planner.data import IGNORE, Role, collate, encode
 from planner.equilibria import symbolic_outcome, symbolic_trace
 from planner.text import OUTCOME_HEADER, STEP_OK
-from planner.world_model import canonical_kind, outcome_example, world_model_examples
+from planner.world_model import WorldModelConfig, canonical_kind, outcome_example, world_model_examples
 from tests.test_planner_lm import GRAPH, PLAN, TINY, _example, _fit
 
 
@@ -20,7 +20,8 @@ def _goal_example():
 
 def test_examples_are_labelled_by_the_symbolic_executor():
     e = _goal_example()
-    examples = world_model_examples([e], corruptions=3, pairs=[{"task_id": e.task_id, "plan": list(PLAN[:-1]), "depth": 0}], seed=0)
+    cfg = WorldModelConfig(corruptions=3, inserted=0, random_plans=0, role=Role.WORLD_MODEL)
+    examples = world_model_examples([e], cfg, pairs=[{"task_id": e.task_id, "plan": list(PLAN[:-1]), "depth": 0}], seed=0)
     assert len(examples) == 5 and all(x.role is Role.WORLD_MODEL for x in examples)
     assert examples[0].target == ("success", "Success.") and examples[0].draft == PLAN
     for x in examples:

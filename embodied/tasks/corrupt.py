@@ -42,7 +42,8 @@ class Corruption(StrEnum):
 DEFAULT_CORRUPTIONS = (Corruption.DROP_STEP, Corruption.SWAP_STEPS, Corruption.REPLACE_OBJECT)
 
 
-def _action(line: str) -> Action:
+def expert_action(line: str) -> Action:
+    """The typed action of a line of an expert plan (a ValueError when it does not parse)."""
     parsed = parse_line(line)
     action = to_action(parsed) if isinstance(parsed, ScriptLine) else parsed
     if not isinstance(action, Action):
@@ -52,9 +53,9 @@ def _action(line: str) -> Action:
 
 def replace_object(plan: tuple[str, ...], state: SymbolicState, rng: np.random.Generator) -> tuple[str, ...]:
     """`plan` with one argument of one step (both drawn from `rng`) replaced by another node."""
-    steps = [i for i, line in enumerate(plan) if _action(line).args]
+    steps = [i for i, line in enumerate(plan) if expert_action(line).args]
     i = steps[int(rng.integers(len(steps)))]
-    action = _action(plan[i])
+    action = expert_action(plan[i])
     k = int(rng.integers(len(action.args)))
     others = sorted(n for n in state.nodes if n not in (state.robot_id, action.args[k]))
     new = others[int(rng.integers(len(others)))]
@@ -69,13 +70,13 @@ def replace_same_class(plan: tuple[str, ...], state: SymbolicState, rng: np.rand
     for n in sorted(state.nodes):
         if n != state.robot_id:
             by_class.setdefault(state.nodes[n].class_name, []).append(n)
-    steps = [(i, k, a) for i, line in enumerate(plan) for k, a in enumerate(_action(line).args)]
+    steps = [(i, k, a) for i, line in enumerate(plan) for k, a in enumerate(expert_action(line).args)]
     slots = [(i, k, a) for i, k, a in steps if len(by_class[state.nodes[a].class_name]) > 1]
     if not slots:
         return replace_object(plan, state, rng)
     i, k, old = slots[int(rng.integers(len(slots)))]
     others = [n for n in by_class[state.nodes[old].class_name] if n != old]
-    action = _action(plan[i])
+    action = expert_action(plan[i])
     args = action.args[:k] + (others[int(rng.integers(len(others)))],) + action.args[k + 1 :]
     return plan[:i] + (Action(action.verb, args, action.names).script(),) + plan[i + 1 :]
 

@@ -69,6 +69,7 @@ _GOAL_STATE = {"OPEN": "isopen", "CLOSED": "isclosed", "ON": "ison", "OFF": "iso
 _VERB = {"walk": "WALK", "grab-from-surface": "GRAB", "grab-from-container": "GRAB", "grab-loose": "GRAB",
          "putback": "PUTBACK", "putin": "PUTIN",
          "open": "OPEN", "close": "CLOSE", "switchon": "SWITCHON", "switchoff": "SWITCHOFF", "wipe": "WIPE", "wash": "WASH"}  # fmt: skip
+EXPERT_VERBS = frozenset(_VERB.values())  # the verbs an expert plan is written in
 
 
 class NoPlanError(RuntimeError):
