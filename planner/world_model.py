@@ -12,10 +12,11 @@ before it and their verdicts in view, and every step of every plan is a label. A
 world model reads the plan with `ok` after each step in one forward pass and writes the outcome
 from the first step it would not pass.
 Its training pairs come from the training houses only: expert plans (success), seeded
-corruptions of them (`Corruption`: a step dropped, two swapped, an object replaced, ...), expert
-plans with steps inserted and plans drawn step by step from what the state allows
-(`embodied.tasks.random_plans`: so that a verdict rests on the rules, not on a template's order),
-and the planner's own equilibria from its training rounds, every one labelled by the symbolic executor. `LearnedWorldModel`
+corruptions of them (`Corruption`: a step dropped, two swapped, an object replaced, ...), on
+request expert plans with steps inserted and plans drawn step by step from what the state allows
+(`embodied.tasks.random_plans`, `WorldModelConfig.inserted` / `random_plans`: off in the committed
+model, which they did not improve), and the planner's own equilibria from its training rounds,
+every one labelled by the symbolic executor. `LearnedWorldModel`
 is what `--world-model DIR` loads; `embodied bench world-model` scores it on held-out tasks.
 """
 
@@ -45,14 +46,16 @@ MAX_OUTCOME_TOKENS = 96
 
 @dataclass(frozen=True)
 class WorldModelConfig:
-    # The committed world model: a step world model, class ids, no state variants, 2 epochs (`embodied train world-model`).
-    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=2.0, ids=IdScheme.CLASS))
+    # The committed world model: a step world model, class ids, no state variants, 3 epochs, expert plans and two
+    # corruptions each (a step dropped, two swapped), nothing inserted or random (`embodied train world-model`).
+    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0, ids=IdScheme.CLASS))
     data: TrainingData | VirtualHomeTrainingData = field(default_factory=lambda: TrainingData(state_variants=0))
     role: Role = Role.STEP_WORLD_MODEL  # STEP_WORLD_MODEL: a verdict after each step; WORLD_MODEL: the outcome after the whole plan
     corruptions: int = 2  # corrupted copies of each expert plan
-    corruption_kinds: tuple[Corruption, ...] = tuple(Corruption)  # taken in turn over all the copies
-    inserted: int = 1  # copies of each expert plan with steps inserted (`random_plans.with_inserted_steps`)
-    random_plans: int = 1  # plans drawn step by step from each task's start (`random_plans.random_plan`)
+    corruption_kinds: tuple[Corruption, ...] = (Corruption.DROP_STEP, Corruption.SWAP_STEPS)  # taken in turn over all the copies
+    # Template-free plans: 1 and 1 (with all five corruption kinds, 2 epochs) scored lower on held-out plans (BENCHMARKS.md).
+    inserted: int = 0  # copies of each expert plan with steps inserted (`random_plans.with_inserted_steps`)
+    random_plans: int = 0  # plans drawn step by step from each task's start (`random_plans.random_plan`)
     pairs: str | None = None  # a planner's rounds' world_model_pairs.jsonl: its equilibria, labelled too
     seed: int = 0
 
