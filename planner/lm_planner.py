@@ -143,30 +143,24 @@ class EquilibriumPlanner(LMPlanner):
         if draft is None:
             draft, p, w = self.draft(ctx, None, *self.sampling(True))
             passes, written = passes + p, written + w
-        drafts, converged, cycle = [draft], False, 0
+        drafts, period = [draft], 0
         for _ in range(self.options.max_iters - 1):
             nxt, p, w = self.draft(ctx, draft)
             passes, written = passes + p, written + w
             drafts.append(nxt)
-            if nxt == draft:
-                converged = True
-                break
-            end = cycle_end(drafts, self.options.max_iters)
-            if end is not None:
-                cycle = len(drafts) - 1 - drafts.index(nxt)
+            period, end = cycle_end(drafts, self.options.max_iters)
+            if period:  # 1: a fixed point; more: a cycle, whose plan at the cap is drafts[end]
                 drafts += [drafts[end]] if drafts[end] != nxt else []
                 break
             draft = nxt
-        return PlanTrace(tuple(drafts), converged, passes, written, cycle=cycle)
+        return PlanTrace(tuple(drafts), period == 1, passes, written, cycle=period if period > 1 else 0)
 
 
-def cycle_end(drafts: list[tuple[str, ...]], max_iters: int) -> int | None:
-    """Where a cycling inner loop would stop: when the last of `drafts` (drafts[0] the start, each
-    next one decoded from the one before) repeats an earlier draft, the iterates repeat with that
-    period from then on, and the index of the one that running on to `max_iters` drafts would end
-    on is returned; None when the last draft is new."""
+def cycle_end(drafts: list[tuple[str, ...]], max_iters: int) -> tuple[int, int]:
+    """(period, end) of an inner loop whose last draft repeats an earlier one (drafts[0] the start,
+    each next one decoded from the one before, so the iterates repeat with that period from then
+    on; period 1 is a fixed point): `end` indexes the draft that running on to `max_iters` drafts
+    would end on. (0, len(drafts) - 1) when the last draft is new."""
     first = drafts.index(drafts[-1])
-    if first == len(drafts) - 1:
-        return None
     period = len(drafts) - 1 - first
-    return first + (max_iters - 1 - first) % period
+    return (period, first + (max_iters - 1 - first) % period) if period else (0, first)

@@ -59,8 +59,7 @@ class EquilibriumConfig:
     # A failed solution's iterates, without feedback, -> the expert plan (the paper's). Off, a draft is rewritten only where the
     # executor's sentence says why: the model can always rewrite its own plan from the prompt alone, so without the sentence
     # such an example teaches it to edit a draft blindly, and with it, the examples the sentence is needed for are a small share.
-    # With both paper settings (keep_working off, blind repairs on) the rounds lowered SR on the validation houses and the
-    # model wrote the same equilibrium again after most failures; BENCHMARKS.md, "Planners", has the figures.
+    # Why both depart from the paper: the module's docstring; BENCHMARKS.md, "Planners", has the figures.
     blind_repairs: bool = False
     batch_size: int = 8
     solve_batch: int = 16
@@ -105,8 +104,8 @@ def round_examples(model, tok, tasks: list[Example], cfg: EquilibriumConfig, pai
             # The equilibrium in its own context, and every other non-empty iterate the inner loop visited: a model
             # trained from scratch has never seen a draft, answers one with an empty plan and alternates between the
             # two, so the last iterate alone would teach it nothing but `Null` -> plan.
-            target = s.equilibrium if fb is None and cfg.keep_working else s.example.target
             if fb is None or cfg.blind_repairs:
+                target = s.equilibrium if fb is None and cfg.keep_working else s.example.target
                 examples += [replace(s.example, draft=d, target=target) for d in dict.fromkeys((s.equilibrium, *s.drafts)) if d]
             if fb is not None:
                 examples.append(continued(s, fb))  # and with the executor's sentence

@@ -72,10 +72,6 @@ def draw_step(candidates: list[Action], runs: bool, state: SymbolicState, rng: n
     return options[int(rng.integers(len(options)))]
 
 
-def _line(action: Action, state: SymbolicState) -> str:
-    return action.script({n: s.class_name for n, s in state.nodes.items()})
-
-
 def random_plan(state: SymbolicState, rng: np.random.Generator) -> tuple[str, ...]:
     """A plan of `LENGTHS` steps that may each run in turn from `state`; for `FAILING_SHARE` of
     plans the last one may not. Shorter when no step of the kind wanted applies."""
@@ -87,7 +83,7 @@ def random_plan(state: SymbolicState, rng: np.random.Generator) -> tuple[str, ..
         action = draw_step(step_candidates(executor.state, rng), not last, executor.state, rng)
         if action is None:
             break
-        lines.append(_line(action, executor.state))
+        lines.append(action.script(executor.class_names()))
         if not executor.execute(action).success:
             break
     return tuple(lines)
@@ -103,7 +99,7 @@ def with_inserted_steps(plan: tuple[str, ...], state: SymbolicState, rng: np.ran
             places.pop(0)
             action = draw_step(step_candidates(executor.state, rng), True, executor.state, rng)
             if action is not None:
-                out.append(_line(action, executor.state))
+                out.append(action.script(executor.class_names()))
                 running = executor.execute(action).success
         if i < len(plan):
             out.append(plan[i])
