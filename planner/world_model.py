@@ -10,7 +10,7 @@ sentence on the next (`text.world_model_prompt`); STEP_WORLD_MODEL writes a verd
 (`text.step_world_model_segments`), so that each step is judged where it is read, with the steps
 before it and their verdicts in view, and every step of every plan is a label. At inference a step
 world model reads the plan with `ok` after each step in one forward pass and writes the outcome
-from the first step it would not pass.
+from the first step it would not pass, its sentence opening on that step's line.
 Its training pairs come from the training houses only: expert plans (success), seeded
 corruptions of them (`Corruption`: a step dropped, two swapped, an object replaced, ...), on
 request expert plans with steps inserted and plans drawn step by step from what the state allows
@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from embodied.episodes.steps import parse_action
+from embodied.script.parser import ParseIssue
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import Corruption, corrupt
 from embodied.tasks.random_plans import random_plan, with_inserted_steps
@@ -138,15 +140,38 @@ class LearnedWorldModel:
         ids = model_ids(self.scheme, graph, words=(title, description), classes=self.classes)
         if ids is not None:
             title, description, graph, plan = ids.text(title), ids.text(description), ids.graph(graph), list(ids.lines(plan))
-        prompt = self._judged_prompt(title, description, graph, plan)
-        out = decode(PrefixCache(self.model, prompt), [], self.tok, None, MAX_OUTCOME_TOKENS)
-        lines, _ = self.tok.decode_lines(out.tokens)
+        prompt, failing = self._judged_prompt(title, description, graph, plan)
+        cache = PrefixCache(self.model, prompt)
+        written = decode(cache, [], self.tok, None, MAX_OUTCOME_TOKENS).tokens
+        if failing is not None:
+            written = self._naming_the_step(cache, written, plan[failing])
+        lines, _ = self.tok.decode_lines(written)
         kind = canonical_kind(lines[0].lower()) if lines else SUCCESS
         sentence = None if kind == SUCCESS or len(lines) < 2 else lines[1]
         return kind, (ids.back(sentence) if ids is not None and sentence else sentence)
 
-    def _judged_prompt(self, title: str, description: str, graph: dict, plan: list[str]) -> list[int]:
-        """The tokens after which the model writes the outcome's kind and sentence. A step world model
+    def _naming_the_step(self, cache, written: list[int], line: str) -> list[int]:
+        """`written` (a failure's kind, sentence, END) with the sentence opening on the step the
+        verdicts judged failing, as the executor's sentences do (`<line> failed: ...`): left to
+        itself the model may copy another step's line or a near id. The kind stays the model's; a
+        line that does not parse keeps the model's sentence (the parser words those)."""
+        from planner.decoding import decode
+
+        newline = self.tok.newline_id
+        if newline not in written or isinstance(parse_action(line), ParseIssue):
+            return written
+        kind = written[: written.index(newline) + 1]
+        words = self.tok.decode_lines(kind)[0]
+        if not words or canonical_kind(words[0].lower()) in (SUCCESS, GOAL_UNMET):
+            return written
+        named = kind + self.tok.encode(f"{line} failed:")
+        if written[: len(named)] == named:
+            return written
+        return named + decode(cache, named, self.tok, None, MAX_OUTCOME_TOKENS - len(named)).tokens
+
+    def _judged_prompt(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[list[int], int | None]:
+        """The tokens after which the model writes the outcome's kind and sentence, and the index of
+        the step it judges failing (None when it reads the whole plan). A step world model
         reads the plan with `ok` after every step in one forward pass; the first step after which it
         would not write `ok` is where it judges the plan to fail (greedy decoding would have stopped
         there too, since every earlier verdict it read is the one it would have written)."""
@@ -155,7 +180,7 @@ class LearnedWorldModel:
         from planner.text import step_world_model_segments, world_model_prompt
 
         if self.role is Role.WORLD_MODEL:
-            return [self.tok.bos_id, *self.tok.encode(world_model_prompt(title, description, graph, plan))]
+            return [self.tok.bos_id, *self.tok.encode(world_model_prompt(title, description, graph, plan))], None
         tokens, verdicts = [self.tok.bos_id], []
         for text, written in step_world_model_segments(title, description, graph, plan, (STEP_OK,) * len(plan) + (SUCCESS,))[:-1]:
             if written:
@@ -165,10 +190,10 @@ class LearnedWorldModel:
             with torch.no_grad():
                 logits = self.model(input_ids=torch.tensor([tokens])).logits[0]
             ok = self.tok.id_of(STEP_OK)
-            failing = [p for p in verdicts if int(logits[p - 1].argmax()) != ok]
+            failing = [i for i, p in enumerate(verdicts) if int(logits[p - 1].argmax()) != ok]
             if failing:
-                return tokens[: failing[0]]
-        return tokens
+                return tokens[: verdicts[failing[0]]], failing[0]
+        return tokens, None
 
     def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
         return self.outcome(inp.title, inp.description, inp.scene_graph, plan)[1]

@@ -3,7 +3,7 @@ trains and loads as `--world-model DIR`, and the bench's accuracies are right on
 
 import pytest
 
-from embodied.bench.world_model_bench import failing_line, score
+from embodied.bench.world_model_bench import failing_line, score, spread_over_templates
 from planner.base import PlannerInput
 from planner.data import IGNORE, Role, collate, encode
 from planner.equilibria import symbolic_outcome, symbolic_trace
@@ -82,6 +82,10 @@ def test_a_step_world_model_fitted_to_two_plans_finds_the_failing_step(tmp_path)
     assert wm.outcome(e.title, e.description, e.graph, list(PLAN)) == ("success", None)
     trace = symbolic_trace(e, broken)
     assert wm.outcome(e.title, e.description, e.graph, list(broken)) == (trace.kind, trace.sentence)
+    # The same failing step with another object: the memorised sentence names the apple; the one it gives names the step it judged.
+    other = (*broken[:-1], broken[-1].replace("<apple> (14)", "<cup> (13)"))
+    kind, sentence = wm.outcome(e.title, e.description, e.graph, list(other))
+    assert kind == trace.kind and failing_line(sentence) == other[-1].lower() != failing_line(trace.sentence)
 
 
 def test_kinds_come_back_as_the_executor_names_them():
@@ -119,3 +123,18 @@ def test_the_bench_scores_hand_built_rows():
     assert s["first_failing_step_accuracy"] == 0.5 and s["step_failures"] == 2
     assert s["failure_kind_accuracy"] == pytest.approx(1 / 3) and s["exact_sentence"] == 0.5
     assert failing_line(grab) == "[grab] <cup> (3)" and failing_line("The script ran to the end") is None
+
+
+def test_the_bench_samples_every_template_of_a_split_in_turn():
+    from dataclasses import replace
+
+    from tests.test_episodes import kitchen_task
+
+    base = kitchen_task()
+    counts = {"close_doors": 5, "make_coffee": 1, "tidy": 3}  # ids sort by template: the first 4 by id are all close_doors
+    tasks = [replace(base, id=f"{tpl}-s{k}", template=tpl) for tpl, n in counts.items() for k in reversed(range(n))]
+    sample = spread_over_templates(tasks, 5)
+    assert [t.id for t in sample] == ["close_doors-s0", "make_coffee-s0", "tidy-s0", "close_doors-s1", "tidy-s1"]
+    everything = spread_over_templates(tasks, None)
+    assert len(everything) == len(tasks) and {t.id for t in everything} == {t.id for t in tasks}
+    assert [t.id for t in everything][-2:] == ["close_doors-s3", "close_doors-s4"]  # the largest template's rest comes last

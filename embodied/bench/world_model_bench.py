@@ -1,11 +1,12 @@
 """`embodied bench world-model`: how often the learned world model predicts the executor's feedback,
 on tasks it was never trained on.
 
-Symbolic: the held-out splits' expert plans and seeded corruptions of them, labelled by the symbolic
-executor. Physical: the first plan of every episode in physical evaluation logs (`physical_logs`,
-e.g. the oracle's on novel_scene), labelled by what the skills did. For each: success/failure
-accuracy, first-failing-step accuracy (over plans that fail at a step, both the step and the
-verdict right), failure-kind accuracy, and exact sentence matches.
+Symbolic: the held-out splits' expert plans and seeded corruptions of them (tasks taken in turn
+from each template, `spread_over_templates`), labelled by the symbolic executor. Physical: the
+first plan of every episode in physical evaluation logs (`physical_logs`, e.g. the oracle's on
+novel_scene), labelled by what the skills did. For each: success/failure accuracy,
+first-failing-step accuracy (over plans that fail at a step, both the step and the verdict right),
+failure-kind accuracy, and exact sentence matches, by split and by template.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from embodied.paths import ASSETS_DIR
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
 from embodied.tasks.dataset import check_fresh
+from embodied.tasks.spec import TaskSpec
 
 HELD_OUT = ("novel_scene", "novel_task", "both_novel")
 SUCCESS, GOAL_UNMET = "success", "goal_unmet"
@@ -34,13 +36,26 @@ class WorldModelBenchConfig:
     dataset: str | None = "runs/dataset"
     splits: tuple[str, ...] = HELD_OUT
     corruptions: int = 2  # per expert plan
-    tasks_per_split: int | None = 40  # the first 40 tasks of each split (by id): 360 plans, about 6 min
+    tasks_per_split: int | None = 40  # spread over each split's templates (`spread_over_templates`): 360 plans, about 6 min
     physical_logs: tuple[str, ...] = ("runs/eval/oracle_novel_scene.episodes.jsonl",)
     seed: int = 0
 
     @classmethod
     def quick(cls) -> WorldModelBenchConfig:
         return cls(tasks_per_split=10, corruptions=1)
+
+
+def spread_over_templates(tasks: list[TaskSpec], count: int | None) -> list[TaskSpec]:
+    """`count` of `tasks` taken in turn from each template (by name; within one, by id), so that a
+    sample covers every template it can: a split's ids sort by template, and its first 40 can all
+    be one template."""
+    by_template: dict[str, list[TaskSpec]] = {}
+    for task in sorted(tasks, key=lambda t: t.id):
+        by_template.setdefault(task.template, []).append(task)
+    queues = [by_template[name] for name in sorted(by_template)]
+    rounds = max((len(q) for q in queues), default=0)
+    spread = [q[i] for i in range(rounds) for q in queues if i < len(q)]
+    return spread[:count] if count is not None else spread
 
 
 def failing_line(sentence: str | None) -> str | None:
@@ -72,7 +87,7 @@ def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
 
     rng, kinds, rows = np.random.default_rng(cfg.seed), DEFAULT_CORRUPTIONS, []
     for split in cfg.splits:
-        tasks = sorted(split_tasks(split, cfg.dataset), key=lambda t: t.id)[: cfg.tasks_per_split]
+        tasks = spread_over_templates(split_tasks(split, cfg.dataset), cfg.tasks_per_split)
         check_fresh(tasks)  # a dataset the generator has moved on from: one line, not a traceback mid-run
         for task in tqdm(tasks, desc=f"world model on {split}", unit="task"):
             e = example_of(task)
@@ -81,8 +96,8 @@ def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
             for plan in plans:
                 kind, sentence = symbolic_outcome(e, plan)
                 pred_kind, pred = model.outcome(e.title, e.description, e.graph, list(plan))
-                rows.append({"split": split, "task_id": task.id, "kind": kind, "sentence": sentence, "pred_kind": pred_kind,
-                             "pred_sentence": pred})  # fmt: skip
+                rows.append({"split": split, "template": task.template, "task_id": task.id, "kind": kind, "sentence": sentence,
+                             "pred_kind": pred_kind, "pred_sentence": pred})  # fmt: skip
     return rows
 
 
@@ -123,7 +138,9 @@ def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | N
     sym, phys = symbolic_rows(model, cfg), physical_rows(model, cfg)
     result = {"checkpoint": cfg.checkpoint, "checkpoint_hash": model.checkpoint_hash, "role": model.role.value,
               "symbolic": score(sym), "physical": score(phys),
-              "symbolic_by_split": {s: score([r for r in sym if r["split"] == s]) for s in cfg.splits}}  # fmt: skip
+              "symbolic_by_split": {s: score([r for r in sym if r["split"] == s]) for s in cfg.splits},
+              "symbolic_by_template": {t: score([r for r in sym if r["template"] == t]) for t in sorted({r["template"] for r in sym})},
+              }  # fmt: skip
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result | {"rows": sym + phys}, indent=1) + "\n")
