@@ -13,18 +13,14 @@ from dataclasses import dataclass, replace
 
 from tqdm import tqdm
 
-from embodied.episodes.steps import goal_from_rows, parse_action, unmet_goal_sentence
-from embodied.execution.symbolic import SymbolicExecutor
-from embodied.script.parser import ParseIssue
-from embodied.state.symbolic import SymbolicState
 from planner.batch_decoding import decode_batch
 from planner.data import Example
 from planner.decoding import PlanGrammar
 from planner.labels import IdMap, IdScheme, model_ids, renamed
 from planner.lm_planner import MAX_PLAN_TOKENS
+from planner.outcomes import Outcome, plan_outcome
 from planner.text import draft_text, prompt_parts
 from planner.tokenizer import PlanTokenizer
-from skills.results import FailureKind
 
 
 @dataclass(frozen=True)
@@ -76,31 +72,9 @@ def _prompt(tok: PlanTokenizer, example: Example, draft: tuple[str, ...] | None,
     return [tok.bos_id, *tok.encode(head + header + draft_text(draft))]
 
 
-GOAL_UNMET = "goal_unmet"  # the outcome kind of a plan that ran to its end without reaching the goal
-SUCCESS = "success"
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """What the symbolic executor makes of a plan run from an example's start."""
-
-    kind: str  # the failing step's FailureKind value, `goal_unmet` or `success`
-    sentence: str | None  # the executor's sentence (None on success)
-    step: int | None  # index of the failing step (None when every step ran)
-
-
 def symbolic_trace(example: Example, plan: tuple[str, ...] | list[str]) -> Outcome:
     """The outcome of `plan` run from the example's start, with the index of its failing step."""
-    executor = SymbolicExecutor(SymbolicState.from_graph(example.graph))
-    for i, text in enumerate(plan):
-        action = parse_action(text)
-        if isinstance(action, ParseIssue):
-            return Outcome(FailureKind.INVALID_ARGUMENT.value, action.message, i)
-        result = executor.execute(action)
-        if not result.success:
-            return Outcome(result.kind.value, result.message, i)
-    unmet = [g for g in goal_from_rows([list(g) for g in example.goal]) if not g.holds(executor.state)]
-    return Outcome(GOAL_UNMET, unmet_goal_sentence(unmet, executor.class_names()), None) if unmet else Outcome(SUCCESS, None, None)
+    return plan_outcome(example.graph, example.goal, plan)
 
 
 def symbolic_outcome(example: Example, plan: tuple[str, ...] | list[str]) -> tuple[str, str | None]:

@@ -35,8 +35,9 @@ from embodied.tasks.corrupt import Corruption, corrupt
 from embodied.tasks.random_plans import random_plan, with_inserted_steps
 from planner.base import PlannerInput
 from planner.data import Example, Role
-from planner.equilibria import GOAL_UNMET, SUCCESS, Outcome, symbolic_trace
+from planner.equilibria import symbolic_trace
 from planner.labels import IdScheme, classes_of, model_ids, scheme_of
+from planner.outcomes import GOAL_UNMET, SUCCESS, Outcome
 from planner.text import STEP_OK
 from planner.train import TrainConfig, fit
 from planner.train_data import TrainingData

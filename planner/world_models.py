@@ -18,12 +18,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-from embodied.episodes.steps import goal_from_rows, parse_action, unmet_goal_sentence
 from embodied.errors import UsageError
-from embodied.execution.symbolic import SymbolicExecutor
-from embodied.script.parser import ParseIssue
-from embodied.state.symbolic import SymbolicState
 from planner.base import PlannerInput, WorldModel
+from planner.outcomes import plan_outcome
 
 
 class SymbolicWorldModel:
@@ -34,17 +31,7 @@ class SymbolicWorldModel:
     checkpoint_hash = None
 
     def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
-        executor = SymbolicExecutor(SymbolicState.from_graph(inp.scene_graph))
-        for text in plan:
-            action = parse_action(text)
-            if isinstance(action, ParseIssue):
-                return action.message
-            result = executor.execute(action)
-            if not result.success:
-                return result.message
-        goal = goal_from_rows(inp.privileged.get("goal", ()))
-        unmet = [g for g in goal if not g.holds(executor.state)]
-        return unmet_goal_sentence(unmet, executor.class_names()) if unmet else None
+        return plan_outcome(inp.scene_graph, inp.privileged.get("goal", ()), plan).sentence
 
 
 WORLD_MODELS: dict[str, Callable[[], WorldModel]] = {

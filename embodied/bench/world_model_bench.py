@@ -25,9 +25,9 @@ from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
 from embodied.tasks.dataset import check_fresh
 from embodied.tasks.spec import TaskSpec
+from planner.outcomes import GOAL_UNMET, SUCCESS
 
 HELD_OUT = ("novel_scene", "novel_task", "both_novel")
-SUCCESS, GOAL_UNMET = "success", "goal_unmet"
 
 
 @dataclass(frozen=True)
