@@ -117,19 +117,32 @@ class PrefixCache:
         self.cache = DynamicCache()
         # transformers renamed the forward argument `past_key_values` to `cache` (5.x); take either.
         self.cache_arg = "cache" if "cache" in inspect.signature(model.forward).parameters else "past_key_values"
-        self.last_logits = self.feed(prefix)
+        self.prefix_logits = self._forward(prefix)  # (T, V): the logits after each prefix token (the model computes them all)
+        self.last_logits = self.prefix_logits[-1]
 
     @torch.no_grad()
+    def _forward(self, tokens: list[int]) -> torch.Tensor:
+        ids = torch.tensor([tokens], device=self.device)
+        return self.model(input_ids=ids, use_cache=True, **{self.cache_arg: self.cache}).logits[0]
+
     def feed(self, tokens: list[int]) -> torch.Tensor:
         """Append `tokens` to the cache; the logits (V,) after the last one."""
-        ids = torch.tensor([tokens], device=self.device)
-        return self.model(input_ids=ids, use_cache=True, **{self.cache_arg: self.cache}).logits[0, -1]
+        return self._forward(tokens)[-1]
 
     def reset(self) -> None:
         """Back to the prefix alone (a negative crop removes that many tokens, in every transformers version)."""
         extra = self.cache.get_seq_length() - self.length
         if extra > 0:
             self.cache.crop(-extra)
+
+    def shorten(self, length: int) -> None:
+        """Keep only the first `length` prefix tokens as the prefix (a judged plan cut at the step
+        that fails), without computing them again."""
+        self.reset()
+        if 0 < length < self.length:
+            self.cache.crop(length - self.length)
+            self.length, self.prefix_logits = length, self.prefix_logits[:length]
+            self.last_logits = self.prefix_logits[-1]
 
 
 @torch.no_grad()

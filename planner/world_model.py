@@ -35,10 +35,11 @@ from embodied.tasks.corrupt import Corruption, corrupt
 from embodied.tasks.random_plans import random_plan, with_inserted_steps
 from planner.base import PlannerInput
 from planner.data import Example, Role
+from planner.decoding import PrefixCache, decode
 from planner.equilibria import symbolic_trace
 from planner.labels import IdScheme, classes_of, model_ids, scheme_of
 from planner.outcomes import GOAL_UNMET, SUCCESS, Outcome
-from planner.text import STEP_OK
+from planner.text import STEP_OK, step_world_model_segments, world_model_prompt
 from planner.train import TrainConfig, fit
 from planner.train_data import TrainingData
 from planner.train_data_virtualhome import VirtualHomeTrainingData
@@ -136,13 +137,10 @@ class LearnedWorldModel:
     def outcome(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[str, str | None]:
         """(kind, sentence | None) it predicts for `plan`; the kind as the executor names it, the
         sentence's ids the scene's."""
-        from planner.decoding import PrefixCache, decode
-
         ids = model_ids(self.scheme, graph, words=(title, description), classes=self.classes)
         if ids is not None:
             title, description, graph, plan = ids.text(title), ids.text(description), ids.graph(graph), list(ids.lines(plan))
-        prompt, failing = self._judged_prompt(title, description, graph, plan)
-        cache = PrefixCache(self.model, prompt)
+        cache, failing = self._judged_prefix(title, description, graph, plan)
         written = decode(cache, [], self.tok, None, MAX_OUTCOME_TOKENS).tokens
         if failing is not None:
             written = self._naming_the_step(cache, written, plan[failing])
@@ -151,13 +149,11 @@ class LearnedWorldModel:
         sentence = None if kind == SUCCESS or len(lines) < 2 else lines[1]
         return kind, (ids.back(sentence) if ids is not None and sentence else sentence)
 
-    def _naming_the_step(self, cache, written: list[int], line: str) -> list[int]:
+    def _naming_the_step(self, cache: PrefixCache, written: list[int], line: str) -> list[int]:
         """`written` (a failure's kind, sentence, END) with the sentence opening on the step the
         verdicts judged failing, as the executor's sentences do (`<line> failed: ...`): left to
         itself the model may copy another step's line or a near id. The kind stays the model's; a
         line that does not parse keeps the model's sentence (the parser words those)."""
-        from planner.decoding import decode
-
         newline = self.tok.newline_id
         if newline not in written or isinstance(parse_action(line), ParseIssue):
             return written
@@ -170,31 +166,25 @@ class LearnedWorldModel:
             return written
         return named + decode(cache, named, self.tok, None, MAX_OUTCOME_TOKENS - len(named)).tokens
 
-    def _judged_prompt(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[list[int], int | None]:
-        """The tokens after which the model writes the outcome's kind and sentence, and the index of
-        the step it judges failing (None when it reads the whole plan). A step world model
+    def _judged_prefix(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[PrefixCache, int | None]:
+        """The cached tokens after which the model writes the outcome's kind and sentence, and the
+        index of the step it judges failing (None when it reads the whole plan). A step world model
         reads the plan with `ok` after every step in one forward pass; the first step after which it
         would not write `ok` is where it judges the plan to fail (greedy decoding would have stopped
-        there too, since every earlier verdict it read is the one it would have written)."""
-        import torch
-
-        from planner.text import step_world_model_segments, world_model_prompt
-
+        there too, since every earlier verdict it read is the one it would have written), and the
+        cache is cut back to there."""
         if self.role is Role.WORLD_MODEL:
-            return [self.tok.bos_id, *self.tok.encode(world_model_prompt(title, description, graph, plan))], None
+            return PrefixCache(self.model, [self.tok.bos_id, *self.tok.encode(world_model_prompt(title, description, graph, plan))]), None
         tokens, verdicts = [self.tok.bos_id], []
         for text, written in step_world_model_segments(title, description, graph, plan, (STEP_OK,) * len(plan) + (SUCCESS,))[:-1]:
             if written:
                 verdicts.append(len(tokens))  # where the `ok` token sits
             tokens += self.tok.encode(text)
-        if verdicts:
-            with torch.no_grad():
-                logits = self.model(input_ids=torch.tensor([tokens])).logits[0]
-            ok = self.tok.id_of(STEP_OK)
-            failing = [i for i, p in enumerate(verdicts) if int(logits[p - 1].argmax()) != ok]
-            if failing:
-                return tokens[: verdicts[failing[0]]], failing[0]
-        return tokens, None
+        cache, ok = PrefixCache(self.model, tokens), self.tok.id_of(STEP_OK)
+        failing = next((i for i, p in enumerate(verdicts) if int(cache.prefix_logits[p - 1].argmax()) != ok), None)
+        if failing is not None:
+            cache.shorten(verdicts[failing])
+        return cache, failing
 
     def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
         return self.outcome(inp.title, inp.description, inp.scene_graph, plan)[1]

@@ -207,6 +207,18 @@ def test_constrained_decoding_writes_only_the_scenes_objects(tokenizer):
     assert len(unconstrained.tokens) == 20 or unconstrained.ended
 
 
+def test_a_shortened_prefix_decodes_as_one_cached_at_that_length(tokenizer):
+    model = build_model(TINY, tokenizer, seed=1).eval()
+    tokens = [tokenizer.bos_id, *tokenizer.encode(_example().prompt(3))]
+    cut = len(tokens) // 2
+    short, whole = PrefixCache(model, tokens[:cut]), PrefixCache(model, tokens)
+    assert torch.allclose(whole.prefix_logits[:cut], short.prefix_logits, atol=1e-4)  # causal: the head does not see the tail
+    decode(whole, tokenizer.encode("[walk]"), tokenizer, None, max_new=5)  # a continuation, which shorten drops too
+    whole.shorten(cut)
+    assert whole.length == cut and whole.cache.get_seq_length() == cut and torch.allclose(whole.last_logits, short.last_logits, atol=1e-4)
+    assert decode(whole, [], tokenizer, None, max_new=30).tokens == decode(short, [], tokenizer, None, max_new=30).tokens
+
+
 def test_the_supervised_planner_plans_from_a_checkpoint(tokenizer, tmp_path):
     model = build_model(TINY, tokenizer, seed=0)
     save_checkpoint(tmp_path, model, tokenizer, {"stage": "test"})
