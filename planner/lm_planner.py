@@ -112,22 +112,22 @@ class LMPlanner:
 
 
 class SupervisedPlanner(LMPlanner):
+    """One draft per round from `Null`: the supervised model re-plans from scratch, the feedback in its prompt."""
+
     name = "supervised"
+    refines_last_plan = False  # self-refine drafts from its own last plan instead
 
     def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
-        """One draft from `Null` (the supervised model re-plans from scratch, the feedback in its prompt)."""
-        lines, passes, written = self.draft(ctx, None, *self.sampling(sampled))
+        previous = start if self.refines_last_plan and not sampled else None
+        lines, passes, written = self.draft(ctx, previous, *self.sampling(sampled))
         return PlanTrace((lines,), False, passes + 1, written)
 
 
-class SelfRefinePlanner(LMPlanner):
+class SelfRefinePlanner(SupervisedPlanner):
     """The supervised model refining its own last plan once per round (no equilibrium training)."""
 
     name = "self-refine"
-
-    def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
-        lines, passes, written = self.draft(ctx, None if sampled else start, *self.sampling(sampled))
-        return PlanTrace((lines,), False, passes + 1, written)
+    refines_last_plan = True
 
 
 class EquilibriumPlanner(LMPlanner):

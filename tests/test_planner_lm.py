@@ -345,6 +345,19 @@ def test_a_plan_already_tried_is_solved_again_from_a_sampled_draft_up_to_restart
         assert trace.to_json()["restarts"] == restarted
 
 
+@pytest.mark.parametrize(("name", "from_last_plan"), [("supervised", False), ("self-refine", True)])
+def test_self_refine_drafts_from_its_last_plan_and_supervised_from_null(name, from_last_plan, tokenizer, tmp_path):
+    save_checkpoint(tmp_path, build_model(TINY, tokenizer, seed=0), tokenizer, {"stage": "test"})
+    planner = make_planner(name, PlannerOptions(checkpoint=str(tmp_path)))
+    seen = []
+    planner.draft = lambda ctx, previous, top_k=None, rng=None: seen.append((previous, top_k)) or (PLAN[:1], 3, 4)
+    ctx = planner.prefix(PlannerInput("t", "Put the apple away", "d", "", GRAPH))
+    trace = planner.solve(ctx, PLAN, sampled=False)
+    planner.solve(ctx, PLAN, sampled=True)
+    assert seen == [(PLAN if from_last_plan else None, None), (None, 10)]  # a sampled draft always starts from Null
+    assert trace.drafts == (PLAN[:1],) and trace.forward_passes == 4 and not trace.converged
+
+
 def test_batched_decoding_writes_what_one_at_a_time_decoding_writes(tokenizer):
     """Left-padded prompts of different lengths, each under its own grammar, give token for token
     the greedy continuation `decode` gives each alone."""
