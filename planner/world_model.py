@@ -53,6 +53,7 @@ class WorldModelConfig:
     # The committed world model: a step world model, class ids, no state variants, 3 epochs, expert plans and two
     # corruptions each (a step dropped, two swapped), nothing inserted or random (`embodied train world-model`).
     train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0, ids=IdScheme.CLASS))
+    # state_variants=1 (the planner's flipped start states) scored higher on seen templates, lower on unseen ones (BENCHMARKS.md).
     data: TrainingData | VirtualHomeTrainingData = field(default_factory=lambda: TrainingData(state_variants=0))
     role: Role = Role.STEP_WORLD_MODEL  # STEP_WORLD_MODEL: a verdict after each step; WORLD_MODEL: the outcome after the whole plan
     corruptions: int = 2  # corrupted copies of each expert plan
