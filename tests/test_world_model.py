@@ -3,7 +3,7 @@ trains and loads as `--world-model DIR`, and the bench's accuracies are right on
 
 import pytest
 
-from embodied.bench.world_model_bench import failing_line, score, spread_over_templates
+from embodied.bench.world_model_bench import failing_line, plot, score, spread_over_templates
 from planner.base import PlannerInput
 from planner.data import IGNORE, Role, collate, encode
 from planner.equilibria import symbolic_outcome, symbolic_trace
@@ -138,3 +138,13 @@ def test_the_bench_samples_every_template_of_a_split_in_turn():
     everything = spread_over_templates(tasks, None)
     assert len(everything) == len(tasks) and {t.id for t in everything} == {t.id for t in tasks}
     assert [t.id for t in everything][-2:] == ["close_doors-s3", "close_doors-s4"]  # the largest template's rest comes last
+
+
+def test_the_bench_plots_each_template(tmp_path):
+    grab = "[GRAB] <cup> (3) failed: the robot is not close to <cup> (3)."
+    rows = [{"split": split, "template": template, "kind": "PRECONDITION", "sentence": grab, "pred_kind": pred, "pred_sentence": grab}
+            for split, template, pred in (("novel_scene", "a", "PRECONDITION"), ("novel_task", "b", "success"))]  # fmt: skip
+    result = {"symbolic": score(rows), "symbolic_by_template": {t: score([r for r in rows if r["template"] == t]) for t in "ab"},
+              "rows": rows}  # fmt: skip
+    plot(result, tmp_path / "wm.png")
+    assert (tmp_path / "wm.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

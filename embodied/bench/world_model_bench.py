@@ -28,6 +28,8 @@ from embodied.tasks.spec import TaskSpec
 from planner.outcomes import GOAL_UNMET, SUCCESS
 
 HELD_OUT = ("novel_scene", "novel_task", "both_novel")
+TARGETS = {"success_failure_accuracy": 0.90, "first_failing_step_accuracy": 0.80}  # the issue's bar for a learned world model
+LABELS = {"success_failure_accuracy": "success/failure", "first_failing_step_accuracy": "first failing step"}
 
 
 @dataclass(frozen=True)
@@ -124,6 +126,35 @@ def physical_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
     return rows
 
 
+def plot(result: dict, path: Path) -> None:
+    """Bars per template of success/failure and first-failing-step accuracy (dashed: the targets);
+    templates of novel_scene are the ones the world model was trained on."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    per = result["symbolic_by_template"]
+    seen = {r["template"] for r in result.get("rows", []) if r.get("split") == "novel_scene" and "template" in r}
+    names = sorted(per, key=lambda t: (t not in seen, t))
+    fig, ax = plt.subplots(figsize=(12, 4.5))
+    width, x = 0.4, np.arange(len(names))
+    for k, (metric, target) in enumerate(TARGETS.items()):
+        values = [per[t][metric] if per[t][metric] is not None else np.nan for t in names]
+        ax.bar(x + (k - 0.5) * width, values, width, label=LABELS[metric], color=("tab:blue", "tab:orange")[k])
+        ax.axhline(target, color=("tab:blue", "tab:orange")[k], lw=0.8, ls="--")
+    ax.set_xticks(x, [f"{t}{'' if t in seen else ' *'}" for t in names], rotation=60, ha="right", fontsize=8)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("accuracy")
+    sym = result["symbolic"]
+    ax.set_title(f"World model on held-out symbolic plans (* unseen template): success/failure {sym['success_failure_accuracy']:.3f}, "
+                 f"first failing step {sym['first_failing_step_accuracy']:.3f}", fontsize=10)  # fmt: skip
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | None = None) -> dict:
     """The bench's entry point; runs in this process (`workers` unused). `checkpoint`: a world
     model's folder (default: the committed one)."""
@@ -144,5 +175,6 @@ def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | N
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result | {"rows": sym + phys}, indent=1) + "\n")
+    plot(result | {"rows": sym + phys}, out.with_suffix(".png"))
     write_manifest(out.with_name(out.stem + ".manifest.json"), "bench world-model", cfg, cfg.seed)
     return result
