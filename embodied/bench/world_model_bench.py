@@ -139,10 +139,10 @@ def plot(result: dict, path: Path) -> None:
     names = sorted(per, key=lambda t: (t not in seen, t))
     fig, ax = plt.subplots(figsize=(12, 4.5))
     width, x = 0.4, np.arange(len(names))
-    for k, (metric, target) in enumerate(TARGETS.items()):
+    for k, ((metric, target), color) in enumerate(zip(TARGETS.items(), ("tab:blue", "tab:orange"), strict=True)):
         values = [per[t][metric] if per[t][metric] is not None else np.nan for t in names]
-        ax.bar(x + (k - 0.5) * width, values, width, label=LABELS[metric], color=("tab:blue", "tab:orange")[k])
-        ax.axhline(target, color=("tab:blue", "tab:orange")[k], lw=0.8, ls="--")
+        ax.bar(x + (k - 0.5) * width, values, width, label=LABELS[metric], color=color)
+        ax.axhline(target, color=color, lw=0.8, ls="--")
     ax.set_xticks(x, [f"{t}{'' if t in seen else ' *'}" for t in names], rotation=60, ha="right", fontsize=8)
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("accuracy")
