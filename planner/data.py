@@ -36,6 +36,11 @@ class Role(StrEnum):
     PLANNER = "planner"
     WORLD_MODEL = "world_model"  # reads the whole plan, then writes its outcome
     STEP_WORLD_MODEL = "step_world_model"  # writes a verdict after each step of the plan, then the outcome
+    TRACKED_STEP_WORLD_MODEL = "tracked_step_world_model"  # the same, reading the plan's claimed state after each `ok`
+
+    @property
+    def judges_steps(self) -> bool:
+        return self in (Role.STEP_WORLD_MODEL, Role.TRACKED_STEP_WORLD_MODEL)
 
 
 @dataclass(frozen=True)
@@ -54,8 +59,9 @@ class Example:
 
     def segments(self, history: int) -> list[tuple[str, bool]]:
         """The example's text as (text, written by the model) pieces; the loss counts the written ones."""
-        if self.role is Role.STEP_WORLD_MODEL:
-            return step_world_model_segments(self.title, self.description, self.graph, self.draft or (), self.target)
+        if self.role.judges_steps:
+            tracked = self.role is Role.TRACKED_STEP_WORLD_MODEL
+            return step_world_model_segments(self.title, self.description, self.graph, self.draft or (), self.target, tracked)
         if self.role is Role.WORLD_MODEL:
             prompt = world_model_prompt(self.title, self.description, self.graph, self.draft or ())
         else:

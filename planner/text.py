@@ -25,6 +25,7 @@ from __future__ import annotations
 from collections import defaultdict
 from dataclasses import dataclass
 
+from planner.plan_tracking import claimed_states
 from skills.verbs import PHYSICAL_VERBS
 
 END = "END"
@@ -152,18 +153,23 @@ def world_model_prompt(title: str, description: str, graph: dict, plan: list[str
 
 
 def step_world_model_segments(title: str, description: str, graph: dict, plan: list[str] | tuple[str, ...],
-                              verdicts: list[str] | tuple[str, ...]) -> list[tuple[str, bool]]:  # fmt: skip
+                              verdicts: list[str] | tuple[str, ...], tracked: bool = False) -> list[tuple[str, bool]]:  # fmt: skip
     """A step world model's text as (text, written by the model) segments: the task and scene, then
     each step of `plan` followed by its verdict line (`ok`, or the failure's kind and sentence and
     END, which ends the text), and after the last step `The outcome:` and the outcome's lines.
-    `verdicts` are the lines the model writes: the leading `ok`s, then the kind and sentence."""
+    `verdicts` are the lines the model writes: the leading `ok`s, then the kind and sentence.
+    `tracked`: after each `ok`, the robot's place and hand as the plan claims them (read, not
+    written; `planner.plan_tracking`)."""
     parts = [STEP_WORLD_MODEL_INSTRUCTION, f"Task: {title}", f"Description: {description}", scene_text(graph), PLAN_HEADER]
     segments = [("\n".join(parts) + "\n", False)]
     runs = next((i for i, v in enumerate(verdicts) if v != STEP_OK), len(verdicts))
+    states = claimed_states(plan) if tracked else []
     for i, line in enumerate(plan[: runs + 1]):
         segments.append((line + "\n", False))
         if i < runs:
             segments.append((STEP_OK + "\n", True))
+            if tracked:
+                segments.append((states[i] + "\n", False))
     if runs >= len(plan):
         segments.append((OUTCOME_HEADER + "\n", False))
     segments.append((target_text(verdicts[runs:]), True))

@@ -69,10 +69,11 @@ def outcome_example(example: Example, plan: tuple[str, ...], outcome: Outcome, r
     """A world-model example: judge `plan` from the example's start. WORLD_MODEL writes (kind,
     sentence); STEP_WORLD_MODEL writes `ok` for each step that runs, then the kind and sentence."""
     lines = (outcome.kind, outcome.sentence or "Success.")
-    if role is Role.STEP_WORLD_MODEL:
+    if role.judges_steps:
         lines = (STEP_OK,) * (len(plan) if outcome.step is None else outcome.step) + lines
     elif role is not Role.WORLD_MODEL:
-        raise ValueError(f"a world-model example's role is {Role.WORLD_MODEL.value} or {Role.STEP_WORLD_MODEL.value}, not {role.value}")
+        valid = ", ".join(r.value for r in Role if r is not Role.PLANNER)
+        raise ValueError(f"a world-model example's role is one of {valid}, not {role.value}")
     return replace(example, role=role, draft=tuple(plan), feedback=(), target=lines)
 
 
@@ -176,15 +177,16 @@ class LearnedWorldModel:
         cache is cut back to there."""
         if self.role is Role.WORLD_MODEL:
             return PrefixCache(self.model, [self.tok.bos_id, *self.tok.encode(world_model_prompt(title, description, graph, plan))]), None
-        tokens, verdicts = [self.tok.bos_id], []
-        for text, written in step_world_model_segments(title, description, graph, plan, (STEP_OK,) * len(plan) + (SUCCESS,))[:-1]:
+        verdicts, tracked = (STEP_OK,) * len(plan) + (SUCCESS,), self.role is Role.TRACKED_STEP_WORLD_MODEL
+        tokens, verdicts_at = [self.tok.bos_id], []
+        for text, written in step_world_model_segments(title, description, graph, plan, verdicts, tracked)[:-1]:
             if written:
-                verdicts.append(len(tokens))  # where the `ok` token sits
+                verdicts_at.append(len(tokens))  # where the `ok` token sits
             tokens += self.tok.encode(text)
         cache, ok = PrefixCache(self.model, tokens), self.tok.id_of(STEP_OK)
-        failing = next((i for i, p in enumerate(verdicts) if int(cache.prefix_logits[p - 1].argmax()) != ok), None)
+        failing = next((i for i, p in enumerate(verdicts_at) if int(cache.prefix_logits[p - 1].argmax()) != ok), None)
         if failing is not None:
-            cache.shorten(verdicts[failing])
+            cache.shorten(verdicts_at[failing])
         return cache, failing
 
     def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:

@@ -64,20 +64,21 @@ def test_a_step_world_model_learns_only_its_verdicts():
     assert written[2 * len(PLAN) :] == tok.tokens("success\nSuccess.\nEND")
 
 
-def test_a_step_world_model_fitted_to_two_plans_finds_the_failing_step(tmp_path):
+@pytest.mark.parametrize("role", [Role.STEP_WORLD_MODEL, Role.TRACKED_STEP_WORLD_MODEL])
+def test_a_step_world_model_fitted_to_two_plans_finds_the_failing_step(tmp_path, role):
     """Overfitted to a plan that runs and one that fails, the step world model's one-pass reading
-    names the failing step and its kind, and success for the other."""
+    (with the claimed states when tracked) names the failing step and its kind, and success for the other."""
     from planner.model import build_model, save_checkpoint
     from planner.tokenizer import PlanTokenizer
     from planner.world_model import LearnedWorldModel
 
     e = _goal_example()
     broken = _dropped(PLAN, 1)
-    examples = [outcome_example(e, p, symbolic_trace(e, p), Role.STEP_WORLD_MODEL) for p in (PLAN, broken)]
+    examples = [outcome_example(e, p, symbolic_trace(e, p), role) for p in (PLAN, broken)]
     tok = PlanTokenizer.train([x.text(3) for x in examples], min_frequency=1)
     model = build_model(TINY, tok, seed=0)
     _fit(model, collate([encode(x, tok, 3) for x in examples], tok.pad_id), steps=150)
-    save_checkpoint(tmp_path / "wm", model, tok, {"role": Role.STEP_WORLD_MODEL.value, "ids": "raw"})
+    save_checkpoint(tmp_path / "wm", model, tok, {"role": role.value, "ids": "raw"})
     wm = LearnedWorldModel(tmp_path / "wm")
     assert wm.outcome(e.title, e.description, e.graph, list(PLAN)) == ("success", None)
     trace = symbolic_trace(e, broken)
