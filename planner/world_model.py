@@ -140,8 +140,7 @@ class LearnedWorldModel:
         """(kind, sentence | None) it predicts for `plan`; the kind as the executor names it, the
         sentence's ids the scene's."""
         ids = model_ids(self.scheme, graph, words=(title, description), classes=self.classes)
-        if ids is not None:
-            title, description, graph, plan = ids.text(title), ids.text(description), ids.graph(graph), list(ids.lines(plan))
+        title, description, graph, plan = self._in_model_ids(ids, title, description, graph, plan)
         cache, failing = self._judged_prefix(title, description, graph, plan)
         written = decode(cache, [], self.tok, None, MAX_OUTCOME_TOKENS).tokens
         if failing is not None:
@@ -150,6 +149,14 @@ class LearnedWorldModel:
         kind = canonical_kind(lines[0].lower()) if lines else SUCCESS
         sentence = None if kind == SUCCESS or len(lines) < 2 else lines[1]
         return kind, (ids.back(sentence) if ids is not None and sentence else sentence)
+
+    @staticmethod
+    def _in_model_ids(ids, title: str, description: str, graph: dict, plan: list[str]) -> tuple[str, str, dict, list[str]]:
+        """The task, scene and plan as the model was trained to read them (`ids`: its id scheme's
+        mapping of this scene, None where it reads the scene's own ids)."""
+        if ids is None:
+            return title, description, graph, plan
+        return ids.text(title), ids.text(description), ids.graph(graph), list(ids.lines(plan))
 
     def _naming_the_step(self, cache: PrefixCache, written: list[int], line: str) -> list[int]:
         """`written` (a failure's kind, sentence, END) with the sentence opening on the step the
@@ -177,17 +184,36 @@ class LearnedWorldModel:
         cache is cut back to there."""
         if self.role is Role.WORLD_MODEL:
             return PrefixCache(self.model, [self.tok.bos_id, *self.tok.encode(world_model_prompt(title, description, graph, plan))]), None
-        verdicts, tracked = (STEP_OK,) * len(plan) + (SUCCESS,), self.role is Role.TRACKED_STEP_WORLD_MODEL
-        tokens, verdicts_at = [self.tok.bos_id], []
-        for text, written in step_world_model_segments(title, description, graph, plan, verdicts, tracked)[:-1]:
-            if written:
-                verdicts_at.append(len(tokens))  # where the `ok` token sits
-            tokens += self.tok.encode(text)
-        cache, ok = PrefixCache(self.model, tokens), self.tok.id_of(STEP_OK)
+        cache, verdicts_at = self._read_with_ok(title, description, graph, plan)
+        ok = self.tok.id_of(STEP_OK)
         failing = next((i for i, p in enumerate(verdicts_at) if int(cache.prefix_logits[p - 1].argmax()) != ok), None)
         if failing is not None:
             cache.shorten(verdicts_at[failing])
         return cache, failing
+
+    def _read_with_ok(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[PrefixCache, list[int]]:
+        """A step world model's forward pass over the task, the scene and `plan` with `ok` after
+        every step, and where each `ok` token sits in it (its logits are at the position before)."""
+        verdicts, tracked = (STEP_OK,) * len(plan) + (SUCCESS,), self.role is Role.TRACKED_STEP_WORLD_MODEL
+        tokens, verdicts_at = [self.tok.bos_id], []
+        for text, written in step_world_model_segments(title, description, graph, plan, verdicts, tracked)[:-1]:
+            if written:
+                verdicts_at.append(len(tokens))
+            tokens += self.tok.encode(text)
+        return PrefixCache(self.model, tokens), verdicts_at
+
+    def ok_probabilities(self, title: str, description: str, graph: dict, plan: list[str]) -> list[float]:
+        """p(`ok`) as the verdict on each step of `plan`, every earlier verdict read as `ok`: one per
+        step, or none for a whole-plan world model. The model fails a plan at the first step whose
+        likeliest verdict is not `ok` (`outcome`); `embodied bench world-model` shows what a
+        lower bar on these would do."""
+        if not self.role.judges_steps:
+            return []
+        ids = model_ids(self.scheme, graph, words=(title, description), classes=self.classes)
+        title, description, graph, plan = self._in_model_ids(ids, title, description, graph, plan)
+        cache, verdicts_at = self._read_with_ok(title, description, graph, plan)
+        ok = self.tok.id_of(STEP_OK)
+        return [float(cache.prefix_logits[p - 1].float().softmax(-1)[ok]) for p in verdicts_at]
 
     def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
         return self.outcome(inp.title, inp.description, inp.scene_graph, plan)[1]

@@ -3,6 +3,7 @@ trains and loads as `--world-model DIR`, and the bench's accuracies are right on
 
 import pytest
 
+from embodied.bench.verdict_bar import bar_sweep
 from embodied.bench.world_model_bench import failing_line, plot, score, spread_over_templates
 from planner.base import PlannerInput
 from planner.data import IGNORE, Role, collate, encode
@@ -83,6 +84,10 @@ def test_a_step_world_model_fitted_to_two_plans_finds_the_failing_step(tmp_path,
     assert wm.outcome(e.title, e.description, e.graph, list(PLAN)) == ("success", None)
     trace = symbolic_trace(e, broken)
     assert wm.outcome(e.title, e.description, e.graph, list(broken)) == (trace.kind, trace.sentence)
+    # p(ok) per step agrees with the one-pass reading: above one half up to the failing step, below it there.
+    assert min(wm.ok_probabilities(e.title, e.description, e.graph, list(PLAN))) > 0.5
+    p_ok = wm.ok_probabilities(e.title, e.description, e.graph, list(broken))
+    assert len(p_ok) == len(broken) and p_ok[trace.step] < 0.5 and all(p > 0.5 for p in p_ok[: trace.step])
     # The same failing step with another object: the memorised sentence names the apple; the one it gives names the step it judged.
     other = (*broken[:-1], broken[-1].replace("<apple> (14)", "<cup> (13)"))
     kind, sentence = wm.outcome(e.title, e.description, e.graph, list(other))
@@ -124,6 +129,15 @@ def test_the_bench_scores_hand_built_rows():
     assert s["first_failing_step_accuracy"] == 0.5 and s["step_failures"] == 2
     assert s["failure_kind_accuracy"] == pytest.approx(1 / 3) and s["exact_sentence"] == 0.5
     assert failing_line(grab) == "[grab] <cup> (3)" and failing_line("The script ran to the end") is None
+
+
+def test_a_lower_verdict_bar_trades_rejected_running_plans_for_passed_failures():
+    rows = [{"kind": "success", "min_p_ok": 0.3}, {"kind": "goal_unmet", "min_p_ok": 0.9},
+            {"kind": "PRECONDITION", "min_p_ok": 0.1}, {"kind": "PRECONDITION", "min_p_ok": 0.01}]  # fmt: skip
+    sweep = bar_sweep(rows, bars=(0.5, 0.2, 0.05))
+    assert sweep["0.5"] == {"plans": 4, "step_failure_accuracy": 0.75, "running_plans_rejected": 1, "failing_plans_passed": 0}
+    assert sweep["0.2"]["running_plans_rejected"] == 0 and sweep["0.2"]["step_failure_accuracy"] == 1.0
+    assert sweep["0.05"] == {"plans": 4, "step_failure_accuracy": 0.75, "running_plans_rejected": 0, "failing_plans_passed": 1}
 
 
 def test_the_bench_samples_every_template_of_a_split_in_turn():

@@ -6,7 +6,8 @@ from each template, `spread_over_templates`), labelled by the symbolic executor.
 first plan of every episode in physical evaluation logs (`physical_logs`, e.g. the oracle's on
 novel_scene), labelled by what the skills did. For each: success/failure accuracy,
 first-failing-step accuracy (over plans that fail at a step, both the step and the verdict right),
-failure-kind accuracy, and exact sentence matches, by split and by template.
+failure-kind accuracy, and exact sentence matches, by split and by template. For a step world
+model, also what a lower bar on its `ok` would trade (`verdict_bar`), held out and on validation.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from embodied.bench.verdict_bar import bar_sweep, lowest_ok, validation_rows
 from embodied.evaluation.evaluate import split_tasks
 from embodied.manifest import write_manifest
 from embodied.paths import ASSETS_DIR
@@ -40,11 +42,12 @@ class WorldModelBenchConfig:
     corruptions: int = 2  # per expert plan
     tasks_per_split: int | None = 40  # spread over each split's templates (`spread_over_templates`): 360 plans, about 6 min
     physical_logs: tuple[str, ...] = ("runs/eval/oracle_novel_scene.episodes.jsonl",)
+    validation_tasks: int | None = 120  # training houses' validation tasks for the verdict bars (`verdict_bar`)
     seed: int = 0
 
     @classmethod
     def quick(cls) -> WorldModelBenchConfig:
-        return cls(tasks_per_split=10, corruptions=1)
+        return cls(tasks_per_split=10, corruptions=1, validation_tasks=10)
 
 
 def spread_over_templates(tasks: list[TaskSpec], count: int | None) -> list[TaskSpec]:
@@ -100,6 +103,8 @@ def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
                 pred_kind, pred = model.outcome(e.title, e.description, e.graph, list(plan))
                 rows.append({"split": split, "template": task.template, "task_id": task.id, "kind": kind, "sentence": sentence,
                              "pred_kind": pred_kind, "pred_sentence": pred})  # fmt: skip
+                if model.role.judges_steps:
+                    rows[-1]["min_p_ok"] = lowest_ok(model, e, plan)
     return rows
 
 
@@ -172,6 +177,9 @@ def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | N
               "symbolic_by_split": {s: score([r for r in sym if r["split"] == s]) for s in cfg.splits},
               "symbolic_by_template": {t: score([r for r in sym if r["template"] == t]) for t in sorted({r["template"] for r in sym})},
               }  # fmt: skip
+    if model.role.judges_steps:
+        validation = validation_rows(model, cfg.validation_tasks, cfg.corruptions, cfg.seed)
+        result["verdict_bars"] = {"held_out": bar_sweep(sym), "validation": bar_sweep(validation)}
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result | {"rows": sym + phys}, indent=1) + "\n")
