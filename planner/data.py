@@ -40,6 +40,7 @@ class Role(StrEnum):
 
     @property
     def judges_steps(self) -> bool:
+        """Whether this role writes a verdict after each step (a step world model, tracked or not)."""
         return self in (Role.STEP_WORLD_MODEL, Role.TRACKED_STEP_WORLD_MODEL)
 
 

@@ -1,6 +1,6 @@
 """What a plan claims about the robot after each of its steps, read from the plan's text alone.
 
-A step world model judges step k from the scene and steps 1..k-1, so to judge a `[CLOSE]` it has to
+A step world model judges step k from the scene, steps 1..k-1 and step k itself, so to judge a `[CLOSE]` it has to
 work out, over the whole plan so far, what the robot holds and what it last walked to. Trained on
 expert plans, whose steps come in each template's order, it learns those orders instead: on a
 template it never saw (doors closed one after another) it rejects steps that run. A tracked step
@@ -20,6 +20,11 @@ from embodied.script.parser import ScriptArg, ScriptLine, parse_line
 MOVES = frozenset({"WALK", "RUN", "FIND"})  # verbs after which the robot is next to their object
 TAKES = frozenset({"GRAB"})  # verbs after which the robot holds their object
 RELEASES = frozenset({"PUTBACK", "PUTIN", "PUTOBJBACK", "DROP", "RELEASE"})  # verbs after which it holds nothing
+# Verbs that leave the place and the hand as they were; every verb of `skills.verbs.VERBS` is in one of
+# the four sets (a test holds it), so a verb added there has to be placed here too.
+KEEPS = frozenset({"CLOSE", "CUT", "DRINK", "EAT", "GREET", "LIE", "LOOKAT", "OPEN", "PLUGIN", "PLUGOUT", "POINTAT", "POUR",
+                   "PULL", "PUSH", "PUTOFF", "PUTON", "READ", "RINSE", "SCRUB", "SIT", "SLEEP", "SQUEEZE", "STANDUP",
+                   "SWITCHOFF", "SWITCHON", "TOUCH", "TURNTO", "TYPE", "WAKEUP", "WASH", "WATCH", "WIPE"})  # fmt: skip
 
 
 def claimed_states(plan: list[str] | tuple[str, ...]) -> list[str]:

@@ -3,12 +3,14 @@
     embodied train world-model --out runs/train/world-model
 
 It is the planner's kind of model (a small Llama, its own tokenizer), reading the task, the scene
-with states and hosts, and a plan. Two forms (`Role`): WORLD_MODEL reads the whole plan and writes
+with states and hosts, and a plan. Three forms (`Role`): WORLD_MODEL reads the whole plan and writes
 the outcome's kind (a `FailureKind`, `goal_unmet` or `success`) on one line and the executor's
 sentence on the next (`text.world_model_prompt`); STEP_WORLD_MODEL writes a verdict after each step
 (`ok`, or the failure's kind and sentence) and the outcome after the last
 (`text.step_world_model_segments`), so that each step is judged where it is read, with the steps
-before it and their verdicts in view, and every step of every plan is a label. At inference a step
+before it and their verdicts in view, and every step of every plan is a label; TRACKED_STEP_WORLD_MODEL
+also reads, after each `ok`, where the plan claims the robot is and what it holds
+(`planner.plan_tracking`). At inference a step
 world model reads the plan with `ok` after each step in one forward pass and writes the outcome
 from the first step it would not pass, its sentence opening on that step's line.
 Its training pairs come from the training houses only: expert plans (success), seeded
@@ -55,7 +57,9 @@ class WorldModelConfig:
     train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0, ids=IdScheme.CLASS))
     # state_variants=1 (the planner's flipped start states) scored higher on seen templates, lower on unseen ones (BENCHMARKS.md).
     data: TrainingData | VirtualHomeTrainingData = field(default_factory=lambda: TrainingData(state_variants=0))
-    role: Role = Role.STEP_WORLD_MODEL  # STEP_WORLD_MODEL: a verdict after each step; WORLD_MODEL: the outcome after the whole plan
+    # STEP_WORLD_MODEL: a verdict after each step (TRACKED_STEP_WORLD_MODEL: reading the plan's claimed place and
+    # hand too); WORLD_MODEL: the outcome after the whole plan.
+    role: Role = Role.STEP_WORLD_MODEL
     corruptions: int = 2  # corrupted copies of each expert plan
     corruption_kinds: tuple[Corruption, ...] = (Corruption.DROP_STEP, Corruption.SWAP_STEPS)  # taken in turn over all the copies
     # Template-free plans: 1 and 1 (with all five corruption kinds, 2 epochs) scored lower on held-out plans (BENCHMARKS.md).
@@ -67,7 +71,7 @@ class WorldModelConfig:
 
 def outcome_example(example: Example, plan: tuple[str, ...], outcome: Outcome, role: Role = Role.WORLD_MODEL) -> Example:
     """A world-model example: judge `plan` from the example's start. WORLD_MODEL writes (kind,
-    sentence); STEP_WORLD_MODEL writes `ok` for each step that runs, then the kind and sentence."""
+    sentence); a step world model (tracked or not) writes `ok` for each step that runs, then the kind and sentence."""
     lines = (outcome.kind, outcome.sentence or "Success.")
     if role.judges_steps:
         lines = (STEP_OK,) * (len(plan) if outcome.step is None else outcome.step) + lines

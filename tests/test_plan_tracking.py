@@ -3,11 +3,18 @@ over the plan's words (walks, grabs, put-downs), read and never written by the m
 
 from planner.data import IGNORE, Role, collate, encode
 from planner.equilibria import symbolic_trace
-from planner.plan_tracking import claimed_states
+from planner.plan_tracking import KEEPS, MOVES, RELEASES, TAKES, claimed_states
 from planner.text import STEP_OK
 from planner.world_model import outcome_example
+from skills.verbs import VERBS
 from tests.test_planner_lm import PLAN
 from tests.test_world_model import _dropped, _goal_example
+
+
+def test_every_verb_is_placed_in_exactly_one_tracking_set():
+    sets = (MOVES, TAKES, RELEASES, KEEPS)
+    assert {v: sum(v in s for s in sets) for v in VERBS} == dict.fromkeys(VERBS, 1)
+    assert set().union(*sets) == set(VERBS)  # no set names a verb the executor does not know
 
 
 def test_claimed_states_follow_walks_grabs_and_put_downs():

@@ -1,9 +1,10 @@
 """The learned world model on tiny configs: its examples are labelled by the symbolic executor, it
 trains and loads as `--world-model DIR`, and the bench's accuracies are right on hand-built rows."""
 
+import numpy as np
 import pytest
 
-from embodied.bench.verdict_bar import bar_sweep
+from embodied.bench.verdict_bar import bar_sweep, evenly, judged_plans
 from embodied.bench.world_model_bench import failing_line, plot, score, spread_over_templates
 from planner.base import PlannerInput
 from planner.data import IGNORE, Role, collate, encode
@@ -138,6 +139,21 @@ def test_a_lower_verdict_bar_trades_rejected_running_plans_for_passed_failures()
     assert sweep["0.5"] == {"plans": 4, "step_failure_accuracy": 0.75, "running_plans_rejected": 1, "failing_plans_passed": 0}
     assert sweep["0.2"]["running_plans_rejected"] == 0 and sweep["0.2"]["step_failure_accuracy"] == 1.0
     assert sweep["0.05"] == {"plans": 4, "step_failure_accuracy": 0.75, "running_plans_rejected": 0, "failing_plans_passed": 1}
+
+
+def test_the_validation_sample_is_spread_evenly_and_refuses_an_empty_one():
+    items = list(range(128))
+    assert evenly(items, 10) == [0, 12, 25, 38, 51, 64, 76, 89, 102, 115]  # the last tenth is reached, not only the first 120
+    assert evenly(items, None) == evenly(items, 500) == items
+    with pytest.raises(ValueError, match="positive count or None"):
+        evenly(items, 0)
+
+
+def test_the_bench_judges_the_expert_plan_and_its_seeded_corruptions():
+    e = _goal_example()
+    plans = judged_plans(e, 2, np.random.default_rng(0))
+    assert plans[0] == e.target and len(plans) == 3 and all(p != e.target for p in plans[1:])
+    assert plans == judged_plans(e, 2, np.random.default_rng(0))  # same seed, same sample
 
 
 def test_the_bench_samples_every_template_of_a_split_in_turn():

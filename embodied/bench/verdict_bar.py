@@ -5,11 +5,14 @@ A step world model fails a plan at the first step whose likeliest verdict is not
 (`LearnedWorldModel.outcome`). Failing it instead at the first step whose p(`ok`) is under a bar
 (`LearnedWorldModel.ok_probabilities`) rejects fewer plans as the bar falls. For each bar this
 scores the question "does the plan fail at a step?" over rows holding the plan's true outcome kind
-and the lowest p(`ok`) over its steps. A bar could only be chosen on the training houses'
-validation plans (`validation_rows`), never on the held-out ones the bench reports.
+and the lowest p(`ok`) over its steps. A bar could only be chosen on the validation houses' plans
+(`validation_rows`), never on the held-out ones the bench reports; they have the training
+templates only, where the model seldom rejects a plan that runs.
 """
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import numpy as np
 from tqdm import tqdm
@@ -17,6 +20,10 @@ from tqdm import tqdm
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
 from planner.outcomes import GOAL_UNMET, SUCCESS
+
+if TYPE_CHECKING:
+    from planner.data import Example
+    from planner.world_model import LearnedWorldModel
 
 VERDICT_BARS = (0.5, 0.2, 0.05, 0.01)  # p(ok) under which a step fails; 0.5 is about the model's own rule
 
@@ -43,25 +50,37 @@ def bar_sweep(rows: list[dict], bars: tuple[float, ...] = VERDICT_BARS) -> dict[
     return out
 
 
-def lowest_ok(model, e, plan: tuple[str, ...] | list[str]) -> float:
+def judged_plans(e: Example, corruptions: int, rng: np.random.Generator) -> list[tuple[str, ...]]:
+    """The plans the bench judges for a task: its expert plan, then `corruptions` seeded corruptions
+    of it (the kinds of `DEFAULT_CORRUPTIONS` in turn)."""
+    start, kinds = SymbolicState.from_graph(e.graph), DEFAULT_CORRUPTIONS
+    return [e.target] + [corrupt(e.target, kinds[k % len(kinds)], start, rng) for k in range(corruptions)]
+
+
+def lowest_ok(model: LearnedWorldModel, e: Example, plan: tuple[str, ...] | list[str]) -> float:
     """The lowest p(ok) over `plan`'s steps as `model` reads it from `e`'s start (1.0 for no step)."""
     return min(model.ok_probabilities(e.title, e.description, e.graph, list(plan)), default=1.0)
 
 
-def validation_rows(model, tasks: int | None, corruptions: int, seed: int) -> list[dict]:
-    """The training houses' validation plans (expert plans and seeded corruptions, `tasks` of them
-    taken at even strides, so across templates), each with its true kind and lowest p(ok)."""
+def evenly(items: list, count: int | None) -> list:
+    """`count` of `items` at even spacing, first included (all of them for None or count >= len)."""
+    if count is None or count >= len(items):
+        return list(items)
+    if count < 1:
+        raise ValueError(f"a sample size is a positive count or None (all), not {count}")
+    return [items[i * len(items) // count] for i in range(count)]
+
+
+def validation_rows(model: LearnedWorldModel, tasks: int | None, corruptions: int, seed: int) -> list[dict]:
+    """Plans of the validation houses (procedural houses kept out of training, training templates
+    only; ids sort by house, then template): `tasks` of their tasks at even spacing, each task's
+    `judged_plans`, with the true kind and lowest p(ok)."""
     from planner.equilibria import symbolic_outcome
     from planner.train_data import TrainingData
 
-    examples = TrainingData(state_variants=0).examples("validation")
-    if tasks is not None and tasks < len(examples):
-        examples = examples[:: len(examples) // tasks][:tasks]
     rng, rows = np.random.default_rng(seed), []
-    for e in tqdm(examples, desc="world model on validation", unit="task"):
-        start = SymbolicState.from_graph(e.graph)
-        plans = [e.target] + [corrupt(e.target, DEFAULT_CORRUPTIONS[k % len(DEFAULT_CORRUPTIONS)], start, rng) for k in range(corruptions)]
-        for plan in plans:
+    for e in tqdm(evenly(TrainingData(state_variants=0).examples("validation"), tasks), desc="world model on validation", unit="task"):
+        for plan in judged_plans(e, corruptions, rng):
             kind, _ = symbolic_outcome(e, plan)
             rows.append({"task_id": e.task_id, "kind": kind, "min_p_ok": lowest_ok(model, e, plan)})
     return rows

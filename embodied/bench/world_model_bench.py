@@ -19,12 +19,10 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from embodied.bench.verdict_bar import bar_sweep, lowest_ok, validation_rows
+from embodied.bench.verdict_bar import bar_sweep, judged_plans, lowest_ok, validation_rows
 from embodied.evaluation.evaluate import split_tasks
 from embodied.manifest import write_manifest
 from embodied.paths import ASSETS_DIR
-from embodied.state.symbolic import SymbolicState
-from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
 from embodied.tasks.dataset import check_fresh
 from embodied.tasks.spec import TaskSpec
 from planner.outcomes import GOAL_UNMET, SUCCESS
@@ -42,7 +40,7 @@ class WorldModelBenchConfig:
     corruptions: int = 2  # per expert plan
     tasks_per_split: int | None = 40  # spread over each split's templates (`spread_over_templates`): 360 plans, about 6 min
     physical_logs: tuple[str, ...] = ("runs/eval/oracle_novel_scene.episodes.jsonl",)
-    validation_tasks: int | None = 120  # training houses' validation tasks for the verdict bars (`verdict_bar`)
+    validation_tasks: int | None = 120  # validation houses' tasks for the verdict bars (`verdict_bar`), at even spacing
     seed: int = 0
 
     @classmethod
@@ -90,15 +88,13 @@ def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
     from planner.data import example_of
     from planner.equilibria import symbolic_outcome
 
-    rng, kinds, rows = np.random.default_rng(cfg.seed), DEFAULT_CORRUPTIONS, []
+    rng, rows = np.random.default_rng(cfg.seed), []
     for split in cfg.splits:
         tasks = spread_over_templates(split_tasks(split, cfg.dataset), cfg.tasks_per_split)
         check_fresh(tasks)  # a dataset the generator has moved on from: one line, not a traceback mid-run
         for task in tqdm(tasks, desc=f"world model on {split}", unit="task"):
             e = example_of(task)
-            start = SymbolicState.from_graph(e.graph)
-            plans = [e.target] + [corrupt(e.target, kinds[k % len(kinds)], start, rng) for k in range(cfg.corruptions)]
-            for plan in plans:
+            for plan in judged_plans(e, cfg.corruptions, rng):
                 kind, sentence = symbolic_outcome(e, plan)
                 pred_kind, pred = model.outcome(e.title, e.description, e.graph, list(plan))
                 rows.append({"split": split, "template": task.template, "task_id": task.id, "kind": kind, "sentence": sentence,
