@@ -19,6 +19,11 @@ GOAL_UNMET = "goal_unmet"  # the outcome kind of a plan that ran to its end with
 SUCCESS = "success"
 
 
+def fails_at_step(kind: str) -> bool:
+    """Whether an outcome kind is a failure at a step (not success, not an unmet goal)."""
+    return kind not in (SUCCESS, GOAL_UNMET)
+
+
 @dataclass(frozen=True)
 class Outcome:
     """What the symbolic executor makes of a plan run from a start graph."""

@@ -40,7 +40,7 @@ from planner.data import Example, Role
 from planner.decoding import PrefixCache, decode
 from planner.equilibria import symbolic_trace
 from planner.labels import IdScheme, classes_of, model_ids, scheme_of
-from planner.outcomes import GOAL_UNMET, SUCCESS, Outcome
+from planner.outcomes import GOAL_UNMET, SUCCESS, Outcome, fails_at_step
 from planner.text import STEP_OK, step_world_model_segments, world_model_prompt
 from planner.train import TrainConfig, fit
 from planner.train_data import TrainingData
@@ -172,7 +172,7 @@ class LearnedWorldModel:
             return written
         kind = written[: written.index(newline) + 1]
         words = self.tok.decode_lines(kind)[0]
-        if not words or canonical_kind(words[0].lower()) in (SUCCESS, GOAL_UNMET):
+        if not words or not fails_at_step(canonical_kind(words[0].lower())):
             return written
         named = kind + self.tok.encode(f"{line} failed:")
         if written[: len(named)] == named:

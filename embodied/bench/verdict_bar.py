@@ -19,18 +19,13 @@ from tqdm import tqdm
 
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
-from planner.outcomes import GOAL_UNMET, SUCCESS
+from planner.outcomes import fails_at_step
 
 if TYPE_CHECKING:
     from planner.data import Example
     from planner.world_model import LearnedWorldModel
 
 VERDICT_BARS = (0.5, 0.2, 0.05, 0.01)  # p(ok) under which a step fails; 0.5 is about the model's own rule
-
-
-def fails_at_step(kind: str) -> bool:
-    """Whether an outcome kind is a failure at a step (not success, not an unmet goal)."""
-    return kind not in (SUCCESS, GOAL_UNMET)
 
 
 def bar_sweep(rows: list[dict], bars: tuple[float, ...] = VERDICT_BARS) -> dict[str, dict]:
