@@ -19,6 +19,7 @@ BENCHES: dict[str, str] = {
     "peer": "embodied.bench.peer_bench",
     "world-model": "embodied.bench.world_model_bench",
     "feedback": "embodied.bench.feedback_bench",
+    "planners": "embodied.bench.planners_bench",
 }
 
 

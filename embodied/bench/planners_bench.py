@@ -1,0 +1,160 @@
+"""`embodied bench planners`: the paper's tables for the learned planners, in one command.
+
+Every cell is one symbolic `embodied evaluate` run of a learned planner with its committed
+checkpoint (`PlannerOptions()`), written to `<out stem>/` (episode logs, summaries, the harness's
+report), so an interrupted bench resumes where it stopped and any cell can be re-read alone:
+
+- (a) no correction and (b) up to `corrections` corrections with env+wm feedback, for
+  supervised, self-refine and equilibrium on each held-out split, `--replan-from reset` (the
+  paper's protocol);
+- (c) the feedback ablation none / env / wm / env+wm for the equilibrium planner on novel_scene;
+- current against reset re-planning for the equilibrium planner with env feedback on novel_scene.
+
+Symbolic only: physical cells cost minutes per episode on this machine and are run with
+`embodied evaluate` (BENCHMARKS.md gives those commands). `out` gets the cells' figures in JSON, a
+markdown table beside it (`.md`) and SR against the corrections used (`.png`).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from embodied.episodes.config import EpisodeConfig, Feedback, ReplanFrom
+from embodied.evaluation.evaluate import EvalConfig, evaluate
+from embodied.evaluation.report import plot_sr_by_corrections
+from embodied.manifest import write_manifest
+from embodied.paths import ASSETS_DIR
+
+LEARNED = ("supervised", "self-refine", "equilibrium")
+HELD_OUT = ("novel_scene", "novel_task", "both_novel")
+ABLATION_SPLIT = "novel_scene"  # the split whose templates the planners were trained on: where feedback has something to repair
+FIGURES = ("sr", "gcr", "exec", "exec_lax", "mean_inner_iterations", "forward_passes_per_episode", "generated_tokens_per_episode",
+           "env_interactions_per_episode", "wm_calls_per_episode", "planner_s_per_episode", "corrections_per_episode")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One evaluation of the grid: a planner on a split with one feedback setting."""
+
+    table: str  # "a", "b", "ablation" or "replanning"
+    planner: str
+    split: str
+    feedback: Feedback
+    corrections: int
+    replan_from: ReplanFrom = ReplanFrom.RESET
+
+    @property
+    def name(self) -> str:
+        """The cell's file stem, unique in the grid."""
+        feedback = self.feedback.value.replace("+", "_")
+        return f"{self.planner}_{self.split}_{feedback}_k{self.corrections}_{self.replan_from.value}"
+
+
+@dataclass(frozen=True)
+class PlannersBenchConfig:
+    dataset: str = "runs/dataset"  # from `embodied dataset build`
+    world_model: str = str(ASSETS_DIR / "checkpoints" / "world-model")
+    planners: tuple[str, ...] = LEARNED
+    splits: tuple[str, ...] = HELD_OUT
+    corrections: int = 10  # the paper's budget of environment corrections
+    episodes: int | None = 80  # tasks per split, a seeded draw (novel_scene has 80; None: every task of each split)
+    seed: int = 0
+    workers: int = 2  # episode processes; each decodes with one torch thread
+    cells: tuple[Cell, ...] = field(default=())  # empty: `grid(self)`
+
+    @classmethod
+    def quick(cls) -> PlannersBenchConfig:
+        return cls(splits=("novel_scene",), episodes=2, corrections=2)
+
+
+def grid(cfg: PlannersBenchConfig) -> tuple[Cell, ...]:
+    """The cells of the tables, in the order they run (cheapest first)."""
+    k = cfg.corrections
+    cells = [Cell("a", p, s, Feedback.NONE, 0) for s in cfg.splits for p in cfg.planners]
+    cells += [Cell("b", p, s, Feedback.ENV_WM, k) for s in cfg.splits for p in cfg.planners]
+    if "equilibrium" in cfg.planners and ABLATION_SPLIT in cfg.splits:
+        cells += [Cell("ablation", "equilibrium", ABLATION_SPLIT, f, k) for f in (Feedback.ENV, Feedback.WM)]
+        cells += [Cell("replanning", "equilibrium", ABLATION_SPLIT, Feedback.ENV, k, ReplanFrom.CURRENT)]
+    assert len({c.name for c in cells}) == len(cells), "two cells share a file"
+    return tuple(cells)
+
+
+def eval_config(cell: Cell, cfg: PlannersBenchConfig) -> EvalConfig:
+    episode = EpisodeConfig(symbolic=True, feedback=cell.feedback, max_corrections=cell.corrections, replan_from=cell.replan_from)
+    return EvalConfig(planner=cell.planner, split=cell.split, episodes=cfg.episodes, dataset=cfg.dataset, episode=episode,
+                      workers=cfg.workers, seed=cfg.seed,
+                      world_model=cfg.world_model if cell.feedback.uses_world_model else None)  # fmt: skip
+
+
+def cell_row(cell: Cell, summary: dict) -> dict:
+    return {"cell": cell.name, "table": cell.table, "planner": cell.planner, "split": cell.split, "feedback": cell.feedback.value,
+            "corrections": cell.corrections, "replan_from": cell.replan_from.value, "episodes": summary["episodes"],
+            **{k: summary.get(k) for k in FIGURES}, "sr_at_corrections": summary.get("sr_at_corrections", {}),
+            "ended_because": summary.get("ended_because", {})}  # fmt: skip
+
+
+def _f(value, digits: int = 3) -> str:
+    return "" if value is None else f"{value:.{digits}f}"
+
+
+def markdown(rows: list[dict]) -> str:
+    """The tables as markdown: SR / GCR / Exec per split for (a) and (b), then the ablations with their costs."""
+    lines = []
+    for table, title in (("a", "(a) no correction"), ("b", "(b) env+wm feedback")):
+        part = [r for r in rows if r["table"] == table]
+        splits = list(dict.fromkeys(r["split"] for r in part))
+        if not part:
+            continue
+        lines += [f"**{title}**, SR / GCR / Exec, symbolic, `--replan-from reset`", "",
+                  "| planner | " + " | ".join(splits) + " |", "| --- |" + " --- |" * len(splits)]  # fmt: skip
+        for planner in dict.fromkeys(r["planner"] for r in part):
+            by_split = {r["split"]: r for r in part if r["planner"] == planner}
+            cells = [" / ".join(_f(by_split[s][k]) for k in ("sr", "gcr", "exec")) if s in by_split else "" for s in splits]
+            lines.append(f"| {planner} | " + " | ".join(cells) + " |")
+        lines.append("")
+    lines += ["**Settings and costs** (every cell)", "",
+              "| planner | split | feedback | K | re-plan | episodes | SR / GCR / Exec | Exec (lax) | inner iterations / call "
+              "| forward passes / episode | env interactions / episode | wm calls / episode | planner s / episode |",
+              "| --- |" * 1 + " --- |" * 12]  # fmt: skip
+    for r in rows:
+        lines.append(f"| {r['planner']} | {r['split']} | {r['feedback']} | {r['corrections']} | {r['replan_from']} | {r['episodes']} "
+                     f"| {_f(r['sr'])} / {_f(r['gcr'])} / {_f(r['exec'])} | {_f(r['exec_lax'])} | {_f(r['mean_inner_iterations'], 2)} "
+                     f"| {_f(r['forward_passes_per_episode'], 0)} | {_f(r['env_interactions_per_episode'], 1)} "
+                     f"| {_f(r['wm_calls_per_episode'], 1)} | {_f(r['planner_s_per_episode'], 2)} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def run(cfg: PlannersBenchConfig, out: Path, progress: bool = True) -> list[dict]:
+    """Run (or resume) every cell into `out`'s sibling folder `<stem>/`; the rows, in grid order."""
+    folder = out.with_suffix("")
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for cell in cfg.cells or grid(cfg):
+        summary = evaluate(eval_config(cell, cfg), folder / f"{cell.name}.json", progress=progress)
+        rows.append(cell_row(cell, summary))
+    return rows
+
+
+def write_results(cfg: PlannersBenchConfig, rows: list[dict], out: Path) -> dict:
+    """`out` (JSON), the tables beside it (`.md`), SR against corrections for table (b) (`.png`) and the manifest."""
+    result = {"config": {"dataset": cfg.dataset, "world_model": cfg.world_model, "episodes_per_split": cfg.episodes,
+                         "corrections": cfg.corrections, "seed": cfg.seed}, "cells": rows}  # fmt: skip
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    out.with_suffix(".md").write_text(markdown(rows))
+    curves = [{"planner": r["planner"], "split": r["split"], "mode": "symbolic", "feedback": r["feedback"],
+               "max_corrections": r["corrections"], "replan_from": r["replan_from"], "sr_at_corrections": r["sr_at_corrections"]}
+              for r in rows if r["table"] == "b"]  # fmt: skip
+    plot_sr_by_corrections(curves, out.with_suffix(".png"))
+    write_manifest(out.with_name(out.stem + ".manifest.json"), "bench planners", cfg, cfg.seed)
+    return result
+
+
+def main(quick: bool, out: Path, workers: int | None = None) -> dict:
+    """The bench's entry point: `workers` episode processes (default 2)."""
+    cfg = PlannersBenchConfig.quick() if quick else PlannersBenchConfig()
+    if workers is not None:
+        cfg = replace(cfg, workers=workers)
+    out = Path(out)
+    return write_results(cfg, run(cfg, out), out)
