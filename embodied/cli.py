@@ -536,7 +536,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("target", choices=sorted(BENCHES))
     p.add_argument("--quick", action="store_true", help="a short run (under a minute)")
     p.add_argument("--json", required=True, help="output JSON path")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (bench skills)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (bench skills, planners)")
     p.add_argument("--fresh-scenes", type=int, default=None, help="bench skills: N houses never used before, drawn with --seed")
     p.add_argument("--seed", type=int, default=0, help="the draw of --fresh-scenes")
     p.add_argument("--checkpoint", default=None,
