@@ -23,7 +23,6 @@ from pathlib import Path
 
 from embodied.episodes.config import EpisodeConfig, Feedback, ReplanFrom
 from embodied.evaluation.evaluate import EvalConfig, evaluate
-from embodied.evaluation.report import plot_sr_by_corrections
 from embodied.manifest import write_manifest
 from embodied.paths import ASSETS_DIR
 
@@ -137,16 +136,40 @@ def run(cfg: PlannersBenchConfig, out: Path, progress: bool = True) -> list[dict
     return rows
 
 
+def plot_corrections(rows: list[dict], path: Path) -> bool:
+    """SR against corrections used, one panel per split and one line per planner; False: no rows."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    splits = list(dict.fromkeys(r["split"] for r in rows))
+    if not splits:
+        return False
+    fig, axes = plt.subplots(1, len(splits), figsize=(3.4 * len(splits), 3.2), sharey=True, squeeze=False)
+    for ax, split in zip(axes[0], splits, strict=True):
+        for r in (r for r in rows if r["split"] == split):
+            ks = sorted(r["sr_at_corrections"], key=int)
+            ax.plot([int(k) for k in ks], [r["sr_at_corrections"][k] for k in ks], marker="o", markersize=3, label=r["planner"])
+        ax.set_title(split)
+        ax.set_xlabel("corrections used (at most)")
+        ax.set_ylim(0, 1.02)
+    axes[0][0].set_ylabel("SR")
+    axes[0][0].legend(loc="lower right", fontsize=8)
+    fig.suptitle(f"SR against corrections, {rows[0]['feedback']} feedback, symbolic")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
 def write_results(cfg: PlannersBenchConfig, rows: list[dict], out: Path) -> dict:
     """`out` (JSON), the tables beside it (`.md`), SR against corrections for table (b) (`.png`) and the manifest."""
     result = {"config": {"dataset": cfg.dataset, "world_model": cfg.world_model, "episodes_per_split": cfg.episodes,
                          "corrections": cfg.corrections, "seed": cfg.seed}, "cells": rows}  # fmt: skip
     out.write_text(json.dumps(result, indent=1) + "\n")
     out.with_suffix(".md").write_text(markdown(rows))
-    curves = [{"planner": r["planner"], "split": r["split"], "mode": "symbolic", "feedback": r["feedback"],
-               "max_corrections": r["corrections"], "replan_from": r["replan_from"], "sr_at_corrections": r["sr_at_corrections"]}
-              for r in rows if r["table"] == "b"]  # fmt: skip
-    plot_sr_by_corrections(curves, out.with_suffix(".png"))
+    plot_corrections([r for r in rows if r["table"] == "b"], out.with_suffix(".png"))
     write_manifest(out.with_name(out.stem + ".manifest.json"), "bench planners", cfg, cfg.seed)
     return result
 
