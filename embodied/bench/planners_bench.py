@@ -18,7 +18,7 @@ markdown table beside it (`.md`) and SR against the corrections used (`.png`).
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from embodied.episodes.config import EpisodeConfig, Feedback, ReplanFrom
@@ -61,7 +61,7 @@ class PlannersBenchConfig:
     episodes: int | None = 80  # tasks per split, a seeded draw (novel_scene has 80; None: every task of each split)
     seed: int = 0
     workers: int = 2  # episode processes; each decodes with one torch thread
-    cells: tuple[Cell, ...] = field(default=())  # empty: `grid(self)`
+    cells: tuple[Cell, ...] = ()  # empty: `grid(self)`
 
     @classmethod
     def quick(cls) -> PlannersBenchConfig:
@@ -69,7 +69,7 @@ class PlannersBenchConfig:
 
 
 def grid(cfg: PlannersBenchConfig) -> tuple[Cell, ...]:
-    """The cells of the tables, in the order they run (cheapest first)."""
+    """The cells of the tables in the order they run: (a) on every split, (b), then the ablations."""
     k = cfg.corrections
     cells = [Cell("a", p, s, Feedback.NONE, 0) for s in cfg.splits for p in cfg.planners]
     cells += [Cell("b", p, s, Feedback.ENV_WM, k) for s in cfg.splits for p in cfg.planners]
@@ -99,7 +99,7 @@ def _f(value, digits: int = 3) -> str:
 
 
 def markdown(rows: list[dict]) -> str:
-    """The tables as markdown: SR / GCR / Exec per split for (a) and (b), then the ablations with their costs."""
+    """The tables as markdown: SR / GCR / Exec per split for (a) and (b), then the ablation and re-planning cells."""
     lines = []
     for table, title in (("a", "(a) no correction"), ("b", "(b) env+wm feedback")):
         part = [r for r in rows if r["table"] == table]
@@ -113,15 +113,17 @@ def markdown(rows: list[dict]) -> str:
             cells = [" / ".join(_f(by_split[s][k]) for k in ("sr", "gcr", "exec")) if s in by_split else "" for s in splits]
             lines.append(f"| {planner} | " + " | ".join(cells) + " |")
         lines.append("")
-    lines += ["**Settings and costs** (every cell)", "",
-              "| planner | split | feedback | K | re-plan | episodes | SR / GCR / Exec | Exec (lax) | inner iterations / call "
-              "| forward passes / episode | env interactions / episode | wm calls / episode | planner s / episode |",
-              "| --- |" * 1 + " --- |" * 12]  # fmt: skip
-    for r in rows:
-        lines.append(f"| {r['planner']} | {r['split']} | {r['feedback']} | {r['corrections']} | {r['replan_from']} | {r['episodes']} "
-                     f"| {_f(r['sr'])} / {_f(r['gcr'])} / {_f(r['exec'])} | {_f(r['exec_lax'])} | {_f(r['mean_inner_iterations'], 2)} "
-                     f"| {_f(r['forward_passes_per_episode'], 0)} | {_f(r['env_interactions_per_episode'], 1)} "
-                     f"| {_f(r['wm_calls_per_episode'], 1)} | {_f(r['planner_s_per_episode'], 2)} |")  # fmt: skip
+    ablation = [r for r in rows if r["planner"] == "equilibrium" and r["split"] == ABLATION_SPLIT]
+    if any(r["table"] in ("ablation", "replanning") for r in ablation):
+        lines += [f"**(c) feedback and re-planning**, equilibrium on {ABLATION_SPLIT}", "",
+                  "| feedback | K | re-plan from | SR / GCR / Exec | SR after k corrections |",
+                  "| --- | --- | --- | --- | --- |"]  # fmt: skip
+        for r in ablation:
+            curve = " / ".join(_f(r["sr_at_corrections"][k]) for k in sorted(r["sr_at_corrections"], key=int))
+            lines.append(f"| {r['feedback']} | {r['corrections']} | {r['replan_from']} | {_f(r['sr'])} / {_f(r['gcr'])} / {_f(r['exec'])} "
+                         f"| {curve} |")  # fmt: skip
+        lines.append("")
+    lines.append("Every cell's costs and per-template rates: `report.md` in the cells' folder (`embodied.evaluation.report`).")
     return "\n".join(lines) + "\n"
 
 
