@@ -143,16 +143,21 @@ class LearnedWorldModel:
     def outcome(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[str, str | None]:
         """(kind, sentence | None) it predicts for `plan`; the kind as the executor names it, the
         sentence's ids the scene's."""
+        kind, sentence, _ = self.outcome_with_ok(title, description, graph, plan)
+        return kind, sentence
+
+    def outcome_with_ok(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[str, str | None, list[float]]:
+        """`outcome`, and from the same forward pass `ok_probabilities` (empty for a whole-plan world model)."""
         ids = model_ids(self.scheme, graph, words=(title, description), classes=self.classes)
         title, description, graph, plan = self._in_model_ids(ids, title, description, graph, plan)
-        cache, failing = self._judged_prefix(title, description, graph, plan)
+        cache, failing, p_ok = self._judged_prefix(title, description, graph, plan)
         written = decode(cache, [], self.tok, None, MAX_OUTCOME_TOKENS).tokens
         if failing is not None:
             written = self._naming_the_step(cache, written, plan[failing])
         lines, _ = self.tok.decode_lines(written)
         kind = canonical_kind(lines[0].lower()) if lines else SUCCESS
         sentence = None if kind == SUCCESS or len(lines) < 2 else lines[1]
-        return kind, (ids.back(sentence) if ids is not None and sentence else sentence)
+        return kind, (ids.back(sentence) if ids is not None and sentence else sentence), p_ok
 
     @staticmethod
     def _in_model_ids(ids, title: str, description: str, graph: dict, plan: list[str]) -> tuple[str, str, dict, list[str]]:
@@ -179,21 +184,28 @@ class LearnedWorldModel:
             return written
         return named + decode(cache, named, self.tok, None, MAX_OUTCOME_TOKENS - len(named)).tokens
 
-    def _judged_prefix(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[PrefixCache, int | None]:
-        """The cached tokens after which the model writes the outcome's kind and sentence, and the
-        index of the step it judges failing (None when it reads the whole plan). A step world model
-        reads the plan with `ok` after every step in one forward pass; the first step after which it
-        would not write `ok` is where it judges the plan to fail (greedy decoding would have stopped
-        there too, since every earlier verdict it read is the one it would have written), and the
-        cache is cut back to there."""
+    def _judged_prefix(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[PrefixCache, int | None, list[float]]:
+        """The cached tokens after which the model writes the outcome's kind and sentence, the
+        index of the step it judges failing (None when it reads the whole plan) and p(`ok`) on each
+        step. A step world model reads the plan with `ok` after every step in one forward pass; the
+        first step after which it would not write `ok` is where it judges the plan to fail (greedy
+        decoding would have stopped there too, since every earlier verdict it read is the one it
+        would have written), and the cache is cut back to there."""
         if self.role is Role.WORLD_MODEL:
-            return PrefixCache(self.model, [self.tok.bos_id, *self.tok.encode(world_model_prompt(title, description, graph, plan))]), None
+            prompt = world_model_prompt(title, description, graph, plan)
+            return PrefixCache(self.model, [self.tok.bos_id, *self.tok.encode(prompt)]), None, []
         cache, verdicts_at = self._read_with_ok(title, description, graph, plan)
         ok = self.tok.id_of(STEP_OK)
+        p_ok = self._p_ok(cache, verdicts_at)
         failing = next((i for i, p in enumerate(verdicts_at) if int(cache.prefix_logits[p - 1].argmax()) != ok), None)
         if failing is not None:
             cache.shorten(verdicts_at[failing])
-        return cache, failing
+        return cache, failing, p_ok
+
+    def _p_ok(self, cache: PrefixCache, verdicts_at: list[int]) -> list[float]:
+        """p(`ok`) at each verdict position of a `_read_with_ok` pass (before the cache is shortened)."""
+        ok = self.tok.id_of(STEP_OK)
+        return [float(cache.prefix_logits[p - 1].float().softmax(-1)[ok]) for p in verdicts_at]
 
     def _read_with_ok(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[PrefixCache, list[int]]:
         """A step world model's forward pass over the task, the scene and `plan` with `ok` after
@@ -215,9 +227,7 @@ class LearnedWorldModel:
             return []
         ids = model_ids(self.scheme, graph, words=(title, description), classes=self.classes)
         title, description, graph, plan = self._in_model_ids(ids, title, description, graph, plan)
-        cache, verdicts_at = self._read_with_ok(title, description, graph, plan)
-        ok = self.tok.id_of(STEP_OK)
-        return [float(cache.prefix_logits[p - 1].float().softmax(-1)[ok]) for p in verdicts_at]
+        return self._p_ok(*self._read_with_ok(title, description, graph, plan))
 
     def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
         return self.outcome(inp.title, inp.description, inp.scene_graph, plan)[1]

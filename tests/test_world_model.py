@@ -89,6 +89,8 @@ def test_a_step_world_model_fitted_to_two_plans_finds_the_failing_step(tmp_path,
     assert min(wm.ok_probabilities(e.title, e.description, e.graph, list(PLAN))) > 0.5
     p_ok = wm.ok_probabilities(e.title, e.description, e.graph, list(broken))
     assert len(p_ok) == len(broken) and p_ok[trace.step] < 0.5 and all(p > 0.5 for p in p_ok[: trace.step])
+    # ... and the bench's single pass gives both at once.
+    assert wm.outcome_with_ok(e.title, e.description, e.graph, list(broken)) == (trace.kind, trace.sentence, p_ok)
     # The same failing step with another object: the memorised sentence names the apple; the one it gives names the step it judged.
     other = (*broken[:-1], broken[-1].replace("<apple> (14)", "<cup> (13)"))
     kind, sentence = wm.outcome(e.title, e.description, e.graph, list(other))

@@ -52,9 +52,14 @@ def judged_plans(e: Example, corruptions: int, rng: np.random.Generator) -> list
     return [e.target] + [corrupt(e.target, kinds[k % len(kinds)], start, rng) for k in range(corruptions)]
 
 
+def lowest(p_ok: list[float]) -> float:
+    """The lowest p(ok) over a plan's steps (1.0 for no step)."""
+    return min(p_ok, default=1.0)
+
+
 def lowest_ok(model: LearnedWorldModel, e: Example, plan: tuple[str, ...] | list[str]) -> float:
     """The lowest p(ok) over `plan`'s steps as `model` reads it from `e`'s start (1.0 for no step)."""
-    return min(model.ok_probabilities(e.title, e.description, e.graph, list(plan)), default=1.0)
+    return lowest(model.ok_probabilities(e.title, e.description, e.graph, list(plan)))
 
 
 def evenly(items: list, count: int | None) -> list:

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from embodied.bench.verdict_bar import bar_sweep, judged_plans, lowest_ok, validation_rows
+from embodied.bench.verdict_bar import bar_sweep, judged_plans, lowest, validation_rows
 from embodied.evaluation.evaluate import split_tasks
 from embodied.manifest import write_manifest
 from embodied.paths import ASSETS_DIR
@@ -96,11 +96,11 @@ def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
             e = example_of(task)
             for plan in judged_plans(e, cfg.corruptions, rng):
                 kind, sentence = symbolic_outcome(e, plan)
-                pred_kind, pred = model.outcome(e.title, e.description, e.graph, list(plan))
+                pred_kind, pred, p_ok = model.outcome_with_ok(e.title, e.description, e.graph, list(plan))
                 rows.append({"split": split, "template": task.template, "task_id": task.id, "kind": kind, "sentence": sentence,
                              "pred_kind": pred_kind, "pred_sentence": pred})  # fmt: skip
                 if model.role.judges_steps:
-                    rows[-1]["min_p_ok"] = lowest_ok(model, e, plan)
+                    rows[-1]["min_p_ok"] = lowest(p_ok)
     return rows
 
 
