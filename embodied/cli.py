@@ -140,8 +140,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _find_task(task_id: str, dataset: str | None = None):
-    from embodied.evaluation.evaluate import split_tasks
-    from embodied.tasks.dataset import SPLITS, task_by_id
+    from embodied.tasks.dataset import SPLITS, split_tasks, task_by_id
 
     if dataset is None:
         try:
@@ -254,7 +253,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
-    from embodied.evaluation.evaluate import split_tasks
+    from embodied.tasks.dataset import split_tasks
 
     tasks = sorted(split_tasks(args.split, args.dataset), key=lambda t: t.id)
     for t in tasks:

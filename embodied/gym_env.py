@@ -27,8 +27,8 @@ from gymnasium.error import ResetNeeded
 
 from embodied.episodes.backends import make_backend
 from embodied.episodes.metrics import goal_condition_rate
-from embodied.episodes.runner import to_action
 from embodied.scene.spec import SceneSpec
+from embodied.script.actions import to_action
 from embodied.script.parser import ParseIssue, ScriptLine, parse_line
 from embodied.tasks.spec import TaskSpec
 
@@ -55,7 +55,7 @@ class HouseholdTextEnv(gym.Env):
 
     def __init__(self, split: str = "train", symbolic: bool = True, dataset: str | None = None, max_steps: int = 60,
                  tasks: list[TaskSpec] | None = None, scene: SceneSpec | None = None):  # fmt: skip
-        from embodied.evaluation.evaluate import split_tasks
+        from embodied.tasks.dataset import split_tasks
 
         self.tasks = sorted(tasks if tasks is not None else split_tasks(split, dataset), key=lambda t: t.id)
         if not self.tasks:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import platform
@@ -86,3 +87,8 @@ def write_manifest(path: Path, command: str, config: Any, seed: int | list[int] 
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(record, indent=2) + "\n")
     return path
+
+
+def digest(obj: Any, length: int = 16) -> str:
+    """A short, stable hash of a JSON-serialisable object (sorted keys)."""
+    return hashlib.sha1(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:length]

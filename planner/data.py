@@ -12,7 +12,7 @@ counts the target tokens only.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 from functools import lru_cache
@@ -20,8 +20,11 @@ from functools import lru_cache
 import numpy as np
 import torch
 
+from embodied.execution.outcome import Outcome, plan_outcome
 from embodied.scene.spec import SceneSpec
 from embodied.state.declared import declared_state
+from embodied.state.goals import goal_from_rows
+from embodied.state.symbolic import SymbolicState
 from embodied.tasks.spec import SceneRef, TaskSpec, apply_edits, load_scene
 from planner.labels import IdScheme, model_ids, random_ids, renamed
 from planner.text import prompt_text, step_world_model_segments, target_text, world_model_prompt
@@ -78,6 +81,11 @@ class Example:
 
     def target_text(self) -> str:
         return target_text(self.target)
+
+    def outcome(self, plan: Sequence[str]) -> Outcome:
+        """What the symbolic executor makes of `plan` run from this example's start, against its goal
+        (`embodied.execution.outcome.plan_outcome`): the feedback it earns, or success."""
+        return plan_outcome(SymbolicState.from_graph(self.graph), goal_from_rows(self.goal), plan)
 
 
 def supervised_examples(tasks: list[TaskSpec]) -> list[Example]:

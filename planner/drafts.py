@@ -25,7 +25,6 @@ import numpy as np
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, Corruption, corrupt
 from planner.data import Example, Role
-from planner.equilibria import symbolic_feedback
 
 
 class DraftKind(StrEnum):
@@ -68,7 +67,7 @@ def with_draft(example: Example, kind: DraftKind, rng: np.random.Generator,
         return replace(example, draft=plan)
     corruption = corruptions[int(rng.integers(len(corruptions)))]
     draft = corrupt(plan, corruption, SymbolicState.from_graph(example.graph), rng)
-    sentence = symbolic_feedback(example, draft)
+    sentence = example.outcome(draft).sentence
     if sentence is None:
         return replace(example, draft=plan)
     if kind is DraftKind.REPAIR:

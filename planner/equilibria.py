@@ -2,9 +2,8 @@
 
 `solve` runs the inner loop x_{t+1} = f(x_t, c) for many examples at once (greedy, batched,
 constrained): every example whose draft changed is decoded again from its new draft, until each
-repeats itself or `max_iters` is reached. `symbolic_feedback` executes a plan from an example's
-start graph and returns the executor's own sentence: the first failing step's, the unmet-goal
-sentence, or None for success. Training the equilibrium planner and the world model both use them.
+repeats itself or `max_iters` is reached. Training the equilibrium planner and the world model
+both use it; what the executor makes of an equilibrium is `Example.outcome`.
 """
 
 from __future__ import annotations
@@ -18,7 +17,6 @@ from planner.data import Example
 from planner.decoding import PlanGrammar
 from planner.labels import IdMap, IdScheme, model_ids, renamed
 from planner.lm_planner import MAX_PLAN_TOKENS
-from planner.outcomes import Outcome, plan_outcome
 from planner.text import draft_text, prompt_parts
 from planner.tokenizer import PlanTokenizer
 
@@ -70,23 +68,6 @@ def _to_model(ids: IdMap | None, draft: tuple[str, ...] | None) -> tuple[str, ..
 def _prompt(tok: PlanTokenizer, example: Example, draft: tuple[str, ...] | None, history: int) -> list[int]:
     head, header = prompt_parts(example.title, example.description, example.graph, example.feedback, history)
     return [tok.bos_id, *tok.encode(head + header + draft_text(draft))]
-
-
-def symbolic_trace(example: Example, plan: tuple[str, ...] | list[str]) -> Outcome:
-    """The outcome of `plan` run from the example's start, with the index of its failing step."""
-    return plan_outcome(example.graph, example.goal, plan)
-
-
-def symbolic_outcome(example: Example, plan: tuple[str, ...] | list[str]) -> tuple[str, str | None]:
-    """(kind, sentence) of `plan` run from the example's start in the symbolic executor: the failing
-    step's FailureKind and sentence, `goal_unmet` and the unmet-goal sentence, or (`success`, None)."""
-    outcome = symbolic_trace(example, plan)
-    return outcome.kind, outcome.sentence
-
-
-def symbolic_feedback(example: Example, plan: tuple[str, ...] | list[str]) -> str | None:
-    """The executor's sentence for `plan` run from the example's start, or None when it reaches the goal."""
-    return symbolic_outcome(example, plan)[1]
 
 
 def continued(solution: Solution, feedback: str) -> Example:

@@ -7,9 +7,9 @@ feedback recovers from a failed skill by planning again from wherever the world 
 
 from __future__ import annotations
 
+from embodied.state.goals import GoalCondition
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.pddl import NoPlanError, expert_plan
-from embodied.tasks.spec import GoalCondition
 from planner.base import PlannerInput
 
 

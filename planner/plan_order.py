@@ -17,10 +17,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from embodied.episodes.steps import parse_action
+from embodied.script.actions import parse_action
 from embodied.script.parser import ParseIssue
 from planner.data import Augment, Example, Role
-from planner.equilibria import symbolic_feedback
 
 PUT_VERBS = ("PUTIN", "PUTBACK")
 
@@ -71,7 +70,7 @@ def in_id_order(example: Example) -> Example:
         return example
     head, tail = plan[: found[0].start], plan[found[-1].end + 1 :]
     new = head + tuple(line for b in ordered for line in plan[b.start : b.end + 1]) + tail
-    return example if symbolic_feedback(example, new) is not None else replace(example, target=new)
+    return example if example.outcome(new).sentence is not None else replace(example, target=new)
 
 
 @dataclass(frozen=True)

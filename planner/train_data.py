@@ -19,7 +19,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from embodied.errors import UsageError
-from embodied.evaluation.identity import digest
+from embodied.manifest import digest
 from embodied.tasks.dataset import DatasetConfig, house_fingerprint, iter_tasks, split_plan
 from embodied.tasks.spec import TaskSpec
 from planner.data import Example, Role, example_of

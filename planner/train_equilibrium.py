@@ -32,7 +32,7 @@ from tqdm import tqdm
 from embodied.errors import UsageError
 from embodied.manifest import versions
 from planner.data import Batcher, Example
-from planner.equilibria import Solution, continued, solve, symbolic_feedback
+from planner.equilibria import Solution, continued, solve
 from planner.labels import ID_CLASSES, IdScheme, classes_of, scheme_of
 from planner.model import load_checkpoint, parameter_count, save_checkpoint, set_threads
 from planner.plan_order import OrderedTargets
@@ -99,7 +99,7 @@ def round_examples(model, tok, tasks: list[Example], cfg: EquilibriumConfig, pai
         first = first or solutions
         failed: list[tuple[Solution, str]] = []
         for s in solutions:
-            fb = symbolic_feedback(s.example, s.equilibrium)
+            fb = s.example.outcome(s.equilibrium).sentence
             pairs.append({"task_id": s.example.task_id, "plan": list(s.equilibrium), "feedback": fb, "depth": depth})
             # The equilibrium in its own context, and every other non-empty iterate the inner loop visited: a model
             # trained from scratch has never seen a draft, answers one with an empty plan and alternates between the
@@ -161,7 +161,7 @@ def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
         batch = examples + replayed(memory, cfg.replay_decay, rng) + mix
         loss = train_epoch(model, tok, batch, cfg, seed=cfg.seed + r, scheme=scheme, object_order=object_order)
         memory.append(examples)
-        sr = np.mean([symbolic_feedback(s.example, s.equilibrium) is None for s in first])
+        sr = np.mean([s.example.outcome(s.equilibrium).sentence is None for s in first])
         records.append(RoundRecord(r, len(first), float(sr), float(np.mean([s.converged for s in first])),
                                    float(np.mean([len(s.drafts) for s in first])), len(examples), len(batch), loss,
                                    time.perf_counter() - t0))  # fmt: skip

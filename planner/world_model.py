@@ -30,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from embodied.episodes.steps import parse_action
+from embodied.execution.outcome import Outcome, PlanEnd, fails_at_step
+from embodied.script.actions import parse_action
 from embodied.script.parser import ParseIssue
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import Corruption, corrupt
@@ -38,9 +39,7 @@ from embodied.tasks.random_plans import random_plan, with_inserted_steps
 from planner.base import PlannerInput
 from planner.data import Example, Role
 from planner.decoding import PrefixCache, decode
-from planner.equilibria import symbolic_trace
 from planner.labels import IdScheme, classes_of, model_ids, scheme_of
-from planner.outcomes import GOAL_UNMET, SUCCESS, Outcome, fails_at_step
 from planner.text import STEP_OK, step_world_model_segments, world_model_prompt
 from planner.train import TrainConfig, fit
 from planner.train_data import TrainingData
@@ -97,12 +96,12 @@ def world_model_examples(planner_examples: list[Example], cfg: WorldModelConfig,
             drawn += cfg.corruptions
         plans += [with_inserted_steps(e.target, state, rng) for _ in range(cfg.inserted)]
         plans += [p for p in (random_plan(state, rng) for _ in range(cfg.random_plans)) if p]
-        out += [outcome_example(e, p, symbolic_trace(e, p), cfg.role) for p in plans]
+        out += [outcome_example(e, p, e.outcome(p), cfg.role) for p in plans]
     for pair in pairs:
         e = by_task.get(pair["task_id"])
         if e is not None and pair.get("depth", 0) == 0:  # only plans judged from the start, where the example's graph is
             plan = tuple(pair["plan"])
-            out.append(outcome_example(e, plan, symbolic_trace(e, plan), cfg.role))
+            out.append(outcome_example(e, plan, e.outcome(plan), cfg.role))
     return out
 
 
@@ -121,7 +120,7 @@ def train_world_model(cfg: WorldModelConfig, progress: bool = True) -> Path:
 def canonical_kind(written: str) -> str:
     """A kind as the model writes it (lower case) -> as the executor names it (`PRECONDITION`,
     `goal_unmet`, `success`); a word that names no kind is kept as written."""
-    if written in (SUCCESS, GOAL_UNMET):
+    if written in (PlanEnd.SUCCESS, PlanEnd.GOAL_UNMET):
         return written
     return written.upper() if written.upper() in FailureKind.__members__ else written
 
@@ -155,8 +154,8 @@ class LearnedWorldModel:
         if failing is not None:
             written = self._naming_the_step(cache, written, plan[failing])
         lines, _ = self.tok.decode_lines(written)
-        kind = canonical_kind(lines[0].lower()) if lines else SUCCESS
-        sentence = None if kind == SUCCESS or len(lines) < 2 else lines[1]
+        kind = canonical_kind(lines[0].lower()) if lines else PlanEnd.SUCCESS
+        sentence = None if kind == PlanEnd.SUCCESS or len(lines) < 2 else lines[1]
         return kind, (ids.back(sentence) if ids is not None and sentence else sentence), p_ok
 
     @staticmethod
@@ -210,7 +209,7 @@ class LearnedWorldModel:
     def _read_with_ok(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[PrefixCache, list[int]]:
         """A step world model's forward pass over the task, the scene and `plan` with `ok` after
         every step, and where each `ok` token sits in it (its logits are at the position before)."""
-        verdicts, tracked = (STEP_OK,) * len(plan) + (SUCCESS,), self.role is Role.TRACKED_STEP_WORLD_MODEL
+        verdicts, tracked = (STEP_OK,) * len(plan) + (PlanEnd.SUCCESS,), self.role is Role.TRACKED_STEP_WORLD_MODEL
         tokens, verdicts_at = [self.tok.bos_id], []
         for text, written in step_world_model_segments(title, description, graph, plan, verdicts, tracked)[:-1]:
             if written:

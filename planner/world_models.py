@@ -19,8 +19,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 from embodied.errors import UsageError
+from embodied.execution.outcome import plan_outcome
+from embodied.state.goals import goal_from_rows
+from embodied.state.symbolic import SymbolicState
 from planner.base import PlannerInput, WorldModel
-from planner.outcomes import plan_outcome
 
 
 class SymbolicWorldModel:
@@ -31,7 +33,8 @@ class SymbolicWorldModel:
     checkpoint_hash = None
 
     def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
-        return plan_outcome(inp.scene_graph, inp.privileged.get("goal", ()), plan).sentence
+        goal = goal_from_rows(inp.privileged.get("goal", ()))
+        return plan_outcome(SymbolicState.from_graph(inp.scene_graph), goal, plan).sentence
 
 
 WORLD_MODELS: dict[str, Callable[[], WorldModel]] = {

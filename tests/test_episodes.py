@@ -7,8 +7,9 @@ import pytest
 
 from embodied.episodes.runner import EpisodeConfig, run_episode, symbolic_verdict
 from embodied.state.declared import declared_state
+from embodied.state.goals import GoalCondition
 from embodied.tasks.pddl import expert_plan
-from embodied.tasks.spec import GoalCondition, SceneRef, TaskSpec
+from embodied.tasks.spec import SceneRef, TaskSpec
 from planner.base import PlannerInput
 from planner.oracle import OraclePlanner
 from tests.test_skills import IDS, SPEC

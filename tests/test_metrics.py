@@ -3,8 +3,8 @@
 import pytest
 
 from embodied.episodes.metrics import goal_condition_rate, scores, summarize
+from embodied.state.goals import GoalCondition
 from embodied.state.symbolic import Edge, NodeState, SymbolicState
-from embodied.tasks.spec import GoalCondition
 
 
 def _state(edges=(), states=None) -> SymbolicState:

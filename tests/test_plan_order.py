@@ -4,7 +4,6 @@ id where the reordered plan still reaches the goal, and kept where it would not.
 import numpy as np
 
 from planner.data import Example, Role
-from planner.equilibria import symbolic_feedback
 from planner.plan_order import OrderedTargets, blocks, in_id_order
 from tests.test_planner_lm import GRAPH
 from tests.test_skills import IDS
@@ -27,11 +26,11 @@ def _example(plan: tuple[str, ...], host: int) -> Example:
 def test_objects_moved_one_at_a_time_are_reordered_by_id():
     apple_first = _move("apple", APPLE, "kitchencabinet", CABINET) + _move("cup", CUP, "kitchencabinet", CABINET)
     e = _example(apple_first, CABINET)
-    assert symbolic_feedback(e, apple_first) is None
+    assert e.outcome(apple_first).sentence is None
     assert [b.object_id for b in blocks(apple_first)] == [APPLE, CUP]
     ordered = in_id_order(e)
     assert ordered.target == _move("cup", CUP, "kitchencabinet", CABINET) + _move("apple", APPLE, "kitchencabinet", CABINET)
-    assert symbolic_feedback(e, ordered.target) is None
+    assert e.outcome(ordered.target).sentence is None
     assert in_id_order(ordered) == ordered  # already in order: unchanged
 
 
@@ -41,7 +40,7 @@ def test_a_reordering_that_would_not_reach_the_goal_keeps_the_expert_plan():
             f"[CLOSE] <fridge> ({FRIDGE})", *_move("cup", CUP, "kitchencabinet", CABINET))  # fmt: skip
     goal = (("INSIDE", APPLE, FRIDGE), ("INSIDE", CUP, CABINET), ("STATE", FRIDGE, "CLOSED"))
     e = Example("two-things", "Put away", "Put the apple in the fridge and the cup away.", GRAPH, plan, goal=goal)
-    assert symbolic_feedback(e, plan) is None
+    assert e.outcome(plan).sentence is None
     assert [b.object_id for b in blocks(plan)] == [APPLE, CUP]
     assert in_id_order(e).target == plan
 

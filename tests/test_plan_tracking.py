@@ -2,7 +2,6 @@
 over the plan's words (walks, grabs, put-downs), read and never written by the model."""
 
 from planner.data import IGNORE, Role, collate, encode
-from planner.equilibria import symbolic_trace
 from planner.plan_tracking import KEEPS, MOVES, RELEASES, TAKES, claimed_states
 from planner.text import STEP_OK
 from planner.world_model import outcome_example
@@ -37,7 +36,7 @@ def test_a_tracked_example_reads_the_claimed_state_after_each_ok_and_learns_only
 
     e = _goal_example()
     broken = _dropped(PLAN, 1)
-    trace = symbolic_trace(e, broken)
+    trace = e.outcome(broken)
     x = outcome_example(e, broken, trace, Role.TRACKED_STEP_WORLD_MODEL)
     states = claimed_states(broken)
     text = x.text(3)

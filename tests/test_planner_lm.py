@@ -373,15 +373,14 @@ def test_batched_decoding_writes_what_one_at_a_time_decoding_writes(tokenizer):
 
 
 def test_symbolic_feedback_is_the_executors_own_sentence():
-    from planner.equilibria import symbolic_feedback
 
     task = kitchen_task()
     ex = _example(goal=tuple((g.relation, g.node, g.target) for g in task.goal))
-    assert symbolic_feedback(ex, PLAN) is None
+    assert ex.outcome(PLAN).sentence is None
     missing_grab = [line for line in PLAN if not line.startswith("[GRAB]")]
-    assert "is not holding" in symbolic_feedback(ex, missing_grab)
-    assert "not a script line" in symbolic_feedback(ex, ["grab the apple"])
-    assert symbolic_feedback(ex, PLAN[:-1]).startswith("The script ran to the end, but the task is not done")
+    assert "is not holding" in ex.outcome(missing_grab).sentence
+    assert "not a script line" in ex.outcome(["grab the apple"]).sentence
+    assert ex.outcome(PLAN[:-1]).sentence.startswith("The script ran to the end, but the task is not done")
 
 
 def test_equilibrium_rounds_run_end_to_end(tmp_path):
@@ -389,7 +388,6 @@ def test_equilibrium_rounds_run_end_to_end(tmp_path):
     (plan, feedback) pair the rounds saw, worded as the executor words it."""
     import json
 
-    from planner.equilibria import symbolic_feedback
     from planner.train import TrainConfig, train_supervised
     from planner.train_data import TrainingData
     from planner.train_equilibrium import EquilibriumConfig, train_equilibrium
@@ -405,7 +403,7 @@ def test_equilibrium_rounds_run_end_to_end(tmp_path):
     assert all(1 <= r["mean_iterations"] <= 2 for r in rounds)
     pairs = [json.loads(line) for line in (out / "world_model_pairs.jsonl").read_text().splitlines()]
     examples = {e.task_id: e for e in data.examples("train")}
-    assert len(pairs) >= 8 and all(p["feedback"] == symbolic_feedback(examples[p["task_id"]], p["plan"]) for p in pairs if p["depth"] == 0)
+    assert len(pairs) >= 8 and all(p["feedback"] == examples[p["task_id"]].outcome(p["plan"]).sentence for p in pairs if p["depth"] == 0)
     loaded, _, manifest = load_checkpoint(out)
     assert manifest["stage"] == "equilibrium" and manifest["init"]["path"] == str(init)
 
@@ -415,7 +413,7 @@ def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_whe
     into the expert's); a failing one is taught the expert plan, with and without the executor's sentence
     (only with it when blind repairs are off)."""
     from planner import train_equilibrium
-    from planner.equilibria import Solution, symbolic_feedback
+    from planner.equilibria import Solution
     from planner.train_equilibrium import EquilibriumConfig, round_examples
 
     task = kitchen_task()
@@ -423,7 +421,7 @@ def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_whe
     working = (f"[WALK] <kitchencabinet> ({IDS['cabinet']})", *PLAN)  # another plan that reaches the goal
     failing = PLAN[:-1]  # never puts the apple in
     tasks = [_example(goal=goal), replace_(_example(goal=goal), task_id="other")]
-    assert symbolic_feedback(tasks[0], working) is None and symbolic_feedback(tasks[0], failing) is not None
+    assert tasks[0].outcome(working).sentence is None and tasks[0].outcome(failing).sentence is not None
     answers = {tasks[0].task_id: (failing, working), tasks[1].task_id: (working, failing)}
 
     def solve(model, tok, examples, *args, **kw):
@@ -440,7 +438,7 @@ def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_whe
     # Without blind repairs, a failing solution teaches only (its equilibrium + the executor's sentence) -> the expert plan.
     examples, _ = round_examples(None, None, tasks, EquilibriumConfig(depth=1, keep_working=True, blind_repairs=False), [])
     second = [e for e in examples if e.task_id == "other"]
-    assert [(e.draft, e.target) for e in second] == [(failing, PLAN)] and second[0].feedback == (symbolic_feedback(tasks[1], failing),)
+    assert [(e.draft, e.target) for e in second] == [(failing, PLAN)] and second[0].feedback == (tasks[1].outcome(failing).sentence,)
     assert {e.draft for e in examples if e.task_id == tasks[0].task_id} == {failing, working}
 
 
@@ -490,7 +488,6 @@ def test_the_committed_checkpoints_load_fit_their_budget_and_say_how_they_were_m
 
 def test_draft_examples_keep_the_target_and_carry_the_executors_sentence():
     from planner.drafts import DraftKind, DraftMix, with_draft
-    from planner.equilibria import symbolic_feedback
 
     task = kitchen_task()
     ex = _example(goal=tuple((g.relation, g.node, g.target) for g in task.goal))
@@ -500,9 +497,9 @@ def test_draft_examples_keep_the_target_and_carry_the_executors_sentence():
     for _ in range(10):
         repair = with_draft(ex, DraftKind.REPAIR, rng)
         assert repair.target == PLAN and repair.feedback == ()
-        assert repair.draft == PLAN or symbolic_feedback(ex, repair.draft) is not None  # a draft that works is kept as it is
+        assert repair.draft == PLAN or ex.outcome(repair.draft).sentence is not None  # a draft that works is kept as it is
         told = with_draft(ex, DraftKind.REPAIR_WITH_FEEDBACK, rng)
-        assert told.target == PLAN and (told.draft == PLAN or told.feedback == (symbolic_feedback(ex, told.draft),))
+        assert told.target == PLAN and (told.draft == PLAN or told.feedback == (ex.outcome(told.draft).sentence,))
         changed += (repair.draft != PLAN) + (told.draft != PLAN)
     assert changed >= 10  # most corruptions of a short plan break it
     assert all(DraftMix(share=0.0)(ex, rng) is ex for _ in range(20))

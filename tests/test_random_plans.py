@@ -10,7 +10,6 @@ from embodied.tasks.corrupt import Corruption, expert_action
 from embodied.tasks.pddl import EXPERT_VERBS
 from embodied.tasks.random_plans import draw_step, random_plan, step_candidates, with_inserted_steps
 from planner.data import Role
-from planner.equilibria import symbolic_trace
 from planner.world_model import WorldModelConfig, world_model_examples
 from tests.test_planner_lm import GRAPH, PLAN, _example
 
@@ -60,7 +59,7 @@ def test_inserted_steps_keep_the_expert_plan_in_order_and_can_break_it():
         assert len(PLAN) + 1 <= len(plan) <= len(PLAN) + 2  # none inserted after a step that fails
         rest = iter(plan)
         assert all(line in rest for line in PLAN)  # a subsequence
-        outcomes.add(symbolic_trace(_example(), plan).kind)
+        outcomes.add(_example().outcome(plan).kind)
     assert "success" in outcomes and len(outcomes) > 1
 
 
@@ -72,7 +71,7 @@ def test_world_model_examples_add_inserted_and_random_plans_with_the_executors_l
     assert len(examples[1].draft) == len(PLAN) + 1  # a step repeated first
     assert len(examples[2].draft) == len(PLAN) - 1  # then a drop
     for x in examples:
-        trace = symbolic_trace(e, x.draft)
+        trace = e.outcome(x.draft)
         runs = len(x.draft) if trace.step is None else trace.step
         assert x.target[:runs] == ("ok",) * runs and x.target[runs] == trace.kind
 

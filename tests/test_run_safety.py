@@ -16,8 +16,9 @@ from embodied.cli import main
 from embodied.episodes.runner import EpisodeConfig
 from embodied.errors import RunConflict
 from embodied.evaluation.episode_log import EpisodeLog
-from embodied.evaluation.evaluate import EvalConfig, evaluate, load_records, split_tasks
+from embodied.evaluation.evaluate import EvalConfig, evaluate, load_records
 from embodied.evaluation.parallel import run_jobs
+from embodied.tasks.dataset import split_tasks
 
 
 @pytest.fixture

@@ -7,7 +7,6 @@ from embodied.state.declared import declared_state
 from embodied.tasks.dataset import DatasetConfig, iter_tasks
 from embodied.tasks.spec import StateEdit, TaskSpec, apply_edits
 from planner.data import example_of, house
-from planner.equilibria import symbolic_feedback
 from planner.state_variants import FLIPPABLE, is_variant, state_variants
 
 
@@ -36,7 +35,7 @@ def test_a_variant_differs_in_flippable_states_only_and_its_own_expert_plan_reac
             assert before.nodes[n].kind != "door"
         assert before.edges == after.edges  # nothing moved: only states
         assert not all(g.holds(after) for g in variant.goal)
-        assert symbolic_feedback(example_of(variant), variant.expert_plan) is None  # its own plan reaches the goal
+        assert example_of(variant).outcome(variant.expert_plan).sentence is None  # its own plan reaches the goal
         assert is_variant(variant.id) and not is_variant(task.id)
         changed_plans += variant.expert_plan != task.expert_plan
     assert changed_plans >= len(variants) // 2  # a flipped state mostly changes what has to be done

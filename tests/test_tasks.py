@@ -10,9 +10,10 @@ import pytest
 from embodied.errors import UsageError
 from embodied.execution.symbolic import SymbolicExecutor
 from embodied.state.declared import declared_state
+from embodied.state.goals import GoalCondition
 from embodied.tasks.dataset import SPLITS, DatasetConfig, build_dataset, load_split, make_task, novel_templates, split_plan, task_by_id
 from embodied.tasks.pddl import NoPlanError, expert_plan
-from embodied.tasks.spec import GoalCondition, TaskSpec, task_scene
+from embodied.tasks.spec import TaskSpec, task_scene
 from embodied.tasks.templates import TEMPLATES
 from tests.test_skills import IDS, SPEC
 
@@ -41,7 +42,7 @@ def test_template_makes_valid_tasks(name):
         assert cfg.min_steps <= len(task.expert_plan) <= cfg.max_steps
         assert task.title and task.description and "{" not in task.title + task.description
         ex = SymbolicExecutor(start)
-        from embodied.episodes.runner import to_action
+        from embodied.script.actions import to_action
         from embodied.script.parser import parse_line
 
         for line in task.expert_plan:

@@ -10,8 +10,8 @@ import pytest
 from embodied.execution.symbolic import SymbolicExecutor
 from embodied.scene.draft import FACING, SceneDraft
 from embodied.state.declared import declared_state
+from embodied.state.goals import GoalCondition
 from embodied.tasks.pddl import expert_plan
-from embodied.tasks.spec import GoalCondition
 from embodied.virtualhome.programs import (
     ProgramDoesNotRun,
     ProgramRecord,

@@ -8,7 +8,6 @@ from embodied.bench.verdict_bar import bar_sweep, evenly, judged_plans
 from embodied.bench.world_model_bench import failing_line, plot, score, spread_over_templates
 from planner.base import PlannerInput
 from planner.data import IGNORE, Role, collate, encode
-from planner.equilibria import symbolic_outcome, symbolic_trace
 from planner.text import OUTCOME_HEADER, STEP_OK
 from planner.world_model import WorldModelConfig, canonical_kind, outcome_example, world_model_examples
 from tests.test_planner_lm import GRAPH, PLAN, TINY, _example, _fit
@@ -27,10 +26,10 @@ def test_examples_are_labelled_by_the_symbolic_executor():
     assert len(examples) == 5 and all(x.role is Role.WORLD_MODEL for x in examples)
     assert examples[0].target == ("success", "Success.") and examples[0].draft == PLAN
     for x in examples:
-        kind, sentence = symbolic_outcome(e, x.draft)
-        assert x.target == (kind, sentence or "Success.")
+        truth = e.outcome(x.draft)
+        assert x.target == (truth.kind, truth.sentence or "Success.")
     assert examples[-1].target[0] == "goal_unmet"
-    prompt = outcome_example(e, PLAN, symbolic_trace(e, PLAN)).prompt(3)
+    prompt = outcome_example(e, PLAN, e.outcome(PLAN)).prompt(3)
     assert "The plan:\n" + "\n".join(PLAN) + "\nThe outcome:\n" in prompt and "Feedback from past executions" not in prompt
 
 
@@ -41,14 +40,14 @@ def _dropped(plan: tuple[str, ...], i: int) -> tuple[str, ...]:
 def test_a_step_world_model_example_says_ok_after_each_step_that_runs_and_stops_at_the_failing_one():
     e = _goal_example()
     broken = _dropped(PLAN, 1)  # without the GRAB, the PUTIN fails
-    trace = symbolic_trace(e, broken)
+    trace = e.outcome(broken)
     assert trace.step is not None and trace.sentence.startswith(broken[trace.step])
     x = outcome_example(e, broken, trace, Role.STEP_WORLD_MODEL)
     assert x.target == (STEP_OK,) * trace.step + (trace.kind, trace.sentence)
     text = x.text(3)
     assert broken[trace.step] + "\n" + trace.kind in text and OUTCOME_HEADER not in text
     assert all(line not in text for line in broken[trace.step + 1 :] if line not in broken[: trace.step + 1])
-    ok = outcome_example(e, PLAN, symbolic_trace(e, PLAN), Role.STEP_WORLD_MODEL)
+    ok = outcome_example(e, PLAN, e.outcome(PLAN), Role.STEP_WORLD_MODEL)
     assert ok.target == (STEP_OK,) * len(PLAN) + ("success", "Success.")
     assert ok.text(3).endswith(PLAN[-1] + "\n" + STEP_OK + "\n" + OUTCOME_HEADER + "\nsuccess\nSuccess.\nEND")
 
@@ -57,7 +56,7 @@ def test_a_step_world_model_learns_only_its_verdicts():
     from planner.tokenizer import PlanTokenizer
 
     e = _goal_example()
-    x = outcome_example(e, PLAN, symbolic_trace(e, PLAN), Role.STEP_WORLD_MODEL)
+    x = outcome_example(e, PLAN, e.outcome(PLAN), Role.STEP_WORLD_MODEL)
     tok = PlanTokenizer.train([x.text(3)], min_frequency=1)
     enc = encode(x, tok, 3)
     labels = collate([enc], tok.pad_id)["labels"][0]
@@ -76,14 +75,14 @@ def test_a_step_world_model_fitted_to_two_plans_finds_the_failing_step(tmp_path,
 
     e = _goal_example()
     broken = _dropped(PLAN, 1)
-    examples = [outcome_example(e, p, symbolic_trace(e, p), role) for p in (PLAN, broken)]
+    examples = [outcome_example(e, p, e.outcome(p), role) for p in (PLAN, broken)]
     tok = PlanTokenizer.train([x.text(3) for x in examples], min_frequency=1)
     model = build_model(TINY, tok, seed=0)
     _fit(model, collate([encode(x, tok, 3) for x in examples], tok.pad_id), steps=150)
     save_checkpoint(tmp_path / "wm", model, tok, {"role": role.value, "ids": "raw"})
     wm = LearnedWorldModel(tmp_path / "wm")
     assert wm.outcome(e.title, e.description, e.graph, list(PLAN)) == ("success", None)
-    trace = symbolic_trace(e, broken)
+    trace = e.outcome(broken)
     assert wm.outcome(e.title, e.description, e.graph, list(broken)) == (trace.kind, trace.sentence)
     # p(ok) per step agrees with the one-pass reading: above one half up to the failing step, below it there.
     assert min(wm.ok_probabilities(e.title, e.description, e.graph, list(PLAN))) > 0.5

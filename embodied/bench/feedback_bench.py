@@ -44,7 +44,7 @@ class TaskLoop:
 
 def outer_loops(model, tok, examples: list, cfg: FeedbackBenchConfig, scheme) -> list[TaskLoop]:
     """Every example's outer loop, all tasks solved together at each depth."""
-    from planner.equilibria import continued, solve, symbolic_feedback
+    from planner.equilibria import continued, solve
 
     loops = [TaskLoop(e.task_id, None, False) for e in examples]
     current, last = list(examples), [None] * len(examples)
@@ -53,7 +53,7 @@ def outer_loops(model, tok, examples: list, cfg: FeedbackBenchConfig, scheme) ->
         solutions = solve(model, tok, [current[i] for i in frontier], cfg.max_iters, cfg.history, progress=False, scheme=scheme)
         nxt = []
         for i, s in zip(frontier, solutions, strict=True):
-            feedback = symbolic_feedback(s.example, s.equilibrium)
+            feedback = s.example.outcome(s.equilibrium).sentence
             if feedback is None:
                 loops[i].solved_at = depth
             elif s.equilibrium == last[i]:

@@ -13,12 +13,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from embodied.bench.peer_classes import Disagreement, classify_final, classify_step
-from embodied.episodes.runner import to_action
 from embodied.execution.symbolic import SymbolicExecutor
 from embodied.execution.virtualhome_peer import VirtualHomePeer
+from embodied.script.actions import to_action
 from embodied.script.parser import ScriptLine, parse_line
+from embodied.state.goals import GoalCondition
 from embodied.state.symbolic import SymbolicState
-from embodied.tasks.spec import GoalCondition
 from skills.actions import Action
 
 

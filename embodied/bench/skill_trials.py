@@ -19,8 +19,8 @@ from embodied.scene.catalog import fixture_class
 from embodied.scene.draft import FACING, SceneDraft
 from embodied.scene.generator import generate_house
 from embodied.scene.spec import SceneSpec
+from embodied.state.goals import GoalCondition
 from embodied.tasks.dataset import goal_fits
-from embodied.tasks.spec import GoalCondition
 from skills.actions import Action
 from skills.grasping import TOP_GRASP_HEADROOM
 from skills.locomotion import node_bounds

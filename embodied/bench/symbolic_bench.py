@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from embodied.episodes.runner import to_action
 from embodied.execution.symbolic import SymbolicExecutor
 from embodied.manifest import write_manifest
+from embodied.script.actions import to_action
 from embodied.script.parser import parse_line
 from embodied.state.declared import declared_state
 from embodied.tasks.dataset import DatasetConfig, iter_tasks

@@ -17,9 +17,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from tqdm import tqdm
 
+from embodied.execution.outcome import fails_at_step
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
-from planner.outcomes import fails_at_step
 
 if TYPE_CHECKING:
     from planner.data import Example
@@ -75,12 +75,11 @@ def validation_rows(model: LearnedWorldModel, tasks: int | None, corruptions: in
     """Plans of the validation houses (procedural houses kept out of training, training templates
     only; ids sort by house, then template): `tasks` of their tasks at even spacing, each task's
     `judged_plans`, with the true kind and lowest p(ok)."""
-    from planner.equilibria import symbolic_outcome
     from planner.train_data import TrainingData
 
     rng, rows = np.random.default_rng(seed), []
     for e in tqdm(evenly(TrainingData(state_variants=0).examples("validation"), tasks), desc="world model on validation", unit="task"):
         for plan in judged_plans(e, corruptions, rng):
-            kind, _ = symbolic_outcome(e, plan)
+            kind = e.outcome(plan).kind
             rows.append({"task_id": e.task_id, "kind": kind, "min_p_ok": lowest_ok(model, e, plan)})
     return rows

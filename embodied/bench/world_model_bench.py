@@ -20,12 +20,11 @@ import numpy as np
 from tqdm import tqdm
 
 from embodied.bench.verdict_bar import bar_sweep, judged_plans, lowest, validation_rows
-from embodied.evaluation.evaluate import split_tasks
+from embodied.execution.outcome import PlanEnd
 from embodied.manifest import write_manifest
 from embodied.paths import ASSETS_DIR
-from embodied.tasks.dataset import check_fresh
+from embodied.tasks.dataset import check_fresh, split_tasks
 from embodied.tasks.spec import TaskSpec
-from planner.outcomes import GOAL_UNMET, SUCCESS
 
 HELD_OUT = ("novel_scene", "novel_task", "both_novel")
 TARGETS = {"success_failure_accuracy": 0.90, "first_failing_step_accuracy": 0.80}  # the issue's bar for a learned world model
@@ -72,10 +71,10 @@ def score(rows: list[dict]) -> dict:
     """Accuracies over rows of (true kind, true sentence, predicted kind, predicted sentence)."""
     if not rows:
         return {"plans": 0}
-    ok = [(r["kind"] == SUCCESS) == (r["pred_kind"] == SUCCESS) for r in rows]
+    ok = [(r["kind"] == PlanEnd.SUCCESS) == (r["pred_kind"] == PlanEnd.SUCCESS) for r in rows]
     steps = [r for r in rows if failing_line(r["sentence"])]
     step_ok = [failing_line(r["pred_sentence"]) == failing_line(r["sentence"]) for r in steps]
-    failed = [r for r in rows if r["kind"] != SUCCESS]
+    failed = [r for r in rows if r["kind"] != PlanEnd.SUCCESS]
     return {
         "plans": len(rows), "success_failure_accuracy": float(np.mean(ok)),
         "first_failing_step_accuracy": float(np.mean(step_ok)) if steps else None, "step_failures": len(steps),
@@ -86,7 +85,6 @@ def score(rows: list[dict]) -> dict:
 
 def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
     from planner.data import example_of
-    from planner.equilibria import symbolic_outcome
 
     rng, rows = np.random.default_rng(cfg.seed), []
     for split in cfg.splits:
@@ -95,7 +93,8 @@ def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
         for task in tqdm(tasks, desc=f"world model on {split}", unit="task"):
             e = example_of(task)
             for plan in judged_plans(e, cfg.corruptions, rng):
-                kind, sentence = symbolic_outcome(e, plan)
+                truth = e.outcome(plan)
+                kind, sentence = truth.kind, truth.sentence
                 pred_kind, pred, p_ok = model.outcome_with_ok(e.title, e.description, e.graph, list(plan))
                 rows.append({"split": split, "template": task.template, "task_id": task.id, "kind": kind, "sentence": sentence,
                              "pred_kind": pred_kind, "pred_sentence": pred})  # fmt: skip
@@ -119,8 +118,8 @@ def physical_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
             if "error" in r or r["task_id"] not in tasks or r.get("mode") != "physical":
                 continue
             first, e = r["rounds"][0], example_of(tasks[r["task_id"]])
-            kind = first["failure_kind"] or (GOAL_UNMET if first["goal_unmet"] else SUCCESS)
-            sentence = first["failure"] or (None if kind == SUCCESS else "goal unmet")
+            kind = first["failure_kind"] or (PlanEnd.GOAL_UNMET if first["goal_unmet"] else PlanEnd.SUCCESS)
+            sentence = first["failure"] or (None if kind == PlanEnd.SUCCESS else "goal unmet")
             pred_kind, pred = model.outcome(e.title, e.description, e.graph, first["plan"])
             rows.append({"split": r["split"], "task_id": r["task_id"], "kind": kind, "sentence": sentence, "pred_kind": pred_kind,
                          "pred_sentence": pred})  # fmt: skip

@@ -20,7 +20,8 @@ from enum import StrEnum
 
 from embodied.episodes.config import EndReason, EpisodeConfig, Feedback, ReplanFrom
 from embodied.episodes.metrics import scores
-from embodied.episodes.steps import Execution, execute_plan, unmet_goal_sentence
+from embodied.episodes.steps import Execution, execute_plan
+from embodied.state.goals import unmet_goal_sentence
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.spec import TaskSpec
 from planner.base import Planner, PlannerInput, WorldModel

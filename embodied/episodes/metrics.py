@@ -17,8 +17,8 @@ from collections import Counter, defaultdict
 
 import numpy as np
 
+from embodied.state.goals import GoalCondition
 from embodied.state.symbolic import SymbolicState
-from embodied.tasks.spec import GoalCondition
 
 
 def goal_condition_rate(goal: tuple[GoalCondition, ...], state: SymbolicState) -> float:

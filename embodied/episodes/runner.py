@@ -34,33 +34,27 @@ from embodied.episodes.backends import make_backend
 from embodied.episodes.config import FEEDBACK_MODES, EndReason, EpisodeConfig, Feedback, ReplanFrom
 from embodied.episodes.loop import EpisodeLoop, FeedbackSource
 from embodied.episodes.metrics import goal_status, scores
-from embodied.episodes.steps import StepRecord, fact_changes, parse_action, to_action, unmet_goal_sentence
+from embodied.episodes.steps import StepRecord, fact_changes
 from embodied.errors import UsageError
-from embodied.execution.symbolic import SymbolicExecutor
+from embodied.execution.outcome import PlanEnd, plan_outcome
 from embodied.scene.spec import SceneSpec
-from embodied.script.parser import ParseIssue
 from embodied.state.declared import declared_state
 from embodied.tasks.spec import TaskSpec, task_scene
 from planner.base import Planner, WorldModel
 from skills.results import FailureKind
 
 __all__ = ["FEEDBACK_MODES", "EndReason", "EpisodeConfig", "Feedback", "FeedbackSource", "ReplanFrom", "StepRecord", "fact_changes",
-           "run_episode", "symbolic_verdict", "to_action", "unmet_goal_sentence"]  # fmt: skip
+           "run_episode", "symbolic_verdict"]  # fmt: skip
 
 HARD_ENDS = frozenset({EndReason.PHYSICS, EndReason.INTERNAL_ERROR, EndReason.STEP_BUDGET})  # `ended_early`
 
 
 def symbolic_verdict(task: TaskSpec, lines: list[str], scene: SceneSpec | None = None) -> dict:
-    """Run `lines` in the symbolic executor from the task's initial state: did it execute, succeed?"""
-    ex = SymbolicExecutor(declared_state(scene or task_scene(task)))
-    executed = 0
-    for text in lines:
-        action = parse_action(text)
-        if isinstance(action, ParseIssue) or not ex.execute(action).success:
-            break
-        executed += 1
-    ok = executed == len(lines)
-    return {"executable": ok, "success": ok and all(g.holds(ex.state) for g in task.goal), "steps_executed": executed}
+    """Whether `lines` run in the symbolic executor from the task's initial state (`plan_outcome`),
+    and reach its goal."""
+    outcome = plan_outcome(declared_state(scene or task_scene(task)), task.goal, lines)
+    ok = outcome.step is None
+    return {"executable": ok, "success": outcome.kind == PlanEnd.SUCCESS, "steps_executed": len(lines) if ok else outcome.step}
 
 
 def check_world_model(cfg: EpisodeConfig, world_model: WorldModel | None) -> None:

@@ -1,9 +1,8 @@
 """One plan executed line by line on a backend, and the sentences the executor gives.
 
-`execute_plan` parses each line, runs it and stops at the first failure; a malformed line fails
-like an action does, with a sentence naming the line and what is valid. The helpers here
-(`parse_action`, `unmet_goal_sentence`, `goal_from_rows`) import no physics, so a world model on
-the planner side words its predictions exactly as the runner does.
+`execute_plan` parses each line (`embodied.script.actions.parse_action`), runs it and stops at the
+first failure; a malformed line fails like an action does, with a sentence naming the line and
+what is valid.
 """
 
 from __future__ import annotations
@@ -11,12 +10,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from embodied.script.parser import ParseIssue, ScriptLine, parse_line
+from embodied.script.actions import parse_action
+from embodied.script.parser import ParseIssue
 from embodied.state.symbolic import SymbolicState
-from embodied.tasks.spec import GoalCondition
 from skills.actions import Action
 from skills.results import FailureKind, SkillResult
-from skills.verbalize import shorten
 
 
 class Backend(Protocol):
@@ -60,37 +58,10 @@ class Execution:
     executed: int  # actions that reached the executor
 
 
-def unmet_goal_sentence(unmet, names: dict[int, str]) -> str:
-    """Feedback for a script that ran to the end without reaching the goal."""
-    return "The script ran to the end, but the task is not done: " + "; ".join(f"{g.describe(names)} does not hold" for g in unmet) + "."
-
-
-def goal_from_rows(rows) -> tuple[GoalCondition, ...]:
-    """A goal from its JSON rows `[relation, node, target]` (as `TaskSpec.to_json` writes them)."""
-    return tuple(GoalCondition(r, int(n), t if r == "STATE" else int(t)) for r, n, t in rows)
-
-
 def fact_changes(before, after) -> dict[str, list[list]]:
     """Facts a step added and removed, as sorted lists (JSON-ready)."""
     a, b = before.facts(), after.facts()
     return {"added": [list(f) for f in sorted(b - a, key=str)], "removed": [list(f) for f in sorted(a - b, key=str)]}
-
-
-def to_action(line: ScriptLine, bindings: dict[str, int] | None = None) -> Action | ParseIssue:
-    nodes = []
-    for arg in line.args:
-        node = arg.node(bindings)
-        if node is None:
-            shown = f'In "{shorten(str(line))}", ({shorten(arg.id, 24)})'
-            return ParseIssue(str(line), f"{shown} is not an object id of this scene; ids are integers such as (12).")
-        nodes.append(node)
-    return Action(line.verb, tuple(nodes), tuple(a.name for a in line.args))
-
-
-def parse_action(text: str) -> Action | ParseIssue:
-    """A script line as an action, or the issue that makes it unreadable."""
-    parsed = parse_line(text)
-    return to_action(parsed) if isinstance(parsed, ScriptLine) else parsed
 
 
 def budget_step(rnd: int, i: int, text: str, max_steps: int) -> StepRecord:

@@ -37,7 +37,7 @@ from embodied.errors import Interrupted, RunConflict, UsageError
 from embodied.evaluation.episode_log import EpisodeLog
 from embodied.evaluation.identity import RunIdentity, code_version, dataset_fingerprint, task_fingerprint
 from embodied.evaluation.parallel import BACKENDS, run_jobs
-from embodied.tasks.dataset import SPLITS, DatasetConfig, check_fresh, iter_tasks, load_split
+from embodied.tasks.dataset import SPLITS, check_fresh, split_tasks
 from embodied.tasks.spec import TaskSpec
 from planner.registry import PlannerOptions
 
@@ -93,21 +93,6 @@ def _check_planner_options(o: PlannerOptions) -> None:
         raise UsageError(f"restarts must be 0 or more, not {o.restarts}")
     if o.checkpoint is not None and not Path(o.checkpoint).is_dir():
         raise UsageError(f"checkpoint {o.checkpoint} is not a folder; give the folder `embodied train` wrote")
-
-
-def split_tasks(split: str, dataset: str | None = None) -> list[TaskSpec]:
-    """The tasks of `split`: read from a built dataset folder, or generated in memory."""
-    if split not in SPLITS:
-        raise UsageError(f"unknown split {split!r}; valid splits: {', '.join(SPLITS)}")
-    if dataset is None:
-        return [t for t in iter_tasks(DatasetConfig(), (split,)) if isinstance(t, TaskSpec)]
-    folder = Path(dataset)
-    if not folder.is_dir():
-        raise UsageError(f"dataset folder {folder} does not exist; build it with `embodied dataset build --out {dataset}`")
-    path = folder / f"{split}.jsonl"
-    if not path.is_file():
-        raise UsageError(f"{path} does not exist; build the dataset with `embodied dataset build --out {dataset}`")
-    return load_split(path)
 
 
 def select_tasks(cfg: EvalConfig, tasks: list[TaskSpec] | None = None) -> list[TaskSpec]:

@@ -13,7 +13,6 @@ fingerprint, so a task rebuilt with other content is never reused under the same
 from __future__ import annotations
 
 import hashlib
-import json
 import os
 import subprocess
 from dataclasses import asdict, dataclass
@@ -21,13 +20,9 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+from embodied.manifest import digest
 from embodied.paths import REPO_ROOT
 from embodied.tasks.spec import TaskSpec
-
-
-def digest(obj: Any, length: int = 16) -> str:
-    """A short, stable hash of a JSON-serialisable object (sorted keys)."""
-    return hashlib.sha1(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:length]
 
 
 def task_fingerprint(task: TaskSpec) -> str:

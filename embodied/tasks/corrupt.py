@@ -18,7 +18,7 @@ from enum import StrEnum
 
 import numpy as np
 
-from embodied.episodes.steps import to_action
+from embodied.script.actions import to_action
 from embodied.script.parser import ScriptLine, parse_line
 from embodied.state.symbolic import SymbolicState
 from skills.actions import Action

@@ -292,3 +292,18 @@ def check_fresh(tasks: list[TaskSpec]) -> None:
         if expected and t.scene.kind == "procedural" and house_fingerprint(t.scene.seed) != expected:
             raise StaleTaskError(f"task {t.id}: house {t.scene.key()} is not the one the task was built in (the generator changed "
                                  "since); rebuild the dataset with `embodied dataset build`")  # fmt: skip
+
+
+def split_tasks(split: str, dataset: str | None = None) -> list[TaskSpec]:
+    """The tasks of `split`: read from a built dataset folder, or generated in memory."""
+    if split not in SPLITS:
+        raise UsageError(f"unknown split {split!r}; valid splits: {', '.join(SPLITS)}")
+    if dataset is None:
+        return [t for t in iter_tasks(DatasetConfig(), (split,)) if isinstance(t, TaskSpec)]
+    folder = Path(dataset)
+    if not folder.is_dir():
+        raise UsageError(f"dataset folder {folder} does not exist; build it with `embodied dataset build --out {dataset}`")
+    path = folder / f"{split}.jsonl"
+    if not path.is_file():
+        raise UsageError(f"{path} does not exist; build the dataset with `embodied dataset build --out {dataset}`")
+    return load_split(path)

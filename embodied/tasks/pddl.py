@@ -19,8 +19,8 @@ import zlib
 from pathlib import Path
 
 from embodied.execution.symbolic import SymbolicExecutor
+from embodied.state.goals import GoalCondition
 from embodied.state.symbolic import SymbolicState
-from embodied.tasks.spec import GoalCondition
 from skills.actions import Action
 
 DOMAIN = """(define (domain household)

@@ -16,37 +16,10 @@ from dataclasses import asdict, dataclass, field
 
 from embodied.errors import UsageError
 from embodied.scene.spec import PropSpec, SceneSpec
-from embodied.state.symbolic import NODE_STATES, SymbolicState
+from embodied.state.goals import GoalCondition, goal_from_rows
+from embodied.state.symbolic import SymbolicState
 
-GOAL_RELATIONS = ("ON", "INSIDE", "STATE", "HOLDS")
 OPPOSITE = {"OPEN": "CLOSED", "CLOSED": "OPEN", "ON": "OFF", "OFF": "ON", "CLEAN": "DIRTY", "DIRTY": "CLEAN"}
-
-
-@dataclass(frozen=True)
-class GoalCondition:
-    relation: str  # ON, INSIDE, STATE or HOLDS
-    node: int
-    target: int | str  # a node id, or a state name for STATE
-
-    def __post_init__(self) -> None:
-        if self.relation not in GOAL_RELATIONS:
-            raise ValueError(f"goal relation {self.relation!r} is not one of {GOAL_RELATIONS}")
-        if self.relation == "STATE" and self.target not in NODE_STATES:
-            raise ValueError(f"goal state {self.target!r} is not one of {NODE_STATES}")
-
-    def holds(self, state: SymbolicState) -> bool:
-        if self.relation == "STATE":
-            return self.target in state.nodes[self.node].states
-        return state.has(self.node, self.relation, int(self.target))
-
-    def describe(self, class_names: dict[int, str]) -> str:
-        """`<apple> (12) is INSIDE <fridge> (5)`, `<fridge> (5) is CLOSED` or `the robot holds <book> (12)`."""
-        a = f"<{class_names.get(self.node, 'object')}> ({self.node})"
-        if self.relation == "STATE":
-            return f"{a} is {self.target}"
-        if self.relation == "HOLDS":
-            return f"the robot holds <{class_names.get(int(self.target), 'object')}> ({self.target})"
-        return f"{a} is {self.relation} <{class_names.get(int(self.target), 'object')}> ({self.target})"
 
 
 @dataclass(frozen=True)
@@ -105,7 +78,7 @@ class TaskSpec:
 
     def to_json(self) -> dict:
         d = asdict(self)
-        d["goal"] = [[g.relation, g.node, g.target] for g in self.goal]
+        d["goal"] = [g.to_row() for g in self.goal]
         d["initial_edits"] = [[e.node, e.state] if isinstance(e, StateEdit) else {"add": e.class_name, "id": e.id, "host": e.host,
                               "relation": e.relation, "seed": e.seed} for e in self.initial_edits]  # fmt: skip
         d["expert_plan"] = list(self.expert_plan)
@@ -115,7 +88,7 @@ class TaskSpec:
     def from_json(cls, d: dict) -> TaskSpec:
         return cls(
             id=d["id"], title=d["title"], description=d["description"], template=d["template"], scene=SceneRef(**d["scene"]),
-            goal=tuple(GoalCondition(r, int(n), t if r == "STATE" else int(t)) for r, n, t in d["goal"]),
+            goal=goal_from_rows(d["goal"]),
             initial_edits=tuple(_edit_from_json(e) for e in d["initial_edits"]),
             expert_plan=tuple(d.get("expert_plan", ())), split=d.get("split", ""), metadata=dict(d.get("metadata", {})),
         )  # fmt: skip
@@ -159,7 +132,7 @@ def load_scene(ref: SceneRef) -> SceneSpec:
         return generate_house(ref.seed)
     if ref.kind == "virtualhome":
         from embodied.paths import virtualhome_dir
-        from embodied.virtualhome.tasks import load_apartment_scene
+        from embodied.virtualhome.importer import load_apartment_scene
 
         return load_apartment_scene(ref.name, str(virtualhome_dir()))
     raise ValueError(f"unknown scene kind {ref.kind!r}; valid kinds: procedural, virtualhome")

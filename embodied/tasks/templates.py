@@ -12,8 +12,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from embodied.scene.catalog import PROP_CLASSES
+from embodied.state.goals import GoalCondition
 from embodied.tasks.query import SceneQuery
-from embodied.tasks.spec import GoalCondition, StateEdit
+from embodied.tasks.spec import StateEdit
 
 DISHES = ("cup", "mug", "waterglass", "wineglass", "plate", "dishbowl")
 SNACKS = ("chips", "candybar", "crackers", "cupcake", "apple", "bananas")

@@ -11,6 +11,7 @@ scene.
 
 from __future__ import annotations
 
+import copy
 from collections import Counter
 from dataclasses import dataclass, field
 from functools import cache, cached_property
@@ -27,7 +28,7 @@ from embodied.scene.spec import FixtureSpec, RobotSpec, SceneSpec, rotate_xy
 from embodied.scene.validate import validate_scene
 from embodied.virtualhome.door_pockets import hang_doors_clear_of_pockets
 from embodied.virtualhome.furniture import fixture_class_of, floor_fixture, host_ids, mount, resolve_overlaps
-from embodied.virtualhome.graph import VHGraph, load_graph, scene_name
+from embodied.virtualhome.graph import VHGraph, load_graph, scene_name, scene_number
 from embodied.virtualhome.left_out import LeftOut, Reason
 from embodied.virtualhome.props import place_prop, prop_class_of, standing_floor, within_reach
 from embodied.virtualhome.rooms import build_layout
@@ -174,3 +175,8 @@ def _robot(scene: SceneSpec, graph: VHGraph, floor: BaseGeometry) -> RobotSpec:
 def cached_apartment(data_dir: str, number: int) -> ImportedApartment:
     """`import_apartment`, once per process (tasks load their scene by reference)."""
     return import_apartment(Path(data_dir), number)
+
+
+def load_apartment_scene(name: str, data_dir: str) -> SceneSpec:
+    """The imported scene of apartment `name` ('TestScene3'), a fresh copy."""
+    return copy.deepcopy(cached_apartment(data_dir, scene_number(name)).scene)

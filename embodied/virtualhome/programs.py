@@ -23,7 +23,7 @@ from pathlib import Path
 from embodied.scene.catalog import canonical_class
 from embodied.scene.regions import region_names
 from embodied.scene.spec import ROOM_CLASSES, SceneSpec
-from embodied.tasks.spec import GoalCondition
+from embodied.state.goals import GoalCondition
 from embodied.virtualhome.graph import data_file
 
 _LINE = re.compile(r"^\s*\[(?P<verb>\w+)\]\s*(?P<rest>.*)$")

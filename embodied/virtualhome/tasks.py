@@ -243,10 +243,3 @@ def suite_card(
             "max_steps": cfg.max_steps,
         },  # fmt: skip
     }
-
-
-def load_apartment_scene(name: str, data_dir: str) -> SceneSpec:
-    """The imported scene of apartment `name` ('TestScene3'), a fresh copy."""
-    from embodied.virtualhome.graph import scene_number
-
-    return copy.deepcopy(cached_apartment(data_dir, scene_number(name)).scene)
