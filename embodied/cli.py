@@ -179,7 +179,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
     from embodied.episodes.runner import EpisodeConfig
     from embodied.evaluation.evaluate import EvalConfig, evaluate
-    from planner.registry import PlannerOptions
+    from planner.base import PlannerOptions
 
     ep = EpisodeConfig(symbolic=args.symbolic, feedback=args.feedback, max_corrections=args.max_corrections,
                        goal_feedback=args.goal_feedback, replan_from=args.replan_from)  # fmt: skip
@@ -216,7 +216,7 @@ def _virtualhome_suite(data: str | None, dataset: str | None) -> Path:
     root = _use_virtualhome_data(data)
     out = Path(dataset) if dataset else VIRTUALHOME_SUITE
     if not (out / "data_card.json").is_file():
-        from embodied.virtualhome.tasks import build_suite
+        from embodied.tasks.virtualhome_suite import build_suite
 
         print(f"building the VirtualHome task suite into {out} (once)", file=sys.stderr)
         build_suite(str(root), out)
@@ -224,7 +224,7 @@ def _virtualhome_suite(data: str | None, dataset: str | None) -> Path:
 
 
 def cmd_virtualhome(args: argparse.Namespace) -> int:
-    from embodied.virtualhome.report import import_report, print_report, write_report
+    from embodied.bench.virtualhome_report import import_report, print_report, write_report
 
     root = _use_virtualhome_data(args.data)
     report = import_report(str(root), Path(args.out))
@@ -300,16 +300,16 @@ def _training_data(args: argparse.Namespace, **fields: int) -> dict:
     virtualhome`, else nothing (the config's own procedural houses). `fields` override the data's."""
     if args.suite != "virtualhome":
         return {}
-    from planner.train_data_virtualhome import VirtualHomeTrainingData
+    from planner.training.virtualhome_tasks import VirtualHomeTrainingData
 
     return {"data": VirtualHomeTrainingData(suite_dir=str(_virtualhome_suite(args.data, args.dataset)), **fields)}
 
 
 def _train_supervised(args: argparse.Namespace, out: Path, init: Path | None = None) -> Path:
-    """The supervised stage from scratch, or (`init`) its continuation (`planner.train.continued`)."""
+    """The supervised stage from scratch, or (`init`) its continuation (`planner.training.supervised.continued`)."""
     from dataclasses import replace
 
-    from planner.train import TrainConfig, continued, train_supervised
+    from planner.training.supervised import TrainConfig, continued, train_supervised
 
     cfg = TrainConfig(out=str(out), seed=args.seed, device=args.device, **_training_data(args))
     if init is not None:
@@ -321,7 +321,7 @@ def _train_supervised(args: argparse.Namespace, out: Path, init: Path | None = N
 def _train_rounds(args: argparse.Namespace, init: Path, out: Path) -> Path:
     from dataclasses import replace
 
-    from planner.train_equilibrium import EquilibriumConfig, train_equilibrium
+    from planner.training.equilibrium_rounds import EquilibriumConfig, train_equilibrium
 
     cfg = EquilibriumConfig(init=str(init), out=str(out), seed=args.seed, **_training_data(args))
     return _trained(train_equilibrium(replace(cfg, rounds=args.rounds) if args.rounds is not None else cfg), ("parameters", "rounds"))
@@ -330,7 +330,7 @@ def _train_rounds(args: argparse.Namespace, init: Path, out: Path) -> Path:
 def _train_world_model(args: argparse.Namespace, out: Path, pairs: Path | None) -> Path:
     from dataclasses import replace
 
-    from planner.world_model import WorldModelConfig, train_world_model
+    from planner.training.world_model import WorldModelConfig, train_world_model
 
     cfg = WorldModelConfig(seed=args.seed, pairs=str(pairs) if pairs else None, **_training_data(args, state_variants=0))
     train = replace(cfg.train, out=str(out), device=args.device, **({"epochs": args.epochs} if args.epochs is not None else {}))

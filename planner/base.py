@@ -84,3 +84,15 @@ class WorldModel(Protocol):
         """The feedback sentence executing `plan` from the scene of `inp` would give (the first
         failing step's sentence, or the unmet-goal sentence), or None for predicted success."""
         ...
+
+
+@dataclass(frozen=True)
+class PlannerOptions:
+    checkpoint: str | None = None  # a checkpoint folder (`embodied train ...`); None: the planner's committed default
+    max_iters: int = 20  # inner-loop cap of iterative planners (the paper: 10 while training, 20 at test time)
+    history: int = 3  # feedback sentences kept in the prompt (the last K)
+    seed: int = 0  # sampling seed of the first draft
+    constrained: bool = True  # decode only well-formed lines over the scene's objects (language-model planners)
+    # Language-model planners: a plan that repeats one already tried is solved again from a sampled draft, up to this many
+    # times per call. 0 is the paper's protocol (a repeated equilibrium ends the episode).
+    restarts: int = 0

@@ -45,7 +45,7 @@ WORLD_MODELS: dict[str, Callable[[], WorldModel]] = {
 def load_checkpoint(folder: Path) -> WorldModel:
     """The learned world model saved in `folder` (`embodied train world-model`); torch is imported
     only here. A folder that holds no checkpoint is refused in one line."""
-    from planner.world_model import LearnedWorldModel
+    from planner.lm.world_model import LearnedWorldModel
 
     return LearnedWorldModel(folder)
 

@@ -1,10 +1,11 @@
-"""Expert plans in id order (`planner.plan_order`): objects moved one at a time are reordered by
+"""Expert plans in id order (`planner.training.plan_order`): objects moved one at a time are reordered by
 id where the reordered plan still reaches the goal, and kept where it would not."""
 
 import numpy as np
 
-from planner.data import Example, Role
-from planner.plan_order import OrderedTargets, blocks, in_id_order
+from planner.lm.roles import Role
+from planner.training.examples import Example
+from planner.training.plan_order import OrderedTargets, blocks, in_id_order
 from tests.test_planner_lm import GRAPH
 from tests.test_skills import IDS
 

@@ -1,10 +1,11 @@
 """The plan's claimed state that a tracked step world model reads after each verdict: bookkeeping
 over the plan's words (walks, grabs, put-downs), read and never written by the model."""
 
-from planner.data import IGNORE, Role, collate, encode
-from planner.plan_tracking import KEEPS, MOVES, RELEASES, TAKES, claimed_states
-from planner.text import STEP_OK
-from planner.world_model import outcome_example
+from planner.lm.plan_tracking import KEEPS, MOVES, RELEASES, TAKES, claimed_states
+from planner.lm.roles import Role
+from planner.lm.text import STEP_OK
+from planner.training.examples import IGNORE, collate, encode
+from planner.training.world_model import outcome_example
 from skills.verbs import VERBS
 from tests.test_planner_lm import PLAN
 from tests.test_world_model import _dropped, _goal_example
@@ -32,7 +33,7 @@ def test_claimed_states_follow_walks_grabs_and_put_downs():
 
 
 def test_a_tracked_example_reads_the_claimed_state_after_each_ok_and_learns_only_its_verdicts():
-    from planner.tokenizer import PlanTokenizer
+    from planner.lm.tokenizer import PlanTokenizer
 
     e = _goal_example()
     broken = _dropped(PLAN, 1)

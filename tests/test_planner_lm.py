@@ -11,15 +11,16 @@ import torch
 
 from embodied.state.declared import declared_state
 from embodied.state.symbolic import SymbolicState
-from planner.base import PlannerInput, PlanTrace
-from planner.data import IGNORE, Batcher, Example, collate, encode, relabel
-from planner.decoding import PlanGrammar, PrefixCache, decode
-from planner.labels import ID_CLASSES, LABELS, PER_CLASS, IdScheme, class_ids, classes_of, mentioned, model_ids
-from planner.model import ModelConfig, build_model, checkpoint_hash, load_checkpoint, save_checkpoint
-from planner.registry import PlannerOptions, make_planner
-from planner.text import END, NULL, prompt_text, scene_text, target_text
-from planner.tokenizer import NUMBER_TOKENS, PlanTokenizer
-from planner.train import train_step
+from planner.base import PlannerInput, PlannerOptions, PlanTrace
+from planner.lm.decoding import PrefixCache, decode
+from planner.lm.grammar import PlanGrammar
+from planner.lm.id_schemes import ID_CLASSES, LABELS, PER_CLASS, IdScheme, class_ids, classes_of, mentioned, model_ids
+from planner.lm.model import ModelConfig, build_model, checkpoint_hash, load_checkpoint, save_checkpoint
+from planner.lm.text import END, NULL, prompt_text, scene_text, target_text
+from planner.lm.tokenizer import NUMBER_TOKENS, PlanTokenizer
+from planner.registry import make_planner
+from planner.training.examples import IGNORE, Batcher, Example, collate, encode, relabel
+from planner.training.supervised import train_step
 from tests.test_episodes import kitchen_task
 from tests.test_skills import IDS, SPEC
 
@@ -99,7 +100,7 @@ def test_every_class_a_scene_can_hold_has_an_id_block_below_the_single_tokens():
     from embodied.scene.spec import ROOM_CLASSES
 
     missing = {*FIXTURE_CLASSES, *PROP_CLASSES, *ROOM_CLASSES, "floor", "door", "character"} - set(ID_CLASSES)
-    assert not missing, f"append {sorted(missing)} to planner.labels.ID_CLASSES (never insert: trained models know the blocks)"
+    assert not missing, f"append {sorted(missing)} to planner.lm.id_schemes.ID_CLASSES (never insert: trained models know the blocks)"
     assert len(set(ID_CLASSES)) == len(ID_CLASSES) and 1 + len(ID_CLASSES) * PER_CLASS <= LABELS
 
 
@@ -167,7 +168,7 @@ def test_a_tiny_model_learns_a_tiny_batch_and_the_same_seed_gives_the_same_weigh
 
 def test_id_accuracy_counts_the_ids_a_model_gets_right_after_their_class(tokenizer):
     """`validate`'s id accuracy: near chance for a fresh model, 1.0 once it has learnt the plan."""
-    from planner.train import TrainConfig, validate
+    from planner.training.supervised import TrainConfig, validate
 
     cfg = TrainConfig(relabel=0.0, ids=IdScheme.RAW, batch_size=4)
     model = build_model(TINY, tokenizer, seed=0)
@@ -233,8 +234,8 @@ def test_the_supervised_planner_plans_from_a_checkpoint(tokenizer, tmp_path):
 def test_training_runs_end_to_end_and_repeats_itself(tmp_path):
     """`train_supervised` on one house: a checkpoint with manifest and loss curve, loss falling,
     and the same seed giving the same weights."""
-    from planner.train import TrainConfig, train_supervised
-    from planner.train_data import TrainingData
+    from planner.training.procedural_tasks import TrainingData
+    from planner.training.supervised import TrainConfig, train_supervised
 
     data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, cache_dir=str(tmp_path / "data"))
     cfg = TrainConfig(out=str(tmp_path / "a"), data=data, model=TINY, epochs=3, batch_size=4, warmup_steps=2, eval_every=5, threads=1)
@@ -251,7 +252,7 @@ def test_training_runs_end_to_end_and_repeats_itself(tmp_path):
     assert checkpoint_hash(out) == checkpoint_hash(again)
     from dataclasses import replace
 
-    from planner.train import continued
+    from planner.training.supervised import continued
 
     more = train_supervised(replace(continued(cfg, str(out)), out=str(tmp_path / "c"), epochs=1, warmup_steps=1), progress=False)
     second = json.loads((more / "manifest.json").read_text())
@@ -261,7 +262,7 @@ def test_training_runs_end_to_end_and_repeats_itself(tmp_path):
 
 
 def test_training_refuses_held_out_houses():
-    from planner.train_data import TrainingData
+    from planner.training.procedural_tasks import TrainingData
 
     with pytest.raises(ValueError, match="held out"):
         TrainingData(scenes=(0, 101)).check()
@@ -361,7 +362,7 @@ def test_self_refine_drafts_from_its_last_plan_and_supervised_from_null(name, fr
 def test_batched_decoding_writes_what_one_at_a_time_decoding_writes(tokenizer):
     """Left-padded prompts of different lengths, each under its own grammar, give token for token
     the greedy continuation `decode` gives each alone."""
-    from planner.batch_decoding import decode_batch
+    from planner.lm.batch_decoding import decode_batch
 
     model = build_model(TINY, tokenizer, seed=2).eval()
     prompts = [[tokenizer.bos_id, *tokenizer.encode(_example(feedback=fb).prompt(3))] for fb in ((), ("a",), ("one two three four",))]
@@ -388,9 +389,9 @@ def test_equilibrium_rounds_run_end_to_end(tmp_path):
     (plan, feedback) pair the rounds saw, worded as the executor words it."""
     import json
 
-    from planner.train import TrainConfig, train_supervised
-    from planner.train_data import TrainingData
-    from planner.train_equilibrium import EquilibriumConfig, train_equilibrium
+    from planner.training.equilibrium_rounds import EquilibriumConfig, train_equilibrium
+    from planner.training.procedural_tasks import TrainingData
+    from planner.training.supervised import TrainConfig, train_supervised
 
     data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, cache_dir=str(tmp_path / "data"))
     init = train_supervised(TrainConfig(out=str(tmp_path / "sup"), data=data, model=TINY, epochs=1, batch_size=4, warmup_steps=2,
@@ -412,9 +413,9 @@ def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_whe
     """A solution that reaches the goal is the target of its iterates (a working plan is kept, not rewritten
     into the expert's); a failing one is taught the expert plan, with and without the executor's sentence
     (only with it when blind repairs are off)."""
-    from planner import train_equilibrium
-    from planner.equilibria import Solution
-    from planner.train_equilibrium import EquilibriumConfig, round_examples
+    from planner.training import equilibrium_rounds
+    from planner.training.equilibria import Solution
+    from planner.training.equilibrium_rounds import EquilibriumConfig, round_examples
 
     task = kitchen_task()
     goal = tuple((g.relation, g.node, g.target) for g in task.goal)
@@ -427,7 +428,7 @@ def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_whe
     def solve(model, tok, examples, *args, **kw):
         return [Solution(e, answers[e.task_id], True) for e in examples]
 
-    monkeypatch.setattr(train_equilibrium, "solve", solve)
+    monkeypatch.setattr(equilibrium_rounds, "solve", solve)
     for keep in (True, False):
         examples, _ = round_examples(None, None, tasks, EquilibriumConfig(depth=1, keep_working=keep, blind_repairs=True), [])
         first = [e for e in examples if e.task_id == tasks[0].task_id]
@@ -446,8 +447,8 @@ def test_the_feedback_bench_follows_each_task_until_it_succeeds_repeats_itself_o
     """`bench feedback`'s outer loop: solved first, solved after one correction (the sentence reached the next solve),
     a repeat after feedback, and one still failing when the corrections run out; then its figures."""
     from embodied.bench.feedback_bench import FeedbackBenchConfig, outer_loops, score
-    from planner import equilibria
-    from planner.equilibria import Solution
+    from planner.training import equilibria
+    from planner.training.equilibria import Solution
 
     task = kitchen_task()
     goal = tuple((g.relation, g.node, g.target) for g in task.goal)
@@ -471,8 +472,8 @@ def test_the_feedback_bench_follows_each_task_until_it_succeeds_repeats_itself_o
 
 
 def test_the_committed_checkpoints_load_fit_their_budget_and_say_how_they_were_made():
-    from planner.labels import scheme_of
-    from planner.lm_planner import CHECKPOINTS
+    from planner.lm.id_schemes import scheme_of
+    from planner.lm.planners import CHECKPOINTS
 
     folders = {name: CHECKPOINTS / name for name in ("planner-supervised", "planner-equilibrium", "world-model")}
     assert sum(f.stat().st_size for d in folders.values() for f in d.iterdir()) <= 20_000_000
@@ -487,7 +488,7 @@ def test_the_committed_checkpoints_load_fit_their_budget_and_say_how_they_were_m
 
 
 def test_draft_examples_keep_the_target_and_carry_the_executors_sentence():
-    from planner.drafts import DraftKind, DraftMix, with_draft
+    from planner.training.drafts import DraftKind, DraftMix, with_draft
 
     task = kitchen_task()
     ex = _example(goal=tuple((g.relation, g.node, g.target) for g in task.goal))
@@ -510,8 +511,8 @@ def test_draft_examples_keep_the_target_and_carry_the_executors_sentence():
 
 def test_a_model_trained_with_identity_drafts_has_the_expert_plan_as_a_fixed_point(tokenizer):
     """Shown the expert plan as its draft, the model writes it again: the inner loop stops at once."""
-    from planner.drafts import DraftKind, DraftMix
-    from planner.equilibria import solve
+    from planner.training.drafts import DraftKind, DraftMix
+    from planner.training.equilibria import solve
 
     model = build_model(TINY, tokenizer, seed=0)
     mix = DraftMix(share=0.5, kinds=(DraftKind.IDENTITY,))

@@ -9,8 +9,8 @@ from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import Corruption, expert_action
 from embodied.tasks.pddl import EXPERT_VERBS
 from embodied.tasks.random_plans import draw_step, random_plan, step_candidates, with_inserted_steps
-from planner.data import Role
-from planner.world_model import WorldModelConfig, world_model_examples
+from planner.lm.roles import Role
+from planner.training.world_model import WorldModelConfig, world_model_examples
 from tests.test_planner_lm import GRAPH, PLAN, _example
 
 

@@ -79,7 +79,7 @@ def test_the_run_identity_changes_with_the_planner_options_and_the_world_model(d
 
     import planner.world_models as world_models
     from embodied.evaluation.evaluate import prepare
-    from planner.registry import PlannerOptions
+    from planner.base import PlannerOptions
 
     class Retrained(world_models.SymbolicWorldModel):  # the same name, other weights
         checkpoint_hash = "feedc0de"

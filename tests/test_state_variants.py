@@ -1,4 +1,4 @@
-"""State variants (`planner.state_variants`): more training tasks from one task by flipping the start
+"""State variants (`planner.training.state_variants`): more training tasks from one task by flipping the start
 states of its objects; each keeps the task's words and gets its own expert plan."""
 
 import pytest
@@ -6,8 +6,8 @@ import pytest
 from embodied.state.declared import declared_state
 from embodied.tasks.dataset import DatasetConfig, iter_tasks
 from embodied.tasks.spec import StateEdit, TaskSpec, apply_edits
-from planner.data import example_of, house
-from planner.state_variants import FLIPPABLE, is_variant, state_variants
+from planner.training.examples import example_of, house
+from planner.training.state_variants import FLIPPABLE, is_variant, state_variants
 
 
 @pytest.fixture(scope="module")

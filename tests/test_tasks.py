@@ -165,7 +165,7 @@ def test_expert_plans_do_not_depend_on_the_hash_seed():
 
 def test_fresh_houses_are_drawn_reproducibly_from_seeds_no_dataset_or_training_run_uses(tmp_path):
     from embodied.tasks.fresh import FRESH_SEEDS, check_fresh_split, fresh_dataset, fresh_seeds
-    from planner.train_data import TrainingData
+    from planner.training.procedural_tasks import TrainingData
 
     seeds = fresh_seeds(30, seed=3)
     assert seeds == fresh_seeds(30, seed=3) != fresh_seeds(30, seed=4) and len(set(seeds)) == 30

@@ -12,7 +12,7 @@ from embodied.scene.draft import FACING, SceneDraft
 from embodied.state.declared import declared_state
 from embodied.state.goals import GoalCondition
 from embodied.tasks.pddl import expert_plan
-from embodied.virtualhome.programs import (
+from embodied.tasks.virtualhome_programs import (
     ProgramDoesNotRun,
     ProgramRecord,
     bind_program,
@@ -21,7 +21,7 @@ from embodied.virtualhome.programs import (
     physical_steps,
     replay_effects,
 )
-from embodied.virtualhome.tasks import SuiteConfig, novel_titles, split_of, title_key
+from embodied.tasks.virtualhome_suite import SuiteConfig, novel_titles, split_of, title_key
 from skills.actions import Action
 
 EQUIVALENCE = {"cup": ("mug", "waterglass"), "dining_room": ("kitchen",)}
@@ -125,8 +125,8 @@ def test_splits_hold_out_the_novel_scene_and_forty_percent_of_titles():
 
 def test_grounded_tasks_have_plans_that_reach_their_goals(virtualhome_data):
     from embodied.episodes.runner import EpisodeConfig, run_episode
-    from embodied.virtualhome.programs import load_programs
-    from embodied.virtualhome.tasks import ground
+    from embodied.tasks.virtualhome_programs import load_programs
+    from embodied.tasks.virtualhome_suite import ground
     from planner.registry import make_planner
 
     programs = load_programs(str(virtualhome_data))
@@ -141,7 +141,7 @@ def test_grounded_tasks_have_plans_that_reach_their_goals(virtualhome_data):
 @pytest.fixture(scope="module")
 def small_suite(virtualhome_data, tmp_path_factory):
     """The first 150 programs grounded in apartments 2 and 6 (the novel scene)."""
-    from embodied.virtualhome.tasks import build_suite
+    from embodied.tasks.virtualhome_suite import build_suite
 
     out = tmp_path_factory.mktemp("vh_suite")
     return out, build_suite(str(virtualhome_data), out, SuiteConfig(programs=150, scenes=(2, 6)))
@@ -177,12 +177,12 @@ def test_planners_train_on_the_suites_train_split_only(small_suite, tmp_path):
     from dataclasses import replace
 
     from embodied.tasks.dataset import load_split
-    from planner.labels import IdScheme
-    from planner.model import ModelConfig
-    from planner.train import TrainConfig, train_supervised
-    from planner.train_data_virtualhome import VirtualHomeTrainingData
-    from planner.train_equilibrium import EquilibriumConfig, train_equilibrium
-    from planner.world_model import WorldModelConfig, train_world_model
+    from planner.lm.id_schemes import IdScheme
+    from planner.lm.model import ModelConfig
+    from planner.training.equilibrium_rounds import EquilibriumConfig, train_equilibrium
+    from planner.training.supervised import TrainConfig, train_supervised
+    from planner.training.virtualhome_tasks import VirtualHomeTrainingData
+    from planner.training.world_model import WorldModelConfig, train_world_model
 
     out, _ = small_suite
     data = VirtualHomeTrainingData(suite_dir=str(out), state_variants=0, validation_every=4)

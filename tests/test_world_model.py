@@ -7,9 +7,11 @@ import pytest
 from embodied.bench.verdict_bar import bar_sweep, evenly, judged_plans
 from embodied.bench.world_model_bench import failing_line, plot, score, spread_over_templates
 from planner.base import PlannerInput
-from planner.data import IGNORE, Role, collate, encode
-from planner.text import OUTCOME_HEADER, STEP_OK
-from planner.world_model import WorldModelConfig, canonical_kind, outcome_example, world_model_examples
+from planner.lm.roles import Role
+from planner.lm.text import OUTCOME_HEADER, STEP_OK
+from planner.lm.world_model import canonical_kind
+from planner.training.examples import IGNORE, collate, encode
+from planner.training.world_model import WorldModelConfig, outcome_example, world_model_examples
 from tests.test_planner_lm import GRAPH, PLAN, TINY, _example, _fit
 
 
@@ -53,7 +55,7 @@ def test_a_step_world_model_example_says_ok_after_each_step_that_runs_and_stops_
 
 
 def test_a_step_world_model_learns_only_its_verdicts():
-    from planner.tokenizer import PlanTokenizer
+    from planner.lm.tokenizer import PlanTokenizer
 
     e = _goal_example()
     x = outcome_example(e, PLAN, e.outcome(PLAN), Role.STEP_WORLD_MODEL)
@@ -69,9 +71,9 @@ def test_a_step_world_model_learns_only_its_verdicts():
 def test_a_step_world_model_fitted_to_two_plans_finds_the_failing_step(tmp_path, role):
     """Overfitted to a plan that runs and one that fails, the step world model's one-pass reading
     (with the claimed states when tracked) names the failing step and its kind, and success for the other."""
-    from planner.model import build_model, save_checkpoint
-    from planner.tokenizer import PlanTokenizer
-    from planner.world_model import LearnedWorldModel
+    from planner.lm.model import build_model, save_checkpoint
+    from planner.lm.tokenizer import PlanTokenizer
+    from planner.lm.world_model import LearnedWorldModel
 
     e = _goal_example()
     broken = _dropped(PLAN, 1)
@@ -102,9 +104,9 @@ def test_kinds_come_back_as_the_executor_names_them():
 
 
 def test_a_tiny_world_model_trains_and_loads_as_a_world_model(tmp_path):
-    from planner.train import TrainConfig
-    from planner.train_data import TrainingData
-    from planner.world_model import WorldModelConfig, train_world_model
+    from planner.training.procedural_tasks import TrainingData
+    from planner.training.supervised import TrainConfig
+    from planner.training.world_model import WorldModelConfig, train_world_model
     from planner.world_models import make_world_model, world_model_identity
 
     data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, cache_dir=str(tmp_path / "data"))

@@ -1,7 +1,7 @@
 """`embodied bench feedback`: does a planner checkpoint use the executor's feedback?
 
 On the training data's validation houses (training templates, houses neither trained on nor held
-out), each task is solved to its fixed point from `Null` (`planner.equilibria.solve`, greedy), run
+out), each task is solved to its fixed point from `Null` (`planner.training.equilibria.solve`, greedy), run
 in the symbolic executor, and a failure re-solved from its equilibrium with the executor's sentence,
 up to `corrections` times, as the paper's outer loop does (env feedback, `--replan-from reset`). A
 failure whose next equilibrium repeats the last one ends there. Figures: SR after the first solve,
@@ -44,7 +44,7 @@ class TaskLoop:
 
 def outer_loops(model, tok, examples: list, cfg: FeedbackBenchConfig, scheme) -> list[TaskLoop]:
     """Every example's outer loop, all tasks solved together at each depth."""
-    from planner.equilibria import continued, solve
+    from planner.training.equilibria import continued, solve
 
     loops = [TaskLoop(e.task_id, None, False) for e in examples]
     current, last = list(examples), [None] * len(examples)
@@ -79,9 +79,9 @@ def score(loops: list[TaskLoop], corrections: int) -> dict:
 
 
 def run(cfg: FeedbackBenchConfig) -> dict:
-    from planner.labels import scheme_of
-    from planner.model import load_checkpoint, set_threads
-    from planner.train_data import TrainingData
+    from planner.lm.id_schemes import scheme_of
+    from planner.lm.model import load_checkpoint, set_threads
+    from planner.training.procedural_tasks import TrainingData
 
     set_threads(1)
     model, tok, manifest = load_checkpoint(Path(cfg.checkpoint))

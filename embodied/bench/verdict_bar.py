@@ -22,8 +22,8 @@ from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
 
 if TYPE_CHECKING:
-    from planner.data import Example
-    from planner.world_model import LearnedWorldModel
+    from planner.lm.world_model import LearnedWorldModel
+    from planner.training.examples import Example
 
 VERDICT_BARS = (0.5, 0.2, 0.05, 0.01)  # p(ok) under which a step fails; 0.5 is about the model's own rule
 
@@ -75,7 +75,7 @@ def validation_rows(model: LearnedWorldModel, tasks: int | None, corruptions: in
     """Plans of the validation houses (procedural houses kept out of training, training templates
     only; ids sort by house, then template): `tasks` of their tasks at even spacing, each task's
     `judged_plans`, with the true kind and lowest p(ok)."""
-    from planner.train_data import TrainingData
+    from planner.training.procedural_tasks import TrainingData
 
     rng, rows = np.random.default_rng(seed), []
     for e in tqdm(evenly(TrainingData(state_variants=0).examples("validation"), tasks), desc="world model on validation", unit="task"):

@@ -84,7 +84,7 @@ def score(rows: list[dict]) -> dict:
 
 
 def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
-    from planner.data import example_of
+    from planner.training.examples import example_of
 
     rng, rows = np.random.default_rng(cfg.seed), []
     for split in cfg.splits:
@@ -106,7 +106,7 @@ def symbolic_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
 def physical_rows(model, cfg: WorldModelBenchConfig) -> list[dict]:
     """The first plan of each logged physical episode, judged from the task's start."""
     from embodied.tasks.dataset import SPLITS
-    from planner.data import example_of
+    from planner.training.examples import example_of
 
     tasks = {t.id: t for split in SPLITS for t in split_tasks(split, cfg.dataset)}
     rows = []
@@ -158,8 +158,8 @@ def plot(result: dict, path: Path) -> None:
 def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | None = None) -> dict:
     """The bench's entry point; runs in this process (`workers` unused). `checkpoint`: a world
     model's folder (default: the committed one)."""
-    from planner.model import set_threads
-    from planner.world_model import LearnedWorldModel
+    from planner.lm.model import set_threads
+    from planner.lm.world_model import LearnedWorldModel
 
     cfg = WorldModelBenchConfig.quick() if quick else WorldModelBenchConfig()
     if checkpoint is not None:

@@ -39,7 +39,7 @@ from embodied.evaluation.identity import RunIdentity, code_version, dataset_fing
 from embodied.evaluation.parallel import BACKENDS, run_jobs
 from embodied.tasks.dataset import SPLITS, check_fresh, split_tasks
 from embodied.tasks.spec import TaskSpec
-from planner.registry import PlannerOptions
+from planner.base import PlannerOptions
 
 
 class EpisodeError(StrEnum):

@@ -2,7 +2,7 @@
 
 The report holds, per apartment and overall: how many nodes were imported (of those that are not
 structure or the character), how many props settle and whether the physics reads back their
-edges (`check.py`), what was left out by class and reason, and the task suite's card (programs,
+edges (`embodied.virtualhome.check`), what was left out by class and reason, and the task suite's card (programs,
 programs grounded, tasks per split). `physical_step_fraction` is the share of the grounded
 programs' steps whose verb a physical skill executes (the rest are VirtualHome's symbolic verbs:
 SIT, LOOKAT, ...).
@@ -16,12 +16,12 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from embodied.tasks.virtualhome_programs import load_programs, parse_steps
+from embodied.tasks.virtualhome_suite import SuiteConfig, build_suite
 from embodied.virtualhome.check import SETTLED_DRIFT, check_apartment
 from embodied.virtualhome.graph import SCENE_NUMBERS
 from embodied.virtualhome.importer import cached_apartment
 from embodied.virtualhome.left_out import Reason
-from embodied.virtualhome.programs import load_programs, parse_steps
-from embodied.virtualhome.tasks import SuiteConfig, build_suite
 from skills.verbs import PHYSICAL_VERBS
 
 NOT_COUNTED = (Reason.STRUCTURE, Reason.CHARACTER, Reason.OUTSIDE_DOOR)  # not candidates for import

@@ -4,8 +4,9 @@ Training the equilibrium planner solves fixed points on hundreds of training tas
 the world model is trained on as many plans; one prompt at a time leaves a 2-core CPU mostly
 waiting on Python. Here B prompts are left-padded into one batch (positions counted from each
 row's first real token), decoded together one token per step with a key-value cache, and each
-row is masked by its own `PlanGrammar` state. Rows that wrote END keep stepping on padding until
-the whole batch is done or `max_new` is reached. Greedy only: sampling stays in `decoding.decode`.
+row is masked by its own `PlanGrammar` state (`decoding.next_tokens`, the step `decode` takes
+too). Rows that wrote END keep stepping on padding until the whole batch is done or `max_new` is
+reached. Greedy only: sampling stays in `decoding.decode`.
 """
 
 from __future__ import annotations
@@ -15,8 +16,9 @@ import inspect
 import torch
 from transformers import DynamicCache
 
-from planner.decoding import Decoded, LineState, PlanGrammar
-from planner.tokenizer import PlanTokenizer
+from planner.lm.decoding import Decoded, next_tokens
+from planner.lm.grammar import GrammarProcessor, PlanGrammar
+from planner.lm.tokenizer import PlanTokenizer
 
 
 @torch.no_grad()
@@ -37,26 +39,24 @@ def decode_batch(
     arg = "cache" if "cache" in inspect.signature(model.forward).parameters else "past_key_values"
     positions = (mask.cumsum(-1) - 1).clamp(min=0)
     logits = model(input_ids=ids, attention_mask=mask, position_ids=positions, use_cache=True, **{arg: cache}).logits[:, -1]
-    states = [LineState() for _ in prompts]
+    processor = GrammarProcessor(grammars)
     written: list[list[int]] = [[] for _ in prompts]
     done = [False] * len(prompts)
     ends = {tokenizer.end_id, tokenizer.eos_id}
     next_position = positions[:, -1] + 1
     for _ in range(max_new):
-        allowed = torch.stack([g.allowed(s) if g is not None else torch.ones(logits.shape[-1], dtype=torch.bool)
-                               for g, s in zip(grammars, states, strict=True)]).to(device)  # fmt: skip
-        tokens = logits.masked_fill(~allowed, float("-inf")).argmax(-1)
-        for row, token in enumerate(tokens.tolist()):
+        tokens = next_tokens(logits, processor)
+        for row, token in enumerate(tokens):
             if done[row]:
                 continue
             written[row].append(token)
             if token in ends:
                 done[row] = True
-            elif grammars[row] is not None:
-                states[row] = grammars[row].advance(states[row], token)
+            else:
+                processor.advance(row, token)
         if all(done):
             break
-        step = torch.tensor([[tokenizer.pad_id if d else t] for d, t in zip(done, tokens.tolist(), strict=True)], device=device)
+        step = torch.tensor([[tokenizer.pad_id if d else t] for d, t in zip(done, tokens, strict=True)], device=device)
         mask = torch.cat([mask, torch.tensor([[0 if d else 1] for d in done], device=device)], dim=1)
         out = model(input_ids=step, attention_mask=mask, position_ids=next_position[:, None], use_cache=True, **{arg: cache})
         logits = out.logits[:, -1]

@@ -3,9 +3,9 @@
     embodied train supervised --out runs/train/supervised
 
 The model learns (task, scene, Null feedback, Null draft) -> the expert plan, with the loss on the
-target tokens only. A share of the examples (`drafts`, see `planner.drafts`) get the expert plan or
+target tokens only. A share of the examples (`drafts`, see `planner.training.drafts`) get the expert plan or
 a corruption of it as the draft, so that the expert plan is a fixed point of the model. Ids are
-those of `ids` (`planner.labels`: by default renamed by class), drawn at random (`data.relabel`)
+those of `ids` (`planner.lm.id_schemes`: by default renamed by class), drawn at random (`data.relabel`)
 with probability `relabel`. The run writes its checkpoint folder (weights, tokenizer, manifest
 with the resolved config, seed, data card and versions), `loss.json` and `loss.png`. The same config
 and seed give the same weights.
@@ -25,14 +25,14 @@ from tqdm import tqdm
 
 from embodied.errors import UsageError
 from embodied.manifest import versions
-from planner.data import Batcher, Example, encode
-from planner.drafts import DraftMix
-from planner.labels import ID_CLASSES, IdScheme, classes_of, scheme_of
-from planner.model import ModelConfig, build_model, load_checkpoint, parameter_count, save_checkpoint, set_threads
-from planner.plan_order import OrderedTargets
-from planner.tokenizer import PlanTokenizer
-from planner.train_data import TrainingData
-from planner.train_data_virtualhome import VirtualHomeTrainingData
+from planner.lm.id_schemes import ID_CLASSES, IdScheme, classes_of, scheme_of
+from planner.lm.model import ModelConfig, build_model, load_checkpoint, parameter_count, save_checkpoint, set_threads
+from planner.lm.tokenizer import PlanTokenizer
+from planner.training.drafts import DraftMix
+from planner.training.examples import Batcher, Example, encode
+from planner.training.plan_order import OrderedTargets
+from planner.training.procedural_tasks import TrainingData
+from planner.training.virtualhome_tasks import VirtualHomeTrainingData
 
 
 @dataclass(frozen=True)
@@ -47,10 +47,10 @@ class TrainConfig:
     warmup_steps: int = 100
     weight_decay: float = 0.01
     grad_clip: float = 1.0
-    relabel: float = 1.0  # probability that an example's ids are drawn at random (planner.labels)
+    relabel: float = 1.0  # probability that an example's ids are drawn at random (planner.lm.id_schemes)
     ids: IdScheme = IdScheme.MENTION  # the ids the model reads and writes
     drafts: DraftMix = field(default_factory=DraftMix)  # planner examples given the expert plan or a corruption as the draft
-    # Expert plans move their objects in ascending id (`planner.plan_order`). Off for the first stage: trained with it from
+    # Expert plans move their objects in ascending id (`planner.training.plan_order`). Off for the first stage: trained with it from
     # scratch, one run read states worse (validation SR 0.422 against 0.453); on for the continuation (`continued`).
     object_order: bool = False
     history: int = 3  # feedback sentences kept in the prompt

@@ -21,7 +21,7 @@ import numpy as np
 from embodied.state.declared import declared_state
 from embodied.tasks.pddl import NoPlanError, expert_plan, relevant_objects
 from embodied.tasks.spec import OPPOSITE, StateEdit, TaskSpec, apply_edits
-from planner.data import house
+from planner.training.examples import house
 
 FLIPPABLE = ("OPEN", "CLOSED", "ON", "OFF")  # states a plan acts on (CLEAN / DIRTY only WIPE changes, rarely)
 FLIP_P = 0.5  # chance that each flippable state of a task's object is flipped in a variant

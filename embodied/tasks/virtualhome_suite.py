@@ -1,6 +1,6 @@
 """VirtualHome programs as physical tasks in the imported apartments, with the paper's splits.
 
-For each program and apartment: bind the program's objects (`programs.bind_program`), set the
+For each program and apartment: bind the program's objects (`virtualhome_programs.bind_program`), set the
 states its preconditions name (is_on, is_off, open, closed), replay its effects, and keep the
 physical part of the difference as the goal (props ON / INSIDE fixtures, OPEN / CLOSED / ON / OFF
 states); the expert plan comes from the PDDL planner for this one-handed robot. The program stays
@@ -29,9 +29,7 @@ from embodied.state.declared import declared_state
 from embodied.tasks.dataset import SPLITS, door_edits, goal_fits
 from embodied.tasks.pddl import NoPlanError, expert_plan
 from embodied.tasks.spec import AddProp, EditError, SceneRef, StateEdit, TaskSpec, add_prop, apply_edits, scene_fingerprint
-from embodied.virtualhome.graph import SCENE_NUMBERS, scene_name
-from embodied.virtualhome.importer import cached_apartment
-from embodied.virtualhome.programs import (
+from embodied.tasks.virtualhome_programs import (
     PAIRS,
     Binding,
     ObjectMissing,
@@ -46,6 +44,8 @@ from embodied.virtualhome.programs import (
     replay_effects,
     scene_classes,
 )
+from embodied.virtualhome.graph import SCENE_NUMBERS, scene_name
+from embodied.virtualhome.importer import cached_apartment
 from embodied.virtualhome.props import within_reach
 
 PRECONDITION_STATES = {"is_on": "ON", "is_off": "OFF", "open": "OPEN", "closed": "CLOSED"}

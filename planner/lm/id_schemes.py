@@ -27,7 +27,7 @@ from enum import StrEnum
 
 import numpy as np
 
-LABELS = 1024  # ids below this are single tokens (`planner.tokenizer.NUMBER_TOKENS`)
+LABELS = 1024  # ids below this are single tokens (`planner.lm.tokenizer.NUMBER_TOKENS`)
 PER_CLASS = 14  # ranks reserved per known class; more objects of one class take spare ids
 _ID = re.compile(r"\((\d+)\)")
 
@@ -157,7 +157,7 @@ def scheme_of(manifest: dict) -> IdScheme:
 
 
 def renamed(example, ids: IdMap):
-    """`example` (a `planner.data.Example`) read through `ids`: graph, words, feedback, draft, target, goal."""
+    """`example` (a `planner.training.examples.Example`) read through `ids`: graph, words, feedback, draft, target, goal."""
     f = ids.forward
     return replace(
         example, graph=ids.graph(example.graph), description=ids.text(example.description), title=ids.text(example.title),

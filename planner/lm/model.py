@@ -20,7 +20,7 @@ from transformers import AutoModelForCausalLM, LlamaConfig, LlamaForCausalLM, Pr
 from transformers.utils import logging as hf_logging
 
 from embodied.errors import UsageError
-from planner.tokenizer import PlanTokenizer
+from planner.lm.tokenizer import PlanTokenizer
 
 
 @dataclass(frozen=True)

@@ -20,8 +20,8 @@ from tqdm import tqdm
 
 from embodied.errors import UsageError
 from embodied.tasks.spec import TaskSpec
-from planner.data import Example, example_of
-from planner.state_variants import is_variant, state_variants
+from planner.training.examples import Example, example_of
+from planner.training.state_variants import is_variant, state_variants
 
 SPLIT = "train"  # the only split of the suite training may read
 

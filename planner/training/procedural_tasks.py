@@ -3,7 +3,7 @@
 The benchmark's train split has 239 tasks in 20 houses; a model trained from scratch needs more.
 `TrainingData` draws the same training templates (never a held-out one) in further procedural
 houses (never a held-out house: a seed of a held-out split is refused), with the dataset
-builder's own rules, adds `state_variants` per training task (`planner.state_variants`: the same
+builder's own rules, adds `state_variants` per training task (`planner.training.state_variants`: the same
 task with the start states of its objects drawn afresh, and its own expert plan), and keeps a few
 houses apart for validation loss (no variants there, so that it stays comparable). Building takes
 minutes, so the tasks and their start graphs are cached as JSONL under `cache_dir`, keyed by the
@@ -22,8 +22,9 @@ from embodied.errors import UsageError
 from embodied.manifest import digest
 from embodied.tasks.dataset import DatasetConfig, house_fingerprint, iter_tasks, split_plan
 from embodied.tasks.spec import TaskSpec
-from planner.data import Example, Role, example_of
-from planner.state_variants import is_variant, state_variants
+from planner.lm.roles import Role
+from planner.training.examples import Example, example_of
+from planner.training.state_variants import is_variant, state_variants
 
 FORMAT = 3  # of the cached examples; bumped when `Example` gains a field or the task text changes
 

@@ -31,14 +31,14 @@ from tqdm import tqdm
 
 from embodied.errors import UsageError
 from embodied.manifest import versions
-from planner.data import Batcher, Example
-from planner.equilibria import Solution, continued, solve
-from planner.labels import ID_CLASSES, IdScheme, classes_of, scheme_of
-from planner.model import load_checkpoint, parameter_count, save_checkpoint, set_threads
-from planner.plan_order import OrderedTargets
-from planner.train import lr_at, train_step
-from planner.train_data import TrainingData
-from planner.train_data_virtualhome import VirtualHomeTrainingData
+from planner.lm.id_schemes import ID_CLASSES, IdScheme, classes_of, scheme_of
+from planner.lm.model import load_checkpoint, parameter_count, save_checkpoint, set_threads
+from planner.training.equilibria import Solution, continued, solve
+from planner.training.examples import Batcher, Example
+from planner.training.plan_order import OrderedTargets
+from planner.training.procedural_tasks import TrainingData
+from planner.training.supervised import lr_at, train_step
+from planner.training.virtualhome_tasks import VirtualHomeTrainingData
 
 
 @dataclass(frozen=True)
@@ -148,7 +148,9 @@ def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
     scheme = scheme_of(init_manifest)  # the rounds read and write the ids the supervised model learnt
     object_order = bool(init_manifest.get("config", {}).get("object_order", False))  # and move objects in its order
     if classes_of(init_manifest) != ID_CLASSES:
-        raise UsageError(f"{cfg.init} was trained with another class-id table than planner.labels.ID_CLASSES; the rounds need that table")
+        raise UsageError(
+            f"{cfg.init} was trained with another class-id table than planner.lm.id_schemes.ID_CLASSES; the rounds need that table"
+        )
     train = cfg.data.examples("train")
     memory: list[list[Example]] = []
     records: list[RoundRecord] = []

@@ -1,19 +1,18 @@
 """Language-model planners over one checkpoint: `supervised` (one pass), `self-refine` and
 `equilibrium` (fixed-point refinement).
 
-Both read the paper's prompt (`planner.text`): the task, the scene lines, the last `history`
+Both read the paper's prompt (`planner.lm.text`): the task, the scene lines, the last `history`
 feedback sentences and a draft plan. `supervised` always drafts from `Null`: in a closed loop it
 re-plans from scratch with the feedback in its prompt. `self-refine` gives the model its own last
 plan as the draft, once per round, with no equilibrium training behind it. `equilibrium` solves
 the paper's fixed point x_{t+1} = f(x_t, c): the context c (task, scene, feedback) is the cached
 prefix, the first draft is sampled from `Null` (top-k, seeded), each next draft is decoded
 greedily from the last, and it stops when a draft repeats the one before it or after
-`max_iters`; in a closed loop it re-solves from its last equilibrium. A greedy draft depends only
-on the draft before it and the context, so once a draft repeats an earlier one the iterates cycle
-for good: the solve then stops and returns the iterate the cap would have ended on (`cycle_end`),
-the same plan without decoding the rest of the cycle again. Decoding is greedy unless
+`max_iters` drafts; in a closed loop it re-solves from its last equilibrium. The inner loop is
+`planner.lm.fixed_point.fixed_points`, the one the training rounds run: a draft that repeats an
+earlier one ends it, on the iterate the cap would have ended on. Decoding is greedy unless
 said otherwise and, by default, constrained to well-formed lines over the scene's objects
-(`planner.decoding`). With `PlannerOptions.restarts` (0 by default, the paper's protocol), any of
+(`planner.lm.grammar`). With `PlannerOptions.restarts` (0 by default, the paper's protocol), any of
 them that comes back with a plan already tried solves again from a sampled `Null` draft.
 
 The checkpoint is `PlannerOptions.checkpoint`, or the committed default under
@@ -30,12 +29,13 @@ from pathlib import Path
 import numpy as np
 
 from embodied.paths import ASSETS_DIR
-from planner.base import PlannerInput, PlanTrace
-from planner.decoding import PlanGrammar, PrefixCache, decode
-from planner.labels import IdMap, classes_of, model_ids, scheme_of
-from planner.model import checkpoint_hash, load_checkpoint, set_threads
-from planner.registry import PlannerOptions
-from planner.text import draft_text, prompt_parts
+from planner.base import PlannerInput, PlannerOptions, PlanTrace
+from planner.lm.decoding import PrefixCache, decode
+from planner.lm.fixed_point import fixed_points
+from planner.lm.grammar import PlanGrammar
+from planner.lm.id_schemes import IdMap, classes_of, model_ids, scheme_of
+from planner.lm.model import checkpoint_hash, load_checkpoint, set_threads
+from planner.lm.text import draft_text, prompt_parts
 
 CHECKPOINTS = ASSETS_DIR / "checkpoints"
 MAX_PLAN_TOKENS = 320  # a 30-step plan is about 300 tokens
@@ -139,28 +139,14 @@ class EquilibriumPlanner(LMPlanner):
 
     def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
         """The fixed point from `start`, or (None) from a first draft x_0 = f(Null, c), sampled as the paper does."""
-        passes, written, draft = 1, 0, None if sampled else start
+        costs, draft = [1, 0], None if sampled else start  # forward passes (the prefix's one), tokens written
+
+        def step(rows: list[int], drafts: list[tuple[str, ...] | None], top_k: int | None = None, rng=None) -> list[tuple[str, ...]]:
+            lines, passes, written = self.draft(ctx, drafts[0], top_k, rng)
+            costs[0], costs[1] = costs[0] + passes, costs[1] + written
+            return [lines]
+
         if draft is None:
-            draft, p, w = self.draft(ctx, None, *self.sampling(True))
-            passes, written = passes + p, written + w
-        drafts, period = [draft], 0
-        for _ in range(self.options.max_iters - 1):
-            nxt, p, w = self.draft(ctx, draft)
-            passes, written = passes + p, written + w
-            drafts.append(nxt)
-            period, end = cycle_end(drafts, self.options.max_iters)
-            if period:  # 1: a fixed point; more: a cycle, whose plan at the cap is drafts[end]
-                drafts += [drafts[end]] if drafts[end] != nxt else []
-                break
-            draft = nxt
-        return PlanTrace(tuple(drafts), period == 1, passes, written, cycle=period if period > 1 else 0)
-
-
-def cycle_end(drafts: list[tuple[str, ...]], max_iters: int) -> tuple[int, int]:
-    """(period, end) of an inner loop whose last draft repeats an earlier one (drafts[0] the start,
-    each next one decoded from the one before, so the iterates repeat with that period from then
-    on; period 1 is a fixed point): `end` indexes the draft that running on to `max_iters` drafts
-    would end on. (0, len(drafts) - 1) when the last draft is new."""
-    first = drafts.index(drafts[-1])
-    period = len(drafts) - 1 - first
-    return (period, first + (max_iters - 1 - first) % period) if period else (0, first)
+            draft = step([0], [None], *self.sampling(True))[0]
+        loop = fixed_points(step, [draft], self.options.max_iters - 1)[0]
+        return PlanTrace(loop.drafts, loop.converged, costs[0], costs[1], cycle=loop.period if loop.period > 1 else 0)

@@ -2,7 +2,7 @@
 
 An `Example` is what the model reads and what it should write: the task's words, the scene graph
 it starts from, the feedback so far and the draft plan (both empty for supervised examples), and
-the target text. `relabel` renames every object id of an example at random (`planner.labels`:
+the target text. `relabel` renames every object id of an example at random (`planner.lm.id_schemes`:
 random ids, or the class scheme's ranks shuffled), the same way in the scene lines, the
 description, the feedback, the draft and the target, so that a model cannot succeed by
 remembering the ids of the training houses.
@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from enum import StrEnum
 from functools import lru_cache
 
 import numpy as np
@@ -26,25 +25,12 @@ from embodied.state.declared import declared_state
 from embodied.state.goals import goal_from_rows
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.spec import SceneRef, TaskSpec, apply_edits, load_scene
-from planner.labels import IdScheme, model_ids, random_ids, renamed
-from planner.text import prompt_text, step_world_model_segments, target_text, world_model_prompt
-from planner.tokenizer import PlanTokenizer
+from planner.lm.id_schemes import IdScheme, model_ids, random_ids, renamed
+from planner.lm.roles import Role
+from planner.lm.text import prompt_text, step_world_model_segments, target_text, world_model_prompt
+from planner.lm.tokenizer import PlanTokenizer
 
 IGNORE = -100  # label of a position the loss skips
-
-
-class Role(StrEnum):
-    """Which model an example trains: the planner (writes plans) or the world model (writes outcomes)."""
-
-    PLANNER = "planner"
-    WORLD_MODEL = "world_model"  # reads the whole plan, then writes its outcome
-    STEP_WORLD_MODEL = "step_world_model"  # writes a verdict after each step of the plan, then the outcome
-    TRACKED_STEP_WORLD_MODEL = "tracked_step_world_model"  # the same, reading the plan's claimed state after each `ok`
-
-    @property
-    def judges_steps(self) -> bool:
-        """Whether this role writes a verdict after each step (a step world model, tracked or not)."""
-        return self in (Role.STEP_WORLD_MODEL, Role.TRACKED_STEP_WORLD_MODEL)
 
 
 @dataclass(frozen=True)
@@ -113,7 +99,7 @@ def house(ref: SceneRef) -> SceneSpec:
 def relabel(example: Example, rng: np.random.Generator, scheme: IdScheme = IdScheme.RAW) -> Example:
     """`example` with its ids drawn at random: RAW, every node a distinct random id below
     NUMBER_TOKENS; CLASS and MENTION, the class scheme with ranks shuffled (MENTION: after the
-    objects the words name, `planner.labels`)."""
+    objects the words name, `planner.lm.id_schemes`)."""
     if IdScheme(scheme) is IdScheme.RAW:
         return renamed(example, random_ids(example.graph, rng))
     return renamed(example, model_ids(scheme, example.graph, rng, (example.title, example.description)))

@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections import defaultdict
 from dataclasses import dataclass
 
-from planner.plan_tracking import claimed_states
+from planner.lm.plan_tracking import claimed_states
 from skills.verbs import PHYSICAL_VERBS
 
 END = "END"
@@ -159,7 +159,7 @@ def step_world_model_segments(title: str, description: str, graph: dict, plan: l
     END, which ends the text), and after the last step `The outcome:` and the outcome's lines.
     `verdicts` are the lines the model writes: the leading `ok`s, then the kind and sentence.
     `tracked`: after each `ok`, the robot's place and hand as the plan claims them (read, not
-    written; `planner.plan_tracking`)."""
+    written; `planner.lm.plan_tracking`)."""
     parts = [STEP_WORLD_MODEL_INSTRUCTION, f"Task: {title}", f"Description: {description}", scene_text(graph), PLAN_HEADER]
     segments = [("\n".join(parts) + "\n", False)]
     runs = next((i for i, v in enumerate(verdicts) if v != STEP_OK), len(verdicts))

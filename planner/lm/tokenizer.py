@@ -18,7 +18,7 @@ from pathlib import Path
 from tokenizers import Regex, Tokenizer, models, normalizers, pre_tokenizers, trainers
 
 from embodied.scene.catalog import FIXTURE_CLASSES, PROP_CLASSES
-from planner.text import END, NULL
+from planner.lm.text import END, NULL
 from skills.verbs import VERBS
 
 NUMBER_TOKENS = 1024  # integers 0..1023 are single tokens

@@ -19,7 +19,8 @@ import numpy as np
 
 from embodied.script.actions import parse_action
 from embodied.script.parser import ParseIssue
-from planner.data import Augment, Example, Role
+from planner.lm.roles import Role
+from planner.training.examples import Augment, Example
 
 PUT_VERBS = ("PUTIN", "PUTBACK")
 

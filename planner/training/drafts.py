@@ -24,7 +24,8 @@ import numpy as np
 
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, Corruption, corrupt
-from planner.data import Example, Role
+from planner.lm.roles import Role
+from planner.training.examples import Example
 
 
 class DraftKind(StrEnum):
