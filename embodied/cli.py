@@ -23,6 +23,7 @@ from typing import NoReturn
 
 from embodied.errors import Interrupted, UsageError
 from embodied.paths import ASSETS_DIR, virtualhome_dir
+from embodied.tasks.suites import SUITES, Suite
 
 DEFAULT_SEED = 0
 
@@ -43,8 +44,8 @@ def _use_virtualhome_data(data: str | None) -> Path:
     return root
 
 
-def _scene_spec(suite: str, seed: int, scene: int | None):
-    if suite == "virtualhome":
+def _scene_spec(suite: Suite, seed: int, scene: int | None):
+    if suite == Suite.VIRTUALHOME:
         from embodied.virtualhome.importer import cached_apartment
 
         if scene is None:
@@ -55,7 +56,7 @@ def _scene_spec(suite: str, seed: int, scene: int | None):
     return generate_house(seed)
 
 
-def _settled_world(seed: int, preset_seconds: float = 2.0, suite: str = "procedural", scene: int | None = None):
+def _settled_world(seed: int, preset_seconds: float = 2.0, suite: Suite = Suite.PROCEDURAL, scene: int | None = None):
     from embodied.physics.world import World
 
     world = World.from_spec(_scene_spec(suite, seed, scene))
@@ -69,7 +70,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     from embodied.render.floorplan import render_floor_plan
     from embodied.render.renderer import RenderConfig, SceneRenderer
 
-    if args.suite == "virtualhome":
+    if args.suite == Suite.VIRTUALHOME:
         _use_virtualhome_data(args.data)
     world, _ = _settled_world(args.seed, suite=args.suite, scene=args.scene)
     out = Path(args.out)
@@ -186,7 +187,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     given = {"checkpoint": args.checkpoint, "max_iters": args.max_iters, "history": args.history, "restarts": args.restarts}
     options = replace(PlannerOptions(), **{k: v for k, v in given.items() if v is not None})  # unset flags keep the planner defaults
     dataset = args.dataset
-    if args.suite == "virtualhome":
+    if args.suite == Suite.VIRTUALHOME:
         dataset = str(_virtualhome_suite(args.data, dataset))
     if args.fresh_scenes is not None:
         from embodied.tasks.fresh import check_fresh_split, fresh_dataset
@@ -272,11 +273,11 @@ def cmd_train(args: argparse.Namespace) -> int:
     with --suite virtualhome, runs/train/virtualhome)."""
     if args.epochs is not None and args.epochs <= 0:
         raise UsageError(f"--epochs must be more than 0, not {args.epochs}")
-    if args.suite != "virtualhome" and (args.dataset or args.data):
+    if args.suite != Suite.VIRTUALHOME and (args.dataset or args.data):
         raise UsageError("--dataset and --data name the VirtualHome suite and data: give them with --suite virtualhome")
-    runs = Path("runs/train/virtualhome" if args.suite == "virtualhome" else "runs/train")
+    runs = Path("runs/train/virtualhome" if args.suite == Suite.VIRTUALHOME else "runs/train")
     if args.stage == "all":
-        root = Path(args.out or (runs if args.suite == "virtualhome" else ASSETS_DIR / "checkpoints"))
+        root = Path(args.out or (runs if args.suite == Suite.VIRTUALHOME else ASSETS_DIR / "checkpoints"))
         first = _train_supervised(args, runs / "supervised-first")
         supervised = _train_supervised(argparse.Namespace(**{**vars(args), "epochs": None}), root / "planner-supervised", init=first)
         _train_rounds(args, supervised, root / "planner-equilibrium")
@@ -289,7 +290,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     else:
         init = Path(args.init or runs / "supervised")
         if not init.is_dir():
-            suite = " --suite virtualhome" if args.suite == "virtualhome" else ""
+            suite = " --suite virtualhome" if args.suite == Suite.VIRTUALHOME else ""
             raise UsageError(f"--init {init} is not a checkpoint folder; train one with `embodied train supervised{suite}`")
         _train_rounds(args, init, Path(args.out or runs / "equilibrium"))
     return 0
@@ -298,7 +299,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 def _training_data(args: argparse.Namespace, **fields: int) -> dict:
     """`{"data": ...}` for a training config: the VirtualHome suite's train split with `--suite
     virtualhome`, else nothing (the config's own procedural houses). `fields` override the data's."""
-    if args.suite != "virtualhome":
+    if args.suite != Suite.VIRTUALHOME:
         return {}
     from planner.training.virtualhome_tasks import VirtualHomeTrainingData
 
@@ -412,8 +413,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dataset", default=None, help="folder from `embodied dataset build` (default: generate the split)")
     p.add_argument(
         "--suite",
-        choices=("procedural", "virtualhome"),
-        default="procedural",
+        choices=SUITES,
+        default=Suite.PROCEDURAL.value,
         help=f"virtualhome: VirtualHome's programs in its apartments (the suite in --dataset, default {VIRTUALHOME_SUITE})",
     )
     p.add_argument("--data", default=None, help="the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)")
@@ -492,8 +493,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument(
         "--suite",
-        choices=("procedural", "virtualhome"),
-        default="procedural",
+        choices=SUITES,
+        default=Suite.PROCEDURAL.value,
         help="procedural: the training houses and templates (default); virtualhome: the train split of the VirtualHome suite "
         f"(in --dataset, default {VIRTUALHOME_SUITE}, built there when missing); outputs default to runs/train/virtualhome/STAGE",
     )
@@ -509,7 +510,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("render", help="render a labelled floor plan or a camera view of a house")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED)
-    p.add_argument("--suite", choices=("procedural", "virtualhome"), default="procedural")
+    p.add_argument("--suite", choices=SUITES, default=Suite.PROCEDURAL.value)
     p.add_argument("--scene", type=int, default=None, help="--suite virtualhome: the apartment, 1 to 7")
     p.add_argument("--data", default=None, help="the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)")
     p.add_argument("--out", required=True)

@@ -10,6 +10,7 @@ import mink
 import numpy as np
 
 from embodied.scene.bindings import ArticulationBinding
+from embodied.scene.spec import Relation
 from skills.context import SkillContext
 from skills.grips import EDGE, EDGE_MIN_FRACTION, grip_frame, handle_frame
 from skills.ik import se3
@@ -98,8 +99,8 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
 def _close_to(ctx: SkillContext, node: int) -> list[int]:
     """What the robot is CLOSE to now among `node` and what lies inside it."""
     state = ctx.state()
-    inside = {n for n in state.nodes if state.has(n, "INSIDE", node)}
-    return [n for n in state.targets(state.robot_id, "CLOSE") if n == node or n in inside]
+    inside = {n for n in state.nodes if state.has(n, Relation.INSIDE, node)}
+    return [n for n in state.targets(state.robot_id, Relation.CLOSE) if n == node or n in inside]
 
 
 def _stay_close(ctx: SkillContext, node: int, near_before: list[int]) -> None:

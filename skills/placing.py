@@ -13,6 +13,7 @@ import numpy as np
 
 from embodied.scene.bindings import RegionBinding
 from embodied.scene.catalog import prop_class
+from embodied.scene.spec import PLACEMENTS, Relation
 from embodied.state.readout import world_aabb
 from skills import packing
 from skills.context import SkillContext
@@ -236,7 +237,7 @@ def _lane_blocked(
 
 def target_regions(ctx: SkillContext, target: int, relation: str, region_name: str | None = None) -> list[RegionBinding]:
     """The surfaces (relation ON) or interiors (INSIDE) of node `target`, or just `region_name`."""
-    kind = "surface" if relation == "ON" else "interior"
+    kind = "surface" if relation == Relation.ON else "interior"
     return [r for r in ctx.world.scene.index.regions_of(target) if r.kind == kind and (region_name is None or r.name == region_name)]
 
 
@@ -276,7 +277,7 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         spots = placement_spots(ctx, regions, held, reach_from, turned=True)
     if not spots:
         raise SkillFailure(
-            FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} {{node:{target}}} for {{0}}"
+            FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == Relation.ON else 'in'} {{node:{target}}} for {{0}}"
         )
     last: SkillFailure | None = None
     stopped = 0  # approaches stopped part-way
@@ -303,7 +304,7 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
             # spot was chosen, square to the opening, and let the wrist make up the rest (IK decides).
             aim_from = reach_from[spot.region.name]
         elif refit is None:
-            last = SkillFailure(FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == 'ON' else 'in'} "
+            last = SkillFailure(FailureKind.NO_SPACE, "plan", f"there is no free space {'on' if relation == Relation.ON else 'in'} "
                                 f"{{node:{target}}} for {{0}}, held the way the arm can reach from there")  # fmt: skip
             continue
         else:
@@ -328,7 +329,7 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         wait_for_rest(ctx, prop)
         state = ctx.state()
         if not state.has(prop, relation, target):
-            where = ", ".join(f"{r} {{node:{n}}}" for r in ("ON", "INSIDE") for n in state.targets(prop, r)
+            where = ", ".join(f"{r} {{node:{n}}}" for r in PLACEMENTS for n in state.targets(prop, r)
                               if state.nodes[n].kind != "room") or "nowhere stable"  # fmt: skip
             raise SkillFailure(
                 FailureKind.PLACEMENT_UNSTABLE, "verify", f"{{0}} did not stay {relation.lower()} {{node:{target}}} (it is {where})"
@@ -509,7 +510,7 @@ def put_back(ctx: SkillContext) -> None:
         raise SkillFailure(FailureKind.PRECONDITION, "plan", "the robot does not know where {0} came from")
     host, region = ctx.held.source
     kind = next(r.kind for r in ctx.world.scene.index.regions_of(host) if r.name == region)
-    place(ctx, host, "ON" if kind == "surface" else "INSIDE", region)
+    place(ctx, host, Relation.ON if kind == "surface" else Relation.INSIDE, region)
 
 
 def wipe(ctx: SkillContext, target: int, strokes: int = 2, stroke: float = 0.12) -> None:

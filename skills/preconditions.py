@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from embodied.scene.spec import Relation
 from embodied.state.symbolic import SymbolicState
 
 Check = Callable[[SymbolicState, tuple[int, ...]], str | None]
@@ -19,7 +20,7 @@ def _props(s: SymbolicState, n: int) -> frozenset[str]:
 
 
 def close(s: SymbolicState, n: int) -> str | None:
-    if s.nodes[n].kind == "room" or s.has(s.robot_id, "CLOSE", n) or n in s.held():
+    if s.nodes[n].kind == "room" or s.has(s.robot_id, Relation.CLOSE, n) or n in s.held():
         return None
     return f"the robot is not close to {{node:{n}}}"
 
@@ -34,7 +35,7 @@ def holding(s: SymbolicState, n: int) -> str | None:
 
 
 def not_in_closed_container(s: SymbolicState, n: int) -> str | None:
-    for c in s.targets(n, "INSIDE"):
+    for c in s.targets(n, Relation.INSIDE):
         if "CLOSED" in s.nodes[c].states:
             return f"{{node:{n}}} is inside {{node:{c}}}, which is closed"
     return None
@@ -56,12 +57,12 @@ def grab(s: SymbolicState, a: tuple[int, ...]) -> str | None:
 def put(relation: str) -> Check:
     def check(s: SymbolicState, a: tuple[int, ...]) -> str | None:
         o, target = a
-        need = "SURFACES" if relation == "ON" else "CONTAINERS"
+        need = "SURFACES" if relation == Relation.ON else "CONTAINERS"
         if target == o:
-            return "{0} cannot go " + ("on" if relation == "ON" else "in") + " itself"
+            return "{0} cannot go " + ("on" if relation == Relation.ON else "in") + " itself"
         if need not in _props(s, target) and s.nodes[target].kind != "floor":
-            return "{1} is not a " + ("surface" if relation == "ON" else "container")
-        if relation == "INSIDE" and "CLOSED" in s.nodes[target].states:
+            return "{1} is not a " + ("surface" if relation == Relation.ON else "container")
+        if relation == Relation.INSIDE and "CLOSED" in s.nodes[target].states:
             return "{1} is closed"
         return first(holding(s, o), close(s, target))
 

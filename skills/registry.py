@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from embodied.scene.spec import Relation
 from skills.actions import Action
 from skills.articulation import articulate
 from skills.context import SkillContext
@@ -61,8 +62,8 @@ RUNS: dict[str, Run] = {
     "LOOKAT": lambda c, a: face(c, a.args[0]),
     "POINTAT": lambda c, a: point_at(c, a.args[0]),
     "GRAB": lambda c, a: grab(c, a.args[0]),
-    "PUTBACK": lambda c, a: place(c, a.args[1], "ON"),
-    "PUTIN": lambda c, a: place(c, a.args[1], "INSIDE"),
+    "PUTBACK": lambda c, a: place(c, a.args[1], Relation.ON),
+    "PUTIN": lambda c, a: place(c, a.args[1], Relation.INSIDE),
     "PUTOBJBACK": lambda c, a: put_back(c),
     "DROP": lambda c, a: drop(c) and None,
     "RELEASE": lambda c, a: drop(c) and None,

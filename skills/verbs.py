@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from embodied.scene.spec import Relation
 from skills import preconditions as pre
 
 
@@ -59,8 +60,8 @@ VERBS: dict[str, VerbSpec] = {v.verb: v for v in [
     VerbSpec("LOOKAT", 1, pre.anything, "default", doc="turn the head camera (base) to face an object"),
     VerbSpec("POINTAT", 1, pre.anything, "default", doc="point the arm at an object"),
     VerbSpec("GRAB", 1, pre.grab, "grab", doc="grasp and lift a prop"),
-    VerbSpec("PUTBACK", 2, pre.put("ON"), "place", doc="place the held prop on a surface"),
-    VerbSpec("PUTIN", 2, pre.put("INSIDE"), "place", doc="place the held prop inside a container"),
+    VerbSpec("PUTBACK", 2, pre.put(Relation.ON), "place", doc="place the held prop on a surface"),
+    VerbSpec("PUTIN", 2, pre.put(Relation.INSIDE), "place", doc="place the held prop inside a container"),
     VerbSpec("PUTOBJBACK", 1, pre.putobjback, "place", doc="put the held prop back where it was taken from"),
     VerbSpec("DROP", 1, pre.drop, "default", doc="open the hand and let the prop fall"),
     VerbSpec("RELEASE", 1, pre.drop, "default", doc="same as DROP"),

@@ -6,6 +6,7 @@ import imageio.v3 as iio
 import pytest
 
 from embodied.episodes.runner import EpisodeConfig, run_episode, symbolic_verdict
+from embodied.scene.spec import SceneKind
 from embodied.state.declared import declared_state
 from embodied.state.goals import GoalCondition
 from embodied.tasks.pddl import expert_plan
@@ -20,7 +21,7 @@ def kitchen_task() -> TaskSpec:
     state = declared_state(SPEC)
     names = {n: s.class_name for n, s in state.nodes.items()}
     plan = tuple(a.script(names) for a in expert_plan(state, goal))
-    scene = SceneRef("manual", 0, SPEC.name)
+    scene = SceneRef(SceneKind.MANUAL, 0, SPEC.name)
     return TaskSpec("apple_to_cabinet", "Put the apple away", "Put the apple in the kitchen cabinet.", "manual", scene, goal,
                     expert_plan=plan, split="test")  # fmt: skip
 

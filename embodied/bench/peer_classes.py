@@ -10,6 +10,8 @@ from __future__ import annotations
 import re
 from enum import Enum
 
+from embodied.scene.spec import Relation
+
 # VirtualHome needs a free hand for these verbs (its `_find_free_hand`), and has two hands.
 VH_FREE_HAND_VERBS = frozenset({"GRAB", "OPEN", "PUSH", "PULL", "MOVE", "PLUGIN", "PLUGOUT", "CUT", "SQUEEZE"})
 
@@ -103,8 +105,8 @@ def _match(message: str, rules: tuple[tuple[tuple[str, ...], Disagreement], ...]
 def classify_final(ours_only: set[tuple], peer_only: set[tuple], floors: set[int], robot: int) -> Disagreement:
     """The class of a final-state difference: facts only ours / only VirtualHome's have (rooms
     left out); `floors` are the floor node ids."""
-    if all(f[0] == "ON" and f[2] in floors for f in ours_only) and not peer_only:
+    if all(f[0] == Relation.ON and f[2] in floors for f in ours_only) and not peer_only:
         return Disagreement.FLOOR
-    if not ours_only and all(f[0] == "ON" and f[1] == robot for f in peer_only):
+    if not ours_only and all(f[0] == Relation.ON and f[1] == robot for f in peer_only):
         return Disagreement.SEAT_EDGE
     return Disagreement.EFFECT

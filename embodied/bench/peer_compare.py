@@ -18,7 +18,7 @@ from embodied.execution.virtualhome_peer import VirtualHomePeer
 from embodied.script.actions import to_action
 from embodied.script.parser import ScriptLine, parse_line
 from embodied.state.goals import GoalCondition
-from embodied.state.symbolic import SymbolicState
+from embodied.state.symbolic import SymbolicState, fact_key
 from skills.actions import Action
 
 
@@ -138,7 +138,7 @@ def compare_plan(
         disagreement = classify_step(verb, ours_failed, ours.messages[step], peer.messages[step], peer.raised and not ours_failed)
     elif goals_ours is not None and goals_peer is not None:
         a, b = placement_facts(ours_end), placement_facts(peer_end)
-        ours_only, peer_only = tuple(sorted(a - b, key=str)), tuple(sorted(b - a, key=str))
+        ours_only, peer_only = tuple(sorted(a - b, key=fact_key)), tuple(sorted(b - a, key=fact_key))
         if ours_only or peer_only or goals_ours != goals_peer:
             floors = {n for n, s in ours_end.nodes.items() if s.kind == "floor"}
             disagreement = classify_final(set(ours_only), set(peer_only), floors, ours_end.robot_id)

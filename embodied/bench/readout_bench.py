@@ -26,11 +26,12 @@ from tqdm import tqdm
 
 from embodied.bench.readout_cases import SceneCase, draft_case, scene_cases, with_props
 from embodied.bench.readout_spots import SpotConfig, SpotPlanner
-from embodied.bench.readout_truth import Relation, TruthReader, Verdict, readout_verdict, wake_forward
+from embodied.bench.readout_truth import TruthReader, Verdict, readout_verdict, wake_forward
 from embodied.manifest import write_manifest
 from embodied.physics.world import World
 from embodied.scene.builder import build_scene
 from embodied.scene.catalog import FIXTURE_CLASSES
+from embodied.scene.spec import Relation
 
 TARGET_ACCURACY = 0.995
 
@@ -53,7 +54,7 @@ class ReadoutBenchConfig:
 
 def _label(v: Verdict, names: dict[int, str]) -> str:
     """'ON kitchentable_4', 'INSIDE fridge_4', 'ON floor_3 | sink_4' (bridging), or 'none'."""
-    if v.relation is Relation.NONE:
+    if v.relation is None:
         return "none"
     return f"{v.relation.value} " + " | ".join(names.get(h, "nothing") if h is not None else "nothing" for h in (v.host, *v.also))
 
@@ -62,7 +63,7 @@ def _group(v: Verdict, floors: set[int]) -> str:
     """The truth's relation group: ON (a fixture or a plate), INSIDE, floor or none."""
     if v.relation is Relation.ON and v.host in floors:
         return "floor"
-    return v.relation.value
+    return v.relation.value if v.relation is not None else "none"
 
 
 def _settle(world: World, cfg: ReadoutBenchConfig) -> None:
@@ -108,7 +109,7 @@ def run_scene(case: SceneCase, cfg: ReadoutBenchConfig) -> dict:
             "end": [round(float(v), 4) for v in world.data.xpos[idx.props[pid].body_id]],
         })  # fmt: skip
     expected_on = [host] if host is not None else []
-    return {"case": case, "placements": placements, "fixture_ok": state.targets(fixture, "ON") == expected_on, "read_s": read_s}
+    return {"case": case, "placements": placements, "fixture_ok": state.targets(fixture, Relation.ON) == expected_on, "read_s": read_s}
 
 
 def _rates(records: list[dict], key: str) -> dict[str, dict]:

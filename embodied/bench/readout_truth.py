@@ -24,12 +24,12 @@ sleeping off before the truth (and the readout, for the same kinematics) is read
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import Enum
 
 import mujoco
 import numpy as np
 
 from embodied.physics.world import World
+from embodied.scene.spec import Relation
 from embodied.state.symbolic import SymbolicState
 
 ENCLOSED_SIDES = 5  # of six axis directions that must hit the container
@@ -38,18 +38,12 @@ SUPPORT_SHARE = 0.25  # of the total support force that makes a second host an e
 RAY_LENGTH = 3.0  # m
 
 
-class Relation(Enum):
-    ON = "ON"
-    INSIDE = "INSIDE"
-    NONE = "none"
-
-
 @dataclass(frozen=True)
 class Verdict:
     """A prop's placement: ON / INSIDE a host node, or none (host None). `also` holds other hosts
     that are equally right (a prop bridging two supports)."""
 
-    relation: Relation
+    relation: Relation | None  # ON or INSIDE; None: resting on nothing the scene names
     host: int | None = None
     also: tuple[int, ...] = ()
 
@@ -71,11 +65,11 @@ def wake_forward(world: World) -> None:
 
 def readout_verdict(state: SymbolicState, prop: int, rooms: set[int]) -> Verdict:
     """What the readout says about `prop`: INSIDE a non-room node, else ON a node, else none."""
-    inside = [t for t in state.targets(prop, "INSIDE") if t not in rooms]
+    inside = [t for t in state.targets(prop, Relation.INSIDE) if t not in rooms]
     if inside:
         return Verdict(Relation.INSIDE, inside[0])
-    on = state.targets(prop, "ON")
-    return Verdict(Relation.ON, on[0]) if on else Verdict(Relation.NONE)
+    on = state.targets(prop, Relation.ON)
+    return Verdict(Relation.ON, on[0]) if on else Verdict(None)
 
 
 class TruthReader:
@@ -106,7 +100,7 @@ class TruthReader:
                 hosts = [self._floor_under(com) if h == -1 else h for h in by_force if forces[prop][h] >= SUPPORT_SHARE * total]
                 out[prop] = Verdict(Relation.ON, hosts[0], tuple(hosts[1:]))
             else:
-                out[prop] = Verdict(Relation.NONE)
+                out[prop] = Verdict(None)
         return out
 
     def _floor_under(self, com: np.ndarray) -> int | None:

@@ -18,7 +18,7 @@ from embodied.physics.world import World
 from embodied.scene.catalog import fixture_class
 from embodied.scene.draft import FACING, SceneDraft
 from embodied.scene.generator import generate_house
-from embodied.scene.spec import SceneSpec
+from embodied.scene.spec import PLACEMENTS, Relation, SceneSpec
 from embodied.state.goals import GoalCondition
 from embodied.tasks.dataset import goal_fits
 from skills.actions import Action
@@ -92,13 +92,13 @@ def check(world: World, trial: Trial, log: MotionLog | None = None) -> bool:
     s = world.state()
     if kind == "ROOM":
         return s.room_of(s.robot_id) == args[0]
-    if kind == "CLOSE":
-        return s.has(s.robot_id, "CLOSE", args[0])
-    if kind == "HOLDS":
+    if kind == Relation.CLOSE:
+        return s.has(s.robot_id, Relation.CLOSE, args[0])
+    if kind == Relation.HOLDS:
         return args[0] in s.held()
     if kind == "NOT_HELD":
         return args[0] not in s.held()
-    if kind in ("ON", "INSIDE"):
+    if kind in PLACEMENTS:
         return s.has(args[0], kind, args[1])
     if kind == "STATE":
         return args[1] in s.states_of(args[0])
@@ -187,9 +187,9 @@ def _accessible_props(world: World) -> list[int]:
     s = world.state()
     out = []
     for pid in world.scene.index.props:
-        if any("CLOSED" in s.nodes[c].states for c in s.targets(pid, "INSIDE") if s.nodes[c].kind != "room"):
+        if any("CLOSED" in s.nodes[c].states for c in s.targets(pid, Relation.INSIDE) if s.nodes[c].kind != "room"):
             continue
-        if s.targets(pid, "ON") or s.targets(pid, "INSIDE"):
+        if s.targets(pid, Relation.ON) or s.targets(pid, Relation.INSIDE):
             out.append(pid)
     return out
 
@@ -207,8 +207,8 @@ def _switch_joint(world: World, node: int, on: bool) -> tuple[int, str, float]:
 def _grasp_needs_headroom(world: World, prop: int) -> float:
     """Free height above the prop a container must offer to take it in the grasp GRAB will use."""
     s = world.state()
-    host = next((c for c in s.targets(prop, "ON") + s.targets(prop, "INSIDE") if s.nodes[c].kind == "fixture"), None)
-    interior = host is not None and s.has(prop, "INSIDE", host) and world.scene.index.nodes[host].class_name != "nightstand"
+    host = next((c for c in s.targets(prop, Relation.ON) + s.targets(prop, Relation.INSIDE) if s.nodes[c].kind == "fixture"), None)
+    interior = host is not None and s.has(prop, Relation.INSIDE, host) and world.scene.index.nodes[host].class_name != "nightstand"
     return 0.04 if interior else TOP_GRASP_HEADROOM
 
 
@@ -253,7 +253,7 @@ def feasible_trials(seed: int, count: int, rng: np.random.Generator) -> list[Tri
         node = int(rng.choice(fixtures + props))
         if _pose_near(world, grid, node, rng) is None or not _room_reachable(world, grid, s.room_of(node)):
             return None
-        return Trial("navigate", seed, Action("WALK", (node,)), check=("CLOSE", node))
+        return Trial("navigate", seed, Action("WALK", (node,)), check=(Relation.CLOSE, node))
 
     def grab():
         if not props:
@@ -262,7 +262,7 @@ def feasible_trials(seed: int, count: int, rng: np.random.Generator) -> list[Tri
         pose = _pose_near(world, grid, p, rng)
         if pose is None or not _reachable(world, grid, pose):
             return None
-        return Trial("grab", seed, Action("GRAB", (p,)), base=pose, check=("HOLDS", p))
+        return Trial("grab", seed, Action("GRAB", (p,)), base=pose, check=(Relation.HOLDS, p))
 
     def put(relation: str):
         def make():
@@ -270,11 +270,11 @@ def feasible_trials(seed: int, count: int, rng: np.random.Generator) -> list[Tri
                 return None
             p = int(rng.choice(props))
             room = s.room_of(p)
-            need = "SURFACES" if relation == "ON" else "CONTAINERS"
-            source = set(s.targets(p, "ON") + s.targets(p, "INSIDE"))
+            need = "SURFACES" if relation == Relation.ON else "CONTAINERS"
+            source = set(s.targets(p, Relation.ON) + s.targets(p, Relation.INSIDE))
             hosts = [f for f in fixtures if need in idx.nodes[f].properties and f not in source and s.room_of(f) == room
-                     and (relation == "ON" or _interior_height(world, f) >= idx_height(world, p) + 0.03)]  # fmt: skip
-            if relation == "INSIDE":
+                     and (relation == Relation.ON or _interior_height(world, f) >= idx_height(world, p) + 0.03)]  # fmt: skip
+            if relation == Relation.INSIDE:
                 headroom = _grasp_needs_headroom(world, p)
                 hosts = [f for f in hosts if _is_open_topped(world, f) or _interior_height(world, f) >= idx_height(world, p) + headroom]
             hosts = [f for f in hosts if goal_fits(spec, (GoalCondition(relation, p, f),), seed)]  # feasible: it has room
@@ -285,10 +285,10 @@ def feasible_trials(seed: int, count: int, rng: np.random.Generator) -> list[Tri
             if pose is None or not _reachable(world, grid, pose):
                 return None
             joints = ()
-            if "CAN_OPEN" in idx.nodes[target].properties and relation == "INSIDE":
+            if "CAN_OPEN" in idx.nodes[target].properties and relation == Relation.INSIDE:
                 joints = (_open_joint(world, target, 0.8),)
-            action = Action("PUTBACK" if relation == "ON" else "PUTIN", (p, target))
-            return Trial("putback" if relation == "ON" else "putin", seed, action, setup=(Action("GRAB", (p,)), Action("WALK", (target,))),
+            verb = "PUTBACK" if relation == Relation.ON else "PUTIN"
+            return Trial(verb.lower(), seed, Action(verb, (p, target)), setup=(Action("GRAB", (p,)), Action("WALK", (target,))),
                          base=pose, joints=joints, check=(relation, p, target))  # fmt: skip
 
         return make
@@ -393,8 +393,8 @@ def feasible_trials(seed: int, count: int, rng: np.random.Generator) -> list[Tri
 
     add("navigate", count, navigate)
     add("grab", count, grab)
-    add("putback", count, put("ON"))
-    add("putin", count, put("INSIDE"))
+    add("putback", count, put(Relation.ON))
+    add("putin", count, put(Relation.INSIDE))
     add("open", count, articulation(True))
     add("close", count, articulation(False))
     add("switchon", count, switch(True))
@@ -450,7 +450,7 @@ def infeasible_trials(seed: int, rng: np.random.Generator) -> list[Trial]:
     out: list[Trial] = []
     containers = [f for f in idx.articulations if "CONTAINERS" in idx.nodes[f].properties]
     hinged = [f for f in containers if idx.articulations[f][0].kind == "hinge"]  # closing a drawer would leave its contents behind
-    inside = [(p, c) for p in idx.props for c in s.targets(p, "INSIDE") if c in hinged]
+    inside = [(p, c) for p in idx.props for c in s.targets(p, Relation.INSIDE) if c in hinged]
     if inside:
         p, c = inside[int(rng.integers(len(inside)))]
         pose = _pose_near(world, grid, p, rng)

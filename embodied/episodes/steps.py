@@ -12,7 +12,7 @@ from typing import Protocol
 
 from embodied.script.actions import parse_action
 from embodied.script.parser import ParseIssue
-from embodied.state.symbolic import SymbolicState
+from embodied.state.symbolic import SymbolicState, fact_key
 from skills.actions import Action
 from skills.results import FailureKind, SkillResult
 
@@ -61,7 +61,7 @@ class Execution:
 def fact_changes(before, after) -> dict[str, list[list]]:
     """Facts a step added and removed, as sorted lists (JSON-ready)."""
     a, b = before.facts(), after.facts()
-    return {"added": [list(f) for f in sorted(b - a, key=str)], "removed": [list(f) for f in sorted(a - b, key=str)]}
+    return {"added": [list(f) for f in sorted(b - a, key=fact_key)], "removed": [list(f) for f in sorted(a - b, key=fact_key)]}
 
 
 def budget_step(rnd: int, i: int, text: str, max_steps: int) -> StepRecord:

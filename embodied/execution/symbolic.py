@@ -21,6 +21,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+from embodied.scene.spec import PLACEMENTS, Relation
 from embodied.state.symbolic import Edge, NodeState, SymbolicState, neighbourhood
 from skills.actions import Action
 from skills.arguments import check_arguments
@@ -28,7 +29,7 @@ from skills.results import FailureKind, SkillFailure, SkillResult
 from skills.verbalize import failure_sentence, success_sentence
 from skills.verbs import VERBS as SKILLS
 
-PLACED = ("ON", "INSIDE")
+PLACED = PLACEMENTS
 
 
 class SymbolicExecutor:
@@ -91,10 +92,10 @@ def _room_of(ex: SymbolicExecutor, node: int) -> int | None:
 
 
 def _set_room(edges: set[Edge], state: SymbolicState, node: int, room: int | None) -> None:
-    for e in [e for e in edges if e.src == node and e.relation == "INSIDE" and state.nodes[e.dst].kind == "room"]:
+    for e in [e for e in edges if e.src == node and e.relation == Relation.INSIDE and state.nodes[e.dst].kind == "room"]:
         edges.discard(e)
     if room is not None:
-        edges.add(Edge(node, "INSIDE", room))
+        edges.add(Edge(node, Relation.INSIDE, room))
 
 
 def _walk(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:
@@ -102,11 +103,11 @@ def _walk(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states:
     room = _room_of(ex, target)
     if room is None:  # walking there would leave the robot in no room (VirtualHome refuses it too)
         raise SkillFailure(FailureKind.PRECONDITION, "precondition", "{0} is in no room")
-    for e in [e for e in edges if e.src == robot and e.relation == "CLOSE"]:
+    for e in [e for e in edges if e.src == robot and e.relation == Relation.CLOSE]:
         edges.discard(e)
     _set_room(edges, s, robot, room)
     if s.nodes[target].kind != "room":
-        edges |= {Edge(robot, "CLOSE", n) for n in neighbourhood(s, target) if n != robot}
+        edges |= {Edge(robot, Relation.CLOSE, n) for n in neighbourhood(s, target) if n != robot}
     for held in s.held():  # the held object travels with the robot
         _set_room(edges, s, held, room)
 
@@ -122,16 +123,16 @@ def _grab(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states:
     (obj,) = args
     ex.origin.pop(obj, None)
     _lift(ex, obj, edges)
-    edges.add(Edge(ex.state.robot_id, "HOLDS", obj))
-    edges.add(Edge(ex.state.robot_id, "CLOSE", obj))
+    edges.add(Edge(ex.state.robot_id, Relation.HOLDS, obj))
+    edges.add(Edge(ex.state.robot_id, Relation.CLOSE, obj))
 
 
 def _release(ex: SymbolicExecutor, obj: int, relation: str, host: int | None, edges: set[Edge]) -> None:
     """`obj` leaves the hand and goes `relation` `host`; with no host (a room without a floor
     node) it only lies in the robot's room, as VirtualHome's DROP leaves it."""
     s = ex.state
-    edges.discard(Edge(s.robot_id, "HOLDS", obj))
-    edges.add(Edge(s.robot_id, "CLOSE", obj))  # it was just put down within reach
+    edges.discard(Edge(s.robot_id, Relation.HOLDS, obj))
+    edges.add(Edge(s.robot_id, Relation.CLOSE, obj))  # it was just put down within reach
     if host is None or s.nodes[host].kind == "floor":
         _set_room(edges, s, obj, s.room_of(s.robot_id))
     else:
@@ -150,7 +151,7 @@ def _put(relation: str) -> Effect:
 
 def _put_back(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:
     obj = args[0]
-    relation, host = ex.origin.pop(obj, ("ON", _floor(ex)))
+    relation, host = ex.origin.pop(obj, (Relation.ON, _floor(ex)))
     _release(ex, obj, relation, host, edges)
 
 
@@ -159,11 +160,13 @@ def _floor(ex: SymbolicExecutor) -> int | None:
     never another room's floor, which is where the physics readout would not find the object."""
     s = ex.state
     room = s.room_of(s.robot_id)
-    return min((n.id for n in s.nodes.values() if n.kind == "floor" and room is not None and s.has(n.id, "INSIDE", room)), default=None)
+    return min(
+        (n.id for n in s.nodes.values() if n.kind == "floor" and room is not None and s.has(n.id, Relation.INSIDE, room)), default=None
+    )
 
 
 def _drop(ex: SymbolicExecutor, args: tuple[int, ...], edges: set[Edge], states: dict[int, set[str]]) -> None:
-    _release(ex, args[0], "ON", _floor(ex), edges)
+    _release(ex, args[0], Relation.ON, _floor(ex), edges)
     ex.origin.pop(args[0], None)
 
 
@@ -177,7 +180,7 @@ def _flip(add: str, remove: str) -> Effect:
 
 EFFECTS: dict[str, Effect] = {
     "WALK": _walk, "RUN": _walk, "FIND": _walk,
-    "GRAB": _grab, "PUTBACK": _put("ON"), "PUTIN": _put("INSIDE"), "PUTOBJBACK": _put_back, "DROP": _drop, "RELEASE": _drop,
+    "GRAB": _grab, "PUTBACK": _put(Relation.ON), "PUTIN": _put(Relation.INSIDE), "PUTOBJBACK": _put_back, "DROP": _drop, "RELEASE": _drop,
     "OPEN": _flip("OPEN", "CLOSED"), "CLOSE": _flip("CLOSED", "OPEN"),
     "SWITCHON": _flip("ON", "OFF"), "SWITCHOFF": _flip("OFF", "ON"),
 }  # fmt: skip

@@ -20,6 +20,7 @@ from types import ModuleType
 
 from embodied.errors import UsageError
 from embodied.paths import virtualhome_dir
+from embodied.scene.spec import PLACEMENTS, Relation
 from embodied.state.symbolic import SymbolicState
 
 INSTALL = "pip install --no-deps virtualhome==2.3.0"
@@ -84,13 +85,13 @@ def to_vh_graph(state: SymbolicState) -> dict:
                       "properties": sorted(n.properties & props), "states": sorted(n.states & states)})  # fmt: skip
     edges: set[tuple[int, str, int]] = set()
     for e in state.edges:
-        if e.relation in ("ON", "INSIDE"):
+        if e.relation in PLACEMENTS:
             edges.add((e.src, e.relation, e.dst))
             if state.nodes[e.dst].kind != "room":
-                edges |= {(e.src, "CLOSE", e.dst), (e.dst, "CLOSE", e.src)}
-        elif e.relation == "CLOSE":
-            edges |= {(e.src, "CLOSE", e.dst), (e.dst, "CLOSE", e.src)}
-        elif e.relation == "HOLDS":
+                edges |= {(e.src, Relation.CLOSE, e.dst), (e.dst, Relation.CLOSE, e.src)}
+        elif e.relation == Relation.CLOSE:
+            edges |= {(e.src, Relation.CLOSE, e.dst), (e.dst, Relation.CLOSE, e.src)}
+        elif e.relation == Relation.HOLDS:
             edges.add((e.src, "HOLDS_RH", e.dst))
     return {"nodes": nodes, "edges": [{"from_id": a, "relation_type": r, "to_id": b} for a, r, b in sorted(edges)]}
 

@@ -20,6 +20,7 @@ from embodied.scene.spec import (
     FixtureSpec,
     PropSpec,
     Rect,
+    Relation,
     RobotSpec,
     RoomSpec,
     SceneSpec,
@@ -107,8 +108,8 @@ class SceneDraft:
         host = on if on is not None else inside
         if host is None:
             raise ValueError("add_prop needs on=<node id> or inside=<node id>")
-        relation = "ON" if on is not None else "INSIDE"
-        kind = "surface" if relation == "ON" else "interior"
+        relation = Relation.ON if on is not None else Relation.INSIDE
+        kind = "surface" if relation == Relation.ON else "interior"
         spec = self._spec()
         names = [n for n, k in region_names(spec, host) if k == kind]
         if region is None:

@@ -29,7 +29,7 @@ from embodied.scene.regions import (
     region_names,
     room_door_leaf,
 )
-from embodied.scene.spec import FixtureSpec, PropSpec, RobotSpec, SceneSpec
+from embodied.scene.spec import FixtureSpec, PropSpec, Relation, RobotSpec, SceneKind, SceneSpec
 from embodied.scene.validate import validate_scene
 
 # (class, min count, max count) per room category; required classes come first.
@@ -183,7 +183,7 @@ class _House:
             self.props,
             robot,
             seed=self.seed,
-            source="procedural",
+            source=SceneKind.PROCEDURAL,
         )
 
     # ---- furniture -----------------------------------------------------------------------------
@@ -524,7 +524,7 @@ class _House:
             states = set()
             if cls.dirtiable:
                 states.add("DIRTY" if self.rng.random() < self.cfg.dirty_probability else "CLEAN")
-            relation = "ON" if frame.kind == "surface" else "INSIDE"
+            relation = Relation.ON if frame.kind == "surface" else Relation.INSIDE
             self.props.append(
                 PropSpec(self.new_id(), cls.name, host.room_id, relation, host.id, frame.name, (x, y, frame.support_z), yaw, states)
             )

@@ -12,10 +12,30 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Literal
 
-PlacementRelation = Literal["ON", "INSIDE"]
 ROOM_CLASSES: tuple[str, ...] = ("kitchen", "livingroom", "bedroom", "bathroom")
+
+
+class Relation(StrEnum):
+    """The edges of the symbolic state (VirtualHome's `relation_type`s); a node state such as ON is a plain string."""
+
+    ON = "ON"  # a rests on b: a surface, a plate, a room's floor
+    INSIDE = "INSIDE"  # a is in b: a container, or a room
+    HOLDS = "HOLDS"  # the robot holds a
+    CLOSE = "CLOSE"  # the robot is near a (`embodied.state.symbolic.CLOSE_DISTANCE`)
+
+
+PLACEMENTS: tuple[Relation, ...] = (Relation.ON, Relation.INSIDE)  # how a prop rests on or in a host
+
+
+class SceneKind(StrEnum):
+    """Where a scene comes from."""
+
+    PROCEDURAL = "procedural"  # the house generator, from a seed (`embodied.scene.generator`)
+    VIRTUALHOME = "virtualhome"  # a VirtualHome apartment, imported (`embodied.virtualhome`)
+    MANUAL = "manual"  # written by hand (`embodied.scene.draft`)
 
 
 @dataclass(frozen=True)
@@ -136,7 +156,7 @@ class PropSpec:
     id: int
     class_name: str
     room_id: int
-    relation: PlacementRelation
+    relation: Relation
     host_id: int
     region: str
     position: tuple[float, float, float]
@@ -160,7 +180,7 @@ class RobotSpec:
 
 @dataclass
 class SceneSpec:
-    """A whole household. `source` is 'procedural', 'virtualhome' or 'manual'."""
+    """A whole household, and where it comes from (`source`)."""
 
     name: str
     rooms: list[RoomSpec]
@@ -170,7 +190,7 @@ class SceneSpec:
     props: list[PropSpec]
     robot: RobotSpec
     seed: int | None = None
-    source: str = "manual"
+    source: SceneKind = SceneKind.MANUAL
     metadata: dict = field(default_factory=dict)
 
     # ---- lookups -------------------------------------------------------------------------------

@@ -16,7 +16,7 @@ from embodied.scene.regions import (
     region_names,
     room_polygon,
 )
-from embodied.scene.spec import ROOM_CLASSES, SceneSpec
+from embodied.scene.spec import PLACEMENTS, ROOM_CLASSES, Relation, SceneSpec
 
 MIN_DOORWAY_WIDTH = 0.8  # m; the robot's footprint is 0.45 m wide
 MAX_GRASP_WIDTH = 0.13  # m; the gripper opens to 0.142 m
@@ -131,13 +131,13 @@ def _check_props(scene: SceneSpec, room_ids: set[int], known_fixtures: set[int],
             continue
         host_class = _class_of(scene, p.host_id)
         regions = region_names(scene, p.host_id)
-        wanted = "surface" if p.relation == "ON" else "interior"
+        wanted = "surface" if p.relation == Relation.ON else "interior"
         valid = [n for n, k in regions if k == wanted]
-        if p.relation not in ("ON", "INSIDE"):
+        if p.relation not in PLACEMENTS:
             problems.append(f"{p.class_name} {p.id} has relation '{p.relation}'; valid relations: ON, INSIDE")
             continue
         if not valid:
-            kind = "surface" if p.relation == "ON" else "container"
+            kind = "surface" if p.relation == Relation.ON else "container"
             classes = _classes_with(wanted)
             problems.append(
                 f"{p.class_name} {p.id} is {p.relation} {host_class} {p.host_id}, which is not a {kind};"

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 from embodied.scene.catalog import DOOR_CLASS, fixture_class, prop_class
-from embodied.scene.spec import SceneSpec
+from embodied.scene.spec import Relation, SceneSpec
 from embodied.state.symbolic import CLOSE_DISTANCE, Edge, NodeState, SymbolicState
 
 
@@ -31,31 +31,31 @@ def declared_state(scene: SceneSpec, close_distance: float | None = CLOSE_DISTAN
     edges: set[Edge] = set()
     r = scene.robot
     nodes[r.id] = NodeState(r.id, "character", "Characters", frozenset(), kind="robot")
-    edges.add(Edge(r.id, "INSIDE", r.room_id))
+    edges.add(Edge(r.id, Relation.INSIDE, r.room_id))
     for room in scene.rooms:
         nodes[room.id] = NodeState(room.id, room.class_name, "Rooms", frozenset(), kind="room")
         nodes[room.floor_id] = NodeState(room.floor_id, "floor", "Floor", frozenset({"SURFACES"}), kind="floor")
-        edges.add(Edge(room.floor_id, "INSIDE", room.id))  # which floor is whose: DROP and WALK read it
+        edges.add(Edge(room.floor_id, Relation.INSIDE, room.id))  # which floor is whose: DROP and WALK read it
     for d in scene.doorways:
         if d.door_id is None:
             continue
         nodes[d.door_id] = NodeState(
             d.door_id, "door", DOOR_CLASS.category, DOOR_CLASS.properties, _with_defaults(d.door_states, DOOR_CLASS.properties), kind="door"
         )
-        edges |= {Edge(d.door_id, "INSIDE", rid) for rid in d.rooms}
+        edges |= {Edge(d.door_id, Relation.INSIDE, rid) for rid in d.rooms}
     for fx in scene.fixtures:
         cls = fixture_class(fx.class_name)
         props = frozenset(fx.properties) if fx.properties is not None else cls.properties
         nodes[fx.id] = NodeState(fx.id, fx.class_name, cls.category, props, _with_defaults(fx.states, props), kind="fixture")
-        edges.add(Edge(fx.id, "INSIDE", fx.room_id))
+        edges.add(Edge(fx.id, Relation.INSIDE, fx.room_id))
         if fx.mounted_on is not None:
-            edges.add(Edge(fx.id, "ON", fx.mounted_on))
+            edges.add(Edge(fx.id, Relation.ON, fx.mounted_on))
     for p in scene.props:
         cls = prop_class(p.class_name)
         props = frozenset(p.properties) if p.properties is not None else cls.properties
         nodes[p.id] = NodeState(p.id, p.class_name, cls.category, props, frozenset(p.states), kind="prop")
         edges.add(Edge(p.id, p.relation, p.host_id))
-        edges.add(Edge(p.id, "INSIDE", p.room_id))
+        edges.add(Edge(p.id, Relation.INSIDE, p.room_id))
     if close_distance is not None:
         for node, box in bounding_boxes(scene).items():
             if nodes[node].kind == "room":
@@ -63,7 +63,7 @@ def declared_state(scene: SceneSpec, close_distance: float | None = CLOSE_DISTAN
             (cx, cy, _), (sx, sy, _) = box["center"], box["size"]
             dx, dy = max(abs(r.x - cx) - sx / 2, 0.0), max(abs(r.y - cy) - sy / 2, 0.0)
             if math.hypot(dx, dy) <= close_distance:
-                edges.add(Edge(r.id, "CLOSE", node))
+                edges.add(Edge(r.id, Relation.CLOSE, node))
     return SymbolicState(nodes, frozenset(edges), r.id)
 
 

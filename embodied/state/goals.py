@@ -15,9 +15,10 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
+from embodied.scene.spec import Relation
 from embodied.state.symbolic import NODE_STATES, SymbolicState
 
-GOAL_RELATIONS = ("ON", "INSIDE", "STATE", "HOLDS")
+GOAL_RELATIONS = (Relation.ON, Relation.INSIDE, "STATE", Relation.HOLDS)  # STATE: the node is in a state
 
 
 @dataclass(frozen=True)
@@ -42,7 +43,7 @@ class GoalCondition:
         a = f"<{class_names.get(self.node, 'object')}> ({self.node})"
         if self.relation == "STATE":
             return f"{a} is {self.target}"
-        if self.relation == "HOLDS":
+        if self.relation == Relation.HOLDS:
             return f"the robot holds <{class_names.get(int(self.target), 'object')}> ({self.target})"
         return f"{a} is {self.relation} <{class_names.get(int(self.target), 'object')}> ({self.target})"
 

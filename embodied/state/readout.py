@@ -27,6 +27,7 @@ import numpy as np
 
 from embodied.scene.bindings import RegionBinding, SceneIndex
 from embodied.scene.builder import GRASP_WELD_PREFIX, CompiledScene
+from embodied.scene.spec import Relation
 from embodied.state.supports import FaceTest, GeomBottoms, SupportFaces, SupportQuery
 from embodied.state.symbolic import CLOSE_DISTANCE, Edge, NodeState, SymbolicState
 
@@ -186,7 +187,7 @@ class StateReader:
         centers = 0.5 * (lo + hi)
         bottoms = np.minimum.reduceat(self._bottoms(m, data), self._starts) if len(order) else np.zeros(0)
         inside = self._containers(data, centers[props], bottoms[props], order[props])
-        edges = [Edge(int(order[k]), "INSIDE", int(c)) for k, c in zip(props, inside, strict=True) if c >= 0]
+        edges = [Edge(int(order[k]), Relation.INSIDE, int(c)) for k, c in zip(props, inside, strict=True) if c >= 0]
         free = props[inside < 0]
         base = data.xpos[[self.index.nodes[int(order[k])].body_id for k in fixtures]].reshape(-1, 3)  # a fixture's frame is at its bottom
         reach = np.concatenate([0.5 * (hi - lo)[free, :2], np.zeros((len(fixtures), 2))])  # a fixture stands on its frame's point
@@ -217,10 +218,10 @@ class StateReader:
         base_xy = data.site_xpos[idx.robot.base_site_id][:2]
         robot_room = self.room_at(*base_xy)
         if robot_room is not None:
-            edges.add(Edge(robot, "INSIDE", robot_room))
+            edges.add(Edge(robot, Relation.INSIDE, robot_room))
         held = self.held_props(data)
-        edges |= {Edge(robot, "HOLDS", p) for p in held}
-        edges |= {Edge(floor, "INSIDE", room) for room, floor in idx.floor_of_room.items()}  # as declared_state has them
+        edges |= {Edge(robot, Relation.HOLDS, p) for p in held}
+        edges |= {Edge(floor, Relation.INSIDE, room) for room, floor in idx.floor_of_room.items()}  # as declared_state has them
 
         all_lo, all_hi = geom_aabbs(m, data, self._flat)
         node_lo = np.minimum.reduceat(all_lo, self._starts, axis=0)
@@ -232,14 +233,14 @@ class StateReader:
             if info.kind == "door":
                 hinge_xy = data.xpos[info.body_id][:2]  # the door frame sits at the doorway centre
                 rooms = {self.room_at(*(hinge_xy + d)) for d in ((0.3, 0.0), (-0.3, 0.0), (0.0, 0.3), (0.0, -0.3))}
-                edges |= {Edge(node_id, "INSIDE", r) for r in rooms if r is not None}
+                edges |= {Edge(node_id, Relation.INSIDE, r) for r in rooms if r is not None}
             else:
                 room = self.room_at(*centers[k, :2])
                 if room is not None:
-                    edges.add(Edge(node_id, "INSIDE", room))
+                    edges.add(Edge(node_id, Relation.INSIDE, room))
             nearest = np.clip(base_xy, lo[:2], hi[:2])
             if np.linalg.norm(nearest - base_xy) <= cfg.close_distance:
-                edges.add(Edge(robot, "CLOSE", node_id))
+                edges.add(Edge(robot, Relation.CLOSE, node_id))
         edges |= {e for e in self._placements(data, node_lo, node_hi) if e.src not in held}
 
         for node_id, arts in idx.articulations.items():

@@ -11,12 +11,14 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-RELATIONS: tuple[str, ...] = ("ON", "INSIDE", "HOLDS", "CLOSE")
+from embodied.scene.spec import PLACEMENTS, Relation
+
+RELATIONS: tuple[Relation, ...] = tuple(Relation)
 NODE_STATES: tuple[str, ...] = ("OPEN", "CLOSED", "ON", "OFF", "CLEAN", "DIRTY")
 PHYSICAL_STATES: frozenset[str] = frozenset({"OPEN", "CLOSED", "ON", "OFF"})
 CLOSE_DISTANCE = 1.3  # m: CLOSE(robot, a) when a's box is this near the base centre, horizontally
 NODE_KINDS: tuple[str, ...] = ("robot", "room", "floor", "door", "fixture", "prop")
-HAND_RELATIONS = {"HOLDS_RH": "HOLDS", "HOLDS_LH": "HOLDS"}  # VirtualHome's two hands -> the robot's one
+HAND_RELATIONS = {"HOLDS_RH": Relation.HOLDS, "HOLDS_LH": Relation.HOLDS}  # VirtualHome's two hands -> the robot's one
 
 
 @dataclass(frozen=True, order=True)
@@ -77,16 +79,16 @@ class SymbolicState:
         return sorted(e.dst for e in self._by_src.get(src, ()) if e.relation == relation)
 
     def room_of(self, node_id: int) -> int | None:
-        rooms = [d for d in self.targets(node_id, "INSIDE") if self.nodes[d].kind == "room"]
+        rooms = [d for d in self.targets(node_id, Relation.INSIDE) if self.nodes[d].kind == "room"]
         return rooms[0] if rooms else None
 
     def held(self) -> list[int]:
-        return self.targets(self.robot_id, "HOLDS")
+        return self.targets(self.robot_id, Relation.HOLDS)
 
     def states_of(self, node_id: int) -> frozenset[str]:
         return self.nodes[node_id].states
 
-    def facts(self, relations: Iterable[str] = ("ON", "INSIDE", "HOLDS"), states: Iterable[str] = NODE_STATES) -> frozenset[tuple]:
+    def facts(self, relations: Iterable[str] = (*PLACEMENTS, Relation.HOLDS), states: Iterable[str] = NODE_STATES) -> frozenset[tuple]:
         """Comparable facts: ('ON', a, b)-style edges and ('STATE', a, 'OPEN')-style states."""
         rel, st = set(relations), set(states)
         out = {(e.relation, e.src, e.dst) for e in self.edges if e.relation in rel}
@@ -121,7 +123,7 @@ class SymbolicState:
         edges = set()
         for e in graph["edges"]:
             src, relation, dst = int(e["from_id"]), HAND_RELATIONS.get(e["relation_type"], e["relation_type"]), int(e["to_id"])
-            if relation in RELATIONS and (relation != "CLOSE" or src == int(robot)):
+            if relation in RELATIONS and (relation != Relation.CLOSE or src == int(robot)):
                 edges.add(Edge(src, relation, dst))
         return cls(nodes, frozenset(edges), int(robot))
 
@@ -132,11 +134,11 @@ class SymbolicState:
         room = self.room_of(self.robot_id)
         held = ", ".join(label(i) for i in self.held()) or "nothing"
         lines.append(f"The robot is in {label(room) if room else 'no room'} and holds {held}.")
-        close = [i for i in self.targets(self.robot_id, "CLOSE")]
+        close = [i for i in self.targets(self.robot_id, Relation.CLOSE)]
         if close:
             lines.append("Close to the robot: " + ", ".join(label(i) for i in close) + ".")
         for rid in sorted(i for i, n in self.nodes.items() if n.kind == "room"):
-            members = sorted(e.src for e in self.edges if e.relation == "INSIDE" and e.dst == rid and e.src != self.robot_id)
+            members = sorted(e.src for e in self.edges if e.relation == Relation.INSIDE and e.dst == rid and e.src != self.robot_id)
             lines.append(f"{label(rid)}:")
             for m in members:
                 n = self.nodes[m]
@@ -144,18 +146,17 @@ class SymbolicState:
                     continue
                 st = f" [{', '.join(sorted(n.states))}]" if n.states else ""
                 lines.append(f"  {label(m)}{st}")
-                for e in sorted(e for e in self.edges if e.dst == m and e.relation in ("ON", "INSIDE")):
+                for e in sorted(e for e in self.edges if e.dst == m and e.relation in PLACEMENTS):
                     p = self.nodes[e.src]
                     pst = f" [{', '.join(sorted(p.states))}]" if p.states else ""
                     lines.append(f"    {label(e.src)}{pst} {e.relation} {label(m)}")
             for m in members:
                 n = self.nodes[m]
                 if n.kind == "prop" and not any(
-                    t in self.nodes and self.nodes[t].kind == "fixture" for t in self.targets(m, "ON") + self.targets(m, "INSIDE")
+                    t in self.nodes and self.nodes[t].kind == "fixture"
+                    for t in self.targets(m, Relation.ON) + self.targets(m, Relation.INSIDE)
                 ):
-                    where = ", ".join(
-                        f"{r} {label(t)}" for r in ("ON", "INSIDE") for t in self.targets(m, r) if self.nodes[t].kind != "room"
-                    )
+                    where = ", ".join(f"{r} {label(t)}" for r in PLACEMENTS for t in self.targets(m, r) if self.nodes[t].kind != "room")
                     lines.append(f"  {label(m)}" + (f" {where}" if where else ""))
         return "\n".join(lines)
 
@@ -163,7 +164,7 @@ class SymbolicState:
 def agreement(
     declared: SymbolicState,
     observed: SymbolicState,
-    relations: Iterable[str] = ("ON", "INSIDE", "HOLDS"),
+    relations: Iterable[str] = (*PLACEMENTS, Relation.HOLDS),
     states: Iterable[str] = NODE_STATES,
 ) -> float:
     """Jaccard agreement (0..1) between the facts of two states; 1.0 when both are empty."""
@@ -173,10 +174,15 @@ def agreement(
     return 1.0 if not union else len(a & b) / len(union)
 
 
+def fact_key(fact: tuple) -> str:
+    """The order facts are listed in: their text, a relation written as its name (`Relation.ON` as 'ON')."""
+    return str(tuple(str(x) if isinstance(x, str) else x for x in fact))
+
+
 def disagreements(declared: SymbolicState, observed: SymbolicState) -> dict[str, list[tuple]]:
     """Facts only in `declared` ('missing') or only in `observed` ('extra'), for error messages."""
     a, b = declared.facts(), observed.facts()
-    return {"missing": sorted(a - b, key=str), "extra": sorted(b - a, key=str)}
+    return {"missing": sorted(a - b, key=fact_key), "extra": sorted(b - a, key=fact_key)}
 
 
 def neighbourhood(state: SymbolicState, node: int) -> set[int]:
@@ -184,7 +190,7 @@ def neighbourhood(state: SymbolicState, node: int) -> set[int]:
     out, frontier = {node}, [node]
     while frontier:  # hosts, then their hosts (a plate on a table: the table)
         n = frontier.pop()
-        for r in ("ON", "INSIDE"):
+        for r in PLACEMENTS:
             for h in state.targets(n, r):
                 if h not in out and state.nodes[h].kind not in ("room",):
                     out.add(h)
@@ -193,7 +199,7 @@ def neighbourhood(state: SymbolicState, node: int) -> set[int]:
     while frontier:  # contents of anything close
         n = frontier.pop()
         for e in state.edges:
-            if e.dst == n and e.relation in ("ON", "INSIDE") and e.src not in out:
+            if e.dst == n and e.relation in PLACEMENTS and e.src not in out:
                 out.add(e.src)
                 frontier.append(e.src)
     return out

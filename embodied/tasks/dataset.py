@@ -32,7 +32,7 @@ import numpy as np
 from tqdm import tqdm
 
 from embodied.errors import UsageError
-from embodied.scene.spec import SceneSpec
+from embodied.scene.spec import SceneKind, SceneSpec
 from embodied.state.declared import declared_state
 from embodied.tasks.pddl import NoPlanError, expert_plan
 from embodied.tasks.query import SceneQuery
@@ -88,7 +88,7 @@ def split_plan(cfg: DatasetConfig) -> dict[str, tuple[tuple[int, ...], list[str]
 
 @lru_cache(maxsize=8)
 def _scene(seed: int) -> SceneSpec:
-    return load_scene(SceneRef("procedural", seed))
+    return load_scene(SceneRef(SceneKind.PROCEDURAL, seed))
 
 
 @cache
@@ -131,7 +131,7 @@ def make_task(template: TaskTemplate, seed: int, k: int, split: str, cfg: Datase
     names = {n: s.class_name for n, s in start.nodes.items()}
     return TaskSpec(
         id=f"{template.name}-s{seed}-{k}", title=title[0].upper() + title[1:], description=description, template=template.name,
-        scene=SceneRef("procedural", seed), goal=draft.goal, initial_edits=edits,
+        scene=SceneRef(SceneKind.PROCEDURAL, seed), goal=draft.goal, initial_edits=edits,
         expert_plan=tuple(a.script(names) for a in plan), split=split,
         metadata={"tools": list(draft.tools), "steps": len(plan), "scene_fingerprint": house_fingerprint(seed)},
     )  # fmt: skip
@@ -283,13 +283,13 @@ def check_fresh(tasks: list[TaskSpec]) -> None:
     apartments: dict[str, str] = {}
     for t in tasks:
         expected = t.metadata.get("scene_fingerprint")
-        if expected and t.scene.kind == "virtualhome":
+        if expected and t.scene.kind is SceneKind.VIRTUALHOME:
             if t.scene.name not in apartments:
                 apartments[t.scene.name] = scene_fingerprint(load_scene(t.scene))
             if apartments[t.scene.name] != expected:
                 raise StaleTaskError(f"task {t.id}: apartment {t.scene.name} is not the one the task was built in (the importer or the "
                                      "data changed since); rebuild the suite with `embodied virtualhome import`")  # fmt: skip
-        if expected and t.scene.kind == "procedural" and house_fingerprint(t.scene.seed) != expected:
+        if expected and t.scene.kind is SceneKind.PROCEDURAL and house_fingerprint(t.scene.seed) != expected:
             raise StaleTaskError(f"task {t.id}: house {t.scene.key()} is not the one the task was built in (the generator changed "
                                  "since); rebuild the dataset with `embodied dataset build`")  # fmt: skip
 

@@ -19,6 +19,7 @@ import zlib
 from pathlib import Path
 
 from embodied.execution.symbolic import SymbolicExecutor
+from embodied.scene.spec import PLACEMENTS, Relation
 from embodied.state.goals import GoalCondition
 from embodied.state.symbolic import SymbolicState
 from skills.actions import Action
@@ -78,11 +79,11 @@ class NoPlanError(RuntimeError):
 
 def relevant_objects(state: SymbolicState, goal: tuple[GoalCondition, ...], tools: tuple[int, ...] = ()) -> list[int]:
     """Goal nodes and tools, plus everything they stand on or are inside (floors too, rooms not)."""
-    seeds = {g.node for g in goal if g.relation != "HOLDS"} | {int(g.target) for g in goal if g.relation != "STATE"} | set(tools)
+    seeds = {g.node for g in goal if g.relation != Relation.HOLDS} | {int(g.target) for g in goal if g.relation != "STATE"} | set(tools)
     out, frontier = set(seeds), list(seeds)
     while frontier:
         n = frontier.pop()
-        for r in ("ON", "INSIDE"):
+        for r in PLACEMENTS:
             for h in state.targets(n, r):
                 if h not in out and state.nodes[h].kind != "room":
                     out.add(h)
@@ -106,7 +107,7 @@ def problem_pddl(state: SymbolicState, goal: tuple[GoalCondition, ...], objects:
         init.append(f"(isopen {name(n)})" if openable and "OPEN" in s else f"(isclosed {name(n)})")
         init.append(f"(ison {name(n)})" if "HAS_SWITCH" in p and "ON" in s else f"(isoff {name(n)})")
         init += [f"({_GOAL_STATE[x]} {name(n)})" for x in ("CLEAN", "DIRTY") if x in s]
-        hosts = [(r, h) for r in ("ON", "INSIDE") for h in state.targets(n, r) if state.nodes[h].kind != "room"]
+        hosts = [(r, h) for r in PLACEMENTS for h in state.targets(n, r) if state.nodes[h].kind != "room"]
         init += [f"({r.lower()} {name(n)} {name(h)})" for r, h in hosts if h in keep]
         if node.kind == "prop" and not hosts and n not in state.held():  # fallen over, resting on nothing known
             init.append(f"(loose {name(n)})")
@@ -114,7 +115,7 @@ def problem_pddl(state: SymbolicState, goal: tuple[GoalCondition, ...], objects:
     for g in goal:
         if g.relation == "STATE":
             goals.append(f"({_GOAL_STATE[str(g.target)]} {name(g.node)})")
-        elif g.relation == "HOLDS":
+        elif g.relation == Relation.HOLDS:
             goals.append(f"(holding {name(int(g.target))})")
         else:
             goals.append(f"({g.relation.lower()} {name(g.node)} {name(int(g.target))})")

@@ -8,6 +8,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from embodied.scene.catalog import PROP_CLASSES
+from embodied.scene.spec import PLACEMENTS, Relation
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.spec import AddProp
 
@@ -71,7 +72,7 @@ class SceneQuery:
     def hosts(self, node: int) -> list[int]:
         """What `node` is ON or INSIDE (rooms excluded)."""
         s = self.state
-        return [h for r in ("ON", "INSIDE") for h in s.targets(node, r) if s.nodes[h].kind != "room"]
+        return [h for r in PLACEMENTS for h in s.targets(node, r) if s.nodes[h].kind != "room"]
 
     def is_on_or_in(self, node: int, host: int) -> bool:
         return host in self.hosts(node)
@@ -107,7 +108,7 @@ class SceneQuery:
                 props = self.state.nodes[host].properties
                 if host == avoid or self.state.nodes[host].kind != "fixture":
                     continue
-                options += [(cls, host, r) for r, need in (("ON", "SURFACES"), ("INSIDE", "CONTAINERS")) if need in props]
+                options += [(cls, host, r) for r, need in ((Relation.ON, "SURFACES"), (Relation.INSIDE, "CONTAINERS")) if need in props]
         if not options:
             return None
         cls, host, relation = options[int(self.rng.integers(len(options)))]

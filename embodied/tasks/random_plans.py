@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from embodied.execution.symbolic import SymbolicExecutor
+from embodied.scene.spec import Relation
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import expert_action
 from embodied.tasks.pddl import EXPERT_VERBS
@@ -44,7 +45,7 @@ def step_candidates(state: SymbolicState, rng: np.random.Generator) -> list[Acti
     nodes = state.nodes
     targets = sorted(n for n, s in nodes.items() if n != state.robot_id and s.kind != "floor")
     held = state.held()
-    near = sorted(set(state.targets(state.robot_id, "CLOSE")) | set(held))
+    near = sorted(set(state.targets(state.robot_id, Relation.CLOSE)) | set(held))
     away = [n for n in targets if n not in near and nodes[n].kind != "room"]
     reach = near + [int(n) for n in rng.choice(away, size=min(FAR_OBJECTS, len(away)), replace=False)]
     movable = held or [n for n in near if "GRABBABLE" in nodes[n].properties][:1]

@@ -15,7 +15,7 @@ import copy
 from dataclasses import asdict, dataclass, field
 
 from embodied.errors import UsageError
-from embodied.scene.spec import PropSpec, SceneSpec
+from embodied.scene.spec import PropSpec, Relation, SceneKind, SceneSpec
 from embodied.state.goals import GoalCondition, goal_from_rows
 from embodied.state.symbolic import SymbolicState
 
@@ -52,12 +52,17 @@ class EditError(ValueError):
 class SceneRef:
     """Which scene a task happens in: a procedural house by `seed`, or a VirtualHome apartment by `name` ('TestScene3')."""
 
-    kind: str = "procedural"
+    kind: SceneKind = SceneKind.PROCEDURAL  # a MANUAL scene is passed to the runner whole (`load_scene` cannot build it)
     seed: int = 0
     name: str = ""
 
+    def __post_init__(self) -> None:
+        if self.kind not in tuple(SceneKind):
+            raise ValueError(f"unknown scene kind {self.kind!r}; valid kinds: {', '.join(SceneKind)}")
+        object.__setattr__(self, "kind", SceneKind(self.kind))  # JSON gives the kind as a plain string
+
     def key(self) -> str:
-        return f"{self.kind}:{self.seed}" if self.kind == "procedural" else f"{self.kind}:{self.name}"
+        return f"{self.kind}:{self.seed}" if self.kind is SceneKind.PROCEDURAL else f"{self.kind}:{self.name}"
 
 
 @dataclass(frozen=True)
@@ -126,16 +131,16 @@ def scene_fingerprint(scene: SceneSpec) -> str:
 
 
 def load_scene(ref: SceneRef) -> SceneSpec:
-    if ref.kind == "procedural":
+    if ref.kind is SceneKind.PROCEDURAL:
         from embodied.scene.generator import generate_house
 
         return generate_house(ref.seed)
-    if ref.kind == "virtualhome":
+    if ref.kind is SceneKind.VIRTUALHOME:
         from embodied.paths import virtualhome_dir
         from embodied.virtualhome.importer import load_apartment_scene
 
         return load_apartment_scene(ref.name, str(virtualhome_dir()))
-    raise ValueError(f"unknown scene kind {ref.kind!r}; valid kinds: procedural, virtualhome")
+    raise ValueError(f"a {ref.kind} scene is passed in whole, not referenced")
 
 
 def apply_edits(scene: SceneSpec, edits: tuple[Edit, ...]) -> SceneSpec:
@@ -173,7 +178,7 @@ def add_prop(scene: SceneSpec, e: AddProp) -> PropSpec:
         raise EditError(f"cannot add prop {e.id}: the scene already has a node with that id")
     host = scene.fixture(e.host)
     cls = prop_class(e.class_name)
-    kind = "surface" if e.relation == "ON" else "interior"
+    kind = "surface" if e.relation == Relation.ON else "interior"
     rng = np.random.default_rng([e.seed, e.id])
     names = [n for n, k in region_names(scene, host.id) if k == kind]
     for i in rng.permutation(len(names)):
@@ -198,7 +203,7 @@ def task_scene(task: TaskSpec) -> SceneSpec:
     scene = load_scene(task.scene)
     expected = task.metadata.get("scene_fingerprint")
     if expected and scene_fingerprint(scene) != expected:
-        rebuild = "embodied virtualhome import" if task.scene.kind == "virtualhome" else "embodied dataset build"
+        rebuild = "embodied virtualhome import" if task.scene.kind is SceneKind.VIRTUALHOME else "embodied dataset build"
         raise StaleTaskError(f"task {task.id}: scene {task.scene.key()} differs from the one the task was built in (the scene "
                              f"builder changed since); rebuild the tasks with `{rebuild}`")  # fmt: skip
     return apply_edits(scene, task.initial_edits)

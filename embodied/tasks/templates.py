@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from embodied.scene.catalog import PROP_CLASSES
+from embodied.scene.spec import Relation
 from embodied.state.goals import GoalCondition
 from embodied.tasks.query import SceneQuery
 from embodied.tasks.spec import StateEdit
@@ -40,11 +41,11 @@ class TaskTemplate:
 
 
 def on(a: int, b: int) -> GoalCondition:
-    return GoalCondition("ON", a, b)
+    return GoalCondition(Relation.ON, a, b)
 
 
 def inside(a: int, b: int) -> GoalCondition:
-    return GoalCondition("INSIDE", a, b)
+    return GoalCondition(Relation.INSIDE, a, b)
 
 
 def state(n: int, s: str) -> GoalCondition:

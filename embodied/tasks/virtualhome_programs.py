@@ -22,7 +22,7 @@ from pathlib import Path
 
 from embodied.scene.catalog import canonical_class
 from embodied.scene.regions import region_names
-from embodied.scene.spec import ROOM_CLASSES, SceneSpec
+from embodied.scene.spec import ROOM_CLASSES, Relation, SceneSpec
 from embodied.state.goals import GoalCondition
 from embodied.virtualhome.graph import data_file
 
@@ -197,9 +197,9 @@ def replay_effects(steps: list[Step], bound: dict[tuple[str, str], int], scene: 
             if x not in held:
                 raise ProgramDoesNotRun(f"{step.verb} of {step.objects[0][0]}, which the character does not hold")
             if step.verb == "PUTBACK" and kinds & {"surface", "interior"}:
-                place[x] = ("ON", y) if "surface" in kinds else ("INSIDE", y)
+                place[x] = (Relation.ON, y) if "surface" in kinds else (Relation.INSIDE, y)
             elif step.verb == "PUTIN" and "interior" in kinds:
-                place[x] = ("INSIDE", y)
+                place[x] = (Relation.INSIDE, y)
             else:
                 raise ProgramDoesNotRun(f"{step.verb} onto {step.objects[1][0]}, which has no surface or interior here")
             held.remove(x)
@@ -225,5 +225,5 @@ def object_goal(effects: Effects, robot: int) -> tuple[GoalCondition, ...]:
     robot (node `robot`) holds at the end."""
     goal = [GoalCondition(rel, x, host) for x, (rel, host) in sorted(effects.placed.items())]
     goal += [GoalCondition("STATE", n, s) for n, s in effects.states]
-    goal += [GoalCondition("HOLDS", robot, x) for x in sorted(effects.held)]
+    goal += [GoalCondition(Relation.HOLDS, robot, x) for x in sorted(effects.held)]
     return tuple(goal)

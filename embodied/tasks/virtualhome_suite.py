@@ -24,7 +24,7 @@ from shapely.geometry.base import BaseGeometry
 from tqdm import tqdm
 
 from embodied.scene.catalog import PROP_CLASSES
-from embodied.scene.spec import SceneSpec
+from embodied.scene.spec import PLACEMENTS, SceneKind, SceneSpec
 from embodied.state.declared import declared_state
 from embodied.tasks.dataset import SPLITS, door_edits, goal_fits
 from embodied.tasks.pddl import NoPlanError, expert_plan
@@ -94,7 +94,7 @@ def add_missing_props(binding: Binding, scene: SceneSpec, floor: BaseGeometry, s
         cls = next((c for c in scene_classes(name, {}) if c in PROP_CLASSES), None)
         hosts = [f for c in (PROP_CLASSES[cls].hosts if cls else ()) for f in trial.fixtures if f.class_name == c]
         for host in hosts:
-            for relation in ("ON", "INSIDE"):
+            for relation in PLACEMENTS:
                 edit = AddProp(next_id, cls, host.id, relation, seed)
                 try:
                     placed = add_prop(trial, edit)
@@ -166,7 +166,7 @@ def ground(record: ProgramRecord, number: int, split: str, data_dir: str, cfg: S
     names = {n: s.class_name for n, s in start.nodes.items()}
     return TaskSpec(
         id=f"vh{number}-p{record.index:04d}", title=record.title, description=record.description or record.title,
-        template=title_key(record.title), scene=SceneRef("virtualhome", 0, scene_name(number)), goal=goal, initial_edits=edits,
+        template=title_key(record.title), scene=SceneRef(SceneKind.VIRTUALHOME, 0, scene_name(number)), goal=goal, initial_edits=edits,
         expert_plan=tuple(a.script(names) for a in plan), split=split,
         metadata={"program": list(record.lines), "program_id": record.id, "steps": len(plan), "held": effects.held,
                   "scene_fingerprint": scene_fingerprint(scene)},

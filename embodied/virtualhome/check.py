@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from embodied.physics.world import World
+from embodied.scene.spec import PLACEMENTS
 from embodied.virtualhome.importer import ImportedApartment
 
 SETTLE_SECONDS = 2.0
@@ -52,7 +53,7 @@ def check_apartment(apartment: ImportedApartment, seconds: float = SETTLE_SECOND
     missed = []
     for p in scene.props:
         if not state.has(p.id, p.relation, p.host_id):
-            read = [(r, t) for r in ("ON", "INSIDE") for t in state.targets(p.id, r) if state.nodes[t].kind != "room"]
+            read = [(r, t) for r in PLACEMENTS for t in state.targets(p.id, r) if state.nodes[t].kind != "room"]
             missed.append({"node": p.id, "class": p.class_name, "relation": p.relation, "host": p.host_id, "read": read})
     return PhysicsCheck(
         scene.name, len(scene.props), len(scene.props) - len(unsettled), len(scene.props) - len(missed),

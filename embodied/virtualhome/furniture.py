@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 
 from embodied.scene.catalog import FIXTURE_CLASSES, canonical_class, fixture_class
 from embodied.scene.regions import fixture_geometry, region_frame, region_names
-from embodied.scene.spec import FixtureSpec, Rect, SceneSpec
+from embodied.scene.spec import FixtureSpec, Rect, Relation, SceneSpec
 from embodied.virtualhome.graph import VHGraph, VHNode
 from embodied.virtualhome.left_out import LeftOut, Reason
 
@@ -250,7 +250,7 @@ def host_ids(graph: VHGraph, node: VHNode, scene: SceneSpec) -> list[int]:
     (a PC tower under a desk goes on top of it, where the catalog's computer stands)."""
     x, y = node.center[0], node.center[1]
     under = [f.id for f in scene.fixtures if f.mounted_on is None and Footprint.of(f).rect.contains(x, y)]
-    return graph.targets(node.id, "ON") + [i for i in under if node.top < _top(scene, i)]
+    return graph.targets(node.id, Relation.ON) + [i for i in under if node.top < _top(scene, i)]
 
 
 def _top(scene: SceneSpec, fixture_id: int) -> float:

@@ -14,6 +14,7 @@ from functools import cached_property
 from pathlib import Path
 
 from embodied.errors import UsageError
+from embodied.scene.spec import Relation
 
 SCENE_NUMBERS: tuple[int, ...] = (1, 2, 3, 4, 5, 6, 7)
 ROOM_CATEGORY = "Rooms"
@@ -76,7 +77,7 @@ class VHGraph:
 
     def room_of(self, node_id: int) -> int | None:
         """The room the graph puts a node INSIDE, or None."""
-        return next((r for r in self.targets(node_id, "INSIDE") if self.nodes[r].category == ROOM_CATEGORY), None)
+        return next((r for r in self.targets(node_id, Relation.INSIDE) if self.nodes[r].category == ROOM_CATEGORY), None)
 
     def of_class(self, *class_names: str) -> list[VHNode]:
         return sorted((n for n in self.nodes.values() if n.class_name in class_names), key=lambda n: n.id)

@@ -24,7 +24,7 @@ from shapely.ops import nearest_points
 from embodied.errors import UsageError
 from embodied.scene.catalog import fixture_class
 from embodied.scene.regions import fixture_geometry
-from embodied.scene.spec import FixtureSpec, RobotSpec, SceneSpec, rotate_xy
+from embodied.scene.spec import FixtureSpec, Relation, RobotSpec, SceneKind, SceneSpec, rotate_xy
 from embodied.scene.validate import validate_scene
 from embodied.virtualhome.door_pockets import hang_doors_clear_of_pockets
 from embodied.virtualhome.furniture import fixture_class_of, floor_fixture, host_ids, mount, resolve_overlaps
@@ -114,7 +114,7 @@ def import_apartment(data_dir: Path, number: int) -> ImportedApartment:
     # box that merely contains another (the fruit on a coffee table is INSIDE the sectional sofa around it).
     hosted: Counter = Counter()
     for node, _ in props:
-        for rel, weight in (("ON", 1.0), ("INSIDE", 0.5)):
+        for rel, weight in ((Relation.ON, 1.0), (Relation.INSIDE, 0.5)):
             for dst in graph.targets(node.id, rel):
                 hosted[dst] += weight
     ids = iter(range(max(graph.nodes) + 1, 10**9))  # fixture pieces get ids no VirtualHome node has
@@ -123,7 +123,7 @@ def import_apartment(data_dir: Path, number: int) -> ImportedApartment:
     for fx in kept:
         fx.states = _initial_states(fx, graph.nodes[fx.id].states if fx.id in graph.nodes else frozenset())
     scene = SceneSpec(scene_name(number), layout.rooms, layout.walls, layout.doorways, kept, [], RobotSpec(-1, layout.rooms[0].id, 0, 0),
-                      source="virtualhome", metadata={"virtualhome_scene": number, "pieces": pieces})  # fmt: skip
+                      source=SceneKind.VIRTUALHOME, metadata={"virtualhome_scene": number, "pieces": pieces})  # fmt: skip
     for node, cls in mounted:
         fx = mount(scene, node, cls, host_ids(graph, node, scene))
         if isinstance(fx, LeftOut):

@@ -17,7 +17,7 @@ from embodied.errors import UsageError
 from embodied.scene.catalog import PROP_CLASSES, canonical_class, prop_class
 from embodied.scene.placement import free_spot, spot_near
 from embodied.scene.regions import fixture_footprint, region_frame, region_names, room_polygon
-from embodied.scene.spec import DoorwaySpec, PlacementRelation, PropSpec, SceneSpec
+from embodied.scene.spec import DoorwaySpec, PropSpec, Relation, SceneSpec
 from embodied.virtualhome.graph import VHGraph, VHNode
 from embodied.virtualhome.left_out import LeftOut, Reason
 from embodied.virtualhome.rooms import WALL_THICKNESS
@@ -70,15 +70,15 @@ def prop_class_of(node: VHNode) -> str | None:
 
 def placements(
     graph: VHGraph, node: VHNode, centres: dict[int, tuple[float, float]], pieces: dict[int, list[int]]
-) -> list[tuple[PlacementRelation, int]]:
+) -> list[tuple[Relation, int]]:
     """(relation, fixture id) candidates for `node`, nearest first: a prop host stands for its own
     host, and a counter run split by a sink for its pieces (`pieces`); `centres` are the fixtures'."""
     fixture_ids = set(centres)
-    out: list[tuple[PlacementRelation, int]] = []
-    for relation in ("INSIDE", "ON"):
+    out: list[tuple[Relation, int]] = []
+    for relation in (Relation.INSIDE, Relation.ON):
         for dst in graph.targets(node.id, relation):
             if prop_class_of(graph.nodes[dst]) is not None:  # on a plate: where the plate is
-                out += [(r, h) for r in ("INSIDE", "ON") for h in graph.targets(dst, r)]
+                out += [(r, h) for r in (Relation.INSIDE, Relation.ON) for h in graph.targets(dst, r)]
             else:
                 out.append((relation, dst))
     near = sorted(((r, p) for r, h in out for p in pieces.get(h, [h])), key=lambda c: _distance(c[1], node, centres))
@@ -90,14 +90,14 @@ def _distance(fixture_id: int, node: VHNode, centres: dict[int, tuple[float, flo
     return abs(x - node.center[0]) + abs(y - node.center[1])
 
 
-def _regions(scene: SceneSpec, host_id: int, relation: PlacementRelation, z: float) -> tuple[PlacementRelation, list[str]]:
+def _regions(scene: SceneSpec, host_id: int, relation: Relation, z: float) -> tuple[Relation, list[str]]:
     """(relation, regions): the host's regions of the relation's kind, the one nearest the node's
     height first. VirtualHome says INSIDE for things on counters and ON for things on shelves, so
     a host without a region of that kind offers its regions of the other kind."""
-    kinds = {"ON": "surface", "INSIDE": "interior"}
+    kinds = {Relation.ON: "surface", Relation.INSIDE: "interior"}
     names = [n for n, k in region_names(scene, host_id) if k == kinds[relation]]
     if not names:
-        relation = "INSIDE" if relation == "ON" else "ON"
+        relation = Relation.INSIDE if relation == Relation.ON else Relation.ON
         names = [n for n, k in region_names(scene, host_id) if k == kinds[relation]]
     return relation, sorted(names, key=lambda n: abs(region_frame(scene, host_id, n).support_z - z))
 

@@ -27,6 +27,8 @@ from enum import StrEnum
 
 import numpy as np
 
+from embodied.scene.spec import PLACEMENTS
+
 LABELS = 1024  # ids below this are single tokens (`planner.lm.tokenizer.NUMBER_TOKENS`)
 PER_CLASS = 14  # ranks reserved per known class; more objects of one class take spare ids
 _ID = re.compile(r"\((\d+)\)")
@@ -135,7 +137,7 @@ def mentioned(graph: dict, *texts: str) -> tuple[int, ...]:
     kind = {int(n["id"]): n.get("kind") for n in graph["nodes"]}
     named = [i for t in texts for i in map(int, _ID.findall(t)) if i in kind]
     host = {int(e["from_id"]): int(e["to_id"]) for e in graph["edges"]
-            if e["relation_type"] in ("ON", "INSIDE") and kind.get(int(e["to_id"])) not in (None, "room")}  # fmt: skip
+            if e["relation_type"] in PLACEMENTS and kind.get(int(e["to_id"])) not in (None, "room")}  # fmt: skip
     hosts = [host[i] for i in named if i in host]
     return tuple(dict.fromkeys([*named, *hosts]))
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 from collections import defaultdict
 from dataclasses import dataclass
 
+from embodied.scene.spec import PLACEMENTS, Relation
 from planner.lm.plan_tracking import claimed_states
 from skills.verbs import PHYSICAL_VERBS
 
@@ -60,10 +61,10 @@ def scene_objects(graph: dict) -> dict[int, list[SceneObject]]:
     host_of: dict[int, tuple[str, int]] = {}
     for e in graph["edges"]:
         src, dst, rel = int(e["from_id"]), int(e["to_id"]), e["relation_type"]
-        if rel == "INSIDE" and dst in rooms:
+        if rel == Relation.INSIDE and dst in rooms:
             room_of.setdefault(src, dst)
-        elif rel in ("ON", "INSIDE") and src in nodes and dst in nodes:
-            host_of[src] = ("on" if rel == "ON" else "in", dst)
+        elif rel in PLACEMENTS and src in nodes and dst in nodes:
+            host_of[src] = ("on" if rel == Relation.ON else "in", dst)
     objects = {
         i: SceneObject(i, n["class_name"], n["kind"], tuple(sorted(n.get("states", ()))), host_of.get(i))
         for i, n in nodes.items()
@@ -99,8 +100,8 @@ def scene_objects(graph: dict) -> dict[int, list[SceneObject]]:
 def robot_line(graph: dict) -> str:
     nodes = {int(n["id"]): n for n in graph["nodes"]}
     robot = int(graph["robot_id"])
-    room = next((int(e["to_id"]) for e in graph["edges"] if int(e["from_id"]) == robot and e["relation_type"] == "INSIDE"), None)
-    held = [int(e["to_id"]) for e in graph["edges"] if int(e["from_id"]) == robot and e["relation_type"] == "HOLDS"]
+    room = next((int(e["to_id"]) for e in graph["edges"] if int(e["from_id"]) == robot and e["relation_type"] == Relation.INSIDE), None)
+    held = [int(e["to_id"]) for e in graph["edges"] if int(e["from_id"]) == robot and e["relation_type"] == Relation.HOLDS]
     where = f"{nodes[room]['class_name']} {room}" if room is not None else "no room"
     holds = ", ".join(f"{i} {nodes[i]['class_name']}" for i in held) or "nothing"
     return f"The robot is in {where} and holds {holds}."

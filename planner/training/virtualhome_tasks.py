@@ -20,6 +20,7 @@ from tqdm import tqdm
 
 from embodied.errors import UsageError
 from embodied.tasks.spec import TaskSpec
+from embodied.tasks.suites import Suite
 from planner.training.examples import Example, example_of
 from planner.training.state_variants import is_variant, state_variants
 
@@ -69,7 +70,7 @@ class VirtualHomeTrainingData:
     def card(self, train: list[Example], validation: list[Example]) -> dict:
         """What the model was trained on, for the checkpoint's manifest."""
         base = [e for e in train if not is_variant(e.task_id)]
-        return {"suite": "virtualhome", "suite_dir": self.suite_dir, "split": SPLIT, "validation_every": self.validation_every,
+        return {"suite": Suite.VIRTUALHOME.value, "suite_dir": self.suite_dir, "split": SPLIT, "validation_every": self.validation_every,
                 "state_variants_per_task": self.state_variants,
                 "apartments": sorted({t.scene.name for t in self.tasks("train")}), "titles": len({e.title for e in base}),
                 "train_examples": len(train), "state_variant_examples": len(train) - len(base),
