@@ -103,8 +103,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     feedback before each execution), executed physically, with report and video."""
     import imageio.v3 as iio
 
+    from embodied.episodes.config import EpisodeConfig, Feedback
     from embodied.episodes.metrics import summarize
-    from embodied.episodes.runner import EpisodeConfig, run_episode
+    from embodied.episodes.runner import run_episode
     from embodied.evaluation.report import write_report
     from embodied.manifest import write_manifest
     from embodied.physics.world import World
@@ -126,7 +127,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     planner = make_planner(args.planner)
     learned = args.planner != "oracle"  # the oracle needs no world model: its plan is the expert's
     world_model = make_world_model(args.world_model) if learned else None
-    cfg = EpisodeConfig(feedback="env+wm" if learned else "env", max_corrections=args.max_corrections)
+    cfg = EpisodeConfig(feedback=Feedback.ENV_WM if learned else Feedback.ENV, max_corrections=args.max_corrections)
     record = run_episode(task, planner, cfg, video=out / "episode.mp4", world_model=world_model)
     _print_episode(record)
     (out / "episode.json").write_text(json.dumps(record, indent=1) + "\n")
@@ -402,7 +403,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demo)
 
     from embodied.bench import BENCHES
-    from embodied.episodes.config import FEEDBACK_MODES, REPLAN_MODES
+    from embodied.episodes.config import FEEDBACK_MODES, REPLAN_MODES, Feedback, ReplanFrom
     from embodied.evaluation.parallel import BACKENDS
     from embodied.tasks.dataset import SPLITS
 
@@ -419,12 +420,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--data", default=None, help="the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)")
     p.add_argument("--symbolic", action="store_true", help="execute in the symbolic executor instead of physics")
-    p.add_argument("--feedback", choices=FEEDBACK_MODES, default="none", help="wm and env+wm need --world-model")
+    p.add_argument("--feedback", choices=FEEDBACK_MODES, default=Feedback.NONE.value, help="wm and env+wm need --world-model")
     p.add_argument("--max-corrections", type=int, default=0)
     p.add_argument(
         "--replan-from",
         choices=REPLAN_MODES,
-        default="current",
+        default=ReplanFrom.CURRENT.value,
         help="current: a re-planned round goes on from where the robot is; reset: the world goes back to the task's start",
     )
     p.add_argument("--world-model", default=None, help="world model for --feedback wm / env+wm: a name (symbolic) or a checkpoint folder")

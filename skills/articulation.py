@@ -10,6 +10,7 @@ import mink
 import numpy as np
 
 from embodied.scene.bindings import ArticulationBinding
+from embodied.scene.geometry import JointKind
 from embodied.scene.spec import Relation
 from skills.context import SkillContext
 from skills.grips import EDGE, EDGE_MIN_FRACTION, grip_frame, handle_frame
@@ -30,7 +31,7 @@ GRIP_ATTEMPTS = 2  # closings on a handle or edge; a finger that pushed the part
 def _handle_velocity(ctx: SkillContext, art: ArticulationBinding, site: int, sign: float) -> np.ndarray:
     """Direction the handle moves in when the joint turns in direction `sign`."""
     d = ctx.world.data
-    if art.kind == "slide":
+    if art.kind == JointKind.SLIDE:
         return sign * d.xaxis[art.joint_id]
     return sign * np.cross(d.xaxis[art.joint_id], d.site_xpos[site] - d.xanchor[art.joint_id])
 
@@ -39,12 +40,12 @@ def _joint_path(ctx: SkillContext, art: ArticulationBinding, q_from: float, q_to
     """Handle poses for joint values from q_from to q_to, spaced for HANDLE_SPEED."""
     d = ctx.world.data
     anchor, axis = d.xanchor[art.joint_id].copy(), d.xaxis[art.joint_id].copy()
-    radius = float(np.linalg.norm(np.cross(pos0 - anchor, axis))) if art.kind == "hinge" else 1.0
+    radius = float(np.linalg.norm(np.cross(pos0 - anchor, axis))) if art.kind == JointKind.HINGE else 1.0
     length = abs(q_to - q_from) * radius
     n = max(2, int(math.ceil(length / (HANDLE_SPEED * ctx.controller.config.control_dt))))
     for k in range(1, n + 1):
         q = q_from + (q_to - q_from) * k / n
-        if art.kind == "hinge":
+        if art.kind == JointKind.HINGE:
             rot = mink.SO3.exp(axis * (q - q_from)).as_matrix()
             yield q, anchor + rot @ (pos0 - anchor), rot @ rot0
         else:
@@ -84,7 +85,7 @@ def articulate(ctx: SkillContext, node: int, target_fraction: float, verb: str) 
                 stuck = failure
         _finish_opening(ctx, node, art, target_fraction, verb)
         return _stay_close(ctx, node, near_before)
-    strokes = CLOSE_STROKES if art.kind == "hinge" else 1
+    strokes = CLOSE_STROKES if art.kind == JointKind.HINGE else 1
     for stroke in range(strokes):
         before = art.open_fraction(d.qpos)
         try:
@@ -144,7 +145,7 @@ def _finish_opening(ctx: SkillContext, node: int, art: ArticulationBinding, targ
     taken again from where it stands: a leaf left half-way across the front of a cabinet blocks
     the floor the robot needs to reach inside. A failed extra stroke leaves the door as it was."""
     d, c = ctx.world.data, ctx.controller
-    if art.kind != "hinge" or art.open_fraction(d.qpos) >= target_fraction - OPEN_SHORTFALL or c.deadline - ctx.world.time < 20.0:
+    if art.kind != JointKind.HINGE or art.open_fraction(d.qpos) >= target_fraction - OPEN_SHORTFALL or c.deadline - ctx.world.time < 20.0:
         return
     try:
         _articulate_once(ctx, node, target_fraction, verb, detours=False)  # not worth a walk round the house
@@ -164,14 +165,14 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
     sites = [art.handle_site_id] + ([art.back_handle_site_id] if art.back_handle_site_id >= 0 else [])
     closing = target_fraction < art.open_fraction(d.qpos)
     opening = not closing
-    if closing and art.kind == "slide":
+    if closing and art.kind == JointKind.SLIDE:
         return push_drawer(ctx, node, art)
     if closing and art.double_acting:  # push it shut from the face that leads the motion
         q0 = float(d.qpos[art.qpos_adr]) - art.closed_q
         sites.sort(key=lambda s: -float(np.dot(_handle_velocity(ctx, art, s, -np.sign(q0)), handle_frame(ctx, art, s)[1][:, 0])))
     else:  # the handle whose face looks at the robot
         sites.sort(key=lambda s: -float(np.dot(base.xy - d.site_xpos[s][:2], -handle_frame(ctx, art, s)[1][:2, 0])))
-    vertical_hinge = art.kind == "hinge" and abs(float(d.xaxis[art.joint_id][2])) > 0.9
+    vertical_hinge = art.kind == JointKind.HINGE and abs(float(d.xaxis[art.joint_id][2])) > 0.9
     if closing and vertical_hinge and not art.double_acting and art.open_fraction(d.qpos) > EDGE_MIN_FRACTION:
         sites.append(EDGE)  # no room in front of the handle: pull the door shut by its edge
     m = ctx.world.model
@@ -235,7 +236,7 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
             float(np.sign(q_now - art.closed_q)) if abs(q_now - art.closed_q) > 0.05 else (1.0 if site == art.handle_site_id else -1.0)
         )
     q_goal = art.closed_q + direction * target_fraction * (art.open_q - art.closed_q)
-    lag_limit = LAG_LIMIT if art.kind == "hinge" else LAG_LIMIT / 4
+    lag_limit = LAG_LIMIT if art.kind == JointKind.HINGE else LAG_LIMIT / 4
     blocked = 0
     try:
         leaf = part_geoms - handle_geoms
@@ -268,7 +269,7 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
     # A free leaf stands just beside the hand that let it go, and the base that followed its arc
     # may be pressed up to it: the joint-space fold's fingers would swing it back part-way. The
     # base steps back from it first, and a hand still ahead of the base's front edge comes in straight.
-    if art.kind == "hinge":
+    if art.kind == JointKind.HINGE:
         back_off(ctx, LEAF_BACK_OFF, "retreat", leaving=frozenset({art.body_id}))
     fold_arm(ctx, pull_in_beyond=LEAF_PULL_IN)
     fraction = art.open_fraction(d.qpos)

@@ -18,6 +18,7 @@ from embodied.physics.world import World
 from embodied.scene.catalog import fixture_class
 from embodied.scene.draft import FACING, SceneDraft
 from embodied.scene.generator import generate_house
+from embodied.scene.geometry import JointKind
 from embodied.scene.spec import PLACEMENTS, Relation, SceneSpec
 from embodied.state.goals import GoalCondition
 from embodied.tasks.dataset import goal_fits
@@ -62,7 +63,7 @@ def prepare(world: World, trial: Trial) -> None:
     for node, kind, value in trial.joints:
         if kind == "articulation":
             art = idx.articulations[node][0]
-            if art.kind == "slide":  # a drawer pulled out carries its contents along (teleported joints do not)
+            if art.kind == JointKind.SLIDE:  # a drawer pulled out carries its contents along (teleported joints do not)
                 inside = [p for p in idx.props if (r := world.reader.placement_of(d, p)) is not None and r.body_id == art.body_id]
                 shift = d.xaxis[art.joint_id] * (value - float(d.qpos[art.qpos_adr]))
                 for p in inside:
@@ -449,7 +450,7 @@ def infeasible_trials(seed: int, rng: np.random.Generator) -> list[Trial]:
     props = _accessible_props(world)
     out: list[Trial] = []
     containers = [f for f in idx.articulations if "CONTAINERS" in idx.nodes[f].properties]
-    hinged = [f for f in containers if idx.articulations[f][0].kind == "hinge"]  # closing a drawer would leave its contents behind
+    hinged = [f for f in containers if idx.articulations[f][0].kind == JointKind.HINGE]  # closing a drawer would leave its contents behind
     inside = [(p, c) for p in idx.props for c in s.targets(p, Relation.INSIDE) if c in hinged]
     if inside:
         p, c = inside[int(rng.integers(len(inside)))]

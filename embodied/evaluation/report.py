@@ -18,6 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from embodied.episodes.config import Feedback, ReplanFrom  # noqa: E402
+
 
 def load_summaries(folder: Path) -> list[dict]:
     out = []
@@ -33,8 +35,8 @@ def load_summaries(folder: Path) -> list[dict]:
 
 
 def _label(s: dict) -> str:
-    fb = "" if s.get("feedback", "none") == "none" else f", {s['feedback']} K={s.get('max_corrections', 0)}"
-    if s.get("replan_from", "current") != "current":
+    fb = "" if s.get("feedback", Feedback.NONE) == Feedback.NONE else f", {s['feedback']} K={s.get('max_corrections', 0)}"
+    if s.get("replan_from", ReplanFrom.CURRENT) != ReplanFrom.CURRENT:
         fb += f", from {s['replan_from']}"
     return f"{s['planner']} ({s.get('mode', '?')}{fb})"
 
@@ -144,7 +146,9 @@ def write_report(folder: Path) -> Path:
              "| agreement |", "|---|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for s in sorted(summaries, key=lambda s: (s["planner"], s["split"], s.get("mode", ""))):
         agree = s.get("symbolic_physical_agreement")
-        fb = f"{s.get('feedback', 'none')} K={s.get('max_corrections', 0)}" + (f" {s['replan_from']}" if s.get("replan_from") else "")
+        fb = f"{s.get('feedback', Feedback.NONE)} K={s.get('max_corrections', 0)}" + (
+            f" {s['replan_from']}" if s.get("replan_from") else ""
+        )
         lines.append(f"| {s['planner']} | {s['split']} | {s.get('mode', '')} | {fb} | "
                      f"{s['episodes']} | {s['sr']:.3f} | {s['gcr']:.3f} | {s['exec']:.3f} | {_num(s.get('exec_lax'), 3)} | "
                      f"{s.get('wall_s_per_episode', 0):.1f} | {'' if agree is None else f'{agree:.3f}'} |")  # fmt: skip

@@ -11,6 +11,7 @@ from typing import Literal
 
 import numpy as np
 
+from embodied.scene.geometry import JointKind
 from embodied.scene.spec import Rect
 
 NodeKind = Literal["robot", "room", "floor", "door", "fixture", "prop"]
@@ -47,7 +48,7 @@ class ArticulationBinding:
 
     node_id: int
     name: str
-    kind: Literal["hinge", "slide"]
+    kind: JointKind
     joint_id: int
     qpos_adr: int
     dof_adr: int

@@ -25,7 +25,7 @@ from embodied.scene.bindings import (
     SwitchBinding,
 )
 from embodied.scene.catalog import DOOR_CLASS, fixture_class, prop_class
-from embodied.scene.geometry import Articulation, Box, FixtureGeometry
+from embodied.scene.geometry import Articulation, Box, FixtureGeometry, JointKind
 from embodied.scene.meshes import mesh_path
 from embodied.scene.regions import OPEN_FRACTION_INITIAL, ROOM_DOOR_OPEN_FRACTION, fixture_geometry, fixture_world_z, room_door_frame
 from embodied.scene.spec import DoorwaySpec, FixtureSpec, PropSpec, SceneSpec, yaw_to_quat
@@ -283,14 +283,14 @@ class _Builder:
         direction `open_sign` (-1 opens a double-acting room door the other way)."""
         for art in geom.articulations:
             part = body.add_body(name=f"{name}/{art.name}", pos=list(art.anchor))
-            jtype = mujoco.mjtJoint.mjJNT_HINGE if art.joint == "hinge" else mujoco.mjtJoint.mjJNT_SLIDE
-            friction = 0.6 if art.joint == "hinge" else 3.0
+            jtype = mujoco.mjtJoint.mjJNT_HINGE if art.joint == JointKind.HINGE else mujoco.mjtJoint.mjJNT_SLIDE
+            friction = 0.6 if art.joint == JointKind.HINGE else 3.0
             part.add_joint(
                 name=f"{name}/{art.name}",
                 type=jtype,
                 axis=list(art.axis),
                 range=list(art.range),
-                damping=1.5 if art.joint == "hinge" else 8.0,
+                damping=1.5 if art.joint == JointKind.HINGE else 8.0,
                 frictionloss=friction,
                 armature=0.05,
             )

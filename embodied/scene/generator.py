@@ -18,6 +18,7 @@ from shapely.geometry import Point, Polygon
 from shapely.ops import unary_union
 
 from embodied.scene.catalog import PROP_CLASSES, fixture_class
+from embodied.scene.geometry import JointKind
 from embodied.scene.layout import LayoutConfig, make_layout
 from embodied.scene.placement import PlacementConfig, free_spot
 from embodied.scene.regions import (
@@ -354,7 +355,7 @@ class _House:
     def front_depth(self, cls) -> float:
         """Free floor in front of a fixture: the approach depth, or more for a hinged door that
         swings out into the room (its length plus a passage around its tip)."""
-        doors = [a for a in cls.geometry().articulations if a.joint == "hinge"]
+        doors = [a for a in cls.geometry().articulations if a.joint == JointKind.HINGE]
         if not doors:
             return self.cfg.approach_depth
         return max(self.cfg.approach_depth, cls.size[0] + self.cfg.door_passage)

@@ -9,6 +9,7 @@ the joint anchor.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from enum import StrEnum
 from typing import Literal
 
 Vec3 = tuple[float, float, float]
@@ -61,12 +62,19 @@ class Interior:
         return self.center[2] - self.half[2]
 
 
+class JointKind(StrEnum):
+    """How an articulated part moves."""
+
+    HINGE = "hinge"  # a door, about an axis through `anchor`
+    SLIDE = "slide"  # a drawer, along `axis`
+
+
 @dataclass(frozen=True)
 class Articulation:
     """A hinged door or sliding drawer with a graspable handle. Closed at `range[0]`."""
 
     name: str
-    joint: Literal["hinge", "slide"]
+    joint: JointKind
     anchor: Vec3
     axis: Vec3
     range: tuple[float, float]
@@ -132,7 +140,7 @@ def mirror_geometry(g: FixtureGeometry) -> FixtureGeometry:
     door outwards; a slide axis becomes (-a_x, a_y, a_z)."""
 
     def art(a: Articulation) -> Articulation:
-        axis = (a.axis[0], -a.axis[1], -a.axis[2]) if a.joint == "hinge" else _flip(a.axis)
+        axis = (a.axis[0], -a.axis[1], -a.axis[2]) if a.joint == JointKind.HINGE else _flip(a.axis)
         return replace(
             a,
             anchor=_flip(a.anchor),

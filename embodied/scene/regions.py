@@ -16,7 +16,7 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry import box as shapely_box
 
 from embodied.scene.catalog import DOOR_CLASS, fixture_class, prop_class
-from embodied.scene.geometry import Articulation, FixtureGeometry, mirror_geometry
+from embodied.scene.geometry import Articulation, FixtureGeometry, JointKind, mirror_geometry
 from embodied.scene.spec import DoorwaySpec, FixtureSpec, SceneSpec, rotate_xy
 
 OPEN_FRACTION_INITIAL = 0.9  # joint travel of an initially OPEN fixture door or drawer: where the OPEN skill leaves one
@@ -87,7 +87,7 @@ def open_leaves(fx: FixtureSpec, fraction: float = OPEN_FRACTION_INITIAL) -> lis
     return [
         _leaf_segment(art, (fx.x, fx.y), fx.yaw, art.closed + fraction * (art.open - art.closed))
         for art in fixture_geometry(fx).articulations
-        if art.joint == "hinge"
+        if art.joint == JointKind.HINGE
     ]
 
 
@@ -164,7 +164,7 @@ def region_frame(scene: SceneSpec, node_id: int, name: str) -> RegionFrame:
                 if i.name != name:
                     continue
                 q = art.closed + OPEN_FRACTION_INITIAL * (art.open - art.closed) if "OPEN" in fx.states else art.closed
-                offset = np.array(art.anchor) + (np.array(art.axis) * q if art.joint == "slide" else 0.0)
+                offset = np.array(art.anchor) + (np.array(art.axis) * q if art.joint == JointKind.SLIDE else 0.0)
                 return _frame(node_id, name, "interior", base, fx.yaw, offset + np.array(i.center), np.array(i.half))
     p = next((p for p in scene.props if p.id == node_id), None)
     if p is not None and "SURFACES" in prop_class(p.class_name).properties and name == "top":

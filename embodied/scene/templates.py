@@ -17,6 +17,7 @@ from embodied.scene.geometry import (
     Cylinder,
     FixtureGeometry,
     Interior,
+    JointKind,
     Rocker,
     Surface,
     Vec3,
@@ -185,7 +186,7 @@ def _door(x0: float, x1: float, zb: float, zt: float, d: float, params: dict[str
     bar, mounts = _handle_bar((dw - params.get("handle_inset", 0.05), HANDLE_STANDOFF, handle_z), True, handle_len)
     return Articulation(
         name="door",
-        joint="hinge",
+        joint=JointKind.HINGE,
         anchor=(x0, 0.5 * d + 0.012, 0.0),
         axis=(0.0, 0.0, 1.0),
         range=(0.0, params.get("door_range", 1.6)),
@@ -220,7 +221,7 @@ def _drawer(w: float, d: float, za: float, z1: float, params: dict[str, Any]) ->
     bar, mounts = _handle_bar((0.0, y_front + 0.02 + HANDLE_STANDOFF, 0.5 * (zb + zt)), False, min(0.2, 0.6 * w))
     return Articulation(
         name="drawer",
-        joint="slide",
+        joint=JointKind.SLIDE,
         anchor=(0.0, 0.0, 0.0),
         axis=(0.0, 1.0, 0.0),
         range=(0.0, params.get("drawer_travel", 0.9) * depth),

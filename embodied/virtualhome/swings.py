@@ -14,6 +14,7 @@ from shapely.geometry import Point, Polygon
 from shapely.ops import unary_union
 
 from embodied.scene.generator import GeneratorConfig
+from embodied.scene.geometry import JointKind
 from embodied.scene.regions import fixture_footprint, fixture_geometry, open_leaves, room_door_leaf, room_polygon
 from embodied.scene.spec import FixtureSpec, SceneSpec, rotate_xy
 
@@ -61,7 +62,7 @@ def handles(fx: FixtureSpec) -> list[Point]:
     """World-xy centres of the handles of the fixture's hinged doors, closed."""
     out = []
     for art in fixture_geometry(fx).articulations:
-        if art.joint == "hinge":
+        if art.joint == JointKind.HINGE:
             dx, dy = rotate_xy(art.anchor[0] + art.handle.center[0], art.anchor[1] + art.handle.center[1], fx.yaw)
             out.append(Point(fx.x + dx, fx.y + dy))
     return out
