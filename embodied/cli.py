@@ -29,6 +29,7 @@ DEFAULT_SEED = 0
 
 
 VIRTUALHOME_SUITE = Path("runs/virtualhome")  # where `embodied virtualhome import` writes the task suite
+DATA_HELP = "the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)"
 
 
 def _use_virtualhome_data(data: str | None) -> Path:
@@ -385,10 +386,7 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="embodied", description="Physics-grounded household planning benchmark")
-    sub = parser.add_subparsers(dest="command", required=True)
-
+def _add_demo(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("demo", help="plan a task with the equilibrium planner, execute it physically, write report and video")
     p.add_argument("--task", default=DEMO_TASK)
     p.add_argument("--planner", default="equilibrium", help="equilibrium (the committed checkpoints), or oracle for the expert")
@@ -402,7 +400,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", choices=("fast", "quality"), default="fast")
     p.set_defaults(func=cmd_demo)
 
-    from embodied.bench import BENCHES
+
+def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     from embodied.episodes.config import FEEDBACK_MODES, REPLAN_MODES, Feedback, ReplanFrom
     from embodied.evaluation.parallel import BACKENDS
     from embodied.tasks.dataset import SPLITS
@@ -418,7 +417,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=Suite.PROCEDURAL.value,
         help=f"virtualhome: VirtualHome's programs in its apartments (the suite in --dataset, default {VIRTUALHOME_SUITE})",
     )
-    p.add_argument("--data", default=None, help="the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)")
+    p.add_argument("--data", default=None, help=DATA_HELP)
     p.add_argument("--symbolic", action="store_true", help="execute in the symbolic executor instead of physics")
     p.add_argument("--feedback", choices=FEEDBACK_MODES, default=Feedback.NONE.value, help="wm and env+wm need --world-model")
     p.add_argument("--max-corrections", type=int, default=0)
@@ -452,6 +451,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fresh", action="store_true", help="start over: move an existing episode log aside (.prev) instead of resuming it")
     p.set_defaults(func=cmd_evaluate)
 
+
+def _add_run(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("run", help="execute a script file (one line per action) on a task")
     p.add_argument("--task", required=True)
     p.add_argument("--plan", required=True, help="text file, one script line per line ('#' comments allowed)")
@@ -461,6 +462,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", default=None)
     p.set_defaults(func=cmd_run)
 
+
+def _add_tasks(sub: argparse._SubParsersAction) -> None:
+    from embodied.tasks.dataset import SPLITS
+
     p = sub.add_parser("tasks", help="list tasks")
     p.add_argument("action", choices=("list",))
     p.add_argument("--split", choices=SPLITS, default="train")
@@ -468,6 +473,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--verbose", "-v", action="store_true", help="also print descriptions and expert plans")
     p.set_defaults(func=cmd_tasks)
 
+
+def _add_train(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("train", help="train the language-model planner: supervised first, then the equilibrium rounds (planner)")
     p.add_argument(
         "stage",
@@ -500,20 +507,24 @@ def build_parser() -> argparse.ArgumentParser:
         f"(in --dataset, default {VIRTUALHOME_SUITE}, built there when missing); outputs default to runs/train/virtualhome/STAGE",
     )
     p.add_argument("--dataset", default=None, help="--suite virtualhome: the suite folder")
-    p.add_argument("--data", default=None, help="the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)")
+    p.add_argument("--data", default=None, help=DATA_HELP)
     p.set_defaults(func=cmd_train)
 
+
+def _add_dataset(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("dataset", help="build the task dataset")
     p.add_argument("action", choices=("build",))
     p.add_argument("--out", required=True)
     p.add_argument("--small", action="store_true", help="three scenes only (tests, quick looks)")
     p.set_defaults(func=cmd_dataset)
 
+
+def _add_render(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("render", help="render a labelled floor plan or a camera view of a house")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED)
     p.add_argument("--suite", choices=SUITES, default=Suite.PROCEDURAL.value)
     p.add_argument("--scene", type=int, default=None, help="--suite virtualhome: the apartment, 1 to 7")
-    p.add_argument("--data", default=None, help="the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)")
+    p.add_argument("--data", default=None, help=DATA_HELP)
     p.add_argument("--out", required=True)
     p.add_argument("--camera", default="floorplan", help="floorplan, overview, follow, robot/head or robot/wrist")
     p.add_argument("--preset", choices=("fast", "quality"), default="fast")
@@ -521,17 +532,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--height", type=int, default=480)
     p.set_defaults(func=cmd_render)
 
+
+def _add_virtualhome(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("virtualhome", help="import VirtualHome's apartments into physics and ground its programs as tasks")
     p.add_argument("action", choices=("import",))
-    p.add_argument("--data", default=None, help="the VirtualHome data directory (default: $VIRTUALHOME_DIR or ../shared/virtualhome)")
+    p.add_argument("--data", default=None, help=DATA_HELP)
     p.add_argument("--json", default=None, help="write the import report here")
     p.add_argument("--out", default=str(VIRTUALHOME_SUITE), help="folder for the task suite ({split}.jsonl and a data card)")
     p.set_defaults(func=cmd_virtualhome)
 
+
+def _add_state(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("state", help="print the symbolic state of a settled house")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED)
     p.add_argument("--json", help="also write the VirtualHome-style graph here")
     p.set_defaults(func=cmd_state)
+
+
+def _add_bench(sub: argparse._SubParsersAction) -> None:
+    from embodied.bench import BENCHES
 
     p = sub.add_parser("bench", help="benchmarks that write JSON figures")
     p.add_argument("target", choices=sorted(BENCHES))
@@ -543,6 +562,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--checkpoint", default=None,
                    help="bench world-model / feedback: the checkpoint folder (default: the committed one)")  # fmt: skip
     p.set_defaults(func=cmd_bench)
+
+
+SUBCOMMANDS = (
+    _add_demo,
+    _add_evaluate,
+    _add_run,
+    _add_tasks,
+    _add_train,
+    _add_dataset,
+    _add_render,
+    _add_virtualhome,
+    _add_state,
+    _add_bench,
+)  # in the order `embodied --help` lists them
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="embodied", description="Physics-grounded household planning benchmark")
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in SUBCOMMANDS:
+        add(sub)
     return parser
 
 
