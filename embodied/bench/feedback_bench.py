@@ -12,14 +12,13 @@ validation houses only, so a checkpoint can be chosen on it without touching a h
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from embodied.manifest import write_manifest
+from embodied.bench.results import write_bench
 from embodied.paths import ASSETS_DIR
 
 
@@ -99,8 +98,4 @@ def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | N
     if quick:
         cfg = replace(cfg, tasks=16, corrections=1, max_iters=3)
     result = {"config": asdict(cfg), **run(cfg)}
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=1) + "\n")
-    write_manifest(out.with_name(out.stem + ".manifest.json"), "bench feedback", cfg, None)
-    return result
+    return write_bench(out, "feedback", cfg, None, result, indent=1)

@@ -11,7 +11,6 @@ Needs `virtualhome==2.3.0` (`pip install --no-deps virtualhome==2.3.0`) and the 
 
 from __future__ import annotations
 
-import json
 import zlib
 from collections import Counter
 from dataclasses import dataclass, field
@@ -24,9 +23,9 @@ from embodied.bench.peer_classes import Disagreement
 from embodied.bench.peer_compare import Comparison, compare_plan
 from embodied.bench.peer_programs import grounded_programs, scene_graph, scene_state
 from embodied.bench.peer_report import print_table
+from embodied.bench.results import write_bench
 from embodied.errors import UsageError
 from embodied.execution.virtualhome_peer import load_evolving_graph, resources_dir
-from embodied.manifest import write_manifest
 from embodied.state.declared import declared_state
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, Corruption, corrupt
@@ -180,9 +179,6 @@ def main(quick: bool, out: Path, workers: int | None = None) -> dict:
     """The bench's entry point (`embodied.bench.BENCHES`); it runs in this process, so `workers` is unused."""
     cfg = PeerBenchConfig.quick() if quick else PeerBenchConfig()
     result = run_peer_bench(cfg)
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2) + "\n")
-    write_manifest(out.with_name(out.stem + ".manifest.json"), "bench peer", cfg, cfg.seed)
+    write_bench(out, "peer", cfg, cfg.seed, result)
     print_table(result)
     return result

@@ -17,13 +17,12 @@ markdown table beside it (`.md`) and SR against the corrections used (`.png`).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from embodied.bench.results import write_bench
 from embodied.episodes.config import EpisodeConfig, Feedback, ReplanFrom
 from embodied.evaluation.evaluate import EvalConfig, evaluate
-from embodied.manifest import write_manifest
 from embodied.paths import ASSETS_DIR
 
 LEARNED = ("supervised", "self-refine", "equilibrium")
@@ -169,10 +168,9 @@ def write_results(cfg: PlannersBenchConfig, rows: list[dict], out: Path) -> dict
     """`out` (JSON), the tables beside it (`.md`), SR against corrections for table (b) (`.png`) and the manifest."""
     result = {"config": {"dataset": cfg.dataset, "world_model": cfg.world_model, "episodes_per_split": cfg.episodes,
                          "corrections": cfg.corrections, "seed": cfg.seed}, "cells": rows}  # fmt: skip
-    out.write_text(json.dumps(result, indent=1) + "\n")
+    write_bench(out, "planners", cfg, cfg.seed, result, indent=1)
     out.with_suffix(".md").write_text(markdown(rows))
     plot_corrections([r for r in rows if r["table"] == "b"], out.with_suffix(".png"))
-    write_manifest(out.with_name(out.stem + ".manifest.json"), "bench planners", cfg, cfg.seed)
     return result
 
 

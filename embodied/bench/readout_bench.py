@@ -11,7 +11,6 @@ Mounted fixtures must read ON their host, free-standing ones ON nothing.
 
 from __future__ import annotations
 
-import json
 import time
 import zlib
 from collections import defaultdict
@@ -27,7 +26,7 @@ from tqdm import tqdm
 from embodied.bench.readout_cases import SceneCase, draft_case, scene_cases, with_props
 from embodied.bench.readout_spots import SpotConfig, SpotPlanner
 from embodied.bench.readout_truth import TruthReader, Verdict, readout_verdict, wake_forward
-from embodied.manifest import write_manifest
+from embodied.bench.results import write_bench
 from embodied.physics.world import World
 from embodied.scene.builder import build_scene
 from embodied.scene.catalog import FIXTURE_CLASSES
@@ -189,9 +188,6 @@ def main(quick: bool, out: Path, workers: int | None = None) -> dict:
     if workers:
         cfg = replace(cfg, workers=workers)
     result = run_readout_bench(cfg)
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2) + "\n")
-    write_manifest(out.with_name(out.stem + ".manifest.json"), "bench readout", cfg, cfg.seed)
-    plot(result, out.with_suffix(".png"))
+    write_bench(out, "readout", cfg, cfg.seed, result)
+    plot(result, Path(out).with_suffix(".png"))
     return result

@@ -21,6 +21,7 @@ import numpy as np
 from scipy.stats import binomtest
 from tqdm import tqdm
 
+from embodied.bench.results import write_bench
 from embodied.bench.skill_trials import (
     FEASIBLE_BUCKETS,
     MOTION_CHECKS,
@@ -31,7 +32,6 @@ from embodied.bench.skill_trials import (
     load_scene,
     prepare,
 )
-from embodied.manifest import write_manifest
 from embodied.physics.world import World
 from embodied.render.video import VideoRecorder
 from skills.executor import SkillExecutor
@@ -246,6 +246,4 @@ def main(quick: bool, out: Path, workers: int | None = None, fresh: tuple[int, i
         cfg = replace(cfg, workers=workers)
     out = Path(out)
     result = run_skills_bench(cfg, out)
-    out.write_text(json.dumps(result, indent=2) + "\n")
-    write_manifest(out.with_name(out.stem + ".manifest.json"), "bench skills", cfg, list(cfg.seeds))
-    return result
+    return write_bench(out, "skills", cfg, list(cfg.seeds), result)

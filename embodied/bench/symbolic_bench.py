@@ -8,7 +8,6 @@ planning times are reported as mean / median / p95, with the fraction of plans t
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,8 +15,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from embodied.bench.results import write_bench
 from embodied.execution.symbolic import SymbolicExecutor
-from embodied.manifest import write_manifest
 from embodied.script.actions import to_action
 from embodied.script.parser import parse_line
 from embodied.state.declared import declared_state
@@ -70,8 +69,4 @@ def main(quick: bool, out: Path, workers: int | None = None) -> dict:
     """The bench's entry point (`embodied.bench.BENCHES`); it runs in this process, so `workers` is unused."""
     cfg = SymbolicBenchConfig.quick() if quick else SymbolicBenchConfig()
     result = run_symbolic_bench(cfg)
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2) + "\n")
-    write_manifest(out.with_name(out.stem + ".manifest.json"), "bench symbolic", cfg, None)
-    return result
+    return write_bench(out, "symbolic", cfg, None, result)

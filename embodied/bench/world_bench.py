@@ -9,7 +9,6 @@ in an empty room, and offscreen rendering with the fast preset from the follow c
 
 from __future__ import annotations
 
-import json
 import math
 import statistics
 import time
@@ -20,7 +19,7 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from embodied.manifest import write_manifest
+from embodied.bench.results import write_bench
 from embodied.physics.world import World
 from embodied.render.renderer import RenderConfig, SceneRenderer
 from embodied.scene.builder import CompiledScene, PhysicsConfig, build_scene
@@ -130,8 +129,4 @@ def main(quick: bool, out: Path, workers: int | None = None) -> dict:
     """The bench's entry point (`embodied.bench.BENCHES`); it runs in this process, so `workers` is unused."""
     cfg = WorldBenchConfig.quick() if quick else WorldBenchConfig()
     result = run_world_bench(cfg)
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2) + "\n")
-    write_manifest(out.with_name(out.stem + ".manifest.json"), "bench world", cfg, list(cfg.seeds))
-    return result
+    return write_bench(out, "world", cfg, list(cfg.seeds), result)

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from embodied.bench.results import write_bench
 from embodied.bench.verdict_bar import bar_sweep, judged_plans, lowest, validation_rows
 from embodied.execution.outcome import PlanEnd
-from embodied.manifest import write_manifest
 from embodied.paths import ASSETS_DIR
 from embodied.tasks.dataset import check_fresh, split_tasks
 from embodied.tasks.spec import TaskSpec
@@ -175,9 +175,6 @@ def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | N
     if model.role.judges_steps:
         validation = validation_rows(model, cfg.validation_tasks, cfg.corruptions, cfg.seed)
         result["verdict_bars"] = {"held_out": bar_sweep(sym), "validation": bar_sweep(validation)}
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result | {"rows": sym + phys}, indent=1) + "\n")
-    plot(result | {"rows": sym + phys}, out.with_suffix(".png"))
-    write_manifest(out.with_name(out.stem + ".manifest.json"), "bench world-model", cfg, cfg.seed)
+    write_bench(out, "world-model", cfg, cfg.seed, result | {"rows": sym + phys}, indent=1)
+    plot(result | {"rows": sym + phys}, Path(out).with_suffix(".png"))
     return result
