@@ -5,6 +5,7 @@ or is back within the CLOSED threshold (CLOSE); BLOCKED when the joint stops fol
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import mink
 import numpy as np
@@ -16,7 +17,7 @@ from skills.context import SkillContext
 from skills.grips import EDGE, EDGE_MIN_FRACTION, grip_frame, handle_frame
 from skills.ik import se3
 from skills.locomotion import walk_to_object
-from skills.motion import back_off, fold_arm, position_for, reach, transfer
+from skills.motion import ReachRequest, back_off, fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
 HANDLE_SPEED = 0.15  # m/s of the handle along its path
@@ -155,18 +156,42 @@ def _finish_opening(ctx: SkillContext, node: int, art: ArticulationBinding, targ
         fold_arm(ctx)
 
 
+@dataclass(frozen=True)
+class _Grip:
+    """Where the hand takes a part: the site (a handle, or EDGE), its grip frame, the pre-grasp point
+    (world, m) and the geoms the fingers may touch."""
+
+    site: int
+    pos: np.ndarray  # (3,)
+    rot: np.ndarray  # (3, 3)
+    pre: np.ndarray  # (3,)
+    touch: frozenset[int]
+
+
 def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb: str, detours: bool = True) -> None:
     """One stroke: grasp a handle, move it along the joint's path towards `target_fraction`, let go.
-    Without `detours` the handle is only driven to from base poses within DETOUR_LIMIT."""
-    idx = ctx.world.scene.index
-    art = idx.articulations[node][0]
-    c, d = ctx.controller, ctx.world.data
+    Without `detours` the handle is only driven to from base poses within DETOUR_LIMIT. Five
+    phases: choose the handle, reach it, close on it, drive the joint, let go and check."""
+    art = ctx.world.scene.index.articulations[node][0]
+    d = ctx.world.data
     base = ctx.base_pose()
     sites = [art.handle_site_id] + ([art.back_handle_site_id] if art.back_handle_site_id >= 0 else [])
     closing = target_fraction < art.open_fraction(d.qpos)
-    opening = not closing
     if closing and art.kind == JointKind.SLIDE:
         return push_drawer(ctx, node, art)
+    m = ctx.world.model
+    part_geoms = frozenset(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == art.body_id)
+    handle_geoms = frozenset(g for g in part_geoms if "handle" in (m.geom(g).name or ""))
+    grip = _reach_handle(ctx, node, art, _grip_sites(ctx, art, sites, base, closing), part_geoms, handle_geoms, detours)
+    grip = _close_on(ctx, art, grip)
+    _drive_joint(ctx, art, grip, target_fraction, verb, not closing, part_geoms, handle_geoms)
+    _let_go_and_check(ctx, art, grip, closing)
+
+
+def _grip_sites(ctx: SkillContext, art: ArticulationBinding, sites: list[int], base, closing: bool) -> list[int]:
+    """The sites to take the part by, best first: the handle whose face looks at the robot (a
+    double-acting door being closed: the face that leads the motion), and a door's edge last."""
+    d = ctx.world.data
     if closing and art.double_acting:  # push it shut from the face that leads the motion
         q0 = float(d.qpos[art.qpos_adr]) - art.closed_q
         sites.sort(key=lambda s: -float(np.dot(_handle_velocity(ctx, art, s, -np.sign(q0)), handle_frame(ctx, art, s)[1][:, 0])))
@@ -175,9 +200,13 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
     vertical_hinge = art.kind == JointKind.HINGE and abs(float(d.xaxis[art.joint_id][2])) > 0.9
     if closing and vertical_hinge and not art.double_acting and art.open_fraction(d.qpos) > EDGE_MIN_FRACTION:
         sites.append(EDGE)  # no room in front of the handle: pull the door shut by its edge
-    m = ctx.world.model
-    part_geoms = frozenset(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == art.body_id)
-    handle_geoms = frozenset(g for g in part_geoms if "handle" in (m.geom(g).name or ""))
+    return sites
+
+
+def _reach_handle(ctx: SkillContext, node: int, art: ArticulationBinding, sites: list[int], part_geoms: frozenset[int],
+                  handle_geoms: frozenset[int], detours: bool) -> _Grip:  # fmt: skip
+    """Drive to a base pose from which the arm reaches the first site it can, and bring the hand to
+    its pre-grasp point. UNREACHABLE when no site can be reached."""
     # The handle on the other face when there is no room at the first (the grasp holds either way);
     # first without long detours (the other face of a room door may be a walk round the house away).
     attempts = [(site, limit) for limit in ((DETOUR_LIMIT, math.inf) if detours else (DETOUR_LIMIT,)) for site in sites]
@@ -194,17 +223,25 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
             return [se3(p - r[:, 0] * ctx.config.pregrasp_offset, r), se3(p, r)]
 
         try:
-            position_for(ctx, handle_poses, lo, hi, near=pos, avoid=touch,
-                         what="the handle of {0}", host=node, facing=-rot[:, 0], max_path=limit)  # fmt: skip
+            position_for(ctx, ReachRequest(handle_poses, lo, hi, near=pos, avoid=touch,
+                         what="the handle of {0}", host=node, facing=-rot[:, 0], max_path=limit))  # fmt: skip
             _wait_at_rest(ctx, art)
             pos, rot = grip_frame(ctx, art, site)
             pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
             transfer(ctx, se3(pre, rot), "approach", near=pos, avoid=touch, fingers=0.04)
-            break
+            return _Grip(site, pos, rot, pre, touch)
         except SkillFailure as failure:  # no base pose, or the arm got stuck on its way: the next site
             if failure.kind is not FailureKind.UNREACHABLE or k == len(attempts) - 1:
                 raise
             fold_arm(ctx)
+    raise AssertionError("a part always has a handle to try")
+
+
+def _close_on(ctx: SkillContext, art: ArticulationBinding, grip: _Grip) -> _Grip:
+    """Close the fingers on the site from its pre-grasp point, aiming again where the part came to
+    rest after a finger pushed it; GRASP_FAILED after GRIP_ATTEMPTS. The grip as finally taken."""
+    c = ctx.controller
+    site, touch, pre = grip.site, grip.touch, grip.pre
     _wait_at_rest(ctx, art)
     pos, rot = grip_frame(ctx, art, site)  # the leaf may have been nudged on the way
     if float(np.linalg.norm(pos - rot[:, 0] * ctx.config.pregrasp_offset - pre)) > 0.01:
@@ -227,6 +264,15 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
         pos, rot = grip_frame(ctx, art, site)
         pre = pos - rot[:, 0] * ctx.config.pregrasp_offset
         reach(ctx, se3(pre, rot), "approach", near=pos, avoid=touch)
+    return _Grip(site, pos, rot, pre, touch)
+
+
+def _drive_joint(ctx: SkillContext, art: ArticulationBinding, grip: _Grip, target_fraction: float, verb: str, opening: bool,
+                 part_geoms: frozenset[int], handle_geoms: frozenset[int]) -> None:  # fmt: skip
+    """Move the gripped part along its joint's path towards `target_fraction`, the base following;
+    BLOCKED when it lags its reference for 0.6 s short of open enough. The hand opens at the end."""
+    c, d = ctx.controller, ctx.world.data
+    pos, rot, site = grip.pos, grip.rot, grip.site
     weld = ctx.attach(art.body_id) if ctx.config.assisted_grasp else -1
     ctx.ik.base_free = ctx.static_base_free()  # the leaf moves: the base window keeps off walls and furniture only
     q_now = float(d.qpos[art.qpos_adr])
@@ -264,6 +310,12 @@ def _articulate_once(ctx: SkillContext, node: int, target_fraction: float, verb:
             ctx.detach(weld)
         c.command_fingers(0.04)
         c.hold(0.25, "release")
+
+
+def _let_go_and_check(ctx: SkillContext, art: ArticulationBinding, grip: _Grip, closing: bool) -> None:
+    """Take the hand off the part and fold the arm; BLOCKED when the part did not end where it should."""
+    idx, d = ctx.world.scene.index, ctx.world.data
+    opening, touch = not closing, grip.touch
     pos_after, rot_after = d.site_xpos[idx.robot.grasp_site_id].copy(), d.site_xmat[idx.robot.grasp_site_id].reshape(3, 3).copy()
     _let_go(ctx, pos_after, rot_after, touch)
     # A free leaf stands just beside the hand that let it go, and the base that followed its arc
@@ -303,8 +355,8 @@ def push_drawer(ctx: SkillContext, node: int, art: ArticulationBinding) -> None:
     pre = site - x * 0.1
     front = frozenset(g for g in range(m.ngeom) if int(m.geom_bodyid[g]) == art.body_id)
     c.command_fingers(0.0)
-    position_for(ctx, [se3(pre, rot), se3(site, rot)], contact[:2] - 0.15, contact[:2] + 0.15, near=contact, avoid=front,
-                 what="the front of {0}", host=node, facing=axis)  # fmt: skip
+    position_for(ctx, ReachRequest([se3(pre, rot), se3(site, rot)], contact[:2] - 0.15, contact[:2] + 0.15, near=contact, avoid=front,
+                 what="the front of {0}", host=node, facing=axis))  # fmt: skip
     transfer(ctx, se3(pre, rot), "approach", near=contact, avoid=front, fingers=0.0)
     reach(ctx, se3(site, rot), "push", speed=ctx.config.fine_speed, near=contact, avoid=front, tolerance=0.02, track_tolerance=0.04)
     travel = float(d.qpos[art.qpos_adr] - art.closed_q) + 0.01  # a centimetre past shut: the stop holds it

@@ -22,7 +22,7 @@ from embodied.state.readout import world_aabb
 from skills.context import HeldObject, SkillContext
 from skills.control import FINGER_OPEN
 from skills.ik import se3
-from skills.motion import back_out, fold_arm, position_for, reach, transfer
+from skills.motion import ReachRequest, back_out, fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
 TIP_BEYOND_SITE = 0.039  # m from the grasp site to the fingertips, along the gripper's x axis
@@ -431,7 +431,7 @@ def _position_to_grasp(
             return [p.entry, p.pre, p.pinch]
 
         try:
-            position_for(ctx, targets, lo[:2], hi[:2], near=near, avoid=here.avoid, host=host, exclude=exclude)
+            position_for(ctx, ReachRequest(targets, lo[:2], hi[:2], near=near, avoid=here.avoid, host=host, exclude=exclude))
             return mode, near
         except SkillFailure as failure:
             if failure.kind is not FailureKind.UNREACHABLE or k == len(modes) - 1:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 
 import mink
 import numpy as np
@@ -316,24 +317,9 @@ def site_error(ctx: SkillContext, target: mink.SE3) -> float:
     return float(np.linalg.norm(site - target.translation()))
 
 
-def position_for(
-    ctx: SkillContext,
-    targets,
-    lo: np.ndarray,
-    hi: np.ndarray,
-    *,
-    near: np.ndarray,
-    avoid: frozenset[int] = frozenset(),
-    orientation: bool = True,
-    what: str = "{0}",
-    host: int | None = None,
-    max_candidates: int = 12,
-    facing: np.ndarray | None = None,
-    facing_margin: float = 0.15,
-    exclude: tuple[np.ndarray, ...] = (),
-    max_path: float = math.inf,
-) -> list[np.ndarray]:
-    """Make sure IK can reach every target: from here, or after driving to a better base pose.
+@dataclasses.dataclass(frozen=True)
+class ReachRequest:
+    """What `position_for` must make reachable, and where the robot may stand for it.
 
     `lo`, `hi` bound (world xy) the furniture the robot works at; candidate base poses face it.
     `targets` is a list of gripper poses, or a function of the base's xy position returning one
@@ -341,8 +327,29 @@ def position_for(
     base at least `facing_margin` (m) on that side of `near` (in front of a handle's face).
     Base positions within 0.2 m of one in `exclude` (where an earlier attempt failed) are skipped,
     and so are those more than `max_path` (m) of driving away.
-    Returns the IK joint solutions for the targets from the final base pose.
     """
+
+    targets: list | Callable[[np.ndarray], list]  # gripper poses, or a function of the base's (2,) xy giving them
+    lo: np.ndarray  # (2,) world xy, m
+    hi: np.ndarray  # (2,) world xy, m
+    near: np.ndarray  # (3,) the point worked at, world, m
+    avoid: frozenset[int] = frozenset()  # geoms the arm may touch
+    orientation: bool = True  # IK matches the gripper's orientation too
+    what: str = "{0}"  # how the failure sentence names what was out of reach
+    host: int | None = None  # the furniture worked at (its front is preferred; the sentence names it)
+    max_candidates: int = 12  # base poses tried
+    facing: np.ndarray | None = None
+    facing_margin: float = 0.15  # m
+    exclude: tuple[np.ndarray, ...] = ()
+    max_path: float = math.inf  # m
+
+
+def position_for(ctx: SkillContext, request: ReachRequest) -> list[np.ndarray]:
+    """Make sure IK can reach every target of `request`: from here, or after driving to a better
+    base pose. Returns the IK joint solutions for the targets from the final base pose."""
+    r = request
+    targets, lo, hi, near, avoid, orientation, host = r.targets, r.lo, r.hi, r.near, r.avoid, r.orientation, r.host
+    facing, facing_margin, exclude, max_path = r.facing, r.facing_margin, r.exclude, r.max_path
     c, ik = ctx.controller, ctx.ik
     q = c.q()
 
@@ -371,7 +378,7 @@ def position_for(
     # Comfortable reach first, then (furniture is used from its front) poses in front; a pose at the
     # edge of the arm's reach is still tried when nothing nearer is free: IK decides.
     poses.sort(key=lambda p: (not _comfortable(p.xy, near), front is not None and float(np.dot(p.xy - center, front)) <= half))
-    for pose in poses[:max_candidates]:
+    for pose in poses[: r.max_candidates]:
         trial = q.copy()
         trial[0:3] = (pose.x, pose.y, q[2] + wrap(pose.yaw - q[2]))
         for j, v in posture.items():
@@ -388,4 +395,4 @@ def position_for(
             if solutions:
                 return _settle_base(ctx, solutions)
     where = f" from any base pose near {{node:{host}}}" if host is not None else ""
-    raise SkillFailure(FailureKind.UNREACHABLE, "plan", f"the arm cannot reach {what}{where}")
+    raise SkillFailure(FailureKind.UNREACHABLE, "plan", f"the arm cannot reach {r.what}{where}")

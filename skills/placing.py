@@ -20,7 +20,7 @@ from skills.context import SkillContext
 from skills.control import FINGER_OPEN
 from skills.grasping import ceiling_of, drop_held, front_rotation, host_bounds, host_top_near, outside, support_geoms, top_rotation
 from skills.ik import se3
-from skills.motion import back_out, fold_arm, position_for, reach, transfer
+from skills.motion import ReachRequest, back_out, fold_arm, position_for, reach, transfer
 from skills.results import FailureKind, SkillFailure
 
 PLACE_CLEARANCE = 0.02  # m between a placed object and its neighbours
@@ -293,7 +293,9 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
         near = poses["place"].translation()
         host = target if idx.nodes[target].kind == "fixture" else None
         try:
-            drop = _position_to_place(ctx, spot, site, held, lo, hi, near, avoid, host)
+            drop = _position_to_place(
+                ctx, spot, site, held, ReachRequest((), lo[:2], hi[:2], near=near, avoid=avoid, what="{1}", host=host)
+            )
         except SkillFailure as failure:
             last = failure
             continue
@@ -339,8 +341,9 @@ def place(ctx: SkillContext, target: int, relation: str, region_name: str | None
     raise last
 
 
-def _position_to_place(ctx: SkillContext, spot: Spot, site, held: HeldGeometry, lo, hi, near, avoid, host: int | None) -> float:
-    """Drive to a base pose from which the arm can lower the object onto `spot`; returns the
+def _position_to_place(ctx: SkillContext, spot: Spot, site, held: HeldGeometry, where: ReachRequest) -> float:
+    """Drive to a base pose from which the arm can lower the object onto `spot` (`where`: the
+    furniture and what the arm may touch; its targets are the place poses); returns the
     release height (m above the support). In an interior a little higher release is tried too:
     the floor of a low appliance can lie just beyond the arm's reach from above."""
     drops = DROP_HEIGHTS if spot.region.kind == "interior" else DROP_HEIGHTS[:1]
@@ -350,8 +353,8 @@ def _position_to_place(ctx: SkillContext, spot: Spot, site, held: HeldGeometry, 
         drops = (*drops, max(drops[-1], rim + BASIN_RELEASE_ABOVE_RIM))
     for k, drop in enumerate(drops):
         try:
-            position_for(ctx, lambda xy, drop=drop: _listed(_place_poses(ctx, spot, site, held, xy, drop)), lo[:2], hi[:2], near=near,
-                         avoid=avoid, what="{1}", host=host)  # fmt: skip
+            targets = lambda xy, drop=drop: _listed(_place_poses(ctx, spot, site, held, xy, drop))  # noqa: E731
+            position_for(ctx, dataclasses.replace(where, targets=targets))
             return drop
         except SkillFailure as failure:
             if failure.kind is not FailureKind.UNREACHABLE or k == len(drops) - 1:
@@ -554,7 +557,9 @@ def _wipe_at(
     lo, hi = host_bounds(ctx, target, [])
     avoid = support_geoms(ctx, target, spot.position[2])
     near = poses["place"].translation()
-    position_for(ctx, lambda xy: _listed(_place_poses(ctx, spot, site, held, xy)), lo[:2], hi[:2], near=near, avoid=avoid, host=target)
+    position_for(
+        ctx, ReachRequest(lambda xy: _listed(_place_poses(ctx, spot, site, held, xy)), lo[:2], hi[:2], near=near, avoid=avoid, host=target)
+    )
     poses = _place_poses(ctx, spot, site, held)
     held_body, touched = idx.props[ctx.held.node_id].body_id, False
     try:

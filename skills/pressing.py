@@ -9,7 +9,7 @@ from embodied.state.readout import world_aabb
 from skills.context import SkillContext
 from skills.grasping import TIP_BEYOND_SITE, front_rotation, grasp_mode, host_bounds, outside, support_geoms, top_rotation
 from skills.ik import se3
-from skills.motion import fold_arm, position_for, reach, transfer
+from skills.motion import ReachRequest, fold_arm, position_for, reach, transfer
 from skills.postconditions import robot_touches
 from skills.results import FailureKind, SkillFailure
 
@@ -34,8 +34,8 @@ def press_switch(ctx: SkillContext, node: int, on: bool) -> None:
     geoms = frozenset({sw.geom_id})
     c.command_fingers(0.0)
     half = 0.1 + 0.3 * np.abs(normal[[1, 0]])  # base poses around the switch, and to either side of it along its face
-    position_for(ctx, [se3(pre, rot), se3(pressed[0], rot)], point[:2] - half, point[:2] + half, near=point, avoid=geoms,
-                 what="the switch of {0}", host=node, facing=normal, facing_margin=-0.05)  # beside the face will do  # fmt: skip
+    position_for(ctx, ReachRequest([se3(pre, rot), se3(pressed[0], rot)], point[:2] - half, point[:2] + half, near=point, avoid=geoms,
+                 what="the switch of {0}", host=node, facing=normal, facing_margin=-0.05))  # beside the face will do  # fmt: skip
     transfer(ctx, se3(pre, rot), "approach", near=point, avoid=geoms, fingers=0.0)
     for target in pressed:  # press again, deeper, if the rocker did not flip (pressed at an angle from beside the face)
         reach(ctx, se3(target, rot), "press", speed=ctx.config.fine_speed, near=point, avoid=geoms, tolerance=0.02, track_tolerance=0.03)
@@ -99,7 +99,9 @@ def touch(ctx: SkillContext, node: int, shove: float = 0.0) -> None:
         entry = outside(pre, xy, host_lo, host_hi) if host is not None and host != node else pre
         return toward, rot, point, se3(entry, rot), se3(pre, rot), se3(contact, rot)
 
-    position_for(ctx, lambda xy: list(poses(xy)[3:]), host_lo[:2], host_hi[:2], near=center, avoid=avoid, what="{0}", host=host)
+    position_for(
+        ctx, ReachRequest(lambda xy: list(poses(xy)[3:]), host_lo[:2], host_hi[:2], near=center, avoid=avoid, what="{0}", host=host)
+    )
     toward, rot, plan_near, entry, pre, contact_pose = poses(ctx.base_pose().xy)
     contact = contact_pose.translation()
     transfer(ctx, entry, "approach", near=plan_near, avoid=avoid, fingers=0.0)

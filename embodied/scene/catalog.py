@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from embodied.scene.geometry import RGBA, FixtureGeometry, Vec3
-from embodied.scene.templates import TEMPLATES
+from embodied.scene.templates import TEMPLATES, CabinetParams, Closure, ControlStrip
 
 Placement = Literal["wall", "center", "mounted"]
 
@@ -35,7 +35,7 @@ class FixtureClass:
     size: Vec3
     placement: Placement
     rgba: RGBA
-    params: dict[str, Any] = field(default_factory=dict)
+    params: dict[str, Any] | CabinetParams = field(default_factory=dict)  # the template's parameters
     mount_hosts: tuple[str, ...] = ()
     aliases: tuple[str, ...] = ()
     mount_front: bool = False  # mounted at the host's front edge (its switch or interior is used), else at the back
@@ -176,7 +176,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.75, 0.7, 1.75),
             "wall",
             WHITE,
-            {"closure": "door", "levels": 3, "plinth": 0.05, "top_surface": False, "handle_z": 1.05},
+            CabinetParams(closure=Closure.DOOR, levels=3, plinth=0.05, top_surface=False, handle_z=1.05),
             aliases=("freezer",),
         ),
         FixtureClass(
@@ -187,7 +187,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.8, 0.55, 0.86),
             "wall",
             LIGHT_WOOD,
-            {"closure": "door", "levels": 1, "plinth": 0.1, "top_rgba": COUNTER_TOP},
+            CabinetParams(closure=Closure.DOOR, levels=1, plinth=0.1, top_rgba=COUNTER_TOP),
             aliases=("kitchencabinets", "kitchen_cabinet", "cupboard"),
         ),
         FixtureClass(
@@ -210,7 +210,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.76, 0.65, 0.9),
             "wall",
             STEEL,
-            {"closure": "door", "levels": 1, "control": "top", "burners": True, "top_rgba": BLACK},
+            CabinetParams(closure=Closure.DOOR, levels=1, control=ControlStrip.TOP, burners=True, top_rgba=BLACK),
             aliases=("oven",),
         ),
         FixtureClass(
@@ -221,7 +221,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.6, 0.6, 0.86),
             "wall",
             WHITE,
-            {"closure": "door", "levels": 1, "plinth": 0.1, "control": "top", "top_surface": False},
+            CabinetParams(closure=Closure.DOOR, levels=1, plinth=0.1, control=ControlStrip.TOP, top_surface=False),
         ),
         FixtureClass(
             "washingmachine",
@@ -232,7 +232,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             "wall",
             WHITE,
             # a front loader's drum sits well above the floor
-            {"closure": "door", "levels": 1, "plinth": 0.22, "control": "top", "top_surface": False},
+            CabinetParams(closure=Closure.DOOR, levels=1, plinth=0.22, control=ControlStrip.TOP, top_surface=False),
             aliases=("washing_machine",),
         ),
         FixtureClass(
@@ -243,7 +243,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.5, 0.38, 0.3),
             "mounted",
             (0.85, 0.85, 0.87, 1.0),
-            {"closure": "door", "levels": 1, "plinth": 0.0, "control": "right", "top_surface": False},
+            CabinetParams(closure=Closure.DOOR, levels=1, plinth=0.0, control=ControlStrip.RIGHT, top_surface=False),
             mount_hosts=("kitchencounter", "kitchencabinet"),
         ),
         FixtureClass(
@@ -292,7 +292,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.9, 0.35, 1.6),
             "wall",
             WOOD,
-            {"closure": "none", "levels": 3, "plinth": 0.05, "top_surface": False},
+            CabinetParams(closure=Closure.OPEN, levels=3, plinth=0.05, top_surface=False),
         ),
         FixtureClass(
             "sofa",
@@ -338,7 +338,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.48, 0.42, 0.56),
             "wall",
             WOOD,
-            {"closure": "drawer", "drawer_height": 0.13},
+            CabinetParams(closure=Closure.DRAWER, drawer_height=0.13),
         ),
         FixtureClass(
             "tablelamp",
@@ -373,7 +373,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (0.6, 0.4, 0.8),
             "wall",
             WHITE,
-            {"closure": "door", "levels": 1, "plinth": 0.1},
+            CabinetParams(closure=Closure.DOOR, levels=1, plinth=0.1),
             aliases=("bathroom_cabinet",),
         ),
         FixtureClass(
@@ -395,7 +395,7 @@ FIXTURE_CLASSES: dict[str, FixtureClass] = {
             (1.0, 0.6, 2.0),
             "wall",
             LIGHT_WOOD,
-            {"closure": "door", "levels": 3, "plinth": 0.05, "top_surface": False, "handle_z": 1.05},
+            CabinetParams(closure=Closure.DOOR, levels=3, plinth=0.05, top_surface=False, handle_z=1.05),
             aliases=("wardrobe",),
         ),
         FixtureClass(

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
+from enum import StrEnum
 from typing import Any
 
 from embodied.scene.geometry import (
     HANDLE_RGBA,
+    RGBA,
     Articulation,
     Box,
     Cylinder,
@@ -76,32 +78,59 @@ def table(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
     return FixtureGeometry(size, tuple(boxes), surfaces=(surface,))
 
 
-def cabinet(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
-    """A carcass with an open front, shelf levels and an optional door, drawer and rocker switch.
+class Closure(StrEnum):
+    """What closes a cabinet's front."""
 
-    Parameters: `closure` ('door' | 'drawer' | 'none'), `levels` (interior shelf levels),
-    `plinth` (m), `top_surface` (bool), `control` (None | 'top' | 'right': a control strip with a
-    rocker switch), `drawer_height` (m), `handle_z` (m, door handle height cap), `top_rgba`.
-    """
+    DOOR = "door"  # hinged on the left edge of the opening, swinging outwards
+    DRAWER = "drawer"  # one drawer at the top of the front, a closed base below it
+    OPEN = "none"  # open shelves
+
+
+class ControlStrip(StrEnum):
+    """Where a cabinet's control strip (with a rocker switch) sits."""
+
+    TOP = "top"  # across the front, below the top slab (a stove, a microwave)
+    RIGHT = "right"  # a column at the right of the front (a washing machine)
+
+
+@dataclasses.dataclass(frozen=True)
+class CabinetParams:
+    """The shape of a `cabinet`: its front, shelf levels, control strip and door or drawer (lengths in m)."""
+
+    closure: Closure = Closure.DOOR
+    levels: int = 1  # interior shelf levels
+    plinth: float = 0.06
+    top_surface: bool = True  # the top is a support surface
+    control: ControlStrip | None = None
+    strip: float = 0.1  # height of a TOP control strip
+    strip_width: float | None = None  # width of a RIGHT control strip (None: 0.3 of the cabinet's width)
+    drawer_height: float = 0.18
+    drawer_travel: float = 0.9  # of the drawer's depth
+    handle_z: float = 1.05  # the door handle's height cap
+    handle_inset: float = 0.05  # the door handle's distance from the free edge
+    door_range: float = 1.6  # rad
+    top_rgba: RGBA | None = None
+    burners: bool = False  # four burner rings on the top
+
+
+def cabinet(size: Vec3, params: CabinetParams) -> FixtureGeometry:
+    """A carcass with an open front, shelf levels and an optional door, drawer and rocker switch."""
+    p = params
     w, d, h = size
-    closure = params.get("closure", "door")
-    levels = int(params.get("levels", 1))
-    plinth = params.get("plinth", 0.06)
-    control = params.get("control")
-    strip = params.get("strip", 0.1)
+    closure, levels, plinth, control, strip = p.closure, p.levels, p.plinth, p.control, p.strip
     t = WALL
 
     # Open region of the front: x in [x0, x1], z in [z0, z1].
     x0, x1 = -0.5 * w, 0.5 * w
     z0, z1 = plinth + t, h - t
-    if control == "top":
+    if control is ControlStrip.TOP:
         z1 = h - strip
-    if control == "right":
-        x1 = 0.5 * w - params.get("strip_width", 0.3 * w)
+    if control is ControlStrip.RIGHT:
+        x1 = 0.5 * w - (p.strip_width if p.strip_width is not None else 0.3 * w)
 
     boxes: list[Box] = [
         Box("bottom", (0.0, 0.0, plinth + 0.5 * t), (0.5 * w, 0.5 * d, 0.5 * t)),
-        Box("top", (0.0, 0.0, h - 0.5 * t), (0.5 * w, 0.5 * d, 0.5 * t), params.get("top_rgba")),
+        Box("top", (0.0, 0.0, h - 0.5 * t), (0.5 * w, 0.5 * d, 0.5 * t), p.top_rgba),
         Box("side_left", (-0.5 * w + 0.5 * t, 0.0, 0.5 * (plinth + h)), (0.5 * t, 0.5 * d, 0.5 * (h - plinth))),
         Box("side_right", (0.5 * w - 0.5 * t, 0.0, 0.5 * (plinth + h)), (0.5 * t, 0.5 * d, 0.5 * (h - plinth))),
         Box("back", (0.0, -0.5 * d + 0.5 * t, 0.5 * (plinth + h)), (0.5 * w - t, 0.5 * t, 0.5 * (h - plinth))),
@@ -110,13 +139,13 @@ def cabinet(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
         boxes.append(Box("plinth", (0.0, -0.02, 0.5 * plinth), (0.5 * w - 0.02, 0.5 * d - 0.02, 0.5 * plinth), DARK))
 
     rocker = None
-    if control == "top":
+    if control is ControlStrip.TOP:
         boxes.append(
             Box("control_strip", (0.0, 0.5 * d - 0.5 * t, 0.5 * (z1 + t + h - t)), (0.5 * w - t, 0.5 * t, 0.5 * (h - z1 - 2 * t)), DARK)
         )
         boxes.append(Box("strip_floor", (0.0, 0.0, z1 + 0.5 * t), (0.5 * w - t, 0.5 * d - t, 0.5 * t)))
         rocker = Rocker((0.2 * w, 0.5 * d + 0.012, 0.5 * (z1 + h - t)))  # mid-strip, below the top slab
-    elif control == "right":
+    elif control is ControlStrip.RIGHT:
         xs = 0.5 * (x1 + 0.5 * w)
         boxes.append(Box("divider", (x1 + 0.5 * t, 0.0, 0.5 * (z0 + z1)), (0.5 * t, 0.5 * d - t, 0.5 * (z1 - z0))))
         boxes.append(
@@ -125,19 +154,19 @@ def cabinet(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
         rocker = Rocker((xs, 0.5 * d + 0.012, 0.5 * (z0 + z1)))
 
     inner_x0 = x0 + t + GAP
-    inner_x1 = (x1 - GAP) if control == "right" else (x1 - t - GAP)
+    inner_x1 = (x1 - GAP) if control is ControlStrip.RIGHT else (x1 - t - GAP)
     inner_y0 = -0.5 * d + t + GAP
     inner_y1 = 0.5 * d - GAP
 
     interiors: list[Interior] = []
     articulations: list[Articulation] = []
 
-    if closure == "drawer":
-        dz = params.get("drawer_height", 0.18)
+    if closure is Closure.DRAWER:
+        dz = p.drawer_height
         za = z1 - dz  # divider between the drawer section and the closed base below it
         boxes.append(Box("divider", (0.0, 0.0, za - 0.5 * t), (0.5 * w - t, 0.5 * d - t, 0.5 * t)))
         boxes.append(Box("front_panel", (0.0, 0.5 * d - 0.5 * t, 0.5 * (z0 + za - t)), (0.5 * w - t, 0.5 * t, 0.5 * (za - t - z0))))
-        articulations.append(_drawer(w, d, za, z1, params))
+        articulations.append(_drawer(w, d, za, z1, p.drawer_travel))
     else:
         span = (z1 - z0) / levels
         for k in range(levels):
@@ -158,46 +187,47 @@ def cabinet(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
                     (0.5 * (inner_x1 - inner_x0), 0.5 * (inner_y1 - inner_y0), 0.5 * (ceiling - floor)),
                 )
             )
-        if closure == "door":
-            door_top = z1 if control == "top" else h
-            articulations.append(_door(x0, x1, plinth, door_top, d, params))
+        if closure is Closure.DOOR:
+            door_top = z1 if control is ControlStrip.TOP else h
+            articulations.append(_door(x0, x1, plinth, door_top, d, p.handle_z, p.handle_inset, p.door_range))
 
     surfaces: tuple[Surface, ...] = ()
-    if params.get("top_surface", True):
+    if p.top_surface:
         surfaces = (Surface("top", (0.0, 0.0, h), (0.5 * w - 0.02, 0.5 * d - 0.02)),)
     decorations = (
         tuple(
             Cylinder(f"burner{i}", (sx * 0.18 * w, sy * 0.2 * d, h + 0.002), 0.075, 0.002, DARK)
             for i, (sx, sy) in enumerate(((-1, -1), (1, -1), (-1, 1), (1, 1)))
         )
-        if params.get("burners")
+        if p.burners
         else ()
     )
     return FixtureGeometry(size, tuple(boxes), surfaces, tuple(interiors), tuple(articulations), rocker, decorations)
 
 
-def _door(x0: float, x1: float, zb: float, zt: float, d: float, params: dict[str, Any]) -> Articulation:
-    """A door panel hinged on the left edge of the opening; it swings outwards (towards +y)."""
+def _door(x0: float, x1: float, zb: float, zt: float, d: float, handle_z: float, handle_inset: float, door_range: float) -> Articulation:
+    """A door panel hinged on the left edge of the opening; it swings outwards (towards +y) through
+    `door_range` (rad); its handle `handle_inset` (m) from the free edge, at most `handle_z` (m) high."""
     dw = x1 - x0
     zc = 0.5 * (zb + zt)
     panel = Box("panel", (0.5 * dw, 0.0, zc), (0.5 * dw - GAP, 0.01, 0.5 * (zt - zb) - GAP))
-    handle_z = min(zc, params.get("handle_z", 1.05)) if (zt - zb) > 0.5 else zc
+    handle_z = min(zc, handle_z) if (zt - zb) > 0.5 else zc
     handle_len = min(0.22, 0.6 * (zt - zb))
-    bar, mounts = _handle_bar((dw - params.get("handle_inset", 0.05), HANDLE_STANDOFF, handle_z), True, handle_len)
+    bar, mounts = _handle_bar((dw - handle_inset, HANDLE_STANDOFF, handle_z), True, handle_len)
     return Articulation(
         name="door",
         joint=JointKind.HINGE,
         anchor=(x0, 0.5 * d + 0.012, 0.0),
         axis=(0.0, 0.0, 1.0),
-        range=(0.0, params.get("door_range", 1.6)),
+        range=(0.0, door_range),
         boxes=(panel, *mounts),
         handle=bar,
         handle_orientation="vertical",
     )
 
 
-def _drawer(w: float, d: float, za: float, z1: float, params: dict[str, Any]) -> Articulation:
-    """A drawer in the section za..z1 of the carcass front; it slides out along +y."""
+def _drawer(w: float, d: float, za: float, z1: float, travel: float) -> Articulation:
+    """A drawer in the section za..z1 of the carcass front; it slides out along +y, `travel` of its depth."""
     t = WALL
     ix = 0.5 * w - t - 2 * GAP  # drawer box outer half width
     y_back = -0.5 * d + t + 0.01
@@ -224,7 +254,7 @@ def _drawer(w: float, d: float, za: float, z1: float, params: dict[str, Any]) ->
         joint=JointKind.SLIDE,
         anchor=(0.0, 0.0, 0.0),
         axis=(0.0, 1.0, 0.0),
-        range=(0.0, params.get("drawer_travel", 0.9) * depth),
+        range=(0.0, travel * depth),
         boxes=(*boxes, *(Box(m.name, (m.center[0], m.center[1] + 0.02, m.center[2]), m.half, m.rgba) for m in mounts)),
         handle=Box(bar.name, bar.center, bar.half, bar.rgba),
         handle_orientation="horizontal",
@@ -291,7 +321,7 @@ def block(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
 def door_leaf(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
     """A room door: an empty carcass with one hinged leaf (used by doorways, not by the catalog)."""
     w, d, h = size
-    leaf = _door(-0.5 * w, 0.5 * w, 0.01, h, 0.0, {"handle_z": 1.0, "door_range": params.get("door_range", 1.6), "handle_inset": 0.16})
+    leaf = _door(-0.5 * w, 0.5 * w, 0.01, h, 0.0, handle_z=1.0, handle_inset=0.16, door_range=params.get("door_range", 1.6))
     # A second handle on the far face, so the door can be worked from either room.
     hc = leaf.handle.center
     back, mounts = _handle_bar((hc[0], -HANDLE_STANDOFF, hc[2]), True, 2 * leaf.handle.half[2])
@@ -307,7 +337,7 @@ def door_leaf(size: Vec3, params: dict[str, Any]) -> FixtureGeometry:
     return FixtureGeometry(size, (), articulations=(leaf,))
 
 
-Template = Callable[[Vec3, dict[str, Any]], FixtureGeometry]
+Template = Callable[[Vec3, Any], FixtureGeometry]  # (size, the class's params: a dict; a cabinet's, CabinetParams)
 TEMPLATES: dict[str, Template] = {
     "table": table,
     "cabinet": cabinet,
