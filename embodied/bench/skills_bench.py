@@ -2,7 +2,7 @@
 infeasible ones, simulation speed and the IK share, plus a captioned MP4 per skill.
 
 Trials run in worker processes, one house per task; every trial starts from a reset house with
-its joint edits and base pose applied (`skill_trials.prepare`). A feasible trial succeeds when the
+its joint edits and base pose applied (`skill_trials.prepare`; drawn by `trial_draws`). A feasible trial succeeds when the
 skill reports success and its postcondition holds in physics; an infeasible trial is correct when
 the reported `FailureKind` is the expected one.
 """
@@ -22,16 +22,8 @@ from scipy.stats import binomtest
 from tqdm import tqdm
 
 from embodied.bench.results import write_bench
-from embodied.bench.skill_trials import (
-    FEASIBLE_BUCKETS,
-    MOTION_CHECKS,
-    Trial,
-    check,
-    feasible_trials,
-    infeasible_trials,
-    load_scene,
-    prepare,
-)
+from embodied.bench.skill_trials import FEASIBLE_BUCKETS, MOTION_CHECKS, Trial, check, load_scene, prepare
+from embodied.bench.trial_draws import feasible_trials, infeasible_trials
 from embodied.physics.world import World
 from embodied.render.video import VideoRecorder
 from skills.executor import SkillExecutor
