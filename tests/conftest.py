@@ -29,7 +29,7 @@ def kitchen_draft() -> SceneDraft:
     return draft
 
 
-# ---- VirtualHome's own executor and data (tests/test_peer.py, from_graph on its scenes) -------
+# ---- VirtualHome's own executor and data (tests/execution/test_peer.py, from_graph on its scenes) -------
 VIRTUALHOME_PIN = "virtualhome==2.3.0"  # only simulation/evolving_graph is used; its pins are old, so --no-deps
 
 

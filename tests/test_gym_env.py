@@ -6,8 +6,7 @@ from gymnasium.utils.env_checker import check_env
 
 import embodied.gym_env  # noqa: F401  (registers the environment)
 from embodied.gym_env import ENV_ID, HouseholdTextEnv
-from tests.test_episodes import kitchen_task
-from tests.test_skills import SPEC
+from tests.support.kitchen import SPEC, kitchen_task
 
 
 def test_expert_plan_earns_the_reward():

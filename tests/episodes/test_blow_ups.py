@@ -17,8 +17,7 @@ from embodied.physics.world import World
 from skills.actions import Action
 from skills.executor import SkillExecutor
 from skills.results import FailureKind
-from tests.test_episodes import ScriptedPlanner, kitchen_task
-from tests.test_skills import IDS, SPEC
+from tests.support.kitchen import IDS, SPEC, ScriptedPlanner, kitchen_task
 
 
 def _prop_qpos(world: World, node: int) -> int:

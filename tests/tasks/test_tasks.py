@@ -15,7 +15,7 @@ from embodied.tasks.dataset import SPLITS, DatasetConfig, build_dataset, load_sp
 from embodied.tasks.pddl import NoPlanError, expert_plan
 from embodied.tasks.spec import TaskSpec, task_scene
 from embodied.tasks.templates import TEMPLATES
-from tests.test_skills import IDS, SPEC
+from tests.support.kitchen import IDS, SPEC
 
 SCENES = range(0, 12)
 

@@ -14,7 +14,7 @@ from embodied.state.symbolic import SymbolicState
 from planner.base import PlannerInput, PlanTrace
 from planner.world_models import SymbolicWorldModel, make_world_model
 from skills.actions import Action
-from tests.test_episodes import SPEC, ScriptedPlanner, kitchen_task
+from tests.support.kitchen import SPEC, ScriptedPlanner, kitchen_task
 
 START = declared_state(SPEC)
 

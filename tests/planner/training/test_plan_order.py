@@ -6,8 +6,8 @@ import numpy as np
 from planner.lm.roles import Role
 from planner.training.examples import Example
 from planner.training.plan_order import OrderedTargets, blocks, in_id_order
-from tests.test_planner_lm import GRAPH
-from tests.test_skills import IDS
+from tests.support.kitchen import IDS
+from tests.support.tiny_lm import GRAPH
 
 APPLE, CUP, CABINET, FRIDGE = IDS["apple"], IDS["cup"], IDS["cabinet"], IDS["fridge"]
 assert CUP < APPLE  # the scene's ids, which the tests below rely on
@@ -19,14 +19,14 @@ def _move(obj: str, oid: int, host: str, hid: int, open_first: bool = False) -> 
             f"[PUTIN] <{obj}> ({oid}) <{host}> ({hid})")  # fmt: skip
 
 
-def _example(plan: tuple[str, ...], host: int) -> Example:
+def tiny_example(plan: tuple[str, ...], host: int) -> Example:
     goal = (("INSIDE", APPLE, host), ("INSIDE", CUP, host))
     return Example("two-things", "Put away", "Put the apple and the cup away.", GRAPH, plan, goal=goal)
 
 
 def test_objects_moved_one_at_a_time_are_reordered_by_id():
     apple_first = _move("apple", APPLE, "kitchencabinet", CABINET) + _move("cup", CUP, "kitchencabinet", CABINET)
-    e = _example(apple_first, CABINET)
+    e = tiny_example(apple_first, CABINET)
     assert e.outcome(apple_first).sentence is None
     assert [b.object_id for b in blocks(apple_first)] == [APPLE, CUP]
     ordered = in_id_order(e)
@@ -57,5 +57,5 @@ def test_ordered_targets_order_before_the_next_augment_sees_the_example():
     apple_first = _move("apple", APPLE, "kitchencabinet", CABINET) + _move("cup", CUP, "kitchencabinet", CABINET)
     seen = []
     augment = OrderedTargets(lambda e, rng: seen.append(e.target) or e)
-    out = augment(_example(apple_first, CABINET), np.random.default_rng(0))
+    out = augment(tiny_example(apple_first, CABINET), np.random.default_rng(0))
     assert seen == [out.target] and blocks(out.target)[0].object_id == CUP

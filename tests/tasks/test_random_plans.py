@@ -11,7 +11,7 @@ from embodied.tasks.pddl import EXPERT_VERBS
 from embodied.tasks.random_plans import draw_step, random_plan, step_candidates, with_inserted_steps
 from planner.lm.roles import Role
 from planner.training.world_model import WorldModelConfig, world_model_examples
-from tests.test_planner_lm import GRAPH, PLAN, _example
+from tests.support.tiny_lm import GRAPH, PLAN, tiny_example
 
 
 def _start() -> SymbolicState:
@@ -59,12 +59,12 @@ def test_inserted_steps_keep_the_expert_plan_in_order_and_can_break_it():
         assert len(PLAN) + 1 <= len(plan) <= len(PLAN) + 2  # none inserted after a step that fails
         rest = iter(plan)
         assert all(line in rest for line in PLAN)  # a subsequence
-        outcomes.add(_example().outcome(plan).kind)
+        outcomes.add(tiny_example().outcome(plan).kind)
     assert "success" in outcomes and len(outcomes) > 1
 
 
 def test_world_model_examples_add_inserted_and_random_plans_with_the_executors_labels():
-    e = _example(goal=(("INSIDE", *_goal_nodes()),))
+    e = tiny_example(goal=(("INSIDE", *_goal_nodes()),))
     cfg = WorldModelConfig(corruptions=2, corruption_kinds=(Corruption.REPEAT_STEP, Corruption.DROP_STEP), inserted=2, random_plans=3)
     examples = world_model_examples([e], cfg, pairs=[], seed=0)
     assert len(examples) == 1 + 2 + 2 + 3 and all(x.role is Role.STEP_WORLD_MODEL for x in examples)
@@ -77,7 +77,7 @@ def test_world_model_examples_add_inserted_and_random_plans_with_the_executors_l
 
 
 def _goal_nodes() -> tuple[int, int]:
-    from tests.test_episodes import kitchen_task
+    from tests.support.kitchen import kitchen_task
 
     (goal,) = kitchen_task().goal
     return goal.node, goal.target

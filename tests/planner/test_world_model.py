@@ -12,17 +12,11 @@ from planner.lm.text import OUTCOME_HEADER, STEP_OK
 from planner.lm.world_model import canonical_kind
 from planner.training.examples import IGNORE, collate, encode
 from planner.training.world_model import WorldModelConfig, outcome_example, world_model_examples
-from tests.test_planner_lm import GRAPH, PLAN, TINY, _example, _fit
-
-
-def _goal_example():
-    from tests.test_episodes import kitchen_task
-
-    return _example(goal=tuple((g.relation, g.node, g.target) for g in kitchen_task().goal))
+from tests.support.tiny_lm import GRAPH, PLAN, TINY, dropped, fit_steps, goal_example
 
 
 def test_examples_are_labelled_by_the_symbolic_executor():
-    e = _goal_example()
+    e = goal_example()
     cfg = WorldModelConfig(corruptions=3, inserted=0, random_plans=0, role=Role.WORLD_MODEL)
     examples = world_model_examples([e], cfg, pairs=[{"task_id": e.task_id, "plan": list(PLAN[:-1]), "depth": 0}], seed=0)
     assert len(examples) == 5 and all(x.role is Role.WORLD_MODEL for x in examples)
@@ -35,13 +29,9 @@ def test_examples_are_labelled_by_the_symbolic_executor():
     assert "The plan:\n" + "\n".join(PLAN) + "\nThe outcome:\n" in prompt and "Feedback from past executions" not in prompt
 
 
-def _dropped(plan: tuple[str, ...], i: int) -> tuple[str, ...]:
-    return plan[:i] + plan[i + 1 :]
-
-
 def test_a_step_world_model_example_says_ok_after_each_step_that_runs_and_stops_at_the_failing_one():
-    e = _goal_example()
-    broken = _dropped(PLAN, 1)  # without the GRAB, the PUTIN fails
+    e = goal_example()
+    broken = dropped(PLAN, 1)  # without the GRAB, the PUTIN fails
     trace = e.outcome(broken)
     assert trace.step is not None and trace.sentence.startswith(broken[trace.step])
     x = outcome_example(e, broken, trace, Role.STEP_WORLD_MODEL)
@@ -57,7 +47,7 @@ def test_a_step_world_model_example_says_ok_after_each_step_that_runs_and_stops_
 def test_a_step_world_model_learns_only_its_verdicts():
     from planner.lm.tokenizer import PlanTokenizer
 
-    e = _goal_example()
+    e = goal_example()
     x = outcome_example(e, PLAN, e.outcome(PLAN), Role.STEP_WORLD_MODEL)
     tok = PlanTokenizer.train([x.text(3)], min_frequency=1)
     enc = encode(x, tok, 3)
@@ -75,12 +65,12 @@ def test_a_step_world_model_fitted_to_two_plans_finds_the_failing_step(tmp_path,
     from planner.lm.tokenizer import PlanTokenizer
     from planner.lm.world_model import LearnedWorldModel
 
-    e = _goal_example()
-    broken = _dropped(PLAN, 1)
+    e = goal_example()
+    broken = dropped(PLAN, 1)
     examples = [outcome_example(e, p, e.outcome(p), role) for p in (PLAN, broken)]
     tok = PlanTokenizer.train([x.text(3) for x in examples], min_frequency=1)
     model = build_model(TINY, tok, seed=0)
-    _fit(model, collate([encode(x, tok, 3) for x in examples], tok.pad_id), steps=150)
+    fit_steps(model, collate([encode(x, tok, 3) for x in examples], tok.pad_id), steps=150)
     save_checkpoint(tmp_path / "wm", model, tok, {"role": role.value, "ids": "raw"})
     wm = LearnedWorldModel(tmp_path / "wm")
     assert wm.outcome(e.title, e.description, e.graph, list(PLAN)) == ("success", None)
@@ -153,7 +143,7 @@ def test_the_validation_sample_is_spread_evenly_and_refuses_an_empty_one():
 
 
 def test_the_bench_judges_the_expert_plan_and_its_seeded_corruptions():
-    e = _goal_example()
+    e = goal_example()
     plans = judged_plans(e, 2, np.random.default_rng(0))
     assert plans[0] == e.target and len(plans) == 3 and all(p != e.target for p in plans[1:])
     assert plans == judged_plans(e, 2, np.random.default_rng(0))  # same seed, same sample
@@ -162,7 +152,7 @@ def test_the_bench_judges_the_expert_plan_and_its_seeded_corruptions():
 def test_the_bench_samples_every_template_of_a_split_in_turn():
     from dataclasses import replace
 
-    from tests.test_episodes import kitchen_task
+    from tests.support.kitchen import kitchen_task
 
     base = kitchen_task()
     counts = {"close_doors": 5, "make_coffee": 1, "tidy": 3}  # ids sort by template: the first 4 by id are all close_doors

@@ -10,7 +10,7 @@ from embodied.state.symbolic import SymbolicState
 from skills.actions import Action
 from skills.results import FailureKind
 from skills.verbs import VERBS
-from tests.test_skills import CANONICAL, IDS, MOTION_CHECKED, ROBOT, SPEC
+from tests.support.kitchen import CANONICAL, IDS, MOTION_CHECKED, ROBOT, SPEC
 
 
 class _View:

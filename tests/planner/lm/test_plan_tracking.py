@@ -7,8 +7,7 @@ from planner.lm.text import STEP_OK
 from planner.training.examples import IGNORE, collate, encode
 from planner.training.world_model import outcome_example
 from skills.verbs import VERBS
-from tests.test_planner_lm import PLAN
-from tests.test_world_model import _dropped, _goal_example
+from tests.support.tiny_lm import PLAN, dropped, goal_example
 
 
 def test_every_verb_is_placed_in_exactly_one_tracking_set():
@@ -35,8 +34,8 @@ def test_claimed_states_follow_walks_grabs_and_put_downs():
 def test_a_tracked_example_reads_the_claimed_state_after_each_ok_and_learns_only_its_verdicts():
     from planner.lm.tokenizer import PlanTokenizer
 
-    e = _goal_example()
-    broken = _dropped(PLAN, 1)
+    e = goal_example()
+    broken = dropped(PLAN, 1)
     trace = e.outcome(broken)
     x = outcome_example(e, broken, trace, Role.TRACKED_STEP_WORLD_MODEL)
     states = claimed_states(broken)

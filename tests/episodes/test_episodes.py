@@ -6,38 +6,8 @@ import imageio.v3 as iio
 import pytest
 
 from embodied.episodes.runner import EpisodeConfig, run_episode, symbolic_verdict
-from embodied.scene.spec import SceneKind
-from embodied.state.declared import declared_state
-from embodied.state.goals import GoalCondition
-from embodied.tasks.pddl import expert_plan
-from embodied.tasks.spec import SceneRef, TaskSpec
-from planner.base import PlannerInput
 from planner.oracle import OraclePlanner
-from tests.test_skills import IDS, SPEC
-
-
-def kitchen_task() -> TaskSpec:
-    goal = (GoalCondition("INSIDE", IDS["apple"], IDS["cabinet"]),)
-    state = declared_state(SPEC)
-    names = {n: s.class_name for n, s in state.nodes.items()}
-    plan = tuple(a.script(names) for a in expert_plan(state, goal))
-    scene = SceneRef(SceneKind.MANUAL, 0, SPEC.name)
-    return TaskSpec("apple_to_cabinet", "Put the apple away", "Put the apple in the kitchen cabinet.", "manual", scene, goal,
-                    expert_plan=plan, split="test")  # fmt: skip
-
-
-class ScriptedPlanner:
-    """Returns the given plans in turn, recording what it was shown."""
-
-    name = "scripted"
-
-    def __init__(self, *plans):
-        self.plans, self.inputs = list(plans), []
-
-    def plan(self, inp: PlannerInput) -> list[str]:
-        self.inputs.append(inp)
-        return self.plans[min(len(self.inputs) - 1, len(self.plans) - 1)]
-
+from tests.support.kitchen import IDS, SPEC, ScriptedPlanner, kitchen_task
 
 SYMBOLIC = EpisodeConfig(symbolic=True)
 

@@ -17,7 +17,7 @@ from embodied.tasks.corrupt import Corruption, corrupt
 from embodied.tasks.dataset import DatasetConfig, iter_tasks
 from embodied.tasks.spec import TaskSpec, task_scene
 from skills.actions import Action
-from tests.test_skills import IDS, ROBOT, SPEC
+from tests.support.kitchen import IDS, ROBOT, SPEC
 
 TASKS = 8  # held-out tasks of the small dataset: 8 expert plans and 48 corrupted ones, a few seconds
 FIRST_FAILURE_FLOOR = 0.93  # measured 47 / 48 on these plans (the one miss: a HAND_NOT_CHECKED CLOSE)

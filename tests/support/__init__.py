@@ -1,0 +1,1 @@
+"""What several test modules share: scenes, tasks and tiny models (fixtures live in conftest.py)."""
