@@ -5,7 +5,7 @@
 The model learns (task, scene, Null feedback, Null draft) -> the expert plan, with the loss on the
 target tokens only. A share of the examples (`drafts`, see `planner.training.drafts`) get the expert plan or
 a corruption of it as the draft, so that the expert plan is a fixed point of the model. Ids are
-those of `ids` (`planner.lm.id_schemes`: by default renamed by class), drawn at random (`data.relabel`)
+those of `ids` (`planner.lm.id_schemes`: by default renamed by class), drawn at random (`examples.relabel`)
 with probability `relabel`. The run writes its checkpoint folder (weights, tokenizer, manifest
 with the resolved config, seed, data card and versions), `loss.json` and `loss.png`. The same config
 and seed give the same weights.
