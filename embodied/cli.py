@@ -116,18 +116,18 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from planner.registry import make_planner
     from planner.world_models import make_world_model
 
+    task = _find_task(args.task)
+    planner = make_planner(args.planner)  # a typo is refused before any physics runs
+    learned = args.planner != "oracle"  # the oracle needs no world model: its plan is the expert's
+    world_model = make_world_model(args.world_model) if learned else None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    task = _find_task(args.task)
     print(f"task {task.id}: {task.title}. {task.description}")
     world = World.from_spec(task_scene(task))
     world.settle(1.0)
     render_floor_plan(world.scene, world.data, out / "floorplan.png")
     with SceneRenderer(world.model, RenderConfig(640, 480, args.preset)) as r:
         iio.imwrite(out / "overview.png", r.render(world.data, "overview"))
-    planner = make_planner(args.planner)
-    learned = args.planner != "oracle"  # the oracle needs no world model: its plan is the expert's
-    world_model = make_world_model(args.world_model) if learned else None
     cfg = EpisodeConfig(feedback=Feedback.ENV_WM if learned else Feedback.ENV, max_corrections=args.max_corrections)
     record = run_episode(task, planner, cfg, video=out / "episode.mp4", world_model=world_model)
     _print_episode(record)
@@ -174,7 +174,9 @@ def _print_episode(record: dict) -> None:
     for g in record["goal"]:
         print(f"  goal {'met    ' if g['holds'] else 'NOT met'}: {g['condition']}")
     if "ended_because" in record:
-        print(f"  ended because: {record['ended_because']}")
+        from embodied.episodes.ending import ended_sentence
+
+        print(f"  ended ({record['ended_because']}): {ended_sentence(record)}")
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
@@ -278,6 +280,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     if args.suite != Suite.VIRTUALHOME and (args.dataset or args.data):
         raise UsageError("--dataset and --data name the VirtualHome suite and data: give them with --suite virtualhome")
     runs = Path("runs/train/virtualhome" if args.suite == Suite.VIRTUALHOME else "runs/train")
+    if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():  # before minutes of building data
+        raise UsageError(f"--out {args.out} is a file; give a folder for the checkpoint")
     if args.stage == "all":
         root = Path(args.out or (runs if args.suite == Suite.VIRTUALHOME else ASSETS_DIR / "checkpoints"))
         first = _train_supervised(args, runs / "supervised-first")

@@ -28,8 +28,8 @@ from gymnasium.error import ResetNeeded
 from embodied.episodes.backends import make_backend
 from embodied.episodes.metrics import goal_condition_rate
 from embodied.scene.spec import SceneSpec
-from embodied.script.actions import to_action
-from embodied.script.parser import ParseIssue, ScriptLine, parse_line
+from embodied.script.actions import parse_action
+from embodied.script.parser import ParseIssue
 from embodied.tasks.spec import TaskSpec
 
 ENV_ID = "embodied/Household-v0"
@@ -94,8 +94,7 @@ class HouseholdTextEnv(gym.Env):
         if self.task is None or self.backend is None or self.ended:
             raise ResetNeeded("the episode has ended (or never started); call reset() before step()")
         self.steps += 1
-        parsed = parse_line(str(action))
-        act = to_action(parsed) if isinstance(parsed, ScriptLine) else parsed
+        act = parse_action(str(action))
         if isinstance(act, ParseIssue):
             info: dict[str, Any] = {"success": False, "kind": "INVALID_ARGUMENT", "message": act.message}
         else:

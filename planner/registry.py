@@ -41,7 +41,7 @@ PLANNERS: dict[str, Callable[[PlannerOptions], Planner]] = {
 
 def make_planner(name: str, options: PlannerOptions | None = None) -> Planner:
     if name not in PLANNERS:
-        raise KeyError(f"unknown planner {name!r}; valid planners: {', '.join(sorted(PLANNERS))}")
+        raise UsageError(f"unknown planner {name!r}; valid planners: {', '.join(sorted(PLANNERS))}")
     return PLANNERS[name](options or PlannerOptions())
 
 

@@ -9,8 +9,10 @@ so a closed loop (`--feedback wm`, `env+wm`) can refine a plan before it runs. R
   bound a learned world model is compared with (the "oracle world model" of reports). It knows
   no physics: a skill that fails in MuJoCo (a missed grasp) is predicted to succeed.
 
-The learned world model (trained with `embodied train`) is loaded from its checkpoint folder by
-`load_checkpoint`, the one hook to fill when it arrives. Nothing here imports MuJoCo.
+- `learned`: the committed learned world model (`assets/checkpoints/world-model`; the name
+  episode records give every learned world model). Any other is given by its checkpoint folder
+  (`embodied train world-model --out DIR`), loaded by `load_checkpoint`; torch is imported only
+  then. Nothing here imports MuJoCo.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from pathlib import Path
 
 from embodied.errors import UsageError
 from embodied.execution.outcome import plan_outcome
+from embodied.paths import ASSETS_DIR
 from embodied.state.goals import goal_from_rows
 from embodied.state.symbolic import SymbolicState
 from planner.base import PlannerInput, WorldModel
@@ -37,8 +40,14 @@ class SymbolicWorldModel:
         return plan_outcome(SymbolicState.from_graph(inp.scene_graph), goal, plan).sentence
 
 
+def committed_world_model() -> WorldModel:
+    """The committed learned world model (`assets/checkpoints/world-model`), by the name episodes record it under."""
+    return load_checkpoint(ASSETS_DIR / "checkpoints" / "world-model")
+
+
 WORLD_MODELS: dict[str, Callable[[], WorldModel]] = {
     "symbolic": SymbolicWorldModel,
+    "learned": committed_world_model,  # what `LearnedWorldModel.name` records; any other learned one: its folder
 }
 
 

@@ -162,16 +162,21 @@ def iter_tasks(cfg: DatasetConfig, splits: tuple[str, ...] = SPLITS) -> Iterator
         seeds, names = plan[split]
         for seed in seeds:
             for name in names:
-                goals = set()
-                for k in range(cfg.tasks_per_pair):
-                    task = make_task(TEMPLATES[name], seed, k, split, cfg)
-                    if isinstance(task, TaskSpec) and task.goal in goals:
-                        task = "duplicate goal"
-                    if isinstance(task, str):
-                        yield (name, task)
-                        continue
-                    goals.add(task.goal)
-                    yield task
+                for _, task in pair_tasks(name, seed, split, cfg):
+                    yield task if isinstance(task, TaskSpec) else (name, task)
+
+
+def pair_tasks(name: str, seed: int, split: str, cfg: DatasetConfig) -> Iterator[tuple[int, TaskSpec | str]]:
+    """(k, task or why its draft was dropped) for every draft of template `name` in house `seed`;
+    a draft whose goal repeats an earlier one's is dropped."""
+    goals = set()
+    for k in range(cfg.tasks_per_pair):
+        task = make_task(TEMPLATES[name], seed, k, split, cfg)
+        if isinstance(task, TaskSpec) and task.goal in goals:
+            task = "duplicate goal"
+        if isinstance(task, TaskSpec):
+            goals.add(task.goal)
+        yield k, task
 
 
 def build_dataset(out: Path, cfg: DatasetConfig | None = None) -> dict:
@@ -246,13 +251,28 @@ def task_by_id(task_id: str, cfg: DatasetConfig | None = None) -> TaskSpec:
         raise KeyError(f"{task_id!r} is not a task id (template-s<seed>-<k>, e.g. set_the_table-s1-0)") from None
     if name not in TEMPLATES:
         raise KeyError(f"{task_id!r}: unknown template {name!r}; valid templates: {', '.join(sorted(TEMPLATES))}")
-    split = next((sp for sp, (seeds, names) in split_plan(cfg).items() if seed in seeds and name in names), None)
+    plan = split_plan(cfg)
+    split = next((sp for sp, (seeds, names) in plan.items() if seed in seeds and name in names), None)
     if split is None:
-        raise KeyError(f"{task_id!r}: scene {seed} is in no split of this dataset config")
-    task = make_task(TEMPLATES[name], seed, k_i, split, cfg)
-    if isinstance(task, str):
-        raise KeyError(f"{task_id!r} is not in the dataset ({task})")
-    return task
+        houses = sorted({s for sp, (seeds, names) in plan.items() if name in names for s in seeds})
+        raise KeyError(f"{task_id!r}: template {name} has no tasks in house {seed}; its houses: {_ranges(houses)}")
+    drafts = dict(pair_tasks(name, seed, split, cfg))
+    if not isinstance(drafts.get(k_i), TaskSpec):  # past the drafts tried, or a draft the builder drops: not a task of the split
+        held = [t.id for t in drafts.values() if isinstance(t, TaskSpec)]
+        why = f" ({drafts[k_i]})" if k_i in drafts else ""
+        raise KeyError(f"{task_id!r} is not a task of the {split} split{why}; its tasks in house {seed}: {', '.join(held) or 'none'}")
+    return drafts[k_i]
+
+
+def _ranges(values: list[int]) -> str:
+    """`0-19, 100-107` for sorted integers."""
+    out, start = [], None
+    for i, v in enumerate(values):
+        start = v if start is None else start
+        if i + 1 == len(values) or values[i + 1] != v + 1:
+            out.append(f"{start}-{v}" if v != start else str(v))
+            start = None
+    return ", ".join(out)
 
 
 def load_split(path: Path) -> list[TaskSpec]:

@@ -13,6 +13,7 @@ import hashlib
 import json
 import os
 from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
 
 import torch
@@ -21,6 +22,17 @@ from transformers.utils import logging as hf_logging
 
 from embodied.errors import UsageError
 from planner.lm.tokenizer import PlanTokenizer
+
+
+class CheckpointKind(StrEnum):
+    """What a checkpoint's model is for, as its manifest's `kind` records it."""
+
+    PLANNER = "planner"  # `embodied train supervised | planner`; read by --checkpoint
+    WORLD_MODEL = "world_model"  # `embodied train world-model`; read by --world-model
+
+
+MADE_BY = {CheckpointKind.PLANNER: "embodied train supervised", CheckpointKind.WORLD_MODEL: "embodied train world-model"}
+READ_BY = {CheckpointKind.PLANNER: "--checkpoint", CheckpointKind.WORLD_MODEL: "--world-model"}
 
 
 @dataclass(frozen=True)
@@ -75,18 +87,32 @@ def save_checkpoint(folder: Path, model: PreTrainedModel, tokenizer: PlanTokeniz
 
 
 def load_checkpoint(
-    folder: Path, device: str = "cpu", made_by: str = "embodied train supervised"
+    folder: Path, device: str = "cpu", kind: CheckpointKind = CheckpointKind.PLANNER
 ) -> tuple[PreTrainedModel, PlanTokenizer, dict]:
-    """(model in eval mode, tokenizer, manifest) from a checkpoint folder; UsageError names what is
-    missing and the command (`made_by`) that makes one."""
-    folder = Path(folder)
+    """(model in eval mode, tokenizer, manifest) from a checkpoint folder of `kind`. A folder that is
+    not a checkpoint, holds a damaged one, or one of the other kind (by its manifest; a manifest
+    without a kind is any Hugging Face causal LM's, taken as it is) is refused in one line that
+    says what to give instead."""
+    folder, made_by = Path(folder), MADE_BY[kind]
     missing = [n for n in ("config.json", "model.safetensors", "tokenizer.json") if not (folder / n).is_file()]
     if missing:
         raise UsageError(f"{folder} is not a checkpoint (missing {', '.join(missing)}); make one with `{made_by}`")
-    hf_logging.disable_progress_bar()  # one bar per episode's planner would bury the evaluation's own
-    model = AutoModelForCausalLM.from_pretrained(folder).float().to(device).eval()  # weights are stored in float16
-    manifest = json.loads((folder / "manifest.json").read_text()) if (folder / "manifest.json").is_file() else {}
-    return model, PlanTokenizer.load(folder), manifest
+    try:
+        manifest = json.loads((folder / "manifest.json").read_text()) if (folder / "manifest.json").is_file() else {}
+        written = manifest.get("kind")
+        if written is not None and written != kind:
+            other = CheckpointKind(written) if written in tuple(CheckpointKind) else None
+            use = f"; give it to {READ_BY[other]}" if other else ""
+            raise UsageError(f"{folder} holds a {written} checkpoint, not a {kind} one{use}")
+        hf_logging.disable_progress_bar()  # one bar per episode's planner would bury the evaluation's own
+        model = AutoModelForCausalLM.from_pretrained(folder).float().to(device).eval()  # weights are stored in float16
+        tokenizer = PlanTokenizer.load(folder)
+    except UsageError:
+        raise
+    except Exception as e:  # a truncated safetensors file, an invalid config.json or tokenizer: never a traceback
+        reason = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise UsageError(f"{folder} holds a damaged checkpoint ({type(e).__name__}: {reason[:160]}); make it again with `{made_by}`") from e
+    return model, tokenizer, manifest
 
 
 def checkpoint_hash(folder: Path) -> str:

@@ -25,7 +25,7 @@ from embodied.script.parser import ParseIssue
 from planner.base import PlannerInput
 from planner.lm.decoding import PrefixCache, decode
 from planner.lm.id_schemes import classes_of, model_ids, scheme_of
-from planner.lm.model import checkpoint_hash, load_checkpoint
+from planner.lm.model import CheckpointKind, checkpoint_hash, load_checkpoint
 from planner.lm.roles import Role
 from planner.lm.text import STEP_OK, step_world_model_segments, world_model_prompt
 from skills.results import FailureKind
@@ -47,7 +47,7 @@ class LearnedWorldModel:
     name = "learned"
 
     def __init__(self, folder: Path):
-        self.model, self.tok, self.manifest = load_checkpoint(Path(folder), made_by="embodied train world-model")
+        self.model, self.tok, self.manifest = load_checkpoint(Path(folder), kind=CheckpointKind.WORLD_MODEL)
         self.checkpoint_hash = checkpoint_hash(Path(folder))
         self.scheme, self.classes = scheme_of(self.manifest), classes_of(self.manifest)
         # Checkpoints from before step world models write the outcome after the whole plan.

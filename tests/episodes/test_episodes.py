@@ -5,6 +5,7 @@ writes a captioned video."""
 import imageio.v3 as iio
 import pytest
 
+from embodied.episodes.ending import ended_sentence
 from embodied.episodes.runner import EpisodeConfig, run_episode, symbolic_verdict
 from planner.oracle import OraclePlanner
 from tests.support.kitchen import IDS, SPEC, ScriptedPlanner, kitchen_task
@@ -26,6 +27,10 @@ def test_malformed_line_is_feedback_and_ends_without_corrections():
     step = r["rounds"][0]["steps"][-1]
     assert step["kind"] == "INVALID_ARGUMENT" and "grab the apple please" in step["message"]
     assert len(r["rounds"]) == 1 and r["env_interactions"] == 1
+    said = ended_sentence(r)
+    assert said.startswith("the plan failed: ") and "grab the apple please" in said and "--feedback none" in said
+    r = run_episode(task, ScriptedPlanner(["grab the apple please"]), EpisodeConfig(symbolic=True, feedback="env"), scene=SPEC)
+    assert "no re-plan was allowed (--max-corrections 0)" in ended_sentence(r)
 
 
 def test_feedback_goes_back_and_the_planner_corrects():

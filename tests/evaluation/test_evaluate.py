@@ -7,6 +7,7 @@ import pytest
 
 from embodied.cli import main
 from embodied.episodes.runner import EpisodeConfig
+from embodied.errors import UsageError
 from embodied.evaluation.evaluate import EvalConfig, evaluate, load_records, select_tasks
 
 
@@ -85,7 +86,7 @@ def test_bad_names_list_the_valid_ones(dataset):
         EvalConfig(split="test")
     from planner.registry import make_planner
 
-    with pytest.raises(KeyError, match="valid planners"):
+    with pytest.raises(UsageError, match="valid planners"):
         make_planner("gpt")
 
 
@@ -102,5 +103,6 @@ def test_run_and_tasks_commands(dataset, tmp_path, capsys):
     assert main(["run", "--task", task_id, "--plan", str(plan), "--symbolic", "--dataset", dataset, "--json", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "[DANCE]" in printed and "valid actions" in printed
+    assert "ended (budget): the plan failed: " in printed and "feedback is off (--feedback none)" in printed  # what ended it
     record = json.loads(out.read_text())
     assert record["exec"] == 0.0 and record["env_interactions"] == len(task.expert_plan) - 1

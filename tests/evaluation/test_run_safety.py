@@ -308,3 +308,46 @@ def test_a_world_model_checkpoint_is_refused_where_it_cannot_apply(capsys, tmp_p
     _one_line_refusal(capsys, main(["bench", "world", "--checkpoint", str(tmp_path), "--json", out]), "bench world-model")
     _one_line_refusal(capsys, main(["bench", "world-model", "--checkpoint", str(tmp_path / "none"), "--json", out]), "no such")
     assert not (tmp_path / "x.json").exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "says"),
+    [
+        (["demo", "--planner", "orcale"], "unknown planner 'orcale'; valid planners: equilibrium, keyword, noop, oracle"),
+        (["demo", "--world-model", "assets/checkpoints/planner-supervised"], "holds a planner checkpoint, not a world_model one"),
+        (["demo", "--task", "store_leftovers-s102-7"], "its tasks in house 102: store_leftovers-s102-0"),
+        (["run", "--task", "store_leftovers-s102-99", "--plan", "README.md", "--symbolic"], "is not a task of the novel_scene split"),
+        (
+            [
+                "evaluate",
+                "--planner",
+                "equilibrium",
+                "--checkpoint",
+                "assets/checkpoints/world-model",
+                "--split",
+                "train",
+                "--episodes",
+                "1",
+                "--symbolic",
+                "--json",
+                "{tmp}/e.json",
+            ],
+            "holds a world_model checkpoint, not a planner one; give it to --world-model",
+        ),
+        (["train", "supervised", "--out", "README.md"], "--out README.md is a file"),
+    ],
+)
+def test_typos_wrong_checkpoints_and_paths_are_refused_in_one_line_before_anything_runs(argv, says, tmp_path, capsys):
+    from embodied.paths import REPO_ROOT
+
+    argv = [a.replace("{tmp}", str(tmp_path)).replace("assets/", f"{REPO_ROOT}/assets/") for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert says in err and len(err.splitlines()) == 1, err
+
+
+def test_the_name_an_episode_records_for_the_committed_world_model_is_accepted():
+    from planner.world_models import make_world_model
+
+    model = make_world_model("learned")
+    assert model.name == "learned" and model.checkpoint_hash
