@@ -97,6 +97,7 @@ def cmd_state(args: argparse.Namespace) -> int:
 
 
 DEMO_TASK = "store_leftovers-s102-0"  # open the fridge, put the chicken in, close it
+FEEDBACK_CORRECTIONS = 10  # `evaluate`'s re-plans when feedback is on and --max-corrections is not given (the paper's K)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -182,11 +183,17 @@ def _print_episode(record: dict) -> None:
 def cmd_evaluate(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from embodied.episodes.runner import EpisodeConfig
+    from embodied.episodes.config import EpisodeConfig, Feedback
     from embodied.evaluation.evaluate import EvalConfig, evaluate
     from planner.base import PlannerOptions
 
-    ep = EpisodeConfig(symbolic=args.symbolic, feedback=args.feedback, max_corrections=args.max_corrections,
+    corrections = args.max_corrections
+    if corrections is None:  # feedback without a correction to spend would change nothing: the paper's K unless told
+        corrections = 0 if args.feedback == Feedback.NONE else FEEDBACK_CORRECTIONS
+        if corrections:
+            print(f"--feedback {args.feedback}: up to {corrections} corrections an episode (give --max-corrections N to change)",
+                  file=sys.stderr)  # fmt: skip
+    ep = EpisodeConfig(symbolic=args.symbolic, feedback=args.feedback, max_corrections=corrections,
                        goal_feedback=args.goal_feedback, replan_from=args.replan_from)  # fmt: skip
     given = {"checkpoint": args.checkpoint, "max_iters": args.max_iters, "history": args.history, "restarts": args.restarts}
     options = replace(PlannerOptions(), **{k: v for k, v in given.items() if v is not None})  # unset flags keep the planner defaults
@@ -424,7 +431,8 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--data", default=None, help=DATA_HELP)
     p.add_argument("--symbolic", action="store_true", help="execute in the symbolic executor instead of physics")
     p.add_argument("--feedback", choices=FEEDBACK_MODES, default=Feedback.NONE.value, help="wm and env+wm need --world-model")
-    p.add_argument("--max-corrections", type=int, default=0)
+    p.add_argument("--max-corrections", type=int, default=None,
+                   help=f"re-plans after a failure (default: 0 without feedback, else {FEEDBACK_CORRECTIONS}, the paper's K)")  # fmt: skip
     p.add_argument(
         "--replan-from",
         choices=REPLAN_MODES,

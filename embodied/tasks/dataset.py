@@ -35,7 +35,7 @@ from embodied.errors import UsageError
 from embodied.scene.spec import SceneKind, SceneSpec
 from embodied.state.declared import declared_state
 from embodied.tasks.pddl import NoPlanError, expert_plan
-from embodied.tasks.query import SceneQuery
+from embodied.tasks.query import SceneQuery, agreeing
 from embodied.tasks.spec import (
     AddProp,
     EditError,
@@ -127,7 +127,7 @@ def make_task(template: TaskTemplate, seed: int, k: int, split: str, cfg: Datase
         return "plan length out of range"
     words = defaultdict(str, draft.words)
     title = template.titles[int(rng.integers(len(template.titles)))].format_map(words)
-    description = template.descriptions[int(rng.integers(len(template.descriptions)))].format_map(words)
+    description = agreeing(template.descriptions[int(rng.integers(len(template.descriptions)))].format_map(words), list(words.values()))
     names = {n: s.class_name for n, s in start.nodes.items()}
     return TaskSpec(
         id=f"{template.name}-s{seed}-{k}", title=title[0].upper() + title[1:], description=description, template=template.name,

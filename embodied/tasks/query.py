@@ -23,8 +23,20 @@ DISPLAY_NAMES = {
 }  # fmt: skip
 
 
+PLURAL_NAMES = frozenset({"bananas", "chips", "crackers"})  # display names that take a plural verb
+PLURAL_VERBS = {"goes": "go", "is": "are", "belongs": "belong", "needs": "need"}  # the verbs task wordings put after a name
+
+
 def display(class_name: str) -> str:
     return DISPLAY_NAMES.get(class_name, class_name)
+
+
+def agreeing(text: str, names: list[str]) -> str:
+    """`text` with the verb after each plural name in `names` made plural: "The bananas goes" -> "The bananas go"."""
+    for name in (n for n in names if n in PLURAL_NAMES):
+        for singular, plural in PLURAL_VERBS.items():
+            text = text.replace(f"{name} {singular} ", f"{name} {plural} ").replace(f"{name} {singular}:", f"{name} {plural}:")
+    return text
 
 
 class SceneQuery:

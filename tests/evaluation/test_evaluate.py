@@ -106,3 +106,12 @@ def test_run_and_tasks_commands(dataset, tmp_path, capsys):
     assert "ended (budget): the plan failed: " in printed and "feedback is off (--feedback none)" in printed  # what ended it
     record = json.loads(out.read_text())
     assert record["exec"] == 0.0 and record["env_interactions"] == len(task.expert_plan) - 1
+
+
+def test_feedback_without_max_corrections_gets_the_papers_k_and_says_so(dataset, tmp_path, capsys):
+    out = tmp_path / "fb.json"
+    argv = ["evaluate", "--planner", "noop", "--split", "train", "--episodes", "1", "--symbolic", "--dataset", dataset]
+    assert main([*argv, "--feedback", "env", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["max_corrections"] == 10 and "give --max-corrections N" in capsys.readouterr().err
+    assert main([*argv, "--json", str(tmp_path / "none.json")]) == 0  # without feedback there is nothing to correct
+    assert json.loads((tmp_path / "none.json").read_text())["max_corrections"] == 0

@@ -177,3 +177,17 @@ def test_fresh_houses_are_drawn_reproducibly_from_seeds_no_dataset_or_training_r
     assert (folder / "train.jsonl").read_text() == ""
     with pytest.raises(UsageError, match="valid: novel_scene, both_novel"):
         check_fresh_split("train")
+
+
+def test_a_plural_name_takes_a_plural_verb_in_every_wording():
+    import re
+    from collections import defaultdict
+
+    from embodied.tasks.query import agreeing
+
+    for template in TEMPLATES.values():
+        for wording in template.descriptions:
+            text = agreeing(wording.format_map(defaultdict(lambda: "bananas")), ["bananas"])
+            assert not re.search(r"\bbananas (goes|is|belongs|needs)\b", text), text
+    assert agreeing("The apple goes into the fridge.", ["apple"]) == "The apple goes into the fridge."
+    assert task_by_id("store_leftovers-s8-0").description == "The bananas go into the fridge; leave the fridge closed."
