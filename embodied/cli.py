@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 from typing import NoReturn
 
@@ -121,7 +122,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     planner = make_planner(args.planner)  # a typo is refused before any physics runs
     learned = args.planner != "oracle"  # the oracle needs no world model: its plan is the expert's
     world_model = make_world_model(args.world_model) if learned else None
-    out = Path(args.out)
+    out, started = Path(args.out), time.time() - 1.0  # files older than this run are an earlier demo's
+    if out.is_dir() and any(out.iterdir()):
+        print(f"{out} holds an earlier demo; its files are replaced (give --out DIR to keep both)", file=sys.stderr)
     out.mkdir(parents=True, exist_ok=True)
     print(f"task {task.id}: {task.title}. {task.description}")
     world = World.from_spec(task_scene(task))
@@ -139,7 +142,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     write_report(out)
     write_manifest(out / "run_manifest.json", "demo", {"task": task.id, "planner": args.planner, "episode": cfg}, task.scene.seed)
     print(json.dumps({k: summary[k] for k in ("sr", "gcr", "exec", "wall_s_per_episode")}, indent=2))
-    print(f"wrote {out}/: episode.mp4, report.md, summary.json, episode.json, floorplan.png, overview.png")
+    written = sorted(p.name for p in out.iterdir() if p.is_file() and p.stat().st_mtime >= started)
+    print(f"wrote {out}/: {', '.join(written)} (open report.md first)")
     return 0
 
 
@@ -159,15 +163,22 @@ def _find_task(task_id: str, dataset: str | None = None):
 
 
 def _print_episode(record: dict) -> None:
-    for rnd in record["rounds"]:
-        if rnd.get("wm_prediction"):
-            print(f"  world model predicts: {rnd['wm_prediction']}")
+    physical = record.get("mode") == "physical"  # symbolic steps take no simulated time: nothing to print for them
+    for k, rnd in enumerate(record["rounds"], start=1):
+        trace = rnd.get("trace")
+        if trace:
+            settled = "converged" if trace.get("converged") else f"cycle of {trace['cycle']}" if trace.get("cycle") else "at the cap"
+            print(f"  {record['planner']} call {k}: {trace['inner_iterations']} drafts ({settled}); its plan:")
+            print("".join(f"    {line}\n" for line in rnd["plan"]) or "    (an empty plan)\n", end="")
+        if rnd.get("wm_asked"):
+            print(f"  world model: {rnd.get('wm_prediction') or 'predicts success'}")
         if not rnd.get("executed", True):
             print("  -> not executed; re-planning" if rnd.get("feedback_source") else "  -> the same plan as before; not executed")
             continue
         for s in rnd["steps"]:
             mark = "ok " if s["success"] else "FAIL"
-            print(f"  [{mark}] {s['message']}  ({s['sim_seconds']:.1f} s sim, {s['wall_seconds']:.2f} s wall)")
+            timing = f"  ({s['sim_seconds']:.1f} s sim, {s['wall_seconds']:.2f} s wall)" if physical else ""
+            print(f"  [{mark}] {s['message']}{timing}")
         if rnd.get("goal_unmet"):
             print(f"  script done; goal not reached: {'; '.join(rnd['goal_unmet'])}")
         if (rnd["failure"] or rnd.get("goal_unmet")) and rnd is not record["rounds"][-1]:
@@ -190,9 +201,6 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     corrections = args.max_corrections
     if corrections is None:  # feedback without a correction to spend would change nothing: the paper's K unless told
         corrections = 0 if args.feedback == Feedback.NONE else FEEDBACK_CORRECTIONS
-        if corrections:
-            print(f"--feedback {args.feedback}: up to {corrections} corrections an episode (give --max-corrections N to change)",
-                  file=sys.stderr)  # fmt: skip
     ep = EpisodeConfig(symbolic=args.symbolic, feedback=args.feedback, max_corrections=corrections,
                        goal_feedback=args.goal_feedback, replan_from=args.replan_from)  # fmt: skip
     given = {"checkpoint": args.checkpoint, "max_iters": args.max_iters, "history": args.history, "restarts": args.restarts}
@@ -211,6 +219,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     cfg = EvalConfig(planner=args.planner, split=args.split, episodes=args.episodes, dataset=dataset, episode=ep,
                      videos=args.videos, workers=args.workers, backend=args.backend, seed=args.seed, planner_options=options,
                      world_model=args.world_model)  # fmt: skip
+    if args.max_corrections is None and corrections:  # said once the flags are known to be good
+        if args.world_model is not None:
+            from planner.world_models import make_world_model
+
+            make_world_model(args.world_model)
+        print(f"--feedback {args.feedback}: up to {corrections} corrections an episode (--max-corrections N to change)", file=sys.stderr)
     summary = evaluate(cfg, Path(args.json), fresh=args.fresh)
     keys = ("episodes", "sr", "gcr", "exec", "exec_lax", "wall_s_per_episode", "planner_s_per_episode", "mean_inner_iterations",
             "env_interactions_per_episode", "wm_calls_per_episode", "ended_because", "symbolic_physical_agreement", "failure_kinds",
@@ -397,18 +411,41 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Every option's default shown (unless it is unset or the help already says it); the examples kept as written."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        said = "(default" in (action.help or "")
+        return action.help if said or action.default is None or action.default is False else super()._get_help_string(action)
+
+
+def _subcommand(sub: argparse._SubParsersAction, name: str, summary: str, *examples: str) -> argparse.ArgumentParser:
+    """A subcommand whose --help opens with `summary` and ends with runnable examples."""
+    epilog = "examples:\n" + "\n".join(f"  {e}" for e in examples) if examples else None
+    return sub.add_parser(name, help=summary, description=summary[0].upper() + summary[1:] + ".", epilog=epilog,
+                          formatter_class=_HelpFormatter)  # fmt: skip
+
+
+def _planner_help(default_note: str) -> str:
+    from planner.registry import PLANNERS
+
+    return f"one of {', '.join(sorted(PLANNERS))}; {default_note}"
+
+
 def _add_demo(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("demo", help="plan a task with the equilibrium planner, execute it physically, write report and video")
-    p.add_argument("--task", default=DEMO_TASK)
-    p.add_argument("--planner", default="equilibrium", help="equilibrium (the committed checkpoints), or oracle for the expert")
+    p = _subcommand(sub, "demo", "plan a task with the equilibrium planner, execute it physically, write report and video",
+                    "embodied demo", "embodied demo --planner oracle --out runs/demo-oracle",
+                    "embodied demo --task put_food_in_fridge-s100-0 --max-corrections 3")  # fmt: skip
+    p.add_argument("--task", default=DEMO_TASK, help="the task id (`embodied tasks list` shows them)")
+    p.add_argument("--planner", default="equilibrium", help=_planner_help("equilibrium uses the committed checkpoints"))
     p.add_argument(
         "--world-model",
-        default=str(ASSETS_DIR / "checkpoints" / "world-model"),
-        help="the world model a learned planner's env+wm feedback asks (default: the committed one)",
+        default="learned",
+        help="the world model a learned planner's env+wm feedback asks: learned (the committed one), symbolic, or a checkpoint folder",
     )
-    p.add_argument("--max-corrections", type=int, default=2)
-    p.add_argument("--out", default="runs/demo")
-    p.add_argument("--preset", choices=("fast", "quality"), default="fast")
+    p.add_argument("--max-corrections", type=int, default=2, help="re-plans after a failure")
+    p.add_argument("--out", default="runs/demo", help="folder for the video, report, episode and plots (an earlier demo's are replaced)")
+    p.add_argument("--preset", choices=("fast", "quality"), default="fast", help="rendering: quality turns shadows and MSAA on")
     p.set_defaults(func=cmd_demo)
 
 
@@ -417,9 +454,12 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     from embodied.evaluation.parallel import BACKENDS
     from embodied.tasks.dataset import SPLITS
 
-    p = sub.add_parser("evaluate", help="run a planner over a split and report SR / GCR / Exec")
-    p.add_argument("--planner", default="oracle")
-    p.add_argument("--split", choices=SPLITS, default="novel_scene")
+    p = _subcommand(sub, "evaluate", "run a planner over a split and report SR / GCR / Exec",
+                    "embodied evaluate --planner oracle --split novel_scene --episodes 20 --workers 2 --json runs/eval/oracle.json",
+                    "embodied evaluate --planner equilibrium --split novel_scene --symbolic --feedback env+wm --world-model learned "
+                    "--replan-from reset --json runs/eval/eq.json")  # fmt: skip
+    p.add_argument("--planner", default="oracle", help=_planner_help("learned ones read --checkpoint or the committed one"))
+    p.add_argument("--split", choices=SPLITS, default="novel_scene", help="train, or a held-out split")
     p.add_argument("--episodes", type=int, default=None, help="how many tasks of the split (default: all)")
     p.add_argument("--dataset", default=None, help="folder from `embodied dataset build` (default: generate the split)")
     p.add_argument(
@@ -453,8 +493,8 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
         help="tell the planner which goal conditions are unmet when its script ran to the end (default: on)",
     )
     p.add_argument("--videos", default=None, help="folder for one MP4 per episode")
-    p.add_argument("--workers", type=int, default=1)
-    p.add_argument("--backend", choices=BACKENDS, default="local")
+    p.add_argument("--workers", type=int, default=1, help="episode processes (one per core)")
+    p.add_argument("--backend", choices=BACKENDS, default="local", help="local processes, or a Ray cluster")
     p.add_argument("--seed", type=int, default=0, help="the order of the tasks, and the draw of --fresh-scenes")
     p.add_argument(
         "--fresh-scenes", type=int, default=None, help="N houses never used before, drawn with --seed (built once into runs/fresh/)"
@@ -465,29 +505,34 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
 
 
 def _add_run(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("run", help="execute a script file (one line per action) on a task")
-    p.add_argument("--task", required=True)
+    p = _subcommand(sub, "run", "execute a script file (one line per action) on a task",
+                    "embodied run --task store_leftovers-s102-0 --plan my_plan.txt --symbolic",
+                    "embodied run --task store_leftovers-s102-0 --plan my_plan.txt --video runs/run.mp4 --json runs/run.json")  # fmt: skip
+    p.add_argument("--task", required=True, help="the task id (`embodied tasks list` shows them)")
     p.add_argument("--plan", required=True, help="text file, one script line per line ('#' comments allowed)")
-    p.add_argument("--symbolic", action="store_true")
-    p.add_argument("--video", default=None)
-    p.add_argument("--dataset", default=None)
-    p.add_argument("--json", default=None)
+    p.add_argument("--symbolic", action="store_true", help="execute in the symbolic executor instead of physics")
+    p.add_argument("--video", default=None, help="write a captioned MP4 of the episode here (physics only)")
+    p.add_argument("--dataset", default=None, help="folder from `embodied dataset build` that holds the task (default: generated)")
+    p.add_argument("--json", default=None, help="write the episode record here")
     p.set_defaults(func=cmd_run)
 
 
 def _add_tasks(sub: argparse._SubParsersAction) -> None:
     from embodied.tasks.dataset import SPLITS
 
-    p = sub.add_parser("tasks", help="list tasks")
-    p.add_argument("action", choices=("list",))
-    p.add_argument("--split", choices=SPLITS, default="train")
-    p.add_argument("--dataset", default=None)
+    p = _subcommand(sub, "tasks", "list tasks", "embodied tasks list --split novel_scene -v")
+    p.add_argument("action", choices=("list",), help="what to do with them")
+    p.add_argument("--split", choices=SPLITS, default="train", help="the split whose tasks to list")
+    p.add_argument("--dataset", default=None, help="folder from `embodied dataset build` (default: generated)")
     p.add_argument("--verbose", "-v", action="store_true", help="also print descriptions and expert plans")
     p.set_defaults(func=cmd_tasks)
 
 
 def _add_train(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("train", help="train the language-model planner: supervised first, then the equilibrium rounds (planner)")
+    p = _subcommand(sub, "train", "train the language-model planner: supervised first, then the equilibrium rounds (planner)",
+                    "embodied train supervised --out runs/train/supervised",
+                    "embodied train planner --init runs/train/supervised --out runs/train/equilibrium",
+                    "embodied train all")  # fmt: skip
     p.add_argument(
         "stage",
         choices=("supervised", "planner", "world-model", "all"),
@@ -509,8 +554,8 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--rounds", type=int, default=None, help="planner: equilibrium training rounds (default: the config's)")
     p.add_argument("--pairs", default=None, help="world-model: the (plan, feedback) pairs of a planner's rounds (world_model_pairs.jsonl)")
-    p.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--device", choices=("cpu", "cuda"), default="cpu", help="where the model trains")
+    p.add_argument("--seed", type=int, default=0, help="the training seed (same seed, same weights)")
     p.add_argument(
         "--suite",
         choices=SUITES,
@@ -524,30 +569,33 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
 
 
 def _add_dataset(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("dataset", help="build the task dataset")
-    p.add_argument("action", choices=("build",))
-    p.add_argument("--out", required=True)
+    p = _subcommand(sub, "dataset", "build the task dataset", "embodied dataset build --out runs/dataset")
+    p.add_argument("action", choices=("build",), help="what to do")
+    p.add_argument("--out", required=True, help="folder for the splits ({split}.jsonl) and the data card")
     p.add_argument("--small", action="store_true", help="three scenes only (tests, quick looks)")
     p.set_defaults(func=cmd_dataset)
 
 
 def _add_render(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("render", help="render a labelled floor plan or a camera view of a house")
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED)
-    p.add_argument("--suite", choices=SUITES, default=Suite.PROCEDURAL.value)
+    p = _subcommand(sub, "render", "render a labelled floor plan or a camera view of a house",
+                    "embodied render --seed 0 --out house.png", "embodied render --seed 0 --camera follow --preset quality --out robot.png",
+                    "embodied render --suite virtualhome --scene 1 --out apartment1.png")  # fmt: skip
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="the procedural house's seed")
+    p.add_argument("--suite", choices=SUITES, default=Suite.PROCEDURAL.value, help="procedural houses or VirtualHome's apartments")
     p.add_argument("--scene", type=int, default=None, help="--suite virtualhome: the apartment, 1 to 7")
     p.add_argument("--data", default=None, help=DATA_HELP)
-    p.add_argument("--out", required=True)
+    p.add_argument("--out", required=True, help="the PNG to write")
     p.add_argument("--camera", default="floorplan", help="floorplan, overview, follow, robot/head or robot/wrist")
-    p.add_argument("--preset", choices=("fast", "quality"), default="fast")
-    p.add_argument("--width", type=int, default=640)
-    p.add_argument("--height", type=int, default=480)
+    p.add_argument("--preset", choices=("fast", "quality"), default="fast", help="quality turns shadows and MSAA on")
+    p.add_argument("--width", type=int, default=640, help="pixels")
+    p.add_argument("--height", type=int, default=480, help="pixels")
     p.set_defaults(func=cmd_render)
 
 
 def _add_virtualhome(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("virtualhome", help="import VirtualHome's apartments into physics and ground its programs as tasks")
-    p.add_argument("action", choices=("import",))
+    p = _subcommand(sub, "virtualhome", "import VirtualHome's apartments into physics and ground its programs as tasks",
+                    "embodied virtualhome import --json runs/virtualhome_import.json")  # fmt: skip
+    p.add_argument("action", choices=("import",), help="what to do")
     p.add_argument("--data", default=None, help=DATA_HELP)
     p.add_argument("--json", default=None, help="write the import report here")
     p.add_argument("--out", default=str(VIRTUALHOME_SUITE), help="folder for the task suite ({split}.jsonl and a data card)")
@@ -555,8 +603,8 @@ def _add_virtualhome(sub: argparse._SubParsersAction) -> None:
 
 
 def _add_state(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("state", help="print the symbolic state of a settled house")
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED)
+    p = _subcommand(sub, "state", "print the symbolic state of a settled house", "embodied state --seed 0 --json graph.json")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="the procedural house's seed")
     p.add_argument("--json", help="also write the VirtualHome-style graph here")
     p.set_defaults(func=cmd_state)
 
@@ -564,8 +612,10 @@ def _add_state(sub: argparse._SubParsersAction) -> None:
 def _add_bench(sub: argparse._SubParsersAction) -> None:
     from embodied.bench import BENCHES
 
-    p = sub.add_parser("bench", help="benchmarks that write JSON figures")
-    p.add_argument("target", choices=sorted(BENCHES))
+    p = _subcommand(sub, "bench", "benchmarks that write JSON figures",
+                    "embodied bench skills --quick --json runs/bench_skills_quick.json",
+                    "embodied bench world-model --json runs/bench_world_model.json")  # fmt: skip
+    p.add_argument("target", choices=sorted(BENCHES), help="which bench")
     p.add_argument("--quick", action="store_true", help="a short run (under a minute)")
     p.add_argument("--json", required=True, help="output JSON path")
     p.add_argument("--workers", type=int, default=None, help="worker processes (bench skills, planners)")

@@ -5,7 +5,8 @@ Episodes are appended as they finish, so a killed run leaves at worst a half-wri
 again and the next record starts on a line of its own. A broken line anywhere else is not an
 interrupted write, and is refused with its file and line number. `locked` holds an exclusive
 lock for the whole run, so a second run on the same output path is refused instead of
-duplicating work and lines (the lock dies with its process, so a killed run never leaves it stuck).
+duplicating work and lines (the lock dies with its process, so a killed run never leaves it stuck;
+a run that ends removes its lock file).
 """
 
 from __future__ import annotations
@@ -86,6 +87,5 @@ class EpisodeLog:
             try:
                 yield
             finally:
-                f.seek(0)
-                f.truncate()
+                self.lock_path.unlink(missing_ok=True)  # removed while still held, so no run that follows finds it stale
                 fcntl.flock(f, fcntl.LOCK_UN)

@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from embodied.episodes.config import Feedback, ReplanFrom  # noqa: E402
+from embodied.evaluation.episode_report import episode_section  # noqa: E402
 
 
 def load_summaries(folder: Path) -> list[dict]:
@@ -151,9 +152,10 @@ def write_report(folder: Path) -> Path:
         )
         lines.append(f"| {s['planner']} | {s['split']} | {s.get('mode', '')} | {fb} | "
                      f"{s['episodes']} | {s['sr']:.3f} | {s['gcr']:.3f} | {s['exec']:.3f} | {_num(s.get('exec_lax'), 3)} | "
-                     f"{s.get('wall_s_per_episode', 0):.1f} | {'' if agree is None else f'{agree:.3f}'} |")  # fmt: skip
+                     f"{s.get('wall_s_per_episode', 0):.1f} | {'n/a' if agree is None else f'{agree:.3f}'} |")  # fmt: skip
     lines += ["", "`agreement`: fraction of episodes whose expert plan had the same outcome (executable, goal reached) "
-              "in physics and in the symbolic executor. `Exec (lax)` (the paper's) also counts a last plan that stopped "
+              "in physics and in the symbolic executor; measured on the oracle's physical episodes only (n/a otherwise). "
+              "`Exec (lax)` (the paper's) also counts a last plan that stopped "
               "at a failed precondition.", "", "## Cost per episode", "", *cost_table(summaries), "",
               "`inner iterations / call`: drafts per planner call, over calls that have a trace (learned planners); "
               "`wm calls`: world-model predictions; `env interactions`: actions executed, over all rounds.", "",
@@ -167,39 +169,7 @@ def write_report(folder: Path) -> Path:
             lines.append(f"| {name} | {t['episodes']} | {t['sr']:.2f} | {t['gcr']:.2f} | {t['exec']:.2f} | {_num(t.get('exec_lax'), 2)} |")
         lines.append("")
     if (folder / "episode.json").is_file():  # a demo's one episode: its rounds in full
-        lines += episode_section(json.loads((folder / "episode.json").read_text()))
+        lines += episode_section(json.loads((folder / "episode.json").read_text()), folder)
     path = folder / "report.md"
     path.write_text("\n".join(lines))
     return path
-
-
-def _settled(trace: dict) -> str:
-    if trace.get("converged"):
-        return "converged"
-    return f"cycling with period {trace['cycle']}" if trace.get("cycle") else "not converged"
-
-
-def episode_section(record: dict) -> list[str]:
-    """Each planner call of one episode: its plan (an iterative planner's equilibrium), its inner
-    iterations, what the world model predicted, and what executing it gave."""
-    lines = [f"## Episode {record.get('task_id', '')}", ""]
-    for k, rnd in enumerate(record.get("rounds", []), start=1):
-        trace = rnd.get("trace") or {}
-        head = f"### Call {k} (environment round {rnd['round']})"
-        if trace:
-            head += f": {trace.get('inner_iterations')} inner iterations, {_settled(trace)}"
-        lines += [head, "", "```", *(rnd["plan"] or ["(an empty plan)"]), "```", ""]
-        if rnd.get("wm_asked"):
-            lines.append(f"- world model: {rnd.get('wm_prediction') or 'predicts success'}")
-        if not rnd.get("executed", True):
-            lines.append("- not executed")
-        elif rnd.get("failure"):
-            lines.append(f"- executed: {rnd['failure']}")
-        elif rnd.get("goal_unmet"):
-            lines.append(f"- executed to the end; goal not reached: {'; '.join(rnd['goal_unmet'])}")
-        else:
-            lines.append("- executed: the goal is reached")
-        if rnd.get("feedback_source"):
-            lines.append(f"- feedback to the planner from: {rnd['feedback_source']}")
-        lines.append("")
-    return lines

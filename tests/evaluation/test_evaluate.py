@@ -112,6 +112,6 @@ def test_feedback_without_max_corrections_gets_the_papers_k_and_says_so(dataset,
     out = tmp_path / "fb.json"
     argv = ["evaluate", "--planner", "noop", "--split", "train", "--episodes", "1", "--symbolic", "--dataset", dataset]
     assert main([*argv, "--feedback", "env", "--json", str(out)]) == 0
-    assert json.loads(out.read_text())["max_corrections"] == 10 and "give --max-corrections N" in capsys.readouterr().err
+    assert json.loads(out.read_text())["max_corrections"] == 10 and "--max-corrections N to change" in capsys.readouterr().err
     assert main([*argv, "--json", str(tmp_path / "none.json")]) == 0  # without feedback there is nothing to correct
     assert json.loads((tmp_path / "none.json").read_text())["max_corrections"] == 0

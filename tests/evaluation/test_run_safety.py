@@ -125,9 +125,9 @@ def test_a_record_of_a_task_whose_content_changed_is_run_again(dataset, tmp_path
         (["--workers", "-2"], "workers must be 1 or more"),
         (["--episodes", "many"], "invalid int value"),
         (["--split", "test"], "invalid choice"),
-        (["--feedback", "wm"], "feedback 'wm' needs --world-model (valid: symbolic"),
+        (["--feedback", "wm"], "feedback 'wm' needs --world-model (valid: learned, symbolic"),
         (["--feedback", "env+wm", "--max-corrections", "2"], "feedback 'env+wm' needs --world-model"),
-        (["--feedback", "wm", "--world-model", "crystal_ball"], "unknown world model 'crystal_ball'; valid world models: symbolic"),
+        (["--feedback", "wm", "--world-model", "crystal_ball"], "unknown world model 'crystal_ball'; valid world models: learned"),
         (["--replan-from", "sideways"], "invalid choice"),
         (["--max-iters", "0"], "max_iters must be 1 or more"),
         (["--history", "-1"], "history must be 0 or more"),
@@ -193,6 +193,7 @@ def test_a_second_run_on_the_same_output_is_refused(dataset, tmp_path, capsys):
     with EpisodeLog(out.with_suffix(".episodes.jsonl")).locked():
         _one_line_refusal(capsys, main(_evaluate_cli(dataset, out)), f"is being written by pid {os.getpid()}")
     assert evaluate(_cfg(dataset), out, progress=False)["episodes"] == 3  # free again afterwards
+    assert not list(tmp_path.glob("*.lock"))  # a run that ended leaves no lock file behind
 
 
 # ---- dead workers and Ctrl-C ---------------------------------------------------------------------
