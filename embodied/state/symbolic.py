@@ -144,6 +144,8 @@ class SymbolicState:
                 n = self.nodes[m]
                 if n.kind in ("prop", "floor"):  # props ON a floor are listed below, with their host
                     continue
+                if any(self.nodes[h].kind == "fixture" for h in self.targets(m, Relation.ON) if h in self.nodes):
+                    continue  # an appliance mounted on a fixture is listed once, under its host
                 st = f" [{', '.join(sorted(n.states))}]" if n.states else ""
                 lines.append(f"  {label(m)}{st}")
                 for e in sorted(e for e in self.edges if e.dst == m and e.relation in PLACEMENTS):

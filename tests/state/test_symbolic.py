@@ -89,3 +89,17 @@ def test_a_virtualhome_testscene_runs_in_the_symbolic_executor(virtualhome_data)
         assert r.success, r.message
     (floor,) = ex.state.targets(prop, "ON")
     assert ex.state.nodes[floor].kind == "floor" and ex.state.room_of(floor) == rooms["kitchen"] == ex.state.room_of(prop)
+
+
+def test_an_appliance_on_a_fixture_is_described_once_under_its_host():
+    from embodied.scene.generator import generate_house
+    from embodied.state.declared import declared_state
+
+    state = declared_state(generate_house(0))
+    text = state.describe()
+    mounted = [
+        n for n, s in state.nodes.items() if s.kind == "fixture" and any(state.nodes[h].kind == "fixture" for h in state.targets(n, "ON"))
+    ]
+    assert mounted  # house 0 has appliances on counters and cabinets
+    for n in mounted:
+        assert sum(f"{state.nodes[n].label()}" in line.split(" ON ")[0] for line in text.splitlines()) == 1, n
