@@ -17,6 +17,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from embodied.episodes.config import Feedback, ReplanFrom  # noqa: E402
 from embodied.evaluation.episode_report import episode_section  # noqa: E402
@@ -100,21 +101,34 @@ def plot_success(summaries: list[dict], path: Path) -> None:
 
 
 def plot_failures(summaries: list[dict], path: Path) -> None:
+    _save(failures_figure(summaries), path)
+
+
+def failures_figure(summaries: list[dict]) -> plt.Figure:
+    """Failed steps by kind over all rounds; with none, a figure that says so."""
     kinds: dict[str, int] = defaultdict(int)
     for s in summaries:
         for k, v in s.get("failure_kinds", {}).items():
             kinds[k] += v
     fig, ax = plt.subplots(figsize=(6, 3.2))
     items = sorted(kinds.items(), key=lambda kv: -kv[1])
-    ax.barh([k for k, _ in items][::-1] or ["none"], [v for _, v in items][::-1] or [0], color="#c0504d")
+    if items:
+        ax.barh([k for k, _ in items][::-1], [v for _, v in items][::-1], color="#c0504d")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # counts of steps
+    else:  # an empty bar chart would draw an axis of -0.04..0.04 around nothing
+        ax.text(0.5, 0.5, "no step failed", ha="center", va="center", fontsize=12, transform=ax.transAxes)
+        ax.set_axis_off()
     ax.set_xlabel("failed steps (all rounds)")
     ax.set_title("Failure kinds")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    return fig
 
 
 def plot_skills(summaries: list[dict], path: Path) -> None:
+    _save(skills_figure(summaries), path)
+
+
+def skills_figure(summaries: list[dict]) -> plt.Figure:
+    """Each verb's executed steps, stacked by outcome (success first)."""
     outcomes: dict[str, dict[str, int]] = defaultdict(lambda: defaultdict(int))
     for s in summaries:
         for verb, c in s.get("skill_outcomes", {}).items():
@@ -129,9 +143,14 @@ def plot_skills(summaries: list[dict], path: Path) -> None:
         ax.barh(verbs, vals, left=left, label=k, color="#4f81bd" if k == "success" else None)
         left += vals
     ax.set_xlabel("steps")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # counts of steps: no fractional ticks
     ax.set_title("Skill outcomes per verb")
     if kinds:  # a planner that wrote nothing has no outcomes to label
         ax.legend(fontsize=7)
+    return fig
+
+
+def _save(fig: plt.Figure, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -59,3 +59,18 @@ def test_a_repeated_plan_says_it_was_not_run_again():
     text = "\n".join(episode_section(record))
     assert "executed: 1 of 2 steps ran, then" in text and "(`same_plan`), so it was not run again" in text
     assert "Ended (same_plan): the planner returned the plan it had already tried" in text
+
+
+def test_the_plots_say_when_nothing_failed_and_count_in_whole_steps():
+    import matplotlib.pyplot as plt
+
+    from embodied.evaluation.report import failures_figure, skills_figure
+
+    fig = failures_figure([{"failure_kinds": {}}])
+    ax = fig.axes[0]
+    assert not ax.axison and any(t.get_text() == "no step failed" for t in ax.texts)
+    fig = skills_figure([{"skill_outcomes": {"WALK": {"success": 3}, "GRAB": {"success": 1, "GRASP_FAILED": 1}}}])
+    fig.canvas.draw()
+    ticks = fig.axes[0].get_xticks()
+    assert len(ticks) and all(float(t).is_integer() for t in ticks)
+    plt.close("all")
