@@ -38,6 +38,9 @@ class SymbolicBackend:
     def execute(self, action: Action, caption: str = "") -> SkillResult:
         return self.executor.execute(action)
 
+    def end_card(self, lines: list[str], ok: bool) -> None:
+        return None  # no video
+
     def close(self) -> None:
         return None
 
@@ -57,7 +60,7 @@ class PhysicalBackend:
         if video is not None:
             from embodied.render.video import VideoRecorder
 
-            self.recorder = VideoRecorder(self.world.model, "follow", fps=video_fps, path=video)
+            self.recorder = VideoRecorder(self.world.model, fps=video_fps, path=video)
             self.executor.frame_hooks.append(self.recorder)
             self.recorder.add_frame(self.world.data, f"{task.title}: {task.description}", repeat=video_fps)
 
@@ -91,16 +94,21 @@ class PhysicalBackend:
 
     def execute(self, action: Action, caption: str = "") -> SkillResult:
         result = self.executor.execute(action)
-        if self.recorder is not None:  # hold the outcome on screen for a second
-            self.recorder.note = "" if result.success else result.message
-            self.recorder.add_frame(self.world.data, caption or result.message, repeat=self.recorder.fps)
+        if self.recorder is not None:  # hold the outcome on screen for a second, green or red
+            self.recorder.note, self.recorder.note_ok = result.message, result.success
+            self.recorder.add_frame(self.world.data, caption, repeat=self.recorder.fps)
             self.recorder.note = ""
         return result
+
+    def end_card(self, lines: list[str], ok: bool) -> None:
+        """The video's last seconds: a still that says what the episode came to."""
+        if self.recorder is not None:
+            self.recorder.card(lines, ok)
 
     def note(self, caption: str, message: str) -> None:
         """Show a line that never reached the robot (a parse error) in the video."""
         if self.recorder is not None:
-            self.recorder.note = message
+            self.recorder.note, self.recorder.note_ok = message, False
             self.recorder.add_frame(self.world.data, caption, repeat=self.recorder.fps)
             self.recorder.note = ""
 

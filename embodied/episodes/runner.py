@@ -32,6 +32,7 @@ from pathlib import Path
 
 from embodied.episodes.backends import make_backend
 from embodied.episodes.config import FEEDBACK_MODES, EndReason, EpisodeConfig, Feedback, ReplanFrom
+from embodied.episodes.ending import ended_sentence
 from embodied.episodes.loop import EpisodeLoop, FeedbackSource
 from embodied.episodes.metrics import goal_status, scores
 from embodied.episodes.steps import StepRecord, fact_changes
@@ -81,9 +82,10 @@ def run_episode(
     try:
         loop = EpisodeLoop(task, planner, world_model, cfg, backend)
         ended = loop.run()
+        record = episode_record(task, planner, world_model, cfg, loop, ended)
+        backend.end_card(outcome_card(record), ok=record["sr"] == 1.0)
     finally:
         video_path = backend.close()
-    record = episode_record(task, planner, world_model, cfg, loop, ended)
     record |= {"sim_seconds": backend.sim_seconds, "wall_seconds": time.perf_counter() - t0,
                "video": str(video_path) if video_path else None}  # fmt: skip
     if planner.name == "oracle" and task.expert_plan:
@@ -91,6 +93,14 @@ def run_episode(
         first = next(r for r in record["rounds"] if r["executed"])
         record["first_plan"] = {"executable": first["failure"] is None, "success": first["failure"] is None and first["gcr_after"] == 1.0}
     return record
+
+
+def outcome_card(record: dict) -> list[str]:
+    """The lines a video ends on: done or not, the goal conditions, and what ended the episode."""
+    done = "Task done" if record["sr"] == 1.0 else "Task not done"
+    lines = [f"{done}: {record['title']} (SR {record['sr']:.0f}, GCR {record['gcr']:.2f})", ""]
+    lines += [f"{'met    ' if g['holds'] else 'NOT met'}  {g['condition']}" for g in record["goal"]]
+    return [*lines, "", f"Ended ({record['ended_because']}): {ended_sentence(record)}."]
 
 
 def episode_record(task: TaskSpec, planner: Planner, world_model: WorldModel | None, cfg: EpisodeConfig, loop: EpisodeLoop,

@@ -1,9 +1,13 @@
 """Captioned MP4 rollouts: a frame hook that renders a camera every few control steps.
 
 Attach a `VideoRecorder` to a skill controller's `frame_hooks`; the caption passed to the hook
-(the current action, then any failure sentence) is drawn on each frame. Written with
-imageio-ffmpeg (H.264). Given a `path`, frames stream to the encoder as they are rendered, so
-long episodes need no memory for frames; without one they are buffered until `save(path)`.
+(the current action, then the step's outcome: green when it succeeded, red when it failed) is
+drawn on each frame, and `card` ends the video on a still with the episode's outcome. The
+default camera, `SmoothFollow`, looks down steeply on the point between the base and the hand
+(so the hand stays in view above an open door) and turns with the base only slowly, instead of
+the base-mounted `follow` camera's swing. Written with imageio-ffmpeg (H.264). Given a `path`,
+frames stream to the encoder as they are rendered, so long episodes need no memory for frames;
+without one they are buffered until `save(path)`.
 """
 
 from __future__ import annotations
@@ -18,6 +22,37 @@ from PIL import Image, ImageDraw, ImageFont
 
 from embodied.render.renderer import RenderConfig, SceneRenderer
 
+OK_COLOR, FAIL_COLOR, TEXT_COLOR = (120, 230, 120), (255, 120, 110), (255, 255, 255)
+
+
+class SmoothFollow:
+    """A free camera over the robot: looks at the point between its base and its hand, from behind
+    the base, tilted `elevation` degrees down; both follow their targets with time constant `lag`
+    seconds of simulated time, so a turn of the base becomes a slow pan, not a swing."""
+
+    def __init__(self, model: mujoco.MjModel, distance: float = 3.0, elevation: float = -62.0, lag: float = 0.8):
+        self.base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "robot/base")
+        self.hand = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "robot/grasp")
+        self.cam = mujoco.MjvCamera()
+        self.cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.cam.distance, self.cam.elevation, self.lag = distance, elevation, lag
+        self._time: float | None = None
+
+    def update(self, data: mujoco.MjData) -> mujoco.MjvCamera:
+        """The camera for this frame, moved towards where it should be by the time since the last one."""
+        base, hand = data.xpos[self.base], data.site_xpos[self.hand]
+        target = 0.5 * (base + hand)
+        yaw = np.degrees(np.arctan2(data.xmat[self.base][3], data.xmat[self.base][0]))  # the base's heading
+        if self._time is None or data.time < self._time:  # the first frame, or the world was reset
+            self.cam.lookat[:] = target
+            self.cam.azimuth = yaw
+        else:
+            a = 1.0 - np.exp(-(data.time - self._time) / self.lag)
+            self.cam.lookat[:] = self.cam.lookat + a * (target - self.cam.lookat)
+            self.cam.azimuth += a * ((yaw - self.cam.azimuth + 180.0) % 360.0 - 180.0)
+        self._time = data.time
+        return self.cam
+
 
 class VideoRecorder:
     """Collects frames from `camera` at `fps` of simulated time; `save()` writes the MP4."""
@@ -25,7 +60,7 @@ class VideoRecorder:
     def __init__(
         self,
         model: mujoco.MjModel,
-        camera: str = "follow",
+        camera: str | None = None,
         fps: int = 15,
         config: RenderConfig | None = None,
         control_dt: float = 0.02,
@@ -33,7 +68,8 @@ class VideoRecorder:
         path: Path | str | None = None,
     ):
         self.renderer = SceneRenderer(model, config or RenderConfig(640, 480))
-        self.camera = camera
+        self.camera = camera  # a named camera of the model; None: a `SmoothFollow`
+        self.follow = SmoothFollow(model) if camera is None else None
         self.fps = fps
         self.every = max(1, int(round(1.0 / (fps * control_dt))))
         self.frames: list[np.ndarray] = []
@@ -42,7 +78,9 @@ class VideoRecorder:
         self.path = Path(path) if path is not None else None
         self._writer = None
         self._count = 0
-        self.note = ""  # extra line (e.g. the last failure sentence)
+        self.note = ""  # extra line: the step's outcome sentence
+        self.note_ok = False  # the note says a step succeeded (green) rather than failed (red)
+        self._last: np.ndarray | None = None  # the last rendered frame, for the closing card
         self._font = ImageFont.load_default()
 
     def __call__(self, world, caption: str) -> None:
@@ -54,7 +92,24 @@ class VideoRecorder:
     def add_frame(self, data: mujoco.MjData, caption: str, repeat: int = 1) -> None:
         if self.frame_count >= self.max_frames:
             return
-        frame = self._captioned(self.renderer.render(data, self.camera), caption)
+        camera = self.follow.update(data) if self.follow is not None else self.camera
+        self._last = self.renderer.render(data, camera)
+        self._emit(self._captioned(self._last, caption), repeat)
+
+    def card(self, lines: list[str], ok: bool, seconds: float = 3.0) -> None:
+        """End on a still: the last frame dimmed, `lines` (the episode's outcome) over it."""
+        if self._last is None or self.frame_count >= self.max_frames:
+            return
+        img = Image.fromarray((self._last * 0.35).astype(np.uint8))
+        draw = ImageDraw.Draw(img)
+        wrapped = [w for line in lines for w in (textwrap.wrap(line, 80) or [""])]
+        top = max(10, img.height // 2 - 8 * len(wrapped))
+        for i, line in enumerate(wrapped):
+            color = (OK_COLOR if ok else FAIL_COLOR) if i == 0 else TEXT_COLOR
+            draw.text((20, top + 16 * i), line, fill=color, font=self._font)
+        self._emit(np.asarray(img), max(1, int(round(seconds * self.fps))))
+
+    def _emit(self, frame: np.ndarray, repeat: int) -> None:
         self.frame_count += repeat
         if self.path is None:
             self.frames.extend([frame] * repeat)
@@ -73,8 +128,9 @@ class VideoRecorder:
         draw = ImageDraw.Draw(img)
         h = 14 * len(lines) + 8
         draw.rectangle((0, 0, img.width, h), fill=(0, 0, 0))
+        noted = set(textwrap.wrap(self.note, 90)) if self.note else set()
         for i, line in enumerate(lines):
-            color = (255, 120, 110) if self.note and line in textwrap.wrap(self.note, 90) else (255, 255, 255)
+            color = (OK_COLOR if self.note_ok else FAIL_COLOR) if line in noted else TEXT_COLOR
             draw.text((6, 4 + 14 * i), line, fill=color, font=self._font)
         return np.asarray(img)
 
