@@ -21,12 +21,17 @@ def _settled(trace: dict) -> str:
     return f"cycling with period {trace['cycle']}" if trace.get("cycle") else "stopped at the iteration cap"
 
 
-def _drafts(trace: dict) -> list[str]:
-    """Every draft of one call, the lines new against the draft before marked `+`."""
-    lines, before = [], None
+def _drafts(trace: dict, previous: list[str] | None) -> list[str]:
+    """Every draft of one call, the lines new against the draft before (the first draft: against the
+    previous call's plan, `previous`) marked `+`."""
+    lines, before = [], previous
     for k, draft in enumerate(trace.get("drafts", []), start=1):
         same = before is not None and list(draft) == list(before)
-        lines += [f"Draft {k}" + (" (the same as the one before: the fixed point)" if same else "") + ":", "", "```"]
+        if k == 1:
+            note = " (the last plan: this call starts from it)" if same else ""
+        else:
+            note = " (the same as the one before: the fixed point)" if same else ""
+        lines += [f"Draft {k}{note}:", "", "```"]
         lines += [("  " if before is not None and line in before else "+ ") + line for line in draft] or ["(empty)"]
         lines += ["```", ""]
         before = draft
@@ -55,13 +60,15 @@ def episode_section(record: dict, folder: Path | None = None) -> list[str]:
         lines += [f"Files: {', '.join(links)}" if links else "", ""]
         if (Path(folder) / "floorplan.png").is_file():
             lines += ["![floor plan](floorplan.png)", ""]
+    previous = None
     for k, rnd in enumerate(record.get("rounds", []), start=1):
         trace = rnd.get("trace") or {}
         head = f"### Call {k} (environment round {rnd['round']})"
         if trace:
             head += f": {trace.get('inner_iterations')} inner iterations, {_settled(trace)}"
         lines += [head, ""]
-        lines += _drafts(trace) if trace.get("drafts") else ["```", *(rnd["plan"] or ["(an empty plan)"]), "```", ""]
+        lines += _drafts(trace, previous) if trace.get("drafts") else ["```", *(rnd["plan"] or ["(an empty plan)"]), "```", ""]
+        previous = rnd["plan"]
         if rnd.get("wm_asked"):
             lines.append(f"- world model: {rnd.get('wm_prediction') or 'predicts success'}")
         lines.append(_outcome(rnd))
