@@ -93,6 +93,10 @@ class PhysicalBackend:
         return self.world.state()
 
     def execute(self, action: Action, caption: str = "") -> SkillResult:
+        if self.recorder is not None:  # the camera keeps the action's objects in view too
+            nodes = self.world.scene.index.nodes
+            things = [nodes[n] for n in action.args if n in nodes and nodes[n].kind in ("fixture", "prop", "door")]  # not a room
+            self.recorder.set_focus(tuple(t.body_id for t in things if t.body_id is not None))
         result = self.executor.execute(action)
         if self.recorder is not None:  # hold the outcome on screen for a second, green or red
             self.recorder.note, self.recorder.note_ok = result.message, result.success

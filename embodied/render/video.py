@@ -26,9 +26,10 @@ OK_COLOR, FAIL_COLOR, TEXT_COLOR = (120, 230, 120), (255, 120, 110), (255, 255, 
 
 
 class SmoothFollow:
-    """A free camera over the robot: looks at the point between its base and its hand, from behind
-    the base, tilted `elevation` degrees down; both follow their targets with time constant `lag`
-    seconds of simulated time, so a turn of the base becomes a slow pan, not a swing."""
+    """A free camera over the robot: looks at the middle of its base, its hand and the bodies the
+    current action is about (`focus`: the fridge a chicken goes into), from behind the base, tilted
+    `elevation` degrees down and far enough back that all of them are in view; it follows with time
+    constant `lag` seconds of simulated time, so a turn of the base becomes a slow pan, not a swing."""
 
     def __init__(self, model: mujoco.MjModel, distance: float = 3.0, elevation: float = -62.0, lag: float = 0.8):
         self.base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "robot/base")
@@ -36,19 +37,28 @@ class SmoothFollow:
         self.cam = mujoco.MjvCamera()
         self.cam.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.cam.distance, self.cam.elevation, self.lag = distance, elevation, lag
+        self.near = distance  # m: the closest it comes
+        self.fovy = float(model.vis.global_.fovy)  # degrees: a free camera's field of view
+        self.focus: tuple[int, ...] = ()  # body ids the current action is about
         self._time: float | None = None
+
+    def _aim(self, data: mujoco.MjData) -> tuple[np.ndarray, float]:
+        """(the point to look at, the distance that keeps the base, the hand and the focus in view)."""
+        points = np.array([data.xpos[self.base], data.site_xpos[self.hand], *(data.xpos[b] for b in self.focus)])
+        centre = points.mean(axis=0)
+        spread = float(np.max(np.linalg.norm(points - centre, axis=1)))
+        return centre, max(self.near, 1.3 * spread / np.tan(np.radians(0.5 * self.fovy)))
 
     def update(self, data: mujoco.MjData) -> mujoco.MjvCamera:
         """The camera for this frame, moved towards where it should be by the time since the last one."""
-        base, hand = data.xpos[self.base], data.site_xpos[self.hand]
-        target = 0.5 * (base + hand)
+        target, distance = self._aim(data)
         yaw = np.degrees(np.arctan2(data.xmat[self.base][3], data.xmat[self.base][0]))  # the base's heading
         if self._time is None or data.time < self._time:  # the first frame, or the world was reset
-            self.cam.lookat[:] = target
-            self.cam.azimuth = yaw
+            self.cam.lookat[:], self.cam.distance, self.cam.azimuth = target, distance, yaw
         else:
             a = 1.0 - np.exp(-(data.time - self._time) / self.lag)
             self.cam.lookat[:] = self.cam.lookat + a * (target - self.cam.lookat)
+            self.cam.distance += a * (distance - self.cam.distance)
             self.cam.azimuth += a * ((yaw - self.cam.azimuth + 180.0) % 360.0 - 180.0)
         self._time = data.time
         return self.cam
@@ -88,6 +98,11 @@ class VideoRecorder:
         if self._count % self.every:
             return
         self.add_frame(world.data, caption)
+
+    def set_focus(self, bodies: tuple[int, ...]) -> None:
+        """What the next frames should keep in view besides the robot (the current action's objects)."""
+        if self.follow is not None:
+            self.follow.focus = tuple(b for b in bodies if b > 0)
 
     def add_frame(self, data: mujoco.MjData, caption: str, repeat: int = 1) -> None:
         if self.frame_count >= self.max_frames:

@@ -56,3 +56,24 @@ def test_outcomes_are_coloured_and_the_video_ends_on_an_outcome_card(world):
     assert len(rec.frames) == 2 + 10 and card.mean() < failed.mean()  # two seconds of a dimmed still
     assert _colour_in_band(card, FAIL_COLOR, slice(40, 200)) > 20  # its first line: the outcome, in the failure colour
     rec.close()
+
+
+def _in_view(cam: mujoco.MjvCamera, point: np.ndarray, fovy: float) -> bool:
+    """Whether `point` lies inside a free camera's cone of view (MuJoCo's lookat / distance / azimuth / elevation)."""
+    az, el = np.radians(cam.azimuth), np.radians(cam.elevation)
+    forward = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+    eye = np.asarray(cam.lookat) - cam.distance * forward
+    to_point = (point - eye) / np.linalg.norm(point - eye)
+    return float(np.degrees(np.arccos(np.clip(to_point @ forward, -1, 1)))) < 0.5 * fovy
+
+
+def test_the_actions_object_is_kept_in_view_with_the_hand(world):
+    follow = SmoothFollow(world.model)
+    sofa = world.scene.index.nodes[next(f.id for f in world.scene.spec.fixtures if f.class_name == "sofa")].body_id
+    far = world.data.xpos[sofa].copy()
+    follow.focus = (sofa,)
+    for _ in range(60):  # settled on its aim
+        world.data.time += 0.1
+        cam = follow.update(world.data)
+    for point in (far, world.data.site_xpos[follow.hand], world.data.xpos[follow.base]):
+        assert _in_view(cam, point, follow.fovy), point
