@@ -34,6 +34,11 @@ def test_demo_plans_executes_and_reports(tmp_path, capsys):
     assert manifest["config"]["task"] == DEMO_TASK and manifest["versions"]["mujoco"]
     out = capsys.readouterr().out
     assert "[WALK]" in out and "goal" in out
+    assert "equilibrium call 1:" in out and "world model: " in out  # the planning, not only the execution
+    wrote = next(line for line in out.splitlines() if line.startswith("wrote "))
+    assert all(name in wrote for name in ("run_manifest.json", "report.md", "failure_kinds.png", "episode.mp4"))
+    assert main(["demo", "--planner", "oracle", "--out", str(tmp_path)]) == 0  # a second demo into the same folder says so
+    assert "holds an earlier demo; its files are replaced" in capsys.readouterr().err
     assert manifest["config"]["planner"] == "equilibrium" and episode["feedback"] == "env+wm"  # the committed checkpoints
     assert "inner iterations" in (tmp_path / "report.md").read_text()  # each call's equilibrium and its iterations
 

@@ -74,3 +74,14 @@ def test_the_plots_say_when_nothing_failed_and_count_in_whole_steps():
     ticks = fig.axes[0].get_xticks()
     assert len(ticks) and all(float(t).is_integer() for t in ticks)
     plt.close("all")
+
+
+def test_the_agreement_column_says_n_a_where_it_is_not_measured(tmp_path):
+    import json
+
+    from embodied.evaluation.report import write_report
+
+    summary = {"planner": "noop", "split": "train", "episodes": 1, "sr": 0.0, "gcr": 0.0, "exec": 1.0, "mode": "symbolic"}
+    (tmp_path / "noop.json").write_text(json.dumps(summary))
+    row = next(line for line in write_report(tmp_path).read_text().splitlines() if line.startswith("| noop |"))
+    assert row.endswith("| n/a |")

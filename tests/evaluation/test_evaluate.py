@@ -52,6 +52,7 @@ def test_world_model_feedback_runs_through_evaluate_and_reports_its_costs(datase
     assert all(r["rounds"][0]["wm_asked"] and r["world_model"] == "symbolic" for r in records)
     report = (out.parent / "report.md").read_text()
     assert "Exec (lax)" in report and "inner iterations / call" in report and "env+wm K=1 reset" in report
+    assert "measured on the oracle's physical episodes only (n/a otherwise)" in report  # what the agreement column is
 
 
 @pytest.mark.slow
@@ -104,6 +105,7 @@ def test_run_and_tasks_commands(dataset, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "[DANCE]" in printed and "valid actions" in printed
     assert "ended (budget): the plan failed: " in printed and "feedback is off (--feedback none)" in printed  # what ended it
+    assert "s sim" not in printed  # a symbolic step takes no simulated time: none is printed
     record = json.loads(out.read_text())
     assert record["exec"] == 0.0 and record["env_interactions"] == len(task.expert_plan) - 1
 
