@@ -427,9 +427,9 @@ def _subcommand(sub: argparse._SubParsersAction, name: str, summary: str, *examp
 
 
 def _planner_help(default_note: str) -> str:
-    from planner.registry import PLANNERS
+    from planner.registry import planner_names
 
-    return f"one of {', '.join(sorted(PLANNERS))}; {default_note}"
+    return f"one of {', '.join(planner_names())}, or package.module:Name; {default_note}"
 
 
 def _add_demo(sub: argparse._SubParsersAction) -> None:

@@ -2,7 +2,8 @@
 choices on a typo.
 
 Rule-based planners ignore the options; language-model planners read their checkpoint folder,
-inner-iteration cap and feedback history from them.
+inner-iteration cap and feedback history from them. Beside the built-in names, a planner may be
+`package.module:Name` or an installed package's entry point (`planner.plugins`).
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from embodied.errors import UsageError
+from planner import plugins
 from planner.base import Planner, PlannerOptions
 from planner.baselines import KeywordPlanner, NoopPlanner
 from planner.oracle import OraclePlanner
@@ -39,10 +41,28 @@ PLANNERS: dict[str, Callable[[PlannerOptions], Planner]] = {
 }
 
 
+def planner_names() -> list[str]:
+    """The built-in planners and the installed plug-ins' names."""
+    return sorted({*PLANNERS, *plugins.installed(plugins.PLANNER_GROUP)})
+
+
+def planner_factory(name: str) -> Callable[[PlannerOptions], Planner]:
+    """The factory of planner `name`; an unknown name is refused with the valid ones."""
+    if name in PLANNERS:
+        return PLANNERS[name]
+    factory = plugins.find(name, plugins.PLANNER_GROUP)
+    if factory is None:
+        raise UsageError(f"unknown planner {name!r}; valid planners: {', '.join(planner_names())} (or package.module:Name)")
+    return factory
+
+
 def make_planner(name: str, options: PlannerOptions | None = None) -> Planner:
-    if name not in PLANNERS:
-        raise UsageError(f"unknown planner {name!r}; valid planners: {', '.join(sorted(PLANNERS))}")
-    return PLANNERS[name](options or PlannerOptions())
+    factory, options = planner_factory(name), options or PlannerOptions()
+    if name in PLANNERS:
+        return factory(options)
+    planner = plugins.build(factory, options, name)
+    plugins.check_planner(planner, name)
+    return planner
 
 
 def planner_checkpoint(name: str, options: PlannerOptions | None = None) -> str | None:

@@ -25,6 +25,7 @@ from embodied.execution.outcome import plan_outcome
 from embodied.paths import ASSETS_DIR
 from embodied.state.goals import goal_from_rows
 from embodied.state.symbolic import SymbolicState
+from planner import plugins
 from planner.base import PlannerInput, WorldModel
 
 
@@ -60,13 +61,18 @@ def load_checkpoint(folder: Path) -> WorldModel:
 
 
 def make_world_model(name_or_checkpoint: str) -> WorldModel:
-    """A registered world model by name, or a learned one from its checkpoint folder."""
+    """A registered world model by name, a learned one from its checkpoint folder, or a plug-in
+    (an installed entry point or `package.module:Name`, `planner.plugins`)."""
     if name_or_checkpoint in WORLD_MODELS:
         return WORLD_MODELS[name_or_checkpoint]()
     if Path(name_or_checkpoint).is_dir():
         return load_checkpoint(Path(name_or_checkpoint))
-    raise UsageError(f"unknown world model {name_or_checkpoint!r}; valid world models: {', '.join(sorted(WORLD_MODELS))} "
-                     "(or a checkpoint folder)")  # fmt: skip
+    factory = plugins.find(name_or_checkpoint, plugins.WORLD_MODEL_GROUP)
+    if factory is not None:
+        return plugins.build(factory, None, name_or_checkpoint)
+    valid = sorted({*WORLD_MODELS, *plugins.installed(plugins.WORLD_MODEL_GROUP)})
+    raise UsageError(f"unknown world model {name_or_checkpoint!r}; valid world models: {', '.join(valid)} "
+                     "(or a checkpoint folder, or package.module:Name)")  # fmt: skip
 
 
 def world_model_identity(name_or_checkpoint: str | None) -> dict | None:

@@ -64,12 +64,11 @@ class EvalConfig:
     world_model: str | None = None  # a registered name (`planner.world_models`) or a checkpoint folder
 
     def __post_init__(self) -> None:
-        from planner.registry import PLANNERS
+        from planner.registry import planner_factory
 
         if self.split not in SPLITS:
             raise UsageError(f"unknown split {self.split!r}; valid splits: {', '.join(SPLITS)}")
-        if self.planner not in PLANNERS:
-            raise UsageError(f"unknown planner {self.planner!r}; valid planners: {', '.join(sorted(PLANNERS))}")
+        planner_factory(self.planner)  # refuses an unknown name with the valid ones
         if self.episodes is not None and self.episodes < 1:
             raise UsageError(f"episodes must be 1 or more (or left out for the whole split), not {self.episodes}")
         if self.workers < 1:
