@@ -219,13 +219,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     cfg = EvalConfig(planner=args.planner, split=args.split, episodes=args.episodes, dataset=dataset, episode=ep,
                      videos=args.videos, workers=args.workers, backend=args.backend, seed=args.seed, planner_options=options,
                      world_model=args.world_model)  # fmt: skip
-    if args.max_corrections is None and corrections:  # said once the flags are known to be good
-        if args.world_model is not None:
-            from planner.world_models import make_world_model
-
-            make_world_model(args.world_model)
-        print(f"--feedback {args.feedback}: up to {corrections} corrections an episode (--max-corrections N to change)", file=sys.stderr)
     summary = evaluate(cfg, Path(args.json), fresh=args.fresh)
+    if args.max_corrections is None and corrections:  # said after the run, so a refusal before it stays one line
+        print(f"--feedback {args.feedback}: up to {corrections} corrections an episode (--max-corrections N to change)", file=sys.stderr)
     keys = ("episodes", "sr", "gcr", "exec", "exec_lax", "wall_s_per_episode", "planner_s_per_episode", "mean_inner_iterations",
             "env_interactions_per_episode", "wm_calls_per_episode", "ended_because", "symbolic_physical_agreement", "failure_kinds",
             "run_wall_s", "resumed_episodes", "errored_episodes")  # fmt: skip

@@ -152,6 +152,12 @@ class FeasibleDraws:
         self.props = _accessible_props(self.world)
         self.rooms = [r.id for r in self.spec.rooms]
 
+    def base_pose(self, node: int, **where) -> tuple[float, float, float] | None:
+        """A base pose near `node` (drawn from the house's generator; `where`: `_pose_near`'s point and
+        facing) that the robot can drive to from its start, or None."""
+        pose = _pose_near(self.world, self.grid, node, self.rng, **where)
+        return pose if pose is not None and _reachable(self.world, self.grid, pose) else None
+
     def navigate(self) -> Trial | None:
         if self.rng.random() < 0.5:
             room = int(self.rng.choice([r for r in self.rooms if r != self.spec.robot.room_id] or self.rooms))
@@ -169,8 +175,8 @@ class FeasibleDraws:
         if not self.props:
             return None
         p = int(self.rng.choice(self.props))
-        pose = _pose_near(self.world, self.grid, p, self.rng)
-        if pose is None or not _reachable(self.world, self.grid, pose):
+        pose = self.base_pose(p)
+        if pose is None:
             return None
         return Trial("grab", self.seed, Action("GRAB", (p,)), base=pose, check=(Relation.HOLDS, p))
 
@@ -195,8 +201,8 @@ class FeasibleDraws:
             if not hosts:
                 return None
             target = int(self.rng.choice(hosts))
-            pose = _pose_near(self.world, self.grid, p, self.rng)
-            if pose is None or not _reachable(self.world, self.grid, pose):
+            pose = self.base_pose(p)
+            if pose is None:
                 return None
             joints = ()
             if "CAN_OPEN" in self.idx.nodes[target].properties and relation == Relation.INSIDE:
@@ -224,10 +230,10 @@ class FeasibleDraws:
             handle = self.world.data.site_xpos[art.handle_site_id].copy()
             normal = self.world.data.xmat[art.body_id].reshape(3, 3)[:, 1]
             face = normal if opening or not art.double_acting else None
-            pose = _pose_near(self.world, self.grid, node, self.rng, point=handle, facing=face)
+            pose = self.base_pose(node, point=handle, facing=face)  # reachability reads the grid, not the joints
             self.world.data.qpos[art.qpos_adr] = saved
             mujoco.mj_forward(self.world.model, self.world.data)
-            if pose is None or not _reachable(self.world, self.grid, pose):
+            if pose is None:
                 return None
             verb = "OPEN" if opening else "CLOSE"
             return Trial(verb.lower(), self.seed, Action(verb, (node,)), base=pose, joints=joints,
@@ -246,8 +252,8 @@ class FeasibleDraws:
             sw = self.idx.switches[node]
             point = self.world.data.xpos[sw.body_id].copy()
             normal = self.world.data.xmat[sw.body_id].reshape(3, 3)[:, 1]
-            pose = _pose_near(self.world, self.grid, node, self.rng, point=point, facing=normal)
-            if pose is None or not _reachable(self.world, self.grid, pose):
+            pose = self.base_pose(node, point=point, facing=normal)
+            if pose is None:
                 return None
             verb = "SWITCHON" if on else "SWITCHOFF"
             return Trial(
@@ -261,8 +267,8 @@ class FeasibleDraws:
             if not pool:
                 return None
             node = int(self.rng.choice(pool))
-            pose = _pose_near(self.world, self.grid, node, self.rng)
-            if pose is None or not _reachable(self.world, self.grid, pose):
+            pose = self.base_pose(node)
+            if pose is None:
                 return None
             setup = (Action("GRAB", (node,)),) if setup_grab else ()
             chk = (check_kind, node) if check_kind else ()
@@ -276,8 +282,8 @@ class FeasibleDraws:
         p = int(self.rng.choice(self.props))
         room = self.state.room_of(p)
         surfaces = [f for f in self.fixtures if "SURFACES" in self.idx.nodes[f].properties and self.state.room_of(f) == room]
-        pose = _pose_near(self.world, self.grid, p, self.rng)
-        if not surfaces or pose is None or not _reachable(self.world, self.grid, pose):
+        pose = self.base_pose(p)
+        if not surfaces or pose is None:
             return None
         target = int(self.rng.choice(surfaces))
         return Trial("wipe", self.seed, Action("WIPE", (target,)), base=pose, setup=(Action("GRAB", (p,)), Action("WALK", (target,))),
@@ -301,8 +307,8 @@ class FeasibleDraws:
         if not options:
             return None
         verb, node = options[int(self.rng.integers(len(options)))]
-        pose = _pose_near(self.world, self.grid, node, self.rng)
-        if pose is None or not _reachable(self.world, self.grid, pose):
+        pose = self.base_pose(node)
+        if pose is None:
             return None
         chk = ("STATE", self.spec.robot.id, "SITTING" if verb == "SIT" else "LYING") if verb in ("SIT", "LIE") else ()
         return Trial("symbolic", self.seed, Action(verb, (node,)), base=pose, check=chk)

@@ -61,9 +61,7 @@ def plot_sr_by_corrections(summaries: list[dict], path: Path) -> bool:
     ax.set_ylim(0, 1.05)
     ax.set_title("SR against corrections used")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return True
 
 
@@ -95,9 +93,7 @@ def plot_success(summaries: list[dict], path: Path) -> None:
         ax.set_title(metric.upper())
         ax.set_ylim(0, 1.05)
     axes[0].legend(fontsize=7, loc="lower left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_failures(summaries: list[dict], path: Path) -> None:

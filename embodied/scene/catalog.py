@@ -44,6 +44,10 @@ class FixtureClass:
     def geometry(self, size: Vec3 | None = None) -> FixtureGeometry:
         return TEMPLATES[self.template](size or self.size, self.params)
 
+    def param(self, key: str, default: Any = None) -> Any:
+        """One of the template's parameters by name, in whichever form the class gives them (a dict, or a cabinet's CabinetParams)."""
+        return self.params.get(key, default) if isinstance(self.params, dict) else getattr(self.params, key, default)
+
     @property
     def states(self) -> tuple[str, ...]:
         """State names this class can be in (VirtualHome vocabulary)."""

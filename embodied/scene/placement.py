@@ -53,8 +53,7 @@ def occupied(scene: SceneSpec, frame: RegionFrame) -> list[tuple[float, float, f
                 out.append((u, 0.0, w / 2 + 0.06, frame.half[1]))
             else:
                 out.append((u, v, w / 2 + 0.06, d / 2 + 0.02))
-                params = fixture_class(f.class_name).params
-                rocker = params.get("rocker") if isinstance(params, dict) else None  # a block's switch; a cabinet's is on its strip
+                rocker = fixture_class(f.class_name).param("rocker")  # a block's switch (a cabinet's is on its control strip)
                 if rocker is not None:  # a corridor from its switch to the front edge, for the hand
                     side = 1.0 if abs(math.remainder(f.yaw - frame.yaw, 2 * math.pi)) < 1.0 else -1.0
                     front = v + d / 2

@@ -256,12 +256,15 @@ def task_by_id(task_id: str, cfg: DatasetConfig | None = None) -> TaskSpec:
     if split is None:
         houses = sorted({s for sp, (seeds, names) in plan.items() if name in names for s in seeds})
         raise KeyError(f"{task_id!r}: template {name} has no tasks in house {seed}; its houses: {_ranges(houses)}")
-    drafts = dict(pair_tasks(name, seed, split, cfg))
-    if not isinstance(drafts.get(k_i), TaskSpec):  # past the drafts tried, or a draft the builder drops: not a task of the split
-        held = [t.id for t in drafts.values() if isinstance(t, TaskSpec)]
-        why = f" ({drafts[k_i]})" if k_i in drafts else ""
-        raise KeyError(f"{task_id!r} is not a task of the {split} split{why}; its tasks in house {seed}: {', '.join(held) or 'none'}")
-    return drafts[k_i]
+    drafts = {}
+    for k, task in pair_tasks(name, seed, split, cfg):  # the drafts up to the asked one decide whether it is a task
+        drafts[k] = task
+        if k == k_i and isinstance(task, TaskSpec):
+            return task
+    # past the drafts tried, or a draft the builder drops: not a task of the split
+    held = [t.id for t in drafts.values() if isinstance(t, TaskSpec)]
+    why = f" ({drafts[k_i]})" if k_i in drafts else ""
+    raise KeyError(f"{task_id!r} is not a task of the {split} split{why}; its tasks in house {seed}: {', '.join(held) or 'none'}")
 
 
 def _ranges(values: list[int]) -> str:

@@ -175,6 +175,15 @@ def _placement(world: World, prop: int) -> tuple[list[int], list[int]]:
     return s.targets(prop, "ON"), [t for t in s.targets(prop, "INSIDE") if t not in rooms]
 
 
+def _settled_at(draft: SceneDraft, prop: int, pos) -> tuple[World, tuple[list[int], list[int]]]:
+    """The draft's world (the robot out of the way) with `prop` put at `pos` and settled, and where it is read to be."""
+    draft.place_robot(2.0, 2.8)
+    world = World.from_spec(draft.finish())
+    _put(world, prop, pos)
+    world.settle(1.0)
+    return world, _placement(world, prop)
+
+
 def test_cup_past_the_old_region_edge_reads_on_the_table(kitchen_draft):
     """The table's region stops 2 cm inside its 0.60 m half-width top; a cup centred 1.5 cm past
     the region's edge (5 mm inside the physical edge) rests on the table."""
@@ -189,11 +198,8 @@ def test_apple_on_a_closed_fridge_reads_on_the_fridge():
     draft = SceneDraft("fridge_top", rooms=[("kitchen", 4.0, 4.0)])
     fridge = draft.add_fixture("fridge", 2.0, 0.45, FACING["+y"], states={"CLOSED"})
     apple = draft.add_prop("apple", inside=fridge)
-    draft.place_robot(2.0, 2.8)
-    world = World.from_spec(draft.finish())
-    _put(world, apple, (2.1, 0.4, 1.751))
-    world.settle(1.0)
-    assert _placement(world, apple) == ([fridge], [])
+    _, placement = _settled_at(draft, apple, (2.1, 0.4, 1.751))
+    assert placement == ([fridge], [])
 
 
 def test_cellphone_on_the_microwave_roof_reads_on_the_microwave():
@@ -201,11 +207,8 @@ def test_cellphone_on_the_microwave_roof_reads_on_the_microwave():
     counter = draft.add_fixture("kitchencounter", 2.0, 0.35, FACING["+y"])
     microwave = draft.add_fixture("microwave", 2.0, 0.35, FACING["+y"], mounted_on=counter, states={"CLOSED"})
     phone = draft.add_prop("cellphone", inside=microwave)
-    draft.place_robot(2.0, 2.8)
-    world = World.from_spec(draft.finish())
-    _put(world, phone, (1.95, 0.38, 1.201))
-    world.settle(1.0)
-    assert _placement(world, phone) == ([microwave], [])
+    world, placement = _settled_at(draft, phone, (1.95, 0.38, 1.201))
+    assert placement == ([microwave], [])
     assert world.state().has(microwave, "ON", counter)
 
 
@@ -213,11 +216,8 @@ def test_soap_on_the_sink_rim_reads_on_the_sink():
     draft = SceneDraft("sink_rim", rooms=[("bathroom", 4.0, 4.0)])
     sink = draft.add_fixture("sink", 2.0, 0.35, FACING["+y"])
     soap = draft.add_prop("barsoap", inside=sink)
-    draft.place_robot(2.0, 2.8)
-    world = World.from_spec(draft.finish())
-    _put(world, soap, (2.0 - 0.305, 0.35, 0.901))  # on the left rim, 0.19 m wide beside the basin
-    world.settle(1.0)
-    assert _placement(world, soap) == ([sink], [])
+    _, placement = _settled_at(draft, soap, (2.0 - 0.305, 0.35, 0.901))  # on the left rim, 0.19 m wide beside the basin
+    assert placement == ([sink], [])
 
 
 def test_a_prop_held_above_the_table_reads_on_nothing(kitchen_draft):
