@@ -203,7 +203,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         corrections = 0 if args.feedback == Feedback.NONE else FEEDBACK_CORRECTIONS
     ep = EpisodeConfig(symbolic=args.symbolic, feedback=args.feedback, max_corrections=corrections,
                        goal_feedback=args.goal_feedback, replan_from=args.replan_from)  # fmt: skip
-    given = {"checkpoint": args.checkpoint, "max_iters": args.max_iters, "history": args.history, "restarts": args.restarts}
+    given = {"checkpoint": args.checkpoint, "max_iters": args.max_iters, "history": args.history, "restarts": args.restarts,
+             "resolve_first_draft": args.resolve_first_draft}  # fmt: skip
     options = replace(PlannerOptions(), **{k: v for k, v in given.items() if v is not None})  # unset flags keep the planner defaults
     dataset = args.dataset
     if args.suite == Suite.VIRTUALHOME:
@@ -223,7 +224,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.max_corrections is None and corrections:  # said after the run, so a refusal before it stays one line
         print(f"--feedback {args.feedback}: up to {corrections} corrections an episode (--max-corrections N to change)", file=sys.stderr)
     keys = ("episodes", "sr", "gcr", "exec", "exec_lax", "wall_s_per_episode", "planner_s_per_episode", "mean_inner_iterations",
-            "env_interactions_per_episode", "wm_calls_per_episode", "ended_because", "symbolic_physical_agreement", "failure_kinds",
+            "repairs", "replans_after_env_failure", "env_interactions_per_episode", "wm_calls_per_episode", "ended_because",
+            "symbolic_physical_agreement", "failure_kinds",
             "run_wall_s", "resumed_episodes", "errored_episodes")  # fmt: skip
     print(json.dumps({k: summary[k] for k in keys if k in summary}, indent=2))
     print(f"wrote {args.json} and {Path(args.json).parent / 'report.md'}")
@@ -380,13 +382,16 @@ def cmd_dataset(args: argparse.Namespace) -> int:
     return 0
 
 
+CHECKPOINT_BENCHES = ("world-model", "feedback", "tokenizer")  # the benches that take --checkpoint
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from embodied.bench import bench_main
 
     options: dict = {}  # what only some benches take
     if args.checkpoint is not None:
-        if args.target not in ("world-model", "feedback"):
-            raise UsageError(f"--checkpoint applies to `bench world-model` and `bench feedback` only, not `bench {args.target}`")
+        if args.target not in CHECKPOINT_BENCHES:
+            raise UsageError(f"--checkpoint applies to `bench {'`, `bench '.join(CHECKPOINT_BENCHES)}` only, not `bench {args.target}`")
         if not Path(args.checkpoint).is_dir():
             raise UsageError(f"--checkpoint {args.checkpoint}: no such checkpoint folder")
         options["checkpoint"] = args.checkpoint
@@ -448,14 +453,16 @@ def _add_demo(sub: argparse._SubParsersAction) -> None:
 def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     from embodied.episodes.config import FEEDBACK_MODES, REPLAN_MODES, Feedback, ReplanFrom
     from embodied.evaluation.parallel import BACKENDS
-    from embodied.tasks.dataset import SPLITS
+    from embodied.tasks.dataset import EVAL_SPLITS
+    from planner.base import FirstDraft, PlannerOptions
 
     p = _subcommand(sub, "evaluate", "run a planner over a split and report SR / GCR / Exec",
                     "embodied evaluate --planner oracle --split novel_scene --episodes 20 --workers 2 --json runs/eval/oracle.json",
                     "embodied evaluate --planner equilibrium --split novel_scene --symbolic --feedback env+wm --world-model learned "
                     "--replan-from reset --json runs/eval/eq.json")  # fmt: skip
     p.add_argument("--planner", default="oracle", help=_planner_help("learned ones read --checkpoint or the committed one"))
-    p.add_argument("--split", choices=SPLITS, default="novel_scene", help="train, or a held-out split")
+    p.add_argument("--split", choices=EVAL_SPLITS, default="novel_scene",
+                   help="train, a held-out split, or validation (training templates in houses kept for choosing)")  # fmt: skip
     p.add_argument("--episodes", type=int, default=None, help="how many tasks of the split (default: all)")
     p.add_argument("--dataset", default=None, help="folder from `embodied dataset build` (default: generate the split)")
     p.add_argument(
@@ -482,6 +489,9 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--restarts", type=int, default=None,
                    help="language-model planners: solve again from a sampled draft when a plan repeats one already tried, "
                         "up to N times per call (default 0: the paper's protocol, a repeat ends the episode)")  # fmt: skip
+    p.add_argument("--resolve-first-draft", choices=[m.value for m in FirstDraft], default=None,
+                   help="equilibrium: the first step of a re-solve from the last equilibrium, sampled top-k 10 (the paper's) "
+                        f"or greedy (default {PlannerOptions().resolve_first_draft.value})")  # fmt: skip
     p.add_argument(
         "--goal-feedback",
         action=argparse.BooleanOptionalAction,
@@ -514,11 +524,11 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
 
 
 def _add_tasks(sub: argparse._SubParsersAction) -> None:
-    from embodied.tasks.dataset import SPLITS
+    from embodied.tasks.dataset import EVAL_SPLITS
 
     p = _subcommand(sub, "tasks", "list tasks", "embodied tasks list --split novel_scene -v")
     p.add_argument("action", choices=("list",), help="what to do with them")
-    p.add_argument("--split", choices=SPLITS, default="train", help="the split whose tasks to list")
+    p.add_argument("--split", choices=EVAL_SPLITS, default="train", help="the split whose tasks to list")
     p.add_argument("--dataset", default=None, help="folder from `embodied dataset build` (default: generated)")
     p.add_argument("--verbose", "-v", action="store_true", help="also print descriptions and expert plans")
     p.set_defaults(func=cmd_tasks)
@@ -618,7 +628,7 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fresh-scenes", type=int, default=None, help="bench skills: N houses never used before, drawn with --seed")
     p.add_argument("--seed", type=int, default=0, help="the draw of --fresh-scenes")
     p.add_argument("--checkpoint", default=None,
-                   help="bench world-model / feedback: the checkpoint folder (default: the committed one)")  # fmt: skip
+                   help="bench world-model / feedback / tokenizer: the checkpoint folder (default: the committed one)")  # fmt: skip
     p.set_defaults(func=cmd_bench)
 
 

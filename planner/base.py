@@ -20,6 +20,7 @@ executing it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Protocol
 
 
@@ -86,6 +87,14 @@ class WorldModel(Protocol):
         ...
 
 
+class FirstDraft(StrEnum):
+    """How an iterative planner decodes the first draft of a re-solve from its last equilibrium (an
+    outer round). The first draft from `Null` is always sampled (top-k, seeded)."""
+
+    SAMPLED = "sampled"  # x_1 = f(x*, c) sampled from the 10 most likely tokens, as the paper's outer loop does
+    GREEDY = "greedy"  # the most likely tokens: feedback that leaves them unchanged gives the same plan back
+
+
 @dataclass(frozen=True)
 class PlannerOptions:
     checkpoint: str | None = None  # a checkpoint folder (`embodied train ...`); None: the planner's committed default
@@ -96,3 +105,11 @@ class PlannerOptions:
     # Language-model planners: a plan that repeats one already tried is solved again from a sampled draft, up to this many
     # times per call. 0 is the paper's protocol (a repeated equilibrium ends the episode).
     restarts: int = 0
+    resolve_first_draft: FirstDraft = FirstDraft.GREEDY  # a `FirstDraft` or its name
+
+    def __post_init__(self) -> None:
+        try:
+            object.__setattr__(self, "resolve_first_draft", FirstDraft(self.resolve_first_draft))
+        except ValueError:
+            valid = ", ".join(m.value for m in FirstDraft)
+            raise ValueError(f"unknown first draft {self.resolve_first_draft!r}; valid: {valid}") from None

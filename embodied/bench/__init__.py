@@ -20,6 +20,7 @@ BENCHES: dict[str, str] = {
     "world-model": "embodied.bench.world_model_bench",
     "feedback": "embodied.bench.feedback_bench",
     "planners": "embodied.bench.planners_bench",
+    "tokenizer": "embodied.bench.tokenizer_bench",
 }
 
 

@@ -20,12 +20,13 @@ import numpy as np
 
 from embodied.bench.results import write_bench
 from embodied.paths import ASSETS_DIR
+from embodied.tasks.dataset import VALIDATION_SCENES
 
 
 @dataclass(frozen=True)
 class FeedbackBenchConfig:
     checkpoint: str = str(ASSETS_DIR / "checkpoints" / "planner-equilibrium")
-    validation_scenes: tuple[int, ...] = tuple(range(1200, 1210))  # the training data's validation houses (128 tasks)
+    validation_scenes: tuple[int, ...] = VALIDATION_SCENES  # the validation houses (128 tasks)
     corrections: int = 3  # re-solves with feedback after the first
     max_iters: int = 10  # inner-loop cap per solve (the paper's while training)
     history: int = 3

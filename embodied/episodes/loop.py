@@ -20,6 +20,7 @@ from enum import StrEnum
 
 from embodied.episodes.config import EndReason, EpisodeConfig, Feedback, ReplanFrom
 from embodied.episodes.metrics import scores
+from embodied.episodes.repairs import repairs_failure
 from embodied.episodes.steps import Execution, execute_plan
 from embodied.state.goals import unmet_goal_sentence
 from embodied.state.symbolic import SymbolicState
@@ -45,6 +46,8 @@ class Attempt:
     prediction: str | None = None  # the world model's sentence; None: predicted success (or not asked)
     execution: Execution | None = None  # None: not executed
     feedback_source: FeedbackSource | None = None  # where the feedback this attempt gave the planner came from
+    start: SymbolicState | None = None  # the state its execution began from
+    repairs: bool | None = None  # a re-plan after a step failure: whether it gets past it (`embodied.episodes.repairs`)
 
     def to_json(self, task: TaskSpec, names: dict[int, str]) -> dict:
         ex = self.execution
@@ -55,7 +58,8 @@ class Attempt:
                 "failure_kind": failure.kind if failure else None,
                 "gcr_after": scores(task.goal, ex.final, failure is None)["gcr"] if ex else None, "goal_unmet": unmet,
                 "feedback_source": self.feedback_source.value if self.feedback_source else None, "trace": self.trace,
-                "planner_seconds": self.planner_seconds, "wm_asked": self.wm_asked, "wm_prediction": self.prediction}  # fmt: skip
+                "planner_seconds": self.planner_seconds, "wm_asked": self.wm_asked, "wm_prediction": self.prediction,
+                "repairs": self.repairs}  # fmt: skip
 
 
 class EpisodeLoop:
@@ -81,8 +85,10 @@ class EpisodeLoop:
         budget = self.cfg.max_corrections if self.cfg.feedback.uses_environment else 0
         for rnd in range(budget + 1):
             attempt = self.ask_planner(rnd)
-            if rnd > 0 and attempt.plan == self.attempts[-2].plan:  # the plan that was just executed
-                return EndReason.SAME_PLAN
+            if rnd > 0:
+                attempt.repairs = self.repairs(self.executed()[-1], attempt)
+                if attempt.plan == self.attempts[-2].plan:  # the plan that was just executed
+                    return EndReason.SAME_PLAN
             if self.cfg.feedback is Feedback.ENV_WM:
                 attempt = self._check_once(attempt)
             self.execute(attempt)
@@ -161,8 +167,16 @@ class EpisodeLoop:
         if self.cfg.replan_from is ReplanFrom.RESET and self.executed():
             self.backend.reset()
         steps_left = self.cfg.max_steps - self.steps_total
+        attempt.start = self.backend.state()
         attempt.execution = execute_plan(self.backend, attempt.plan, attempt.round, steps_left, self.cfg.max_steps, self.names)
         self.steps_total += attempt.execution.executed
+
+    def repairs(self, failed: Attempt, replan: Attempt) -> bool | None:
+        """Whether `replan` gets past the step `failed` stopped at (None: it did not stop at a step)."""
+        ex = failed.execution
+        if ex is None or ex.failure is None or failed.start is None:
+            return None
+        return repairs_failure(self.task.goal, failed.start, failed.plan, ex.failure.index, self.scene(), replan.plan)
 
     def unmet(self, state: SymbolicState) -> list:
         return [g for g in self.task.goal if not g.holds(state)]

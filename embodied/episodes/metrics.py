@@ -8,7 +8,8 @@
 What a planner costs, per episode: planner calls and seconds, world-model calls, actions executed
 (`env_interactions`), and for planners with a `PlanTrace` the model's forward passes and generated
 tokens; `mean_inner_iterations` (every draft, restarts' included) and `restarts_per_planner_call`
-are per planner call, over the calls that have a trace.
+are per planner call, over the calls that have a trace. `repairs`: how often a re-plan after an
+environment failure gets past the failing step (`embodied.episodes.repairs`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from collections import Counter, defaultdict
 
 import numpy as np
 
+from embodied.episodes.repairs import repair_rate
 from embodied.state.goals import GoalCondition
 from embodied.state.symbolic import SymbolicState
 
@@ -78,6 +80,7 @@ def summarize(records: list[dict]) -> dict:
         "wall_s_per_episode": _mean(r["wall_seconds"] for r in records),
         "sim_s_per_episode": _mean(r["sim_seconds"] for r in records),
         **costs(records),
+        **repair_rate(records),
         "sr_at_corrections": sr_at_corrections(records),
         "ended_because": dict(Counter(r["ended_because"] for r in records).most_common()),
     }

@@ -37,7 +37,7 @@ from embodied.errors import Interrupted, RunConflict, UsageError
 from embodied.evaluation.episode_log import EpisodeLog
 from embodied.evaluation.identity import RunIdentity, code_version, dataset_fingerprint, task_fingerprint
 from embodied.evaluation.parallel import BACKENDS, run_jobs
-from embodied.tasks.dataset import SPLITS, check_fresh, split_tasks
+from embodied.tasks.dataset import EVAL_SPLITS, check_fresh, split_tasks
 from embodied.tasks.spec import TaskSpec
 from planner.base import PlannerOptions
 
@@ -66,8 +66,8 @@ class EvalConfig:
     def __post_init__(self) -> None:
         from planner.registry import planner_factory
 
-        if self.split not in SPLITS:
-            raise UsageError(f"unknown split {self.split!r}; valid splits: {', '.join(SPLITS)}")
+        if self.split not in EVAL_SPLITS:
+            raise UsageError(f"unknown split {self.split!r}; valid splits: {', '.join(EVAL_SPLITS)}")
         planner_factory(self.planner)  # refuses an unknown name with the valid ones
         if self.episodes is not None and self.episodes < 1:
             raise UsageError(f"episodes must be 1 or more (or left out for the whole split), not {self.episodes}")

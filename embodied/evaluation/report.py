@@ -68,7 +68,7 @@ def plot_sr_by_corrections(summaries: list[dict], path: Path) -> bool:
 def cost_table(summaries: list[dict]) -> list[str]:
     """What each run cost per episode: planner calls and seconds, inner iterations, model work, actions."""
     head = ("run", "split", "Exec (lax)", "planner calls", "planner s", "inner iterations / call", "forward passes", "tokens",
-            "wm calls", "env interactions", "corrections", "ended because")  # fmt: skip
+            "wm calls", "env interactions", "corrections", "repairs", "ended because")  # fmt: skip
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in sorted(summaries, key=lambda s: (_label(s), s["split"])):
         ended = ", ".join(f"{k} {v}" for k, v in s.get("ended_because", {}).items())
@@ -76,7 +76,7 @@ def cost_table(summaries: list[dict]) -> list[str]:
                      f"{_num(s.get('planner_s_per_episode'), 3)} | {_num(s.get('mean_inner_iterations'))} | "
                      f"{_num(s.get('forward_passes_per_episode'))} | {_num(s.get('generated_tokens_per_episode'))} | "
                      f"{_num(s.get('wm_calls_per_episode'))} | {_num(s.get('env_interactions_per_episode'))} | "
-                     f"{_num(s.get('corrections_per_episode'), 2)} | {ended} |")  # fmt: skip
+                     f"{_num(s.get('corrections_per_episode'), 2)} | {_num(s.get('repairs'), 2)} | {ended} |")  # fmt: skip
     return lines
 
 

@@ -15,6 +15,11 @@ Each task's goal is sampled by its template, its expert plan comes from the clas
 `min_steps` or longer than `max_steps` are dropped and counted in the data card.
 `embodied dataset build --out DIR` writes `DIR/{split}.jsonl`, `DIR/data_card.json` and
 `DIR/README.md`; the same config gives byte-identical files.
+
+A fifth split, `validation`, is for choosing (a checkpoint, an option, a threshold): the training
+templates and curriculum tasks (new compositions of goal atoms, `embodied.tasks.curriculum`) in
+`VALIDATION_SCENES`, procedural houses that are neither training houses nor held out. It is
+generated, never part of a built dataset, and no training run draws its houses.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ import json
 import zlib
 from collections import Counter, defaultdict
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache, lru_cache
 from pathlib import Path
 
@@ -51,6 +56,10 @@ from embodied.tasks.spec import (
 from embodied.tasks.templates import TEMPLATES, TaskTemplate
 
 SPLITS = ("train", "novel_scene", "novel_task", "both_novel")
+VALIDATION = "validation"
+EVAL_SPLITS = (*SPLITS, VALIDATION)  # what `embodied evaluate` and `tasks list` take
+VALIDATION_SCENES = tuple(range(1200, 1210))  # never trained on, never held out: where choices are made
+VALIDATION_CURRICULUM = 6  # curriculum drafts per validation house (`embodied.tasks.curriculum`): new compositions
 
 
 @dataclass(frozen=True)
@@ -87,14 +96,15 @@ def split_plan(cfg: DatasetConfig) -> dict[str, tuple[tuple[int, ...], list[str]
 
 
 @lru_cache(maxsize=8)
-def _scene(seed: int) -> SceneSpec:
+def procedural_scene(seed: int) -> SceneSpec:
+    """Procedural house `seed` (the last few kept per process: a house's drafts are built together)."""
     return load_scene(SceneRef(SceneKind.PROCEDURAL, seed))
 
 
 @cache
 def house_fingerprint(seed: int) -> str:
     """`scene_fingerprint` of procedural house `seed` as the generator builds it today (kept per process)."""
-    return scene_fingerprint(_scene(seed))
+    return scene_fingerprint(procedural_scene(seed))
 
 
 def door_edits(scene: SceneSpec) -> tuple[StateEdit, ...]:
@@ -103,7 +113,7 @@ def door_edits(scene: SceneSpec) -> tuple[StateEdit, ...]:
 
 def make_task(template: TaskTemplate, seed: int, k: int, split: str, cfg: DatasetConfig) -> TaskSpec | str:
     """One task, or the reason the draft was dropped."""
-    scene = _scene(seed)
+    scene = procedural_scene(seed)
     rng = np.random.default_rng([seed, zlib.crc32(template.name.encode()), k])
     base_edits = door_edits(scene) if cfg.open_room_doors else ()
     query = SceneQuery(declared_state(apply_edits(scene, base_edits)), rng, seed)
@@ -318,9 +328,18 @@ def check_fresh(tasks: list[TaskSpec]) -> None:
 
 
 def split_tasks(split: str, dataset: str | None = None) -> list[TaskSpec]:
-    """The tasks of `split`: read from a built dataset folder, or generated in memory."""
-    if split not in SPLITS:
-        raise UsageError(f"unknown split {split!r}; valid splits: {', '.join(SPLITS)}")
+    """The tasks of `split`: read from a built dataset folder, or generated in memory (`validation`
+    always is: the training templates in `VALIDATION_SCENES`)."""
+    if split not in EVAL_SPLITS:
+        raise UsageError(f"unknown split {split!r}; valid splits: {', '.join(EVAL_SPLITS)}")
+    if split == VALIDATION:
+        if dataset is not None:
+            raise UsageError("the validation split is generated in the validation houses; give it without --dataset")
+        from embodied.tasks.curriculum import house_curriculum
+
+        cfg = replace(DatasetConfig(), train_scenes=VALIDATION_SCENES, novel_scenes=())
+        tasks = [replace(t, split=VALIDATION) for t in iter_tasks(cfg, ("train",)) if isinstance(t, TaskSpec)]
+        return tasks + [t for seed in VALIDATION_SCENES for t in house_curriculum(seed, VALIDATION_CURRICULUM, VALIDATION)[0]]
     if dataset is None:
         return [t for t in iter_tasks(DatasetConfig(), (split,)) if isinstance(t, TaskSpec)]
     folder = Path(dataset)

@@ -52,10 +52,10 @@ def state(n: int, s: str) -> GoalCondition:
     return GoalCondition("STATE", n, s)
 
 
-def _movable_to(q: SceneQuery, classes, host: int, k: int = 1) -> list[int] | None:
-    """k props of these classes that may go to `host` and are not already there; when the house
-    has fewer, new ones are added elsewhere as initial-state edits."""
-    have = [p for p in q.props(classes) if q.may_hold(p, host) and not q.is_on_or_in(p, host)]
+def movable_to(q: SceneQuery, classes, host: int, k: int = 1, avoid: frozenset[int] | set[int] = frozenset()) -> list[int] | None:
+    """k props of these classes that may go to `host` and are not already there (nor in `avoid`);
+    when the house has fewer, new ones are added elsewhere as initial-state edits."""
+    have = [p for p in q.props(classes) if q.may_hold(p, host) and not q.is_on_or_in(p, host) and p not in avoid]
     fits = [c for c in classes if q.state.nodes[host].class_name in PROP_CLASSES[c].hosts]
     while len(have) < k and fits:
         new = q.spawn(fits, avoid=host)
@@ -73,7 +73,7 @@ def _one(q: SceneQuery, *classes: str) -> int | None:
 def _into(classes, container: str, close: bool = False, k: int = 1, switch_on: bool = False):
     def sample(q: SceneQuery) -> TaskDraft | None:
         c = _one(q, container)
-        items = _movable_to(q, classes, c, k) if c is not None else None
+        items = movable_to(q, classes, c, k) if c is not None else None
         if not items:
             return None
         goal = tuple(inside(p, c) for p in items)
@@ -92,7 +92,7 @@ def _into(classes, container: str, close: bool = False, k: int = 1, switch_on: b
 def _onto(classes, surface: tuple[str, ...], k: int = 1):
     def sample(q: SceneQuery) -> TaskDraft | None:
         s = _one(q, *surface)
-        items = _movable_to(q, classes, s, k) if s is not None else None
+        items = movable_to(q, classes, s, k) if s is not None else None
         if not items:
             return None
         return TaskDraft(tuple(on(p, s) for p in items), {"s": q.name(s), "a": q.name(items[0]), "b": q.name(items[-1])})
@@ -104,8 +104,8 @@ def _groceries(q: SceneQuery) -> TaskDraft | None:
     fridge, cabinet = _one(q, "fridge"), _one(q, "kitchencabinet")
     if fridge is None or cabinet is None:
         return None
-    cold = _movable_to(q, ("milk", "juice", "salmon", "chicken", "apple", "pear", "lime", "plum", "peach", "bellpepper"), fridge)
-    dry = _movable_to(q, ("cereal", "crackers", "chips", "candybar"), cabinet)
+    cold = movable_to(q, ("milk", "juice", "salmon", "chicken", "apple", "pear", "lime", "plum", "peach", "bellpepper"), fridge)
+    dry = movable_to(q, ("cereal", "crackers", "chips", "candybar"), cabinet)
     if not cold or not dry:
         return None
     goal = (inside(cold[0], fridge), inside(dry[0], cabinet), state(fridge, "CLOSED"), state(cabinet, "CLOSED"))
@@ -122,7 +122,7 @@ def _appliance_task(device: str, item_classes, item_host: tuple[str, ...]):
         hosts = [h for h in q.hosts(d) if q.state.nodes[h].class_name in item_host] or q.of_class(*item_host)
         if not hosts:
             return None
-        items = _movable_to(q, item_classes, hosts[0])
+        items = movable_to(q, item_classes, hosts[0])
         if not items:
             return None
         goal = (state(d, "ON"), on(items[0], hosts[0]))
@@ -133,7 +133,7 @@ def _appliance_task(device: str, item_classes, item_host: tuple[str, ...]):
 
 def _cook(q: SceneQuery) -> TaskDraft | None:
     stove = _one(q, "stove")
-    pot = _movable_to(q, ("cookingpot",), stove) if stove is not None else None
+    pot = movable_to(q, ("cookingpot",), stove) if stove is not None else None
     if not pot:
         return None
     goal = (on(pot[0], stove), state(stove, "ON"))
@@ -166,7 +166,7 @@ def _close_all(q: SceneQuery) -> TaskDraft | None:
 
 def _movie_night(q: SceneQuery) -> TaskDraft | None:
     tv, table = _one(q, "tv"), _one(q, "coffeetable")
-    snack = _movable_to(q, SNACKS, table) if tv is not None and table is not None else None
+    snack = movable_to(q, SNACKS, table) if tv is not None and table is not None else None
     if not snack:
         return None
     return TaskDraft((state(tv, "ON"), on(snack[0], table)), {"a": q.name(snack[0])}, (StateEdit(tv, "OFF"),))
@@ -185,7 +185,7 @@ def _wipe(q: SceneQuery) -> TaskDraft | None:
 
 def _wash_and_store(q: SceneQuery) -> TaskDraft | None:
     cabinet = _one(q, "kitchencabinet")
-    dish = _movable_to(q, DISHES, cabinet) if cabinet is not None else None
+    dish = movable_to(q, DISHES, cabinet) if cabinet is not None else None
     if not dish:
         return None
     goal = (state(dish[0], "CLEAN"), inside(dish[0], cabinet), state(cabinet, "CLOSED"))
@@ -200,9 +200,9 @@ def _breakfast(q: SceneQuery) -> TaskDraft | None:
     table = q.pick(tables)[0] if tables else None
     if table is None:
         return None
-    cereal = _movable_to(q, ("cereal", "crackers"), table)
-    drink = _movable_to(q, ("milk", "juice"), table)
-    bowl = _movable_to(q, ("dishbowl", "plate"), table)
+    cereal = movable_to(q, ("cereal", "crackers"), table)
+    drink = movable_to(q, ("milk", "juice"), table)
+    bowl = movable_to(q, ("dishbowl", "plate"), table)
     if not cereal or not drink or not bowl:
         return None
     return TaskDraft((on(cereal[0], table), on(drink[0], table), on(bowl[0], table)),

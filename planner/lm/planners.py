@@ -8,7 +8,8 @@ plan as the draft, once per round, with no equilibrium training behind it. `equi
 the paper's fixed point x_{t+1} = f(x_t, c): the context c (task, scene, feedback) is the cached
 prefix, the first draft is sampled from `Null` (top-k, seeded), each next draft is decoded
 greedily from the last, and it stops when a draft repeats the one before it or after
-`max_iters` drafts; in a closed loop it re-solves from its last equilibrium. The inner loop is
+`max_iters` drafts; in a closed loop it re-solves from its last equilibrium, the first step of that
+re-solve greedy or sampled (`PlannerOptions.resolve_first_draft`). The inner loop is
 `planner.lm.fixed_point.fixed_points`, the one the training rounds run: a draft that repeats an
 earlier one ends it, on the iterate the cap would have ended on. Decoding is greedy unless
 said otherwise and, by default, constrained to well-formed lines over the scene's objects
@@ -29,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from embodied.paths import ASSETS_DIR
-from planner.base import PlannerInput, PlannerOptions, PlanTrace
+from planner.base import FirstDraft, PlannerInput, PlannerOptions, PlanTrace
 from planner.lm.decoding import PrefixCache, decode
 from planner.lm.fixed_point import fixed_points
 from planner.lm.grammar import PlanGrammar
@@ -148,5 +149,7 @@ class EquilibriumPlanner(LMPlanner):
 
         if draft is None:
             draft = step([0], [None], *self.sampling(True))[0]
+        elif self.options.resolve_first_draft is FirstDraft.SAMPLED:  # the outer round's first step, x_1 = f(x*, c)
+            draft = step([0], [draft], *self.sampling(True))[0]
         loop = fixed_points(step, [draft], self.options.max_iters - 1)[0]
         return PlanTrace(loop.drafts, loop.converged, costs[0], costs[1], cycle=loop.period if loop.period > 1 else 0)

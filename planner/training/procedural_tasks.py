@@ -14,27 +14,33 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass
+from multiprocessing import get_context
 from pathlib import Path
 
 from tqdm import tqdm
 
 from embodied.errors import UsageError
 from embodied.manifest import digest
-from embodied.tasks.dataset import DatasetConfig, house_fingerprint, iter_tasks, split_plan
+from embodied.tasks.curriculum import CURRICULUM, CURRICULUM_FORMAT
+from embodied.tasks.dataset import VALIDATION_SCENES, DatasetConfig, house_fingerprint, iter_tasks, split_plan
 from embodied.tasks.spec import TaskSpec
 from planner.lm.roles import Role
 from planner.training.examples import Example, example_of
 from planner.training.state_variants import is_variant, state_variants
 
-FORMAT = 3  # of the cached examples; bumped when `Example` gains a field or the task text changes
+FORMAT = 4  # of the cached examples; bumped when `Example` gains a field or the task text changes
 
 
 @dataclass(frozen=True)
 class TrainingData:
     scenes: tuple[int, ...] = (*range(20), *range(1000, 1200))  # the benchmark's training houses and 200 more
-    validation_scenes: tuple[int, ...] = tuple(range(1200, 1210))  # for the validation loss only
+    validation_scenes: tuple[int, ...] = VALIDATION_SCENES  # for the validation loss, and the `validation` split
     tasks_per_pair: int = 3  # drafts per (house, template), as in the dataset
     state_variants: int = 1  # draws of flipped start states per training task (fewer are kept when one repeats or has no plan)
+    # Curriculum drafts per house (`embodied.tasks.curriculum`: one to four goal atoms over the whole catalog); about 60 % are kept.
+    # The validation houses get a quarter as many, for a validation loss on new compositions.
+    curriculum_per_house: int = 20
+    workers: int = 2  # processes building the houses' tasks (their expert plans take most of the time)
     cache_dir: str = "runs/train/data"
 
     def check(self) -> None:
@@ -42,7 +48,7 @@ class TrainingData:
         leaked = sorted(held_out & (set(self.scenes) | set(self.validation_scenes)))
         if leaked:
             raise UsageError(f"training houses {leaked} are held out (novel_scene, both_novel); choose other seeds")
-        if set(self.scenes) & set(self.validation_scenes):
+        if set(self.scenes) & (set(self.validation_scenes) | set(VALIDATION_SCENES)):
             raise UsageError("the validation houses must not be training houses")
 
     def templates(self) -> list[str]:
@@ -55,18 +61,17 @@ class TrainingData:
         # Keyed by the houses themselves, not only their seeds: a generator change that re-draws a house rebuilds the cache.
         houses = [house_fingerprint(s) for s in tqdm(scenes, desc=f"houses ({split})", unit="house", leave=False)]
         variants = self.state_variants if split == "train" else 0
+        curriculum = self.curriculum_per_house if split == "train" else self.curriculum_per_house // 4
         key = digest({"scenes": scenes, "houses": houses, "tasks_per_pair": self.tasks_per_pair, "templates": self.templates(),
-                      "format": FORMAT, **({"state_variants": variants} if variants else {})})  # fmt: skip
+                      "format": FORMAT, **({"state_variants": variants} if variants else {}),
+                      **({"curriculum": curriculum, "curriculum_format": CURRICULUM_FORMAT} if curriculum else {})})  # fmt: skip
         path = Path(self.cache_dir) / f"{split}-{key}.jsonl"
         if path.is_file():
             return [_from_json(json.loads(line)) for line in path.read_text().splitlines() if line.strip()]
-        cfg = DatasetConfig(train_scenes=scenes, novel_scenes=(), tasks_per_pair=self.tasks_per_pair)
-        drafts = len(scenes) * len(self.templates()) * self.tasks_per_pair
-        drafted = tqdm(iter_tasks(cfg, ("train",)), total=drafts, desc=f"tasks ({split})", unit="draft")
-        tasks = [t for t in drafted if isinstance(t, TaskSpec)]
-        if variants:
-            tasks += [v for t in tqdm(tasks, desc="state variants", unit="task") for v in state_variants(t, variants)]
-        examples = [example_of(t) for t in tqdm(tasks, desc="scenes")]
+        jobs = [HouseJob(seed, self.tasks_per_pair, variants, curriculum) for seed in scenes]
+        with get_context("spawn").Pool(self.workers) as pool:  # spawned: a forked torch can hang
+            built = list(tqdm(pool.imap(_house_examples, jobs), total=len(jobs), desc=f"houses ({split})", unit="house"))
+        examples = [e for house in built for e in house]
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text("".join(json.dumps(asdict(e)) + "\n" for e in examples))
         return examples
@@ -75,8 +80,38 @@ class TrainingData:
         """What the model was trained on, for the checkpoint's manifest."""
         return {"training_houses": list(self.scenes), "validation_houses": list(self.validation_scenes), "templates": self.templates(),
                 "train_examples": len(train), "state_variant_examples": sum(is_variant(e.task_id) for e in train),
-                "validation_examples": len(validation),
-                "held_out_houses_excluded": list(DatasetConfig().novel_scenes)}  # fmt: skip
+                "validation_examples": len(validation), "held_out_houses_excluded": list(DatasetConfig().novel_scenes),
+                **({"curriculum": self.curriculum_card(train)} if self.curriculum_per_house else {})}  # fmt: skip
+
+    def curriculum_card(self, train: list[Example]) -> dict:
+        """The curriculum's share of the training examples, its atoms and exclusions (`curriculum_card`)."""
+        from embodied.tasks.curriculum import curriculum_card
+
+        chosen = [e for e in train if e.task_id.startswith(CURRICULUM)]
+        return {"drafts_per_house": self.curriculum_per_house, **curriculum_card([e.goal for e in chosen], [e.target for e in chosen])}
+
+
+@dataclass(frozen=True)
+class HouseJob:
+    """What to build in one training house (one worker's job)."""
+
+    seed: int
+    tasks_per_pair: int
+    state_variants: int
+    curriculum: int
+
+
+def _house_examples(job: HouseJob) -> list[Example]:
+    """One house's examples: its training templates' tasks, their state variants, its curriculum."""
+    from embodied.tasks.curriculum import house_curriculum
+
+    cfg = DatasetConfig(train_scenes=(job.seed,), novel_scenes=(), tasks_per_pair=job.tasks_per_pair)
+    tasks = [t for t in iter_tasks(cfg, ("train",)) if isinstance(t, TaskSpec)]
+    if job.state_variants:
+        tasks += [v for t in tasks for v in state_variants(t, job.state_variants)]
+    if job.curriculum:
+        tasks += house_curriculum(job.seed, job.curriculum)[0]
+    return [example_of(t) for t in tasks]
 
 
 def _from_json(d: dict) -> Example:

@@ -54,6 +54,7 @@ class TrainConfig:
     # scratch, one run read states worse (validation SR 0.422 against 0.453); on for the continuation (`continued`).
     object_order: bool = False
     history: int = 3  # feedback sentences kept in the prompt
+    subwords: int = 400  # WordPiece pieces of the tokenizer beyond its words (0: word level; `planner.lm.tokenizer`)
     eval_every: int = 200  # steps between validation losses
     init: str | None = None  # a checkpoint to go on training (its tokenizer and weights), else a model from scratch
     device: str = "cpu"
@@ -139,7 +140,7 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
         model = model.to(cfg.device)
         about = {**about, "init": {"path": cfg.init, "manifest": init_manifest}}
     else:
-        tokenizer = PlanTokenizer.train(e.text(cfg.history) for e in train)
+        tokenizer = PlanTokenizer.train((e.text(cfg.history) for e in train), subwords=cfg.subwords)
     augment = OrderedTargets(cfg.drafts) if cfg.object_order else cfg.drafts
     batcher = Batcher(train, tokenizer, cfg.batch_size, cfg.relabel, cfg.history, cfg.seed, cfg.ids, augment)
     # -- model and optimiser
@@ -180,6 +181,7 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
         "vocab_size": tokenizer.vocab_size, "steps": step, "tokens": tokens, "wall_s": wall, "tokens_per_s": tokens / max(wall, 1e-9),
         "final_val_loss": log["val_loss"][-1] if log["val_loss"] else None,
         "final_val_id_accuracy": log["val_id_accuracy"][-1] if log["val_id_accuracy"] else None,
+        "validation_unk_rate": tokenizer.unk_rate(e.text(cfg.history) for e in validation[:200]),
         "mean_prompt_tokens": float(np.mean([encode(e, tokenizer, cfg.history).prompt_length for e in (validation or train)[:200]])),
     }  # fmt: skip
     save_checkpoint(out, model, tokenizer, manifest)

@@ -99,7 +99,7 @@ def test_a_tiny_world_model_trains_and_loads_as_a_world_model(tmp_path):
     from planner.training.world_model import WorldModelConfig, train_world_model
     from planner.world_models import make_world_model, world_model_identity
 
-    data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, cache_dir=str(tmp_path / "data"))
+    data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, curriculum_per_house=0, cache_dir=str(tmp_path / "data"))
     train = TrainConfig(out=str(tmp_path / "wm"), model=TINY, epochs=1, batch_size=4, warmup_steps=2, eval_every=100, threads=1)
     out = train_world_model(WorldModelConfig(train=train, data=data, corruptions=1, pairs=None), progress=False)
     wm = make_world_model(str(out))

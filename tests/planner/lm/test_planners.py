@@ -124,3 +124,22 @@ def test_self_refine_drafts_from_its_last_plan_and_supervised_from_null(name, fr
     planner.solve(ctx, PLAN, sampled=True)
     assert seen == [(PLAN if from_last_plan else None, None), (None, 10)]  # a sampled draft always starts from Null
     assert trace.drafts == (PLAN[:1],) and trace.forward_passes == 4 and not trace.converged
+
+
+@pytest.mark.parametrize("first", ["sampled", "greedy"])
+def test_a_re_solve_from_the_last_equilibrium_samples_its_first_step_only_when_told(first, tokenizer, tmp_path):
+    """`resolve_first_draft`: the outer round's x_1 = f(x*, c) is drawn from the 10 most likely tokens
+    (sampled) or taken greedily; every later step of the inner loop is greedy either way."""
+    save_checkpoint(tmp_path, build_model(TINY, tokenizer, seed=0), tokenizer, {"stage": "test"})
+    planner = make_planner("equilibrium", PlannerOptions(checkpoint=str(tmp_path), resolve_first_draft=first, max_iters=5))
+    seen = []
+    planner.draft = lambda ctx, previous, top_k=None, rng=None: seen.append((previous, top_k)) or (PLAN[:1], 3, 4)
+    ctx = planner.prefix(PlannerInput("t", "Put the apple away", "d", "", GRAPH))
+    trace = planner.solve(ctx, PLAN, sampled=False)
+    assert seen[0] == (PLAN, 10 if first == "sampled" else None)
+    assert all(top_k is None for _, top_k in seen[1:]) and trace.drafts[-1] == PLAN[:1]
+
+
+def test_an_unknown_first_draft_mode_is_refused_with_the_valid_ones():
+    with pytest.raises(ValueError, match="valid: sampled, greedy"):
+        PlannerOptions(resolve_first_draft="random")

@@ -28,7 +28,7 @@ def test_equilibrium_rounds_run_end_to_end(tmp_path):
     from planner.training.procedural_tasks import TrainingData
     from planner.training.supervised import TrainConfig, train_supervised
 
-    data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, cache_dir=str(tmp_path / "data"))
+    data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, curriculum_per_house=0, cache_dir=str(tmp_path / "data"))
     init = train_supervised(TrainConfig(out=str(tmp_path / "sup"), data=data, model=TINY, epochs=1, batch_size=4, warmup_steps=2,
                                         eval_every=100, threads=1), progress=False)  # fmt: skip
     cfg = EquilibriumConfig(init=str(init), out=str(tmp_path / "eq"), data=data, rounds=2, tasks_per_round=4, max_iters=2, depth=2,

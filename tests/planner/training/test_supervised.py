@@ -47,7 +47,7 @@ def test_training_runs_end_to_end_and_repeats_itself(tmp_path):
     from planner.training.procedural_tasks import TrainingData
     from planner.training.supervised import TrainConfig, train_supervised
 
-    data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, cache_dir=str(tmp_path / "data"))
+    data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, curriculum_per_house=4, cache_dir=str(tmp_path / "data"))
     cfg = TrainConfig(out=str(tmp_path / "a"), data=data, model=TINY, epochs=3, batch_size=4, warmup_steps=2, eval_every=5, threads=1)
     out = train_supervised(cfg, progress=False)
     for name in ("model.safetensors", "tokenizer.json", "manifest.json", "loss.png", "loss.json"):
@@ -58,6 +58,7 @@ def test_training_runs_end_to_end_and_repeats_itself(tmp_path):
     assert np.mean(log["loss"][-3:]) < np.mean(log["loss"][:3])
     assert len(log["val_id_accuracy"]) == len(log["val_loss"]) and all(0 <= a <= 1 for a in log["val_id_accuracy"])
     assert manifest["data"]["held_out_houses_excluded"] and manifest["config"]["seed"] == 0
+    assert manifest["data"]["curriculum"]["tasks"] >= 1 and manifest["validation_unk_rate"] == 0.0
     again = train_supervised(TrainConfig(**{**cfg.__dict__, "out": str(tmp_path / "b")}), progress=False)
     assert checkpoint_hash(out) == checkpoint_hash(again)
     from dataclasses import replace

@@ -1,0 +1,75 @@
+"""`repairs`: whether the re-plan after an environment failure gets past the failing step, on
+hand-written plans and on real symbolic episodes."""
+
+import pytest
+
+from embodied.episodes.config import ReplanFrom
+from embodied.episodes.metrics import summarize
+from embodied.episodes.repairs import repairs_failure
+from embodied.episodes.runner import EpisodeConfig, run_episode
+from embodied.execution.symbolic import SymbolicExecutor
+from embodied.script.actions import parse_action
+from embodied.state.declared import declared_state
+from tests.support.kitchen import SPEC, ScriptedPlanner, kitchen_task
+
+START = declared_state(SPEC)
+GOAL = kitchen_task().goal
+
+
+def label(cls: str) -> str:
+    (node,) = [n for n, s in START.nodes.items() if s.class_name == cls]
+    return f"<{cls}> ({node})"
+
+
+APPLE, CABINET = label("apple"), label("kitchencabinet")
+GOOD = [f"[WALK] {APPLE}", f"[GRAB] {APPLE}", f"[WALK] {CABINET}", f"[PUTIN] {APPLE} {CABINET}"]
+NOT_HELD = [f"[WALK] {CABINET}", f"[PUTIN] {APPLE} {CABINET}"]  # fails at its second line: the apple is not held
+ROOM = "[WALK] <kitchen> (2)"
+
+
+def after(lines) -> object:
+    """The state after running `lines` (each must succeed)."""
+    ex = SymbolicExecutor(START)
+    for line in lines:
+        assert ex.execute(parse_action(line)).success, line
+    return ex.state
+
+
+@pytest.mark.parametrize(
+    "new, repaired",
+    [
+        (NOT_HELD, False),  # the same plan
+        ([*NOT_HELD, ROOM], False),  # changed, but after the failing step
+        ([ROOM, *NOT_HELD], False),  # changed before it, but nothing that the failing step needs
+        (GOOD, True),  # the apple grabbed first: the same line now succeeds
+        (NOT_HELD[:1], True),  # the failing line removed (the plan now ends short of the goal: another feedback)
+        ([NOT_HELD[0], f"[PUTIN] <apple> (999) {CABINET}"], True),  # rewritten: it fails, but not the same way
+    ],
+)
+def test_a_replan_repairs_a_failure_only_when_it_gets_past_it(new, repaired):
+    assert repairs_failure(GOAL, START, NOT_HELD, 1, START, new) is repaired
+
+
+def test_from_where_the_failure_left_the_world_the_replan_starts_there():
+    state = after(NOT_HELD[:1])
+    assert repairs_failure(GOAL, START, NOT_HELD, 1, state, NOT_HELD[1:]) is False
+    assert repairs_failure(GOAL, START, NOT_HELD, 1, state, GOOD) is True
+
+
+def test_a_failure_the_symbolic_executor_does_not_reproduce_is_not_judged():
+    """A step that failed in physics only (here: index 0, which symbolically succeeds) has no verdict."""
+    assert repairs_failure(GOAL, START, NOT_HELD, 0, START, NOT_HELD) is None
+
+
+def _episode(*plans) -> dict:
+    cfg = EpisodeConfig(symbolic=True, feedback="env", max_corrections=3, replan_from=ReplanFrom.RESET)
+    return run_episode(kitchen_task(), ScriptedPlanner(*plans), cfg, scene=SPEC)
+
+
+def test_the_summary_counts_the_first_replan_after_each_environment_failure():
+    unread = _episode(NOT_HELD, [*NOT_HELD, f"[WALK] {CABINET}"], GOOD)  # a change that keeps the failure, then a repair
+    read = _episode(NOT_HELD, GOOD)
+    clean = _episode(GOOD)  # nothing failed: no re-plan to judge
+    s = summarize([unread, read, clean])
+    assert s["replans_after_env_failure"] == 3 and s["repairs"] == pytest.approx(2 / 3) and s["replans_changed"] == 1.0
+    assert summarize([clean])["repairs"] is None and summarize([clean])["replans_after_env_failure"] == 0
