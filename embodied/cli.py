@@ -98,7 +98,7 @@ def cmd_state(args: argparse.Namespace) -> int:
 
 
 DEMO_TASK = "store_leftovers-s102-0"  # open the fridge, put the chicken in, close it
-FEEDBACK_CORRECTIONS = 10  # `evaluate`'s re-plans when feedback is on and --max-corrections is not given (the paper's K)
+FEEDBACK_CORRECTIONS = 10  # `evaluate`'s re-plans when feedback is on and --max-corrections is not given (the paper's reported K; its code's default is 3)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -224,7 +224,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.max_corrections is None and corrections:  # said after the run, so a refusal before it stays one line
         print(f"--feedback {args.feedback}: up to {corrections} corrections an episode (--max-corrections N to change)", file=sys.stderr)
     keys = ("episodes", "sr", "gcr", "exec", "exec_lax", "wall_s_per_episode", "planner_s_per_episode", "mean_inner_iterations",
-            "repairs", "replans_after_env_failure", "env_interactions_per_episode", "wm_calls_per_episode", "ended_because",
+            "repairs", "replans_after_env_failure", "env_interactions_per_episode", "wm_calls_per_episode", "wm_false_pass_rate",
+            "wm_false_reject_rate", "ended_because",
             "symbolic_physical_agreement", "failure_kinds",
             "run_wall_s", "resumed_episodes", "errored_episodes")  # fmt: skip
     print(json.dumps({k: summary[k] for k in keys if k in summary}, indent=2))
@@ -475,7 +476,7 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--symbolic", action="store_true", help="execute in the symbolic executor instead of physics")
     p.add_argument("--feedback", choices=FEEDBACK_MODES, default=Feedback.NONE.value, help="wm and env+wm need --world-model")
     p.add_argument("--max-corrections", type=int, default=None,
-                   help=f"re-plans after a failure (default: 0 without feedback, else {FEEDBACK_CORRECTIONS}, the paper's K)")  # fmt: skip
+                   help=f"re-plans after a failure (default: 0 without feedback, else {FEEDBACK_CORRECTIONS}, as the paper reports)")  # fmt: skip
     p.add_argument(
         "--replan-from",
         choices=REPLAN_MODES,

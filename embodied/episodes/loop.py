@@ -22,6 +22,7 @@ from embodied.episodes.config import EndReason, EpisodeConfig, Feedback, ReplanF
 from embodied.episodes.metrics import scores
 from embodied.episodes.repairs import repairs_failure
 from embodied.episodes.steps import Execution, execute_plan
+from embodied.execution.outcome import PlanEnd, plan_outcome
 from embodied.state.goals import unmet_goal_sentence
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.spec import TaskSpec
@@ -48,6 +49,7 @@ class Attempt:
     feedback_source: FeedbackSource | None = None  # where the feedback this attempt gave the planner came from
     start: SymbolicState | None = None  # the state its execution began from
     repairs: bool | None = None  # a re-plan after a step failure: whether it gets past it (`embodied.episodes.repairs`)
+    wm_truth: bool | None = None  # whether the plan the world model judged succeeds, by the symbolic executor (None: not judged)
 
     def to_json(self, task: TaskSpec, names: dict[int, str]) -> dict:
         ex = self.execution
@@ -59,7 +61,7 @@ class Attempt:
                 "gcr_after": scores(task.goal, ex.final, failure is None)["gcr"] if ex else None, "goal_unmet": unmet,
                 "feedback_source": self.feedback_source.value if self.feedback_source else None, "trace": self.trace,
                 "planner_seconds": self.planner_seconds, "wm_asked": self.wm_asked, "wm_prediction": self.prediction,
-                "repairs": self.repairs}  # fmt: skip
+                "repairs": self.repairs, "wm_truth": self.wm_truth}  # fmt: skip
 
 
 class EpisodeLoop:
@@ -162,6 +164,8 @@ class EpisodeLoop:
         assert self.world_model is not None
         attempt.wm_asked = True
         attempt.prediction = self.world_model.predict(self._input(self.world_model, self.history), list(attempt.plan))
+        # What the plan really does from where it would run, so that every run measures the world model on the planner's own plans.
+        attempt.wm_truth = plan_outcome(self.scene(), self.task.goal, attempt.plan).kind == PlanEnd.SUCCESS
 
     def execute(self, attempt: Attempt) -> None:
         if self.cfg.replan_from is ReplanFrom.RESET and self.executed():

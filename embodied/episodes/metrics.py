@@ -58,9 +58,20 @@ def costs(records: list[dict]) -> dict:
         "forward_passes_per_episode": _mean(r["forward_passes"] for r in records),
         "generated_tokens_per_episode": _mean(r["generated_tokens"] for r in records),
         "wm_calls_per_episode": _mean(r["wm_calls"] for r in records),
+        **world_model_verdicts(records),
         "env_interactions_per_episode": _mean(r["env_interactions"] for r in records),
         "corrections_per_episode": _mean(r["corrections"] for r in records),
     }
+
+
+def world_model_verdicts(records: list[dict]) -> dict:
+    """How the world model judged the planner's own plans, against the symbolic executor's truth:
+    `wm_false_pass_rate` (of the failing plans it judged, the share it passed) and
+    `wm_false_reject_rate` (of the working ones, the share it failed); None where there were none."""
+    judged = [(rnd["wm_prediction"] is None, rnd["wm_truth"]) for r in records for rnd in r["rounds"] if rnd.get("wm_truth") is not None]
+    failing, working = [p for p, ok in judged if not ok], [p for p, ok in judged if ok]
+    return {"wm_judged_plans": len(judged), "wm_false_pass_rate": _mean(failing) if failing else None,
+            "wm_false_reject_rate": _mean(not p for p in working) if working else None}  # fmt: skip
 
 
 def sr_at_corrections(records: list[dict]) -> dict[str, float]:

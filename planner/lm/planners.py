@@ -1,7 +1,7 @@
 """Language-model planners over one checkpoint: `supervised` (one pass), `self-refine` and
 `equilibrium` (fixed-point refinement).
 
-Both read the paper's prompt (`planner.lm.text`): the task, the scene lines, the last `history`
+All read a prompt after the paper's (`planner.lm.text`): the task, the scene lines, the last `history`
 feedback sentences and a draft plan. `supervised` always drafts from `Null`: in a closed loop it
 re-plans from scratch with the feedback in its prompt. `self-refine` gives the model its own last
 plan as the draft, once per round, with no equilibrium training behind it. `equilibrium` solves

@@ -1,4 +1,8 @@
-"""The language-model planner's text: the paper's prompt, built from the scene graph a planner sees.
+"""The language-model planner's text: a prompt after the paper's, built from the scene graph a planner sees.
+
+The paper's lists each room's objects by id and name only; this one adds their states and the host
+each is on or in (BENCHMARKS.md's fidelity table says why), and keeps the last `history` feedback
+sentences without the plans they were about.
 
     Write the plan as script lines, one action per line, and end with END. Actions: [WALK] [GRAB] ...
     Task: Store the leftovers

@@ -36,9 +36,12 @@ from planner.training.virtualhome_tasks import VirtualHomeTrainingData
 class WorldModelConfig:
     # The committed world model: a step world model, class ids, no state variants, 3 epochs, expert plans and two
     # corruptions each (a step dropped, two swapped), nothing inserted or random (`embodied train world-model`).
-    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0, ids=IdScheme.CLASS))
+    # Its tokenizer is word level and its data the templates' alone, as committed: a world model trained on the curriculum too
+    # (`TrainingData.curriculum_per_house`) with the planner's WordPiece tokenizer has not been trained and measured yet.
+    train: TrainConfig = field(default_factory=lambda: TrainConfig(out="runs/train/world-model", epochs=3.0, ids=IdScheme.CLASS,
+                                                                   subwords=0))  # fmt: skip
     # state_variants=1 (the planner's flipped start states) scored higher on seen templates, lower on unseen ones (BENCHMARKS.md).
-    data: TrainingData | VirtualHomeTrainingData = field(default_factory=lambda: TrainingData(state_variants=0))
+    data: TrainingData | VirtualHomeTrainingData = field(default_factory=lambda: TrainingData(state_variants=0, curriculum_per_house=0))
     # STEP_WORLD_MODEL: a verdict after each step (TRACKED_STEP_WORLD_MODEL: reading the plan's claimed place and
     # hand too); WORLD_MODEL: the outcome after the whole plan.
     role: Role = Role.STEP_WORLD_MODEL

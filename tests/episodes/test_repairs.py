@@ -73,3 +73,19 @@ def test_the_summary_counts_the_first_replan_after_each_environment_failure():
     s = summarize([unread, read, clean])
     assert s["replans_after_env_failure"] == 3 and s["repairs"] == pytest.approx(2 / 3) and s["replans_changed"] == 1.0
     assert summarize([clean])["repairs"] is None and summarize([clean])["replans_after_env_failure"] == 0
+
+
+def test_the_summary_scores_the_world_model_on_the_planners_own_plans():
+    """A world model that passes everything: every failing plan it judged is a false pass, no working one a false reject."""
+
+    class PassesAll:
+        name = "passes-all"
+
+        def predict(self, inp, plan):
+            return None
+
+    cfg = EpisodeConfig(symbolic=True, feedback="env+wm", max_corrections=2, replan_from=ReplanFrom.RESET)
+    r = run_episode(kitchen_task(), ScriptedPlanner(NOT_HELD, GOOD), cfg, scene=SPEC, world_model=PassesAll())
+    assert [x["wm_truth"] for x in r["rounds"]] == [False, True]
+    s = summarize([r])
+    assert (s["wm_judged_plans"], s["wm_false_pass_rate"], s["wm_false_reject_rate"]) == (2, 1.0, 0.0)
