@@ -98,7 +98,8 @@ def cmd_state(args: argparse.Namespace) -> int:
 
 
 DEMO_TASK = "store_leftovers-s102-0"  # open the fridge, put the chicken in, close it
-FEEDBACK_CORRECTIONS = 10  # `evaluate`'s re-plans when feedback is on and --max-corrections is not given (the paper's reported K; its code's default is 3)
+# `evaluate`'s re-plans when feedback is on and --max-corrections is not given: the paper's reported K (its code's default is 3)
+FEEDBACK_CORRECTIONS = 10
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -476,7 +477,8 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--symbolic", action="store_true", help="execute in the symbolic executor instead of physics")
     p.add_argument("--feedback", choices=FEEDBACK_MODES, default=Feedback.NONE.value, help="wm and env+wm need --world-model")
     p.add_argument("--max-corrections", type=int, default=None,
-                   help=f"re-plans after a failure (default: 0 without feedback, else {FEEDBACK_CORRECTIONS}, as the paper reports)")  # fmt: skip
+                   help=f"re-plans after a failure (default: 0 without feedback, else {FEEDBACK_CORRECTIONS}, "
+                        "as the paper reports)")  # fmt: skip
     p.add_argument(
         "--replan-from",
         choices=REPLAN_MODES,

@@ -61,7 +61,6 @@ WASHABLE = tuple(sorted(c for c, p in PROP_CLASSES.items() if p.dirtiable))
 _STATE_ATOMS = {AtomKind.SWITCH_ON: ("ON", "OFF", SWITCHABLE), AtomKind.SWITCH_OFF: ("OFF", "ON", SWITCHABLE),
                 AtomKind.OPEN: ("OPEN", "CLOSED", OPENABLE), AtomKind.CLOSE: ("CLOSED", "OPEN", OPENABLE),
                 AtomKind.WIPE: ("CLEAN", "DIRTY", WIPEABLE)}  # fmt: skip
-_OPPOSITE = {"ON": "OFF", "OFF": "ON", "OPEN": "CLOSED", "CLOSED": "OPEN", "CLEAN": "DIRTY", "DIRTY": "CLEAN"}
 
 
 @dataclass
@@ -129,13 +128,13 @@ def _state_change(q: SceneQuery, d: Draw, kind: AtomKind) -> bool:
     if not nodes:
         return False
     node = nodes[int(q.rng.integers(len(nodes)))]
-    d.goal.append(state(node, want))
-    d.edits.append(StateEdit(node, start))
-    if kind is AtomKind.WIPE:
+    if kind is AtomKind.WIPE:  # the expert wipes with a sponge: the house's, or one added
         sponge = next(iter(q.of_class("washingsponge")), None) or q.spawn(["washingsponge"])
         if sponge is None:
             return False
         d.tools.append(sponge)
+    d.goal.append(state(node, want))
+    d.edits.append(StateEdit(node, start))
     d.clauses.append(Clause(kind, (), q.name(node)))
     d.used.add(node)
     return True
