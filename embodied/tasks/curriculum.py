@@ -1,4 +1,4 @@
-"""A compositional curriculum: tasks of one to four goal atoms over everything the world can make true.
+"""A compositional curriculum: tasks of one to four clauses of goal atoms over everything the world can make true.
 
 The 14 training templates teach 14 skeletons; a planner trained only on them looks a skeleton up by
 a word. Curriculum tasks are drawn atom by atom: a prop INSIDE a container or ON a surface (every
@@ -36,7 +36,7 @@ from embodied.tasks.templates import TEMPLATES, TaskDraft, TaskTemplate, inside,
 
 CURRICULUM = "curriculum"  # the template name curriculum tasks carry (their ids begin with it)
 CURRICULUM_FORMAT = 1  # bumped when the drawing or the wording changes, so that cached training data is rebuilt
-MAX_ATOMS = 4
+MAX_CLAUSES = 4  # a clause is one atom, or two props to one host, or "and close it"
 
 
 class AtomKind(StrEnum):
@@ -172,10 +172,10 @@ def uses_held_out_wording(text: str) -> bool:
 
 
 def sample_goal(q: SceneQuery) -> TaskDraft | None:
-    """One curriculum draft: 1 to `MAX_ATOMS` atoms, each of a uniformly drawn kind, worded."""
-    d, atoms, tries = Draw(), int(q.rng.integers(1, MAX_ATOMS + 1)), 0
+    """One curriculum draft: 1 to `MAX_CLAUSES` clauses, each of a uniformly drawn kind, worded."""
+    d, atoms, tries = Draw(), int(q.rng.integers(1, MAX_CLAUSES + 1)), 0
     kinds = list(AtomKind)
-    while len(d.clauses) < atoms and tries < 4 * MAX_ATOMS:
+    while len(d.clauses) < atoms and tries < 4 * MAX_CLAUSES:
         tries += 1
         kind = kinds[int(q.rng.integers(len(kinds)))]
         if kind in (AtomKind.PUT_IN, AtomKind.PUT_ON):

@@ -37,7 +37,7 @@ class TrainingData:
     validation_scenes: tuple[int, ...] = VALIDATION_SCENES  # for the validation loss, and the `validation` split
     tasks_per_pair: int = 3  # drafts per (house, template), as in the dataset
     state_variants: int = 1  # draws of flipped start states per training task (fewer are kept when one repeats or has no plan)
-    # Curriculum drafts per house (`embodied.tasks.curriculum`: one to four goal atoms over the whole catalog); about 60 % are kept.
+    # Curriculum drafts per house (`embodied.tasks.curriculum`: one to four clauses of goal atoms over the whole catalog); about half are kept.
     # The validation houses get a quarter as many, for a validation loss on new compositions.
     curriculum_per_house: int = 20
     workers: int = 2  # processes building the houses' tasks (their expert plans take most of the time)
