@@ -298,6 +298,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     with --suite virtualhome, runs/train/virtualhome)."""
     if args.epochs is not None and args.epochs <= 0:
         raise UsageError(f"--epochs must be more than 0, not {args.epochs}")
+    if args.curriculum < 0 or args.subwords < 0:
+        raise UsageError(f"--curriculum and --subwords must be 0 or more, not {args.curriculum} and {args.subwords}")
     if args.suite != Suite.VIRTUALHOME and (args.dataset or args.data):
         raise UsageError("--dataset and --data name the VirtualHome suite and data: give them with --suite virtualhome")
     runs = Path("runs/train/virtualhome" if args.suite == Suite.VIRTUALHOME else "runs/train")
@@ -325,9 +327,16 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def _training_data(args: argparse.Namespace, **fields: int) -> dict:
     """`{"data": ...}` for a training config: the VirtualHome suite's train split with `--suite
-    virtualhome`, else nothing (the config's own procedural houses). `fields` override the data's."""
+    virtualhome`; the procedural houses with `--curriculum N` drafts each; else nothing (the
+    config's own procedural houses). `fields` override the data's."""
     if args.suite != Suite.VIRTUALHOME:
-        return {}
+        if not args.curriculum:
+            return {}
+        from planner.training.procedural_tasks import TrainingData
+
+        return {"data": TrainingData(curriculum_per_house=args.curriculum, **fields)}
+    if args.curriculum:
+        raise UsageError("--curriculum draws procedural tasks; the VirtualHome suite has none yet")
     from planner.training.virtualhome_tasks import VirtualHomeTrainingData
 
     return {"data": VirtualHomeTrainingData(suite_dir=str(_virtualhome_suite(args.data, args.dataset)), **fields)}
@@ -339,7 +348,7 @@ def _train_supervised(args: argparse.Namespace, out: Path, init: Path | None = N
 
     from planner.training.supervised import TrainConfig, continued, train_supervised
 
-    cfg = TrainConfig(out=str(out), seed=args.seed, device=args.device, **_training_data(args))
+    cfg = TrainConfig(out=str(out), seed=args.seed, device=args.device, subwords=args.subwords, **_training_data(args))
     if init is not None:
         cfg = continued(cfg, str(init))
     out = train_supervised(replace(cfg, epochs=args.epochs) if args.epochs is not None else cfg)
@@ -562,6 +571,12 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
         "to go on training one epoch, expert plans in id order (the committed planner's second stage)",
     )
     p.add_argument("--rounds", type=int, default=None, help="planner: equilibrium training rounds (default: the config's)")
+    p.add_argument("--curriculum", type=int, default=0,
+                   help="curriculum drafts per training house (embodied/tasks/curriculum.py; about half are kept); "
+                        "default 0, as the committed checkpoints")  # fmt: skip
+    p.add_argument("--subwords", type=int, default=0,
+                   help="supervised from scratch: WordPiece pieces in the tokenizer beyond its words (default 0: word level, "
+                        "as the committed checkpoints)")  # fmt: skip
     p.add_argument("--pairs", default=None, help="world-model: the (plan, feedback) pairs of a planner's rounds (world_model_pairs.jsonl)")
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu", help="where the model trains")
     p.add_argument("--seed", type=int, default=0, help="the training seed (same seed, same weights)")

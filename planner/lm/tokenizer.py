@@ -8,10 +8,10 @@ works on single tokens); a larger number is written digit by digit as `#d` token
 can still be written.
 
 Every word of the fixed vocabulary (verbs, states, catalog classes, numbers) and of the training
-text is one token; any other word is spelled in WordPiece pieces (`wash ##ing`), the training
-text's most frequent ones, down to single characters, so no ASCII word is lost (`unk_rate` measures it).
-Accents are stripped first. Tokenizers trained with `subwords=0` are word level: an unseen word
-becomes `[unk]` (the committed planners before the curriculum were). `decode_lines` turns
+text is one token. Trained with `subwords=N`, any other word is spelled in WordPiece pieces
+(`wash ##ing`), the training text's N most frequent ones, down to single characters, so no ASCII
+word is lost (`unk_rate` measures it); with `subwords=0` (the committed checkpoints) it is word
+level and an unseen word becomes `[unk]`. Accents are stripped first. `decode_lines` turns
 generated tokens back into script text with VirtualHome's spacing.
 """
 
@@ -91,7 +91,7 @@ class PlanTokenizer:
         self.end_id = tokenizer.token_to_id(END.lower())
 
     @classmethod
-    def train(cls, texts: Iterable[str], min_frequency: int = 2, subwords: int = 400) -> PlanTokenizer:
+    def train(cls, texts: Iterable[str], min_frequency: int = 2, subwords: int = 0) -> PlanTokenizer:
         """A tokenizer whose vocabulary is the fixed tokens (verbs, states, catalog classes, numbers)
         plus the words of `texts` seen at least `min_frequency` times (titles, descriptions, feedback),
         plus the `subwords` most frequent pieces of their words and every ASCII character as a word

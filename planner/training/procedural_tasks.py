@@ -28,7 +28,7 @@ from planner.lm.roles import Role
 from planner.training.examples import Example, example_of
 from planner.training.state_variants import is_variant, state_variants
 
-FORMAT = 4  # of the cached examples; bumped when `Example` gains a field or the task text changes
+FORMAT = 5  # of the cached examples; bumped when `Example` gains a field or the task text changes
 
 
 @dataclass(frozen=True)
@@ -37,9 +37,10 @@ class TrainingData:
     validation_scenes: tuple[int, ...] = VALIDATION_SCENES  # for the validation loss, and the `validation` split
     tasks_per_pair: int = 3  # drafts per (house, template), as in the dataset
     state_variants: int = 1  # draws of flipped start states per training task (fewer are kept when one repeats or has no plan)
-    # Curriculum drafts per house (`embodied.tasks.curriculum`: one to four clauses of goal atoms over the whole catalog); about half are kept.
+    # Curriculum drafts per house (`embodied.tasks.curriculum`: one to four clauses of goal atoms over the whole catalog); about
+    # half are kept.
     # The validation houses get a quarter as many, for a validation loss on new compositions.
-    curriculum_per_house: int = 20
+    curriculum_per_house: int = 0  # 0 in the committed checkpoints; `embodied train --curriculum N`
     workers: int = 2  # processes building the houses' tasks (their expert plans take most of the time)
     cache_dir: str = "runs/train/data"
 
@@ -71,7 +72,7 @@ class TrainingData:
         jobs = [HouseJob(seed, self.tasks_per_pair, variants, curriculum) for seed in scenes]
         with get_context("spawn").Pool(self.workers) as pool:  # spawned: a forked torch can hang
             built = list(tqdm(pool.imap(_house_examples, jobs), total=len(jobs), desc=f"houses ({split})", unit="house"))
-        examples = [e for house in built for e in house]
+        examples = [e for part in range(3) for house in built for e in house[part]]  # every house's tasks, then variants, then curriculum
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text("".join(json.dumps(asdict(e)) + "\n" for e in examples))
         return examples
@@ -101,17 +102,15 @@ class HouseJob:
     curriculum: int
 
 
-def _house_examples(job: HouseJob) -> list[Example]:
+def _house_examples(job: HouseJob) -> tuple[list[Example], list[Example], list[Example]]:
     """One house's examples: its training templates' tasks, their state variants, its curriculum."""
     from embodied.tasks.curriculum import house_curriculum
 
     cfg = DatasetConfig(train_scenes=(job.seed,), novel_scenes=(), tasks_per_pair=job.tasks_per_pair)
     tasks = [t for t in iter_tasks(cfg, ("train",)) if isinstance(t, TaskSpec)]
-    if job.state_variants:
-        tasks += [v for t in tasks for v in state_variants(t, job.state_variants)]
-    if job.curriculum:
-        tasks += house_curriculum(job.seed, job.curriculum)[0]
-    return [example_of(t) for t in tasks]
+    variants = [v for t in tasks for v in state_variants(t, job.state_variants)] if job.state_variants else []
+    curriculum = house_curriculum(job.seed, job.curriculum)[0] if job.curriculum else []
+    return [example_of(t) for t in tasks], [example_of(t) for t in variants], [example_of(t) for t in curriculum]
 
 
 def _from_json(d: dict) -> Example:

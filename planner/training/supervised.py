@@ -54,7 +54,7 @@ class TrainConfig:
     # scratch, one run read states worse (validation SR 0.422 against 0.453); on for the continuation (`continued`).
     object_order: bool = False
     history: int = 3  # feedback sentences kept in the prompt
-    subwords: int = 400  # WordPiece pieces of the tokenizer beyond its words (0: word level; `planner.lm.tokenizer`)
+    subwords: int = 0  # WordPiece pieces of the tokenizer beyond its words (0: word level, as committed; `planner.lm.tokenizer`)
     eval_every: int = 200  # steps between validation losses
     init: str | None = None  # a checkpoint to go on training (its tokenizer and weights), else a model from scratch
     device: str = "cpu"

@@ -17,7 +17,8 @@ def test_tokenizer_round_trips_plans_and_never_fails_on_unknown_text(tokenizer):
     assert tokenizer.tokens("a\nb").count("\n") == 1
 
 
-def test_a_word_the_training_text_never_had_is_spelled_in_pieces_not_lost(tokenizer):
+def test_a_word_the_training_text_never_had_is_spelled_in_pieces_not_lost():
+    tokenizer = PlanTokenizer.train([tiny_example().prompt(3) + tiny_example().target_text()], min_frequency=1, subwords=400)
     text = "Zebras juggle the washingmachine quietly, naïvely"
     assert tokenizer.unk_rate([text]) == 0.0
     tokens = tokenizer.tokens(text)
@@ -26,6 +27,6 @@ def test_a_word_the_training_text_never_had_is_spelled_in_pieces_not_lost(tokeni
 
 
 def test_a_word_level_tokenizer_loses_unseen_words_and_says_how_many():
-    words = PlanTokenizer.train([tiny_example().prompt(3) + tiny_example().target_text()], min_frequency=1, subwords=0)
+    words = PlanTokenizer.train([tiny_example().prompt(3) + tiny_example().target_text()], min_frequency=1)
     assert words.unk_id in words.encode("Zebras juggle quietly")
     assert 0 < words.unk_rate(["Zebras juggle the apple"]) < 1

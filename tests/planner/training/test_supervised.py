@@ -48,7 +48,8 @@ def test_training_runs_end_to_end_and_repeats_itself(tmp_path):
     from planner.training.supervised import TrainConfig, train_supervised
 
     data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, curriculum_per_house=4, cache_dir=str(tmp_path / "data"))
-    cfg = TrainConfig(out=str(tmp_path / "a"), data=data, model=TINY, epochs=3, batch_size=4, warmup_steps=2, eval_every=5, threads=1)
+    cfg = TrainConfig(out=str(tmp_path / "a"), data=data, model=TINY, epochs=3, batch_size=4, warmup_steps=2, eval_every=5, threads=1,
+                      subwords=50)  # fmt: skip
     out = train_supervised(cfg, progress=False)
     for name in ("model.safetensors", "tokenizer.json", "manifest.json", "loss.png", "loss.json"):
         assert (out / name).is_file(), name
