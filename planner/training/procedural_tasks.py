@@ -21,7 +21,7 @@ from tqdm import tqdm
 
 from embodied.errors import UsageError
 from embodied.manifest import digest
-from embodied.tasks.curriculum import CURRICULUM, CURRICULUM_FORMAT
+from embodied.tasks.curriculum import CURRICULUM, CURRICULUM_FORMAT, curriculum_card, house_curriculum
 from embodied.tasks.dataset import VALIDATION_SCENES, DatasetConfig, house_fingerprint, iter_tasks, split_plan
 from embodied.tasks.spec import TaskSpec
 from planner.lm.roles import Role
@@ -37,10 +37,10 @@ class TrainingData:
     validation_scenes: tuple[int, ...] = VALIDATION_SCENES  # for the validation loss, and the `validation` split
     tasks_per_pair: int = 3  # drafts per (house, template), as in the dataset
     state_variants: int = 1  # draws of flipped start states per training task (fewer are kept when one repeats or has no plan)
-    # Curriculum drafts per house (`embodied.tasks.curriculum`: one to four clauses of goal atoms over the whole catalog); about
-    # half are kept.
-    # The validation houses get a quarter as many, for a validation loss on new compositions.
-    curriculum_per_house: int = 0  # 0 in the committed checkpoints; `embodied train --curriculum N`
+    # Curriculum drafts per house (`embodied.tasks.curriculum`: one to four clauses of goal atoms over the whole catalog; about
+    # half are kept); the validation houses get a quarter as many, for a validation loss on new compositions. 0 in the committed
+    # checkpoints; `embodied train --curriculum N`.
+    curriculum_per_house: int = 0
     workers: int = 2  # processes building the houses' tasks (their expert plans take most of the time)
     cache_dir: str = "runs/train/data"
 
@@ -86,8 +86,6 @@ class TrainingData:
 
     def curriculum_card(self, train: list[Example]) -> dict:
         """The curriculum's share of the training examples, its atoms and exclusions (`curriculum_card`)."""
-        from embodied.tasks.curriculum import curriculum_card
-
         chosen = [e for e in train if e.task_id.startswith(CURRICULUM)]
         return {"drafts_per_house": self.curriculum_per_house, **curriculum_card([e.goal for e in chosen], [e.target for e in chosen])}
 
@@ -104,8 +102,6 @@ class HouseJob:
 
 def _house_examples(job: HouseJob) -> tuple[list[Example], list[Example], list[Example]]:
     """One house's examples: its training templates' tasks, their state variants, its curriculum."""
-    from embodied.tasks.curriculum import house_curriculum
-
     cfg = DatasetConfig(train_scenes=(job.seed,), novel_scenes=(), tasks_per_pair=job.tasks_per_pair)
     tasks = [t for t in iter_tasks(cfg, ("train",)) if isinstance(t, TaskSpec)]
     variants = [v for t in tasks for v in state_variants(t, job.state_variants)] if job.state_variants else []
