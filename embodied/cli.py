@@ -149,7 +149,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _find_task(task_id: str, dataset: str | None = None):
-    from embodied.tasks.dataset import SPLITS, split_tasks, task_by_id
+    from embodied.tasks.dataset import SPLITS, task_by_id
+    from embodied.tasks.splits import split_tasks
 
     if dataset is None:
         try:
@@ -279,7 +280,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
-    from embodied.tasks.dataset import split_tasks
+    from embodied.tasks.splits import split_tasks
 
     tasks = sorted(split_tasks(args.split, args.dataset), key=lambda t: t.id)
     for t in tasks:

@@ -55,7 +55,7 @@ class HouseholdTextEnv(gym.Env):
 
     def __init__(self, split: str = "train", symbolic: bool = True, dataset: str | None = None, max_steps: int = 60,
                  tasks: list[TaskSpec] | None = None, scene: SceneSpec | None = None):  # fmt: skip
-        from embodied.tasks.dataset import split_tasks
+        from embodied.tasks.splits import split_tasks
 
         self.tasks = sorted(tasks if tasks is not None else split_tasks(split, dataset), key=lambda t: t.id)
         if not self.tasks:

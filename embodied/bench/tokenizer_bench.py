@@ -41,7 +41,7 @@ def split_figures(tok, texts: list[str]) -> dict:
 
 
 def run(cfg: TokenizerBenchConfig) -> dict:
-    from embodied.tasks.dataset import split_tasks
+    from embodied.tasks.splits import split_tasks
     from planner.lm.tokenizer import PlanTokenizer
     from planner.training.examples import example_of
 

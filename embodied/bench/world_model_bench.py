@@ -23,8 +23,9 @@ from embodied.bench.results import write_bench
 from embodied.bench.verdict_bar import bar_sweep, judged_plans, lowest, validation_rows
 from embodied.execution.outcome import PlanEnd
 from embodied.paths import ASSETS_DIR
-from embodied.tasks.dataset import check_fresh, split_tasks
+from embodied.tasks.dataset import check_fresh
 from embodied.tasks.spec import TaskSpec
+from embodied.tasks.splits import split_tasks
 
 HELD_OUT = ("novel_scene", "novel_task", "both_novel")
 TARGETS = {"success_failure_accuracy": 0.90, "first_failing_step_accuracy": 0.80}  # the bar for a learned world model

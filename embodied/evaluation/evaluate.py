@@ -37,8 +37,9 @@ from embodied.errors import Interrupted, RunConflict, UsageError
 from embodied.evaluation.episode_log import EpisodeLog
 from embodied.evaluation.identity import RunIdentity, code_version, dataset_fingerprint, task_fingerprint
 from embodied.evaluation.parallel import BACKENDS, run_jobs
-from embodied.tasks.dataset import EVAL_SPLITS, check_fresh, split_tasks
+from embodied.tasks.dataset import EVAL_SPLITS, check_fresh
 from embodied.tasks.spec import TaskSpec
+from embodied.tasks.splits import split_tasks
 from planner.base import PlannerOptions
 
 

@@ -29,7 +29,7 @@ import json
 import zlib
 from collections import Counter, defaultdict
 from collections.abc import Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import cache, lru_cache
 from pathlib import Path
 
@@ -325,27 +325,3 @@ def check_fresh(tasks: list[TaskSpec]) -> None:
         if expected and t.scene.kind is SceneKind.PROCEDURAL and house_fingerprint(t.scene.seed) != expected:
             raise StaleTaskError(f"task {t.id}: house {t.scene.key()} is not the one the task was built in (the generator changed "
                                  "since); rebuild the dataset with `embodied dataset build`")  # fmt: skip
-
-
-def split_tasks(split: str, dataset: str | None = None) -> list[TaskSpec]:
-    """The tasks of `split`: read from a built dataset folder, or generated in memory (`validation`
-    always is: the training templates in `VALIDATION_SCENES`)."""
-    if split not in EVAL_SPLITS:
-        raise UsageError(f"unknown split {split!r}; valid splits: {', '.join(EVAL_SPLITS)}")
-    if split == VALIDATION:
-        if dataset is not None:
-            raise UsageError("the validation split is generated in the validation houses; give it without --dataset")
-        from embodied.tasks.curriculum import house_curriculum
-
-        cfg = replace(DatasetConfig(), train_scenes=VALIDATION_SCENES, novel_scenes=())
-        tasks = [replace(t, split=VALIDATION) for t in iter_tasks(cfg, ("train",)) if isinstance(t, TaskSpec)]
-        return tasks + [t for seed in VALIDATION_SCENES for t in house_curriculum(seed, VALIDATION_CURRICULUM, VALIDATION)[0]]
-    if dataset is None:
-        return [t for t in iter_tasks(DatasetConfig(), (split,)) if isinstance(t, TaskSpec)]
-    folder = Path(dataset)
-    if not folder.is_dir():
-        raise UsageError(f"dataset folder {folder} does not exist; build it with `embodied dataset build --out {dataset}`")
-    path = folder / f"{split}.jsonl"
-    if not path.is_file():
-        raise UsageError(f"{path} does not exist; build the dataset with `embodied dataset build --out {dataset}`")
-    return load_split(path)

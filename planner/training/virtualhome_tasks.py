@@ -30,7 +30,8 @@ SPLIT = "train"  # the only split of the suite training may read
 @lru_cache(maxsize=2)
 def _train_split(suite_dir: str) -> tuple[TaskSpec, ...]:
     """The suite's train tasks by id, read and checked fresh once per suite (training asks for both halves and the card)."""
-    from embodied.tasks.dataset import check_fresh, split_tasks
+    from embodied.tasks.dataset import check_fresh
+    from embodied.tasks.splits import split_tasks
 
     tasks = sorted(split_tasks(SPLIT, suite_dir), key=lambda t: t.id)
     check_fresh(tasks)  # a suite built by an older importer would train on apartments that are no longer these

@@ -95,7 +95,7 @@ def test_run_and_tasks_commands(dataset, tmp_path, capsys):
     assert main(["tasks", "list", "--split", "train", "--dataset", dataset]) == 0
     listing = capsys.readouterr().out
     task_id = listing.split()[0]
-    from embodied.tasks.dataset import split_tasks
+    from embodied.tasks.splits import split_tasks
 
     task = next(t for t in split_tasks("train", dataset) if t.id == task_id)
     plan = tmp_path / "plan.txt"

@@ -18,7 +18,7 @@ from embodied.errors import RunConflict
 from embodied.evaluation.episode_log import EpisodeLog
 from embodied.evaluation.evaluate import EvalConfig, evaluate, load_records
 from embodied.evaluation.parallel import run_jobs
-from embodied.tasks.dataset import split_tasks
+from embodied.tasks.splits import split_tasks
 
 
 @pytest.fixture

@@ -17,8 +17,9 @@ from embodied.tasks.curriculum import (
     house_curriculum,
     uses_held_out_wording,
 )
-from embodied.tasks.dataset import VALIDATION, VALIDATION_SCENES, DatasetConfig, make_task, novel_templates, split_tasks
+from embodied.tasks.dataset import VALIDATION, VALIDATION_SCENES, DatasetConfig, make_task, novel_templates
 from embodied.tasks.spec import task_scene
+from embodied.tasks.splits import split_tasks
 from embodied.tasks.templates import TEMPLATES
 from planner.training.procedural_tasks import TrainingData
 
