@@ -194,20 +194,17 @@ def _print_episode(record: dict) -> None:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    from dataclasses import replace
-
     from embodied.episodes.config import EpisodeConfig, Feedback
     from embodied.evaluation.evaluate import EvalConfig, evaluate
-    from planner.base import PlannerOptions
+    from embodied.planner_flags import planner_options
 
     corrections = args.max_corrections
     if corrections is None:  # feedback without a correction to spend would change nothing: the paper's K unless told
         corrections = 0 if args.feedback == Feedback.NONE else FEEDBACK_CORRECTIONS
     ep = EpisodeConfig(symbolic=args.symbolic, feedback=args.feedback, max_corrections=corrections,
                        goal_feedback=args.goal_feedback, replan_from=args.replan_from)  # fmt: skip
-    given = {"checkpoint": args.checkpoint, "max_iters": args.max_iters, "history": args.history, "restarts": args.restarts,
-             "resolve_first_draft": args.resolve_first_draft}  # fmt: skip
-    options = replace(PlannerOptions(), **{k: v for k, v in given.items() if v is not None})  # unset flags keep the planner defaults
+    options = planner_options(args)
+    planner = args.planner or ("plans" if options.plans else "oracle")
     dataset = args.dataset
     if args.suite == Suite.VIRTUALHOME:
         dataset = str(_virtualhome_suite(args.data, dataset))
@@ -219,10 +216,12 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         check_fresh_split(args.split)
         dataset = str(fresh_dataset(args.fresh_scenes, args.seed))
         print(f"{args.fresh_scenes} fresh houses drawn with seed {args.seed}: dataset {dataset}", file=sys.stderr)
-    cfg = EvalConfig(planner=args.planner, split=args.split, episodes=args.episodes, dataset=dataset, episode=ep,
+    cfg = EvalConfig(planner=planner, split=args.split, episodes=args.episodes, dataset=dataset, episode=ep,
                      videos=args.videos, workers=args.workers, backend=args.backend, seed=args.seed, planner_options=options,
                      world_model=args.world_model)  # fmt: skip
     summary = evaluate(cfg, Path(args.json), fresh=args.fresh)
+    if options.plans:  # said after the run, so a refusal before it stays one line
+        _say_missing_plans(cfg)
     if args.max_corrections is None and corrections:  # said after the run, so a refusal before it stays one line
         print(f"--feedback {args.feedback}: up to {corrections} corrections an episode (--max-corrections N to change)", file=sys.stderr)
     keys = ("episodes", "sr", "gcr", "exec", "exec_lax", "wall_s_per_episode", "planner_s_per_episode", "mean_inner_iterations",
@@ -235,6 +234,29 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if summary["errors"]:
         print(f"{len(summary['errors'])} episodes ended in an error (listed in {args.json}); they run again on resume", file=sys.stderr)
         return 1
+    return 0
+
+
+def _say_missing_plans(cfg) -> None:
+    from embodied.evaluation.evaluate import select_tasks
+    from planner.plans_file import read_plans
+
+    chosen = {t.id for t in select_tasks(cfg)}
+    missing = len(chosen - read_plans(Path(cfg.planner_options.plans)).keys())
+    if missing:
+        print(f"{missing} of {len(chosen)} tasks had no plan in {cfg.planner_options.plans}: each ran the empty plan and failed",
+              file=sys.stderr)  # fmt: skip
+
+
+def cmd_prompts(args: argparse.Namespace) -> int:
+    from embodied.evaluation.evaluate import EvalConfig, select_tasks
+    from embodied.evaluation.prompts import export_prompts
+
+    tasks = select_tasks(EvalConfig(planner="noop", split=args.split, episodes=args.episodes, dataset=args.dataset, seed=args.seed))
+    n = export_prompts(tasks, Path(args.out))
+    draw = f" --episodes {args.episodes} --seed {args.seed}" if args.episodes else ""
+    print(f"wrote {n} prompts of split {args.split} to {args.out}; score the answers with "
+          f"`embodied evaluate --plans PLANS.jsonl --split {args.split}{draw}`")  # fmt: skip
     return 0
 
 
@@ -465,14 +487,16 @@ def _add_demo(sub: argparse._SubParsersAction) -> None:
 def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     from embodied.episodes.config import FEEDBACK_MODES, REPLAN_MODES, Feedback, ReplanFrom
     from embodied.evaluation.parallel import BACKENDS
+    from embodied.planner_flags import add_planner_flags
     from embodied.tasks.dataset import EVAL_SPLITS
-    from planner.base import FirstDraft, PlannerOptions
 
     p = _subcommand(sub, "evaluate", "run a planner over a split and report SR / GCR / Exec",
                     "embodied evaluate --planner oracle --split novel_scene --episodes 20 --workers 2 --json runs/eval/oracle.json",
                     "embodied evaluate --planner equilibrium --split novel_scene --symbolic --feedback env+wm --world-model learned "
-                    "--replan-from reset --json runs/eval/eq.json")  # fmt: skip
-    p.add_argument("--planner", default="oracle", help=_planner_help("learned ones read --checkpoint or the committed one"))
+                    "--replan-from reset --json runs/eval/eq.json",
+                    "embodied evaluate --plans answers.jsonl --split novel_scene --symbolic --json runs/eval/offline.json")  # fmt: skip
+    p.add_argument("--planner", default=None,
+                   help=_planner_help("learned ones read --checkpoint or the committed one (default oracle; with --plans, plans)"))
     p.add_argument("--split", choices=EVAL_SPLITS, default="novel_scene",
                    help="train, a held-out split, or validation (training templates in houses kept for choosing)")  # fmt: skip
     p.add_argument("--episodes", type=int, default=None, help="how many tasks of the split (default: all)")
@@ -496,15 +520,7 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
         help="current: a re-planned round goes on from where the robot is; reset: the world goes back to the task's start",
     )
     p.add_argument("--world-model", default=None, help="world model for --feedback wm / env+wm: a name (symbolic) or a checkpoint folder")
-    p.add_argument("--checkpoint", default=None, help="the planner's checkpoint folder (learned planners)")
-    p.add_argument("--max-iters", type=int, default=None, help="inner-iteration cap of iterative planners (default 20)")
-    p.add_argument("--history", type=int, default=None, help="feedback sentences a planner keeps in its prompt, the last K (default 3)")
-    p.add_argument("--restarts", type=int, default=None,
-                   help="language-model planners: solve again from a sampled draft when a plan repeats one already tried, "
-                        "up to N times per call (default 0: the paper's protocol, a repeat ends the episode)")  # fmt: skip
-    p.add_argument("--resolve-first-draft", choices=[m.value for m in FirstDraft], default=None,
-                   help="equilibrium: the first step of a re-solve from the last equilibrium, sampled top-k 10 (the paper's) "
-                        f"or greedy (default {PlannerOptions().resolve_first_draft.value})")  # fmt: skip
+    add_planner_flags(p)
     p.add_argument(
         "--goal-feedback",
         action=argparse.BooleanOptionalAction,
@@ -521,6 +537,21 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", required=True, help="summary JSON path; episodes go to <json stem>.episodes.jsonl")
     p.add_argument("--fresh", action="store_true", help="start over: move an existing episode log aside (.prev) instead of resuming it")
     p.set_defaults(func=cmd_evaluate)
+
+
+def _add_prompts(sub: argparse._SubParsersAction) -> None:
+    from embodied.tasks.dataset import EVAL_SPLITS
+
+    p = _subcommand(sub, "prompts", "write each task's prompt to a JSONL file, for models that run elsewhere",
+                    "embodied prompts export --split novel_scene --out runs/prompts/novel_scene.jsonl",
+                    "embodied prompts export --split both_novel --episodes 20 --seed 3 --out runs/prompts/both_novel-20.jsonl")  # fmt: skip
+    p.add_argument("action", choices=("export",), help="what to do")
+    p.add_argument("--split", choices=EVAL_SPLITS, default="novel_scene", help="the split whose tasks to write")
+    p.add_argument("--episodes", type=int, default=None, help="the first N tasks `embodied evaluate` draws with --seed (default: all)")
+    p.add_argument("--seed", type=int, default=0, help="the draw of --episodes, as evaluate's")
+    p.add_argument("--dataset", default=None, help="folder from `embodied dataset build` (default: generate the split)")
+    p.add_argument("--out", required=True, help="the JSONL file to write")
+    p.set_defaults(func=cmd_prompts)
 
 
 def _add_run(sub: argparse._SubParsersAction) -> None:
@@ -654,6 +685,7 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
 SUBCOMMANDS = (
     _add_demo,
     _add_evaluate,
+    _add_prompts,
     _add_run,
     _add_tasks,
     _add_train,

@@ -54,6 +54,7 @@ class PlanTrace:
     generated_tokens: int  # tokens decoded over all drafts
     restarts: int = 0  # solves begun again from a sampled draft because the last repeated a plan already tried
     cycle: int = 0  # the period of the cycle the last solve's drafts entered (0: none); its last draft was not decoded again
+    prompt_tokens: int = 0  # tokens the model read (prompts and drafts fed, not written): API planners' usage, Tree-Planner's scoring
 
     @property
     def inner_iterations(self) -> int:
@@ -62,12 +63,13 @@ class PlanTrace:
     def then(self, restart: PlanTrace) -> PlanTrace:
         """This trace followed by a restart's: every draft kept, costs added, converged as the restart."""
         return PlanTrace(self.drafts + restart.drafts, restart.converged, self.forward_passes + restart.forward_passes,
-                         self.generated_tokens + restart.generated_tokens, self.restarts + restart.restarts + 1, restart.cycle)  # fmt: skip
+                         self.generated_tokens + restart.generated_tokens, self.restarts + restart.restarts + 1, restart.cycle,
+                         self.prompt_tokens + restart.prompt_tokens)  # fmt: skip
 
     def to_json(self) -> dict:
         return {"drafts": [list(d) for d in self.drafts], "converged": self.converged, "cycle": self.cycle,
                 "inner_iterations": self.inner_iterations, "forward_passes": self.forward_passes,
-                "generated_tokens": self.generated_tokens, "restarts": self.restarts}  # fmt: skip
+                "generated_tokens": self.generated_tokens, "prompt_tokens": self.prompt_tokens, "restarts": self.restarts}  # fmt: skip
 
 
 class Planner(Protocol):
@@ -95,6 +97,10 @@ class FirstDraft(StrEnum):
     GREEDY = "greedy"  # the most likely tokens: feedback that leaves them unchanged gives the same plan back
 
 
+DEVICES = ("cpu", "cuda")
+DTYPES = ("float32", "bfloat16", "float16")
+
+
 @dataclass(frozen=True)
 class PlannerOptions:
     checkpoint: str | None = None  # a checkpoint folder (`embodied train ...`); None: the planner's committed default
@@ -106,6 +112,20 @@ class PlannerOptions:
     # times per call. 0 is the paper's protocol (a repeated equilibrium ends the episode).
     restarts: int = 0
     resolve_first_draft: FirstDraft = FirstDraft.GREEDY  # a `FirstDraft` or its name
+    plans: str | None = None  # the `plans` planner's file of task id -> plan lines (`embodied evaluate --plans`)
+    # Any local Hugging Face causal LM instead of the committed checkpoints (`planner.lm.hf`).
+    model: str | None = None  # a folder with config.json, weights and a tokenizer
+    lora: str | None = None  # a LoRA adapter folder (`embodied train ... --lora-r`) loaded over `model`
+    device: str = "cpu"  # cpu | cuda
+    dtype: str = "float32"  # float32 | bfloat16 | float16
+    few_shot: int = 0  # expert examples of the train split put before the task (for untrained models)
+    # API models behind an OpenAI-compatible server (`planner.openai_compatible`).
+    base_url: str | None = None  # e.g. http://127.0.0.1:8000/v1
+    api_model: str | None = None  # the served model's name
+    api_key_env: str = "OPENAI_API_KEY"  # the variable the key is read from; the key itself is never stored
+    timeout_s: float = 60.0  # per request
+    retries: int = 2  # further tries after a timeout, a refused connection, 429 or 5xx
+    tree_samples: int = 25  # Tree-Planner: plans sampled into its action tree (N)
 
     def __post_init__(self) -> None:
         try:
@@ -113,3 +133,7 @@ class PlannerOptions:
         except ValueError:
             valid = ", ".join(m.value for m in FirstDraft)
             raise ValueError(f"unknown first draft {self.resolve_first_draft!r}; valid: {valid}") from None
+        if self.device not in DEVICES:
+            raise ValueError(f"unknown device {self.device!r}; valid: {', '.join(DEVICES)}")
+        if self.dtype not in DTYPES:
+            raise ValueError(f"unknown dtype {self.dtype!r}; valid: {', '.join(DTYPES)}")

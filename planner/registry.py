@@ -15,6 +15,7 @@ from planner import plugins
 from planner.base import Planner, PlannerOptions
 from planner.baselines import KeywordPlanner, NoopPlanner
 from planner.oracle import OraclePlanner
+from planner.plans_file import PlansFilePlanner
 
 
 def _language_model(cls_name: str) -> Callable[[PlannerOptions], Planner]:
@@ -35,6 +36,7 @@ PLANNERS: dict[str, Callable[[PlannerOptions], Planner]] = {
     "oracle": lambda options: OraclePlanner(),
     "keyword": lambda options: KeywordPlanner(),
     "noop": lambda options: NoopPlanner(),
+    "plans": PlansFilePlanner,
     "supervised": _language_model("SupervisedPlanner"),
     "self-refine": _language_model("SelfRefinePlanner"),
     "equilibrium": _language_model("EquilibriumPlanner"),

@@ -39,4 +39,4 @@ def _flat(text: str) -> str:
 
 def test_the_planner_flags_list_the_valid_planners():
     for name in ("evaluate", "demo"):
-        assert "equilibrium, keyword, noop, oracle, self-refine, supervised" in _flat(_subcommands()[name].format_help())
+        assert "equilibrium, keyword, noop, oracle, plans, self-refine, supervised" in _flat(_subcommands()[name].format_help())

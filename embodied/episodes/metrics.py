@@ -57,6 +57,7 @@ def costs(records: list[dict]) -> dict:
         "planner_s_per_episode": _mean(r["planner_seconds"] for r in records),
         "forward_passes_per_episode": _mean(r["forward_passes"] for r in records),
         "generated_tokens_per_episode": _mean(r["generated_tokens"] for r in records),
+        "prompt_tokens_per_episode": _mean(r.get("prompt_tokens", 0) for r in records),
         "wm_calls_per_episode": _mean(r["wm_calls"] for r in records),
         **world_model_verdicts(records),
         "env_interactions_per_episode": _mean(r["env_interactions"] for r in records),

@@ -125,4 +125,5 @@ def episode_record(task: TaskSpec, planner: Planner, world_model: WorldModel | N
         "planner_calls": len(loop.attempts), "planner_seconds": sum(a.planner_seconds for a in loop.attempts),
         "wm_calls": sum(a.wm_asked for a in loop.attempts), "inner_iterations": sum(t["inner_iterations"] for t in traces),
         "forward_passes": sum(t["forward_passes"] for t in traces), "generated_tokens": sum(t["generated_tokens"] for t in traces),
+        "prompt_tokens": sum(t.get("prompt_tokens", 0) for t in traces),
     }  # fmt: skip

@@ -95,6 +95,18 @@ def _check_planner_options(o: PlannerOptions) -> None:
         raise UsageError(f"checkpoint {o.checkpoint} is not a folder; give the folder `embodied train` wrote")
 
 
+def _check_plans(cfg: EvalConfig, split: list[TaskSpec]) -> None:
+    """A plans file is scored one-shot, on the split it was written for."""
+    from planner.plans_file import check_task_ids, read_plans
+
+    if cfg.planner != "plans":
+        raise UsageError(f"--plans scores a file of plans; it cannot be given with --planner {cfg.planner}")
+    if cfg.episode.feedback.value != "none" or cfg.episode.max_corrections:
+        raise UsageError("--plans scores one plan a task (no feedback, no corrections); closed loops go through "
+                         "--planner package.module:Name or --planner openai-compatible")  # fmt: skip
+    check_task_ids(read_plans(Path(cfg.planner_options.plans)), {t.id for t in split}, cfg.split)
+
+
 def select_tasks(cfg: EvalConfig, tasks: list[TaskSpec] | None = None) -> list[TaskSpec]:
     """The split's tasks in a seeded order, the first `episodes` of them."""
     tasks = sorted(split_tasks(cfg.split, cfg.dataset) if tasks is None else tasks, key=lambda t: t.id)
@@ -133,6 +145,8 @@ def prepare(cfg: EvalConfig, out: Path) -> RunPlan:
         raise UsageError(f"split {cfg.split} has no tasks" + (f" in {cfg.dataset}" if cfg.dataset else ""))
     tasks = select_tasks(cfg, split)
     check_fresh(tasks)
+    if cfg.planner_options.plans is not None:
+        _check_plans(cfg, split)
     world_model = world_model_identity(cfg.world_model)  # a bad name is refused even where the feedback mode would not use it
     identity = RunIdentity(planner=cfg.planner, planner_checkpoint=planner_checkpoint(cfg.planner, cfg.planner_options),
                            planner_options=_jsonable(cfg.planner_options), world_model=world_model if _world_model_name(cfg) else None,
