@@ -14,6 +14,7 @@ from embodied.errors import UsageError
 from planner import plugins
 from planner.base import Planner, PlannerOptions
 from planner.baselines import KeywordPlanner, NoopPlanner
+from planner.openai_compatible import OpenAICompatiblePlanner
 from planner.oracle import OraclePlanner
 from planner.plans_file import PlansFilePlanner
 
@@ -37,6 +38,7 @@ PLANNERS: dict[str, Callable[[PlannerOptions], Planner]] = {
     "keyword": lambda options: KeywordPlanner(),
     "noop": lambda options: NoopPlanner(),
     "plans": PlansFilePlanner,
+    "openai-compatible": OpenAICompatiblePlanner,
     "supervised": _language_model("SupervisedPlanner"),
     "self-refine": _language_model("SelfRefinePlanner"),
     "equilibrium": _language_model("EquilibriumPlanner"),

@@ -39,4 +39,5 @@ def _flat(text: str) -> str:
 
 def test_the_planner_flags_list_the_valid_planners():
     for name in ("evaluate", "demo"):
-        assert "equilibrium, keyword, noop, oracle, plans, self-refine, supervised" in _flat(_subcommands()[name].format_help())
+        listed = "equilibrium, keyword, noop, openai-compatible, oracle, plans, self-refine, supervised"
+        assert listed in _flat(_subcommands()[name].format_help())
