@@ -34,6 +34,7 @@ class PlannerInput:
     feedback: tuple[str, ...] = ()  # feedback sentences, oldest first
     previous_plans: tuple[tuple[str, ...], ...] = ()  # the plans already tried, oldest first
     privileged: dict = field(default_factory=dict)  # goal and expert plan: only for planners with `reads_privileged`
+    failed_steps: tuple[int | None, ...] = ()  # per earlier plan, its failing step's index (None: none, or a world model's)
 
     def prompt(self) -> str:
         """The whole input as one text, for language-model planners."""

@@ -33,12 +33,13 @@ LAYERS: list[tuple[str, ...]] = [
     ("planner", "planner.baselines", "planner.oracle", "planner.script_file", "planner.registry", "planner.world_models"),
     ("planner.training",),
     ("embodied.episodes",),
-    ("embodied.evaluation", "embodied.gym_env"),
+    ("embodied.evaluation", "embodied.gym_env", "embodied.dm_env_adapter"),
     ("embodied.bench",),
-    ("embodied.cli", "embodied.__main__"),
+    ("embodied.cli", "embodied.__main__", "embodied.planner_flags"),
 ]
 MAY_IMPORT_TRAINING = ("planner.training", "embodied.bench", "embodied.cli")  # the training commands and the benches
-TORCH_FREE = ("planner.base", "planner.registry", "planner.world_models", "planner.baselines", "planner.oracle", "planner.script_file")
+TORCH_FREE = ("planner.base", "planner.registry", "planner.world_models", "planner.baselines", "planner.oracle", "planner.script_file",
+              "planner.plans_file", "planner.openai_compatible")
 
 
 def _module_name(path: Path) -> str:

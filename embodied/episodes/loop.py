@@ -2,8 +2,9 @@
 
 Every planner call is an `Attempt` (a record in the episode's `rounds`); `round` numbers the
 environment round it belongs to, so with `wm` and `env+wm` several attempts share a round and only
-one of them is executed. What the planner is shown is `history`: (plan, feedback sentence) pairs,
-oldest first, which `PlannerInput.previous_plans` and `.feedback` carry side by side. A world
+one of them is executed. What the planner is shown is `history`: `Shown` plans with their feedback
+sentences (and the failing step's index), oldest first, which `PlannerInput.previous_plans`,
+`.feedback` and `.failed_steps` carry side by side. A world
 model's sentence in `env+wm` is added for one call only and never enters `history`.
 
 A planner that returns the plan of its previous call again ends the loop: if that plan was
@@ -64,6 +65,16 @@ class Attempt:
                 "repairs": self.repairs, "wm_truth": self.wm_truth}  # fmt: skip
 
 
+@dataclass(frozen=True)
+class Shown:
+    """A plan the planner is shown again, with its feedback sentence and the index of the step that
+    failed (None: it ran to its end, or the sentence is the world model's prediction)."""
+
+    plan: tuple[str, ...]
+    sentence: str
+    failed_step: int | None = None
+
+
 class EpisodeLoop:
     """Runs the outer loop on a backend; `run` returns why it stopped, `attempts` hold what happened."""
 
@@ -71,7 +82,7 @@ class EpisodeLoop:
         self.task, self.planner, self.world_model, self.cfg, self.backend = task, planner, world_model, cfg, backend
         self.start = backend.state()  # the task's start, which RESET re-planning shows the planner
         self.names = {n: s.class_name for n, s in self.start.nodes.items()}
-        self.history: list[tuple[tuple[str, ...], str]] = []
+        self.history: list[Shown] = []
         self.attempts: list[Attempt] = []
         self.steps_total = 0
         self._seen_trace = getattr(planner, "last_trace", None)  # a trace left from before this episode is not this episode's
@@ -100,7 +111,8 @@ class EpisodeLoop:
             if rnd == budget:
                 break
             attempt.feedback_source = FeedbackSource.ENV
-            self.history.append((tuple(attempt.plan), self.env_sentence(attempt.execution)))
+            failed = attempt.execution.failure
+            self.history.append(Shown(tuple(attempt.plan), self.env_sentence(attempt.execution), failed.index if failed else None))
         return EndReason.BUDGET
 
     def _check_once(self, attempt: Attempt) -> Attempt:
@@ -109,7 +121,7 @@ class EpisodeLoop:
         if attempt.prediction is None:
             return attempt
         attempt.feedback_source = FeedbackSource.WM
-        return self.ask_planner(attempt.round, [(tuple(attempt.plan), attempt.prediction)])
+        return self.ask_planner(attempt.round, [Shown(tuple(attempt.plan), attempt.prediction)])
 
     def _run_world_model_only(self) -> EndReason:
         """wm: refine against the world model without executing, then execute the last plan once."""
@@ -119,7 +131,7 @@ class EpisodeLoop:
             if attempt.prediction is None or replans == self.cfg.max_corrections:
                 break
             attempt.feedback_source = FeedbackSource.WM
-            self.history.append((tuple(attempt.plan), attempt.prediction))
+            self.history.append(Shown(tuple(attempt.plan), attempt.prediction))
             replans += 1
             nxt = self.ask_planner(0)
             repeated = nxt.plan == attempt.plan
@@ -139,13 +151,14 @@ class EpisodeLoop:
     def executed(self) -> list[Attempt]:
         return [a for a in self.attempts if a.execution is not None]
 
-    def _input(self, reader, pairs: list[tuple[tuple[str, ...], str]]) -> PlannerInput:
+    def _input(self, reader, shown: list[Shown]) -> PlannerInput:
         state = self.scene()
         return PlannerInput(self.task.id, self.task.title, self.task.description, state.describe(), state.to_graph(),
-                            tuple(fb for _, fb in pairs), tuple(p for p, _ in pairs),
-                            self.privileged if getattr(reader, "reads_privileged", False) else {})  # fmt: skip
+                            tuple(s.sentence for s in shown), tuple(s.plan for s in shown),
+                            self.privileged if getattr(reader, "reads_privileged", False) else {},
+                            tuple(s.failed_step for s in shown))  # fmt: skip
 
-    def ask_planner(self, rnd: int, extra: list[tuple[tuple[str, ...], str]] | None = None) -> Attempt:
+    def ask_planner(self, rnd: int, extra: list[Shown] | None = None) -> Attempt:
         inp = self._input(self.planner, self.history + (extra or []))
         t0 = time.perf_counter()
         lines = [str(x) for x in self.planner.plan(inp)]

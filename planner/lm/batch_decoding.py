@@ -42,7 +42,6 @@ def decode_batch(
     processor = GrammarProcessor(grammars)
     written: list[list[int]] = [[] for _ in prompts]
     done = [False] * len(prompts)
-    ends = {tokenizer.end_id, tokenizer.eos_id}
     next_position = positions[:, -1] + 1
     for _ in range(max_new):
         tokens = next_tokens(logits, processor)
@@ -50,7 +49,7 @@ def decode_batch(
             if done[row]:
                 continue
             written[row].append(token)
-            if token in ends:
+            if tokenizer.ended(written[row]):
                 done[row] = True
             else:
                 processor.advance(row, token)
@@ -62,4 +61,4 @@ def decode_batch(
         logits = out.logits[:, -1]
         next_position = next_position + 1
     passes = len(max(written, key=len)) + 1
-    return [Decoded(w, passes, bool(w) and w[-1] in ends) for w in written]
+    return [Decoded(w, passes, tokenizer.ended(w)) for w in written]

@@ -19,6 +19,7 @@ import torch
 from transformers import DynamicCache
 
 from planner.lm.grammar import GrammarProcessor, PlanGrammar
+from planner.lm.line_grammar import LineGrammar
 from planner.lm.tokenizer import PlanTokenizer
 
 
@@ -77,21 +78,22 @@ def next_tokens(logits: torch.Tensor, processor: GrammarProcessor, top_k: int | 
 
 @torch.no_grad()
 def decode(
-    prefix: PrefixCache, continuation: list[int], tokenizer: PlanTokenizer, grammar: PlanGrammar | None, max_new: int,
+    prefix: PrefixCache, continuation: list[int], tokenizer: PlanTokenizer, grammar: PlanGrammar | LineGrammar | None, max_new: int,
     top_k: int | None = None, rng: np.random.Generator | None = None,
 ) -> Decoded:  # fmt: skip
     """Feed `continuation` after the cached prefix, then write up to `max_new` tokens: greedy, or
-    sampled from the `top_k` most likely (with `rng`), stopping at END or [eos]. The cache is cropped
+    sampled from the `top_k` most likely (with `rng`), stopping where the tokenizer says the plan
+    ended (END or [eos]; `tokenizer` is a `PlanTokenizer` or a `hf.HFCodec`). The cache is cropped
     back to the prefix first, so one prefix serves any number of continuations."""
     prefix.reset()
     passes, logits = 0, prefix.last_logits
     if continuation:
         logits, passes = prefix.feed(continuation), 1
-    processor, written, ends = GrammarProcessor([grammar]), [], {tokenizer.end_id, tokenizer.eos_id}
+    processor, written = GrammarProcessor([grammar]), []
     for _ in range(max_new):
         token = next_tokens(logits[None], processor, top_k, rng)[0]
         written.append(token)
-        if token in ends:
+        if tokenizer.ended(written):
             return Decoded(written, passes, True)
         processor.advance(0, token)
         logits, passes = prefix.feed([token]), passes + 1

@@ -76,6 +76,9 @@ class PlanGrammar:
             self.id_masks[name] = torch.zeros(v, dtype=torch.bool)
             self.id_masks[name][idents] = True
 
+    def start(self) -> LineState:
+        return LineState()
+
     def allowed(self, state: LineState) -> torch.Tensor:
         return self.id_masks[state.name] if state.slot is Slot.ID else self.masks[state.slot]
 
@@ -101,11 +104,12 @@ class PlanGrammar:
 
 
 class GrammarProcessor:
-    """The allowed-token masks of a batch of rows, each under its own grammar (None: unconstrained)."""
+    """The allowed-token masks of a batch of rows, each under its own grammar (None: unconstrained):
+    a `PlanGrammar`, or any object with its `start` / `allowed` / `advance` (`line_grammar.LineGrammar`)."""
 
     def __init__(self, grammars: Sequence[PlanGrammar | None]):
         self.grammars = list(grammars)
-        self.states = [LineState() for _ in self.grammars]
+        self.states = [g.start() if g is not None else None for g in self.grammars]
 
     def __call__(self, logits: torch.Tensor) -> torch.Tensor:
         """`logits` (B, V) with every token a row's grammar does not allow next set to -inf."""

@@ -17,14 +17,17 @@ said otherwise and, by default, constrained to well-formed lines over the scene'
 them that comes back with a plan already tried solves again from a sampled `Null` draft.
 
 The checkpoint is `PlannerOptions.checkpoint`, or the committed default under
-`assets/checkpoints/`. Inference uses one torch thread unless $EMBODIED_TORCH_THREADS says
+`assets/checkpoints/`; with `PlannerOptions.model`, any local Hugging Face causal LM instead
+(`planner.lm.hf`: its own tokenizer, its chat template where it has one (`prompt_frame`), the
+grammar as token tries over its tokenizer (`line_grammar`), optional few-shot examples, device
+and dtype), through the same loop and the same key-value cache. Inference uses one torch thread unless $EMBODIED_TORCH_THREADS says
 otherwise: evaluations run one planner per worker process, one worker per core.
 """
 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -34,12 +37,15 @@ from planner.base import FirstDraft, PlannerInput, PlannerOptions, PlanTrace
 from planner.lm.decoding import PrefixCache, decode
 from planner.lm.fixed_point import fixed_points
 from planner.lm.grammar import PlanGrammar
-from planner.lm.id_schemes import IdMap, classes_of, model_ids, scheme_of
+from planner.lm.id_schemes import IdMap, IdScheme, classes_of, model_ids, scheme_of
+from planner.lm.line_grammar import LineGrammar
 from planner.lm.model import checkpoint_hash, load_checkpoint, set_threads
+from planner.lm.prompt_frame import PlainFrame, chat_frame, few_shot_text
 from planner.lm.text import draft_text, prompt_parts
 
 CHECKPOINTS = ASSETS_DIR / "checkpoints"
-MAX_PLAN_TOKENS = 320  # a 30-step plan is about 300 tokens
+MAX_PLAN_TOKENS = 320  # a 30-step plan is about 300 tokens of the domain tokenizer
+MAX_PLAN_TOKENS_HF = 640  # and up to twice that in a pretrained model's pieces
 FIRST_DRAFT_TOP_K = 10  # the paper samples the first draft from the 10 most likely tokens
 
 
@@ -50,8 +56,9 @@ class Context:
 
     cache: PrefixCache
     header: list[int]
-    grammar: PlanGrammar | None
+    grammar: PlanGrammar | LineGrammar | None
     ids: IdMap | None
+    suffix: list[int] = field(default_factory=list)  # after the draft: a chat template's end of turn and assistant header
 
 
 class LMPlanner:
@@ -62,13 +69,29 @@ class LMPlanner:
 
     def __init__(self, options: PlannerOptions):
         set_threads(int(os.environ.get("EMBODIED_TORCH_THREADS", 1)))
-        folder = Path(options.checkpoint) if options.checkpoint else CHECKPOINTS / self.default_checkpoint
-        self.model, self.tok, self.manifest = load_checkpoint(folder)
-        self.checkpoint_hash = checkpoint_hash(folder)
-        self.scheme, self.classes = scheme_of(self.manifest), classes_of(self.manifest)
+        self.frame, self.max_plan_tokens = PlainFrame(), MAX_PLAN_TOKENS
+        if options.model:
+            from planner.lm.hf import load_hf_model, model_hash
+
+            self.model, self.tok = load_hf_model(options.model, options.device, options.dtype, options.lora)
+            self.manifest, self.checkpoint_hash = {}, model_hash(options.model, options.lora)
+            self.frame, self.max_plan_tokens = chat_frame(self.tok.hf), MAX_PLAN_TOKENS_HF
+            self.scheme, self.classes = IdScheme.RAW, classes_of({})
+        else:
+            folder = Path(options.checkpoint) if options.checkpoint else CHECKPOINTS / self.default_checkpoint
+            self.model, self.tok, self.manifest = load_checkpoint(folder, options.device)
+            self.checkpoint_hash = checkpoint_hash(folder)
+            self.scheme, self.classes = scheme_of(self.manifest), classes_of(self.manifest)
         self.options = options
+        self.few_shot = few_shot_text(few_shot_examples(options.few_shot, options.seed)) if options.few_shot else ""
         self.rng = np.random.default_rng(options.seed)
         self.last_trace: PlanTrace | None = None
+
+    def grammar(self, graph: dict) -> PlanGrammar | LineGrammar:
+        """The constraint of this model's tokenizer: the domain grammar, or token tries over a pretrained tokenizer's pieces."""
+        if self.options.model:
+            return LineGrammar(self.tok.hf, graph, self.model.get_output_embeddings().weight.shape[0])
+        return PlanGrammar(self.tok, graph)
 
     def prefix(self, inp: PlannerInput) -> Context:
         """The round's context: the prompt up to the draft header, in the model's ids, cached."""
@@ -77,9 +100,11 @@ class LMPlanner:
         title, description, feedback = (inp.title, inp.description, inp.feedback) if ids is None else \
             (ids.text(inp.title), ids.text(inp.description), ids.lines(inp.feedback))  # fmt: skip
         head, header = prompt_parts(title, description, graph, feedback, self.options.history)
-        cache = PrefixCache(self.model, [self.tok.bos_id, *self.tok.encode(head)])
-        grammar = PlanGrammar(self.tok, graph) if self.options.constrained else None
-        return Context(cache, self.tok.encode(header), grammar, ids)
+        instruction, _, task = head.partition("\n")
+        text = f"{self.frame.before}{instruction}\n{self.few_shot}{task}"
+        cache = PrefixCache(self.model, self.tok.prefix_ids(text), self.options.device)
+        grammar = self.grammar(graph) if self.options.constrained else None
+        return Context(cache, self.tok.encode(header), grammar, ids, self.tok.encode(self.frame.after) if self.frame.after else [])
 
     def plan(self, inp: PlannerInput) -> list[str]:
         """The planner's solution from its last plan (None: from `Null`). With `restarts`, a solution that
@@ -107,9 +132,24 @@ class LMPlanner:
     def draft(self, ctx: Context, previous: tuple[str, ...] | None, top_k: int | None = None, rng: np.random.Generator | None = None):
         """(lines in scene ids, forward passes, tokens written) of one draft after `previous` (None: the Null draft)."""
         shown = ctx.ids.lines(previous) if ctx.ids and previous else previous
-        result = decode(ctx.cache, ctx.header + self.tok.encode(draft_text(shown)), self.tok, ctx.grammar, MAX_PLAN_TOKENS, top_k, rng)
+        continuation = ctx.header + self.tok.encode(draft_text(shown)) + ctx.suffix
+        result = decode(ctx.cache, continuation, self.tok, ctx.grammar, self.max_plan_tokens, top_k, rng)
         lines, _ = self.tok.decode_lines(result.tokens)
         return (ctx.ids.lines(lines, to_model=False) if ctx.ids else tuple(lines)), result.forward_passes, len(result.tokens)
+
+
+def few_shot_examples(n: int, seed: int) -> list[tuple[str, str, tuple[str, ...]]]:
+    """`n` expert examples (title, description, plan) of training tasks in the small dataset's
+    training houses, one template each before any repeats, drawn with `seed`."""
+    from embodied.tasks.dataset import DatasetConfig, iter_tasks
+    from embodied.tasks.spec import TaskSpec
+
+    tasks = sorted((t for t in iter_tasks(DatasetConfig.small(), ("train",)) if isinstance(t, TaskSpec)), key=lambda t: t.id)
+    order = [tasks[int(i)] for i in np.random.default_rng(seed).permutation(len(tasks))]
+    seen: set[str] = set()
+    first = [t for t in order if t.template not in seen and not seen.add(t.template)]
+    chosen = (first + [t for t in order if t not in first])[:n]
+    return [(t.title, t.description, tuple(t.expert_plan)) for t in chosen]
 
 
 class SupervisedPlanner(LMPlanner):

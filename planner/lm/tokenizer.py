@@ -125,6 +125,14 @@ class PlanTokenizer:
     def id_of(self, token: str) -> int | None:
         return self.tok.token_to_id(token)
 
+    def prefix_ids(self, text: str) -> list[int]:
+        """A prompt's tokens: [bos], then the text."""
+        return [self.bos_id, *self.encode(text)]
+
+    def ended(self, ids: list[int]) -> bool:
+        """Whether decoding may stop: END or [eos] was just written."""
+        return bool(ids) and ids[-1] in (self.end_id, self.eos_id)
+
     def decode_lines(self, ids: Iterable[int]) -> tuple[list[str], bool]:
         """(script lines, ended): the text up to END or [eos] as lines with VirtualHome spacing
         (`[WALK] <fridge> (30)`), and whether END was written."""
