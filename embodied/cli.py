@@ -495,8 +495,11 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
                     "embodied evaluate --planner equilibrium --split novel_scene --symbolic --feedback env+wm --world-model learned "
                     "--replan-from reset --json runs/eval/eq.json",
                     "embodied evaluate --plans answers.jsonl --split novel_scene --symbolic --json runs/eval/offline.json")  # fmt: skip
-    p.add_argument("--planner", default=None,
-                   help=_planner_help("learned ones read --checkpoint or the committed one (default oracle; with --plans, plans)"))
+    p.add_argument(
+        "--planner",
+        default=None,
+        help=_planner_help("learned ones read --checkpoint or the committed one (default oracle; with --plans, plans)"),
+    )
     p.add_argument("--split", choices=EVAL_SPLITS, default="novel_scene",
                    help="train, a held-out split, or validation (training templates in houses kept for choosing)")  # fmt: skip
     p.add_argument("--episodes", type=int, default=None, help="how many tasks of the split (default: all)")

@@ -38,8 +38,16 @@ LAYERS: list[tuple[str, ...]] = [
     ("embodied.cli", "embodied.__main__", "embodied.planner_flags"),
 ]
 MAY_IMPORT_TRAINING = ("planner.training", "embodied.bench", "embodied.cli")  # the training commands and the benches
-TORCH_FREE = ("planner.base", "planner.registry", "planner.world_models", "planner.baselines", "planner.oracle", "planner.script_file",
-              "planner.plans_file", "planner.openai_compatible")
+TORCH_FREE = (
+    "planner.base",
+    "planner.registry",
+    "planner.world_models",
+    "planner.baselines",
+    "planner.oracle",
+    "planner.script_file",
+    "planner.plans_file",
+    "planner.openai_compatible",
+)
 
 
 def _module_name(path: Path) -> str:
