@@ -433,6 +433,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         if args.target != "skills":
             raise UsageError(f"--fresh-scenes applies to `bench skills` only, not `bench {args.target}`")
         options["fresh"] = (args.fresh_scenes, args.seed)
+    if args.episodes is not None:
+        if args.target != "planners":
+            raise UsageError(f"--episodes applies to `bench planners` only, not `bench {args.target}`")
+        options["episodes"] = args.episodes
     result = bench_main(args.target)(args.quick, Path(args.json), args.workers, **options)
     print(json.dumps({k: v for k, v in result.items() if k not in ("per_seed", "infeasible_mistakes", "cases", "per_task")}, indent=2))
     print(f"wrote {args.json}")
@@ -679,6 +683,7 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", required=True, help="output JSON path")
     p.add_argument("--workers", type=int, default=None, help="worker processes (bench skills, planners)")
     p.add_argument("--fresh-scenes", type=int, default=None, help="bench skills: N houses never used before, drawn with --seed")
+    p.add_argument("--episodes", type=int, default=None, help="bench planners: tasks a split, a seeded draw (default 80)")
     p.add_argument("--seed", type=int, default=0, help="the draw of --fresh-scenes")
     p.add_argument("--checkpoint", default=None,
                    help="bench world-model / feedback / tokenizer: the checkpoint folder (default: the committed one)")  # fmt: skip

@@ -8,6 +8,7 @@ inner-iteration cap and feedback history from them. Beside the built-in names, a
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 
 from embodied.errors import UsageError
@@ -19,12 +20,12 @@ from planner.oracle import OraclePlanner
 from planner.plans_file import PlansFilePlanner
 
 
-def _language_model(cls_name: str) -> Callable[[PlannerOptions], Planner]:
+def _language_model(cls_name: str, module: str = "planner.lm.planners") -> Callable[[PlannerOptions], Planner]:
     """A factory that imports torch only when a language-model planner is asked for."""
 
     def make(options: PlannerOptions) -> Planner:
         try:
-            from planner.lm import planners
+            planners = importlib.import_module(module)
         except ImportError as e:  # the base install has no torch
             raise UsageError(f"the language-model planners need the planner extra ({e.name} is missing): "
                              "pip install torch==2.13.0 && pip install -e '.[planner]'") from e  # fmt: skip
@@ -42,6 +43,7 @@ PLANNERS: dict[str, Callable[[PlannerOptions], Planner]] = {
     "supervised": _language_model("SupervisedPlanner"),
     "self-refine": _language_model("SelfRefinePlanner"),
     "equilibrium": _language_model("EquilibriumPlanner"),
+    "tree-planner": _language_model("TreePlanner", "planner.lm.tree_planner"),
 }
 
 

@@ -39,5 +39,5 @@ def _flat(text: str) -> str:
 
 def test_the_planner_flags_list_the_valid_planners():
     for name in ("evaluate", "demo"):
-        listed = "equilibrium, keyword, noop, openai-compatible, oracle, plans, self-refine, supervised"
+        listed = "equilibrium, keyword, noop, openai-compatible, oracle, plans, self-refine, supervised, tree-planner"
         assert listed in _flat(_subcommands()[name].format_help())

@@ -8,7 +8,10 @@ report), so an interrupted bench resumes where it stopped and any cell can be re
   supervised, self-refine and equilibrium on each held-out split, `--replan-from reset` (the
   paper's protocol);
 - (c) the feedback ablation none / env / wm / env+wm for the equilibrium planner on novel_scene;
-- current against reset re-planning for the equilibrium planner with env feedback on novel_scene.
+- current against reset re-planning for the equilibrium planner with env feedback on novel_scene;
+- Tree-Planner (`planner.lm.tree_planner`, over the supervised checkpoint) with N = 25 and 50
+  sampled plans, in (a) and (b) on novel_scene and both_novel, and below the tables the tokens
+  each planner generated against equilibrium's at their SR.
 
 Symbolic only: physical cells cost minutes per episode on this machine and are run with
 `embodied evaluate` (BENCHMARKS.md gives those commands). `out` gets the cells' figures in JSON, a
@@ -24,12 +27,16 @@ from embodied.bench.results import write_bench
 from embodied.episodes.config import EpisodeConfig, Feedback, ReplanFrom
 from embodied.evaluation.evaluate import EvalConfig, evaluate
 from embodied.paths import ASSETS_DIR
+from planner.base import PlannerOptions
 
-LEARNED = ("supervised", "self-refine", "equilibrium")
+TREE_PLANNER_ROWS = {"tree-planner-25": 25, "tree-planner-50": 50}  # row name -> plans sampled into the tree (N)
+TREE_PLANNER_SPLITS = ("novel_scene", "both_novel")  # N samples a task cost seconds each: the splits the comparison needs
+LEARNED = ("supervised", "self-refine", "equilibrium", *TREE_PLANNER_ROWS)
 HELD_OUT = ("novel_scene", "novel_task", "both_novel")
 ABLATION_SPLIT = "novel_scene"  # the split whose templates the planners were trained on: where feedback has something to repair
 FIGURES = ("sr", "gcr", "exec", "exec_lax", "mean_inner_iterations", "forward_passes_per_episode", "generated_tokens_per_episode",
-           "env_interactions_per_episode", "wm_calls_per_episode", "planner_s_per_episode", "corrections_per_episode")  # fmt: skip
+           "prompt_tokens_per_episode", "env_interactions_per_episode", "wm_calls_per_episode", "planner_s_per_episode",
+           "corrections_per_episode")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -70,8 +77,9 @@ class PlannersBenchConfig:
 def grid(cfg: PlannersBenchConfig) -> tuple[Cell, ...]:
     """The cells of the tables in the order they run: (a) on every split, (b), then the ablations."""
     k = cfg.corrections
-    cells = [Cell("a", p, s, Feedback.NONE, 0) for s in cfg.splits for p in cfg.planners]
-    cells += [Cell("b", p, s, Feedback.ENV_WM, k) for s in cfg.splits for p in cfg.planners]
+    runs = [(p, s) for s in cfg.splits for p in cfg.planners if p not in TREE_PLANNER_ROWS or s in TREE_PLANNER_SPLITS]
+    cells = [Cell("a", p, s, Feedback.NONE, 0) for p, s in runs]
+    cells += [Cell("b", p, s, Feedback.ENV_WM, k) for p, s in runs]
     if "equilibrium" in cfg.planners and ABLATION_SPLIT in cfg.splits:
         cells += [Cell("ablation", "equilibrium", ABLATION_SPLIT, f, k) for f in (Feedback.ENV, Feedback.WM)]
         cells += [Cell("replanning", "equilibrium", ABLATION_SPLIT, Feedback.ENV, k, ReplanFrom.CURRENT)]
@@ -81,8 +89,11 @@ def grid(cfg: PlannersBenchConfig) -> tuple[Cell, ...]:
 
 def eval_config(cell: Cell, cfg: PlannersBenchConfig) -> EvalConfig:
     episode = EpisodeConfig(symbolic=True, feedback=cell.feedback, max_corrections=cell.corrections, replan_from=cell.replan_from)
-    return EvalConfig(planner=cell.planner, split=cell.split, episodes=cfg.episodes, dataset=cfg.dataset, episode=episode,
-                      workers=cfg.workers, seed=cfg.seed,
+    planner, options = cell.planner, PlannerOptions()
+    if cell.planner in TREE_PLANNER_ROWS:
+        planner, options = "tree-planner", PlannerOptions(tree_samples=TREE_PLANNER_ROWS[cell.planner])
+    return EvalConfig(planner=planner, split=cell.split, episodes=cfg.episodes, dataset=cfg.dataset, episode=episode,
+                      workers=cfg.workers, seed=cfg.seed, planner_options=options,
                       world_model=cfg.world_model if cell.feedback.uses_world_model else None)  # fmt: skip
 
 
@@ -122,8 +133,27 @@ def markdown(rows: list[dict]) -> str:
             lines.append(f"| {r['feedback']} | {r['corrections']} | {r['replan_from']} | {_f(r['sr'])} / {_f(r['gcr'])} / {_f(r['exec'])} "
                          f"| {curve} |")  # fmt: skip
         lines.append("")
+    lines += token_ratios(rows)
     lines.append("Every cell's costs and per-template rates: `report.md` in the cells' folder (`embodied.evaluation.report`).")
     return "\n".join(lines) + "\n"
+
+
+def token_ratios(rows: list[dict]) -> list[str]:
+    """Per table and split, each planner's generated tokens per episode against equilibrium's, beside both SRs."""
+    lines = []
+    for table in ("a", "b"):
+        for split in dict.fromkeys(r["split"] for r in rows if r["table"] == table):
+            cell = {r["planner"]: r for r in rows if r["table"] == table and r["split"] == split}
+            eq = cell.get("equilibrium")
+            if eq is None or not eq["generated_tokens_per_episode"] or len(cell) < 2:
+                continue
+            lines += [f"**Tokens generated against equilibrium**, table ({table}), {split}", "",
+                      "| planner | SR | tokens / episode | x equilibrium's |", "| --- | --- | --- | --- |"]  # fmt: skip
+            for name, r in cell.items():
+                ratio = r["generated_tokens_per_episode"] / eq["generated_tokens_per_episode"]
+                lines.append(f"| {name} | {_f(r['sr'])} | {r['generated_tokens_per_episode']:.0f} | {ratio:.2f} |")
+            lines.append("")
+    return lines
 
 
 def run(cfg: PlannersBenchConfig, out: Path, progress: bool = True) -> list[dict]:
@@ -174,10 +204,12 @@ def write_results(cfg: PlannersBenchConfig, rows: list[dict], out: Path) -> dict
     return result
 
 
-def main(quick: bool, out: Path, workers: int | None = None) -> dict:
-    """The bench's entry point: `workers` episode processes (default 2)."""
+def main(quick: bool, out: Path, workers: int | None = None, episodes: int | None = None) -> dict:
+    """The bench's entry point: `workers` episode processes (default 2), `episodes` tasks a split (default 80)."""
     cfg = PlannersBenchConfig.quick() if quick else PlannersBenchConfig()
     if workers is not None:
         cfg = replace(cfg, workers=workers)
+    if episodes is not None:
+        cfg = replace(cfg, episodes=episodes)
     out = Path(out)
     return write_results(cfg, run(cfg, out), out)

@@ -50,6 +50,16 @@ class PrefixCache:
         """Append `tokens` to the cache; the logits (V,) after the last one."""
         return self._forward(tokens)[-1]
 
+    def feed_all(self, tokens: list[int]) -> torch.Tensor:
+        """Append `tokens` to the cache; the logits (T, V) after each of them."""
+        return self._forward(tokens)
+
+    def rewind(self, length: int) -> None:
+        """Drop every cached token after the first `length` (at least the prefix)."""
+        extra = self.cache.get_seq_length() - max(length, self.length)
+        if extra > 0:
+            self.cache.crop(-extra)
+
     def reset(self) -> None:
         """Back to the prefix alone (a negative crop removes that many tokens, in every transformers version)."""
         extra = self.cache.get_seq_length() - self.length
@@ -67,19 +77,19 @@ class PrefixCache:
 
 
 def next_tokens(logits: torch.Tensor, processor: GrammarProcessor, top_k: int | None = None,
-                rng: np.random.Generator | None = None) -> list[int]:  # fmt: skip
+                rng: np.random.Generator | None = None, top_p: float | None = None) -> list[int]:  # fmt: skip
     """One token per row of `logits` (B, V) after the grammar's mask: the most likely, or sampled
-    from the `top_k` most likely with `rng`."""
+    with `rng` from the `top_k` most likely, or from the smallest set whose probability reaches `top_p`."""
     logits = processor(logits)
-    if not top_k or rng is None:
+    if rng is None or not (top_k or top_p):
         return logits.argmax(-1).tolist()
-    return [_sample(row, top_k, rng) for row in logits]
+    return [_sample(row, top_k, rng, top_p) for row in logits]
 
 
 @torch.no_grad()
 def decode(
     prefix: PrefixCache, continuation: list[int], tokenizer: PlanTokenizer, grammar: PlanGrammar | LineGrammar | None, max_new: int,
-    top_k: int | None = None, rng: np.random.Generator | None = None,
+    top_k: int | None = None, rng: np.random.Generator | None = None, top_p: float | None = None,
 ) -> Decoded:  # fmt: skip
     """Feed `continuation` after the cached prefix, then write up to `max_new` tokens: greedy, or
     sampled from the `top_k` most likely (with `rng`), stopping where the tokenizer says the plan
@@ -91,7 +101,7 @@ def decode(
         logits, passes = prefix.feed(continuation), 1
     processor, written = GrammarProcessor([grammar]), []
     for _ in range(max_new):
-        token = next_tokens(logits[None], processor, top_k, rng)[0]
+        token = next_tokens(logits[None], processor, top_k, rng, top_p)[0]
         written.append(token)
         if tokenizer.ended(written):
             return Decoded(written, passes, True)
@@ -100,8 +110,13 @@ def decode(
     return Decoded(written, passes, False)
 
 
-def _sample(logits: torch.Tensor, top_k: int, rng: np.random.Generator) -> int:
-    """A token of `logits` (V,) drawn from its `top_k` most likely (fewer where fewer are allowed)."""
-    values, indices = torch.topk(logits, min(top_k, int(torch.isfinite(logits).sum())))
+def _sample(logits: torch.Tensor, top_k: int | None, rng: np.random.Generator, top_p: float | None = None) -> int:
+    """A token of `logits` (V,) drawn from its `top_k` most likely (fewer where fewer are allowed),
+    then from the fewest of those whose probability reaches `top_p` (nucleus sampling)."""
+    allowed = int(torch.isfinite(logits).sum())
+    values, indices = torch.topk(logits, min(top_k or allowed, allowed))
     p = torch.softmax(values.double(), dim=0).cpu().numpy()
+    if top_p is not None:
+        keep = int(np.searchsorted(np.cumsum(p), top_p)) + 1  # values are sorted, most likely first
+        p, indices = p[:keep], indices[:keep]
     return int(indices[int(rng.choice(len(p), p=p / p.sum()))])

@@ -129,11 +129,12 @@ class LMPlanner:
         """(top_k, rng) of a draft: sampled from the most likely tokens with the planner's seeded generator, or greedy."""
         return (FIRST_DRAFT_TOP_K, self.rng) if sampled else (None, None)
 
-    def draft(self, ctx: Context, previous: tuple[str, ...] | None, top_k: int | None = None, rng: np.random.Generator | None = None):
+    def draft(self, ctx: Context, previous: tuple[str, ...] | None, top_k: int | None = None, rng: np.random.Generator | None = None,
+              top_p: float | None = None):  # fmt: skip
         """(lines in scene ids, forward passes, tokens written) of one draft after `previous` (None: the Null draft)."""
         shown = ctx.ids.lines(previous) if ctx.ids and previous else previous
         continuation = ctx.header + self.tok.encode(draft_text(shown)) + ctx.suffix
-        result = decode(ctx.cache, continuation, self.tok, ctx.grammar, self.max_plan_tokens, top_k, rng)
+        result = decode(ctx.cache, continuation, self.tok, ctx.grammar, self.max_plan_tokens, top_k, rng, top_p)
         lines, _ = self.tok.decode_lines(result.tokens)
         return (ctx.ids.lines(lines, to_model=False) if ctx.ids else tuple(lines)), result.forward_passes, len(result.tokens)
 

@@ -3,7 +3,19 @@ written from real evaluations (the oracle and the keyword baseline on the small 
 
 import json
 
-from embodied.bench.planners_bench import FIGURES, HELD_OUT, LEARNED, Cell, PlannersBenchConfig, eval_config, grid, run, write_results
+from embodied.bench.planners_bench import (
+    FIGURES,
+    HELD_OUT,
+    LEARNED,
+    TREE_PLANNER_ROWS,
+    TREE_PLANNER_SPLITS,
+    Cell,
+    PlannersBenchConfig,
+    eval_config,
+    grid,
+    run,
+    write_results,
+)
 from embodied.episodes.config import Feedback, ReplanFrom
 
 
@@ -13,7 +25,8 @@ def test_the_grid_holds_both_tables_for_every_planner_and_split_and_the_ablation
     assert len({c.name for c in cells}) == len(cells)
     for table, feedback, k in (("a", Feedback.NONE, 0), ("b", Feedback.ENV_WM, cfg.corrections)):
         part = [c for c in cells if c.table == table]
-        assert {(c.planner, c.split) for c in part} == {(p, s) for p in LEARNED for s in HELD_OUT}
+        expected = {(p, s) for p in LEARNED for s in HELD_OUT if p not in TREE_PLANNER_ROWS or s in TREE_PLANNER_SPLITS}
+        assert {(c.planner, c.split) for c in part} == expected
         assert all(c.feedback is feedback and c.corrections == k and c.replan_from is ReplanFrom.RESET for c in part)
     ablation = [c.feedback for c in cells if c.table == "ablation"]
     assert sorted(ablation) == sorted([Feedback.ENV, Feedback.WM])  # none and env+wm are in (a) and (b)
@@ -33,6 +46,10 @@ def test_only_cells_that_ask_a_world_model_are_given_one():
         assert ec.episode.symbolic and ec.episode.feedback is cell.feedback and ec.episode.replan_from is cell.replan_from
         assert (ec.world_model is not None) == cell.feedback.uses_world_model
         assert ec.episode.max_corrections == cell.corrections and ec.episodes == cfg.episodes
+        if cell.planner in TREE_PLANNER_ROWS:  # a Tree-Planner row runs the tree-planner with its N
+            assert ec.planner == "tree-planner" and ec.planner_options.tree_samples == TREE_PLANNER_ROWS[cell.planner]
+        else:
+            assert ec.planner == cell.planner
 
 
 def test_cells_are_real_evaluations_and_resume_from_their_logs(small_dataset, tmp_path):
@@ -65,3 +82,12 @@ def test_tables_put_each_figure_under_its_planner_and_split(tmp_path):
     assert "| equilibrium | 0.750 / 0.500 / 0.500 |" in table
     assert json.loads(out.read_text())["cells"] == rows
     assert out.with_suffix(".png").is_file()  # table (b)'s SR against corrections
+
+
+def test_token_ratios_compare_each_planner_with_equilibrium(tmp_path):
+    eq, tree = _row("b", "equilibrium", "both_novel", 0.5, {}), _row("b", "tree-planner-25", "both_novel", 0.25, {})
+    eq["generated_tokens_per_episode"], tree["generated_tokens_per_episode"] = 200.0, 1500.0
+    out = tmp_path / "planners.json"
+    write_results(PlannersBenchConfig(), [eq, tree], out)
+    table = out.with_suffix(".md").read_text()
+    assert "| tree-planner-25 | 0.250 | 1500 | 7.50 |" in table and "| equilibrium | 0.500 | 200 | 1.00 |" in table
