@@ -328,6 +328,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     runs = Path("runs/train/virtualhome" if args.suite == Suite.VIRTUALHOME else "runs/train")
     if args.out is not None and Path(args.out).exists() and not Path(args.out).is_dir():  # before minutes of building data
         raise UsageError(f"--out {args.out} is a file; give a folder for the checkpoint")
+    if args.model is not None:
+        return _train_lora(args)
     if args.stage == "all":
         root = Path(args.out or (runs if args.suite == Suite.VIRTUALHOME else ASSETS_DIR / "checkpoints"))
         first = _train_supervised(args, runs / "supervised-first")
@@ -376,6 +378,24 @@ def _train_supervised(args: argparse.Namespace, out: Path, init: Path | None = N
         cfg = continued(cfg, str(init))
     out = train_supervised(replace(cfg, epochs=args.epochs) if args.epochs is not None else cfg)
     return _trained(out, ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss"))
+
+
+def _train_lora(args: argparse.Namespace) -> int:
+    if args.stage != "supervised":
+        raise UsageError(f"--model trains LoRA adapters for the supervised stage only, not {args.stage}; "
+                         "the equilibrium rounds and the world model train the project's own models")  # fmt: skip
+    if args.suite != Suite.PROCEDURAL or args.init or args.curriculum or args.subwords:
+        raise UsageError("--model takes the procedural training data as it is: leave out --suite, --init, --curriculum and --subwords")
+    from planner.training.lora import LoraTrainConfig, train_lora
+
+    cfg = LoraTrainConfig(model=args.model, out=str(args.out or "runs/train/lora"), r=args.lora_r, qlora=args.qlora,
+                          max_examples=args.max_examples, device=args.device, seed=args.seed,
+                          **({"epochs": args.epochs} if args.epochs is not None else {}))  # fmt: skip
+    out = train_lora(cfg)
+    manifest = json.loads((out / "manifest.json").read_text())
+    print(json.dumps({k: manifest[k] for k in ("examples", "trainable_parameters", "steps", "wall_s", "first_loss", "final_loss")}, indent=2))
+    print(f"wrote {out}/: the adapter, manifest.json and its plots; plan with --model {args.model} --lora {out}")
+    return 0
 
 
 def _train_rounds(args: argparse.Namespace, init: Path, out: Path) -> Path:
@@ -589,7 +609,8 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     p = _subcommand(sub, "train", "train the language-model planner: supervised first, then the equilibrium rounds (planner)",
                     "embodied train supervised --out runs/train/supervised",
                     "embodied train planner --init runs/train/supervised --out runs/train/equilibrium",
-                    "embodied train all")  # fmt: skip
+                    "embodied train all",
+                    "embodied train supervised --model my-hf-model --lora-r 8 --max-examples 2000 --out runs/train/lora")  # fmt: skip
     p.add_argument(
         "stage",
         choices=("supervised", "planner", "world-model", "all"),
@@ -628,6 +649,11 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--dataset", default=None, help="--suite virtualhome: the suite folder")
     p.add_argument("--data", default=None, help=DATA_HELP)
+    g = p.add_argument_group("LoRA on any Hugging Face model (supervised)")
+    g.add_argument("--model", default=None, help="a local Hugging Face causal LM folder to fine-tune with LoRA adapters")
+    g.add_argument("--lora-r", type=int, default=8, help="the adapters' rank")
+    g.add_argument("--qlora", action="store_true", help="the base model in 4 bits (bitsandbytes; --device cuda)")
+    g.add_argument("--max-examples", type=int, default=None, help="a seeded draw of N training examples (default: all)")
     p.set_defaults(func=cmd_train)
 
 
