@@ -393,7 +393,8 @@ def _train_lora(args: argparse.Namespace) -> int:
                           **({"epochs": args.epochs} if args.epochs is not None else {}))  # fmt: skip
     out = train_lora(cfg)
     manifest = json.loads((out / "manifest.json").read_text())
-    print(json.dumps({k: manifest[k] for k in ("examples", "trainable_parameters", "steps", "wall_s", "first_loss", "final_loss")}, indent=2))
+    keys = ("examples", "trainable_parameters", "steps", "wall_s", "first_loss", "final_loss")
+    print(json.dumps({k: manifest[k] for k in keys}, indent=2))
     print(f"wrote {out}/: the adapter, manifest.json and its plots; plan with --model {args.model} --lora {out}")
     return 0
 

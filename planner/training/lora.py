@@ -146,11 +146,12 @@ def train_lora(cfg: LoraTrainConfig, examples: list[Example] | None = None, prog
         out.mkdir(parents=True, exist_ok=True)
         accelerator.unwrap_model(model).save_pretrained(out)
         trainable = sum(p.numel() for p in model.parameters() if p.requires_grad)
+        tasks = sorted({e.task_id for e in examples})
         manifest = {"kind": "lora_adapter", "stage": "supervised", "base_model": cfg.model, "config": asdict(cfg), "seed": cfg.seed,
                     "versions": versions(), "examples": len(kept), "left_out_longer_than_max_tokens": len(rows) - len(kept),
                     "trainable_parameters": trainable, "steps": step, "wall_s": time.perf_counter() - t0,
                     "first_loss": log["loss"][0], "final_loss": float(np.mean(log["loss"][-10:])), "chat_template": frame.chat,
-                    "data": {"task_ids": sorted({e.task_id for e in examples})[:20], "tasks": len({e.task_id for e in examples})}}  # fmt: skip
+                    "data": {"tasks": len(tasks), "first_task_ids": tasks[:20]}}  # fmt: skip
         (out / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str) + "\n")
         (out / "loss.json").write_text(json.dumps(log) + "\n")
         plot_loss(log, out / "loss.png")

@@ -36,7 +36,8 @@ def base(request, tmp_path_factory):
 def test_training_tokens_are_what_the_planner_reads_at_inference(base):
     planner = SupervisedPlanner(PlannerOptions(model=base))
     ctx = planner.prefix(_input())
-    read = planner.tok.prefix_ids(planner.frame.before + _prompt_head(planner)) + ctx.header + planner.tok.encode(draft_text(None)) + ctx.suffix
+    prefix = planner.tok.prefix_ids(planner.frame.before + _prompt_head(planner))
+    read = prefix + ctx.header + planner.tok.encode(draft_text(None)) + ctx.suffix
     ids, labels = example_tokens(_example(), planner.tok, planner.frame, 3)
     assert ids[: len(read)] == read and all(x == IGNORE for x in labels[: len(read)])
     assert ctx.cache.length == len(planner.tok.prefix_ids(planner.frame.before + _prompt_head(planner)))
