@@ -93,6 +93,15 @@ def _check_planner_options(o: PlannerOptions) -> None:
         raise UsageError(f"restarts must be 0 or more, not {o.restarts}")
     if o.checkpoint is not None and not Path(o.checkpoint).is_dir():
         raise UsageError(f"checkpoint {o.checkpoint} is not a folder; give the folder `embodied train` wrote")
+    if o.model is not None and o.checkpoint is not None:
+        raise UsageError("--model and --checkpoint both name the planner's model; give one")
+    if o.lora is not None and o.model is None:
+        raise UsageError("--lora is an adapter over a Hugging Face model: give --model too")
+    for name, value, least in (("few_shot", o.few_shot, 0), ("tree_samples", o.tree_samples, 1), ("retries", o.retries, 0)):
+        if value < least:
+            raise UsageError(f"{name} must be {least} or more, not {value}")
+    if o.timeout_s <= 0:
+        raise UsageError(f"timeout must be more than 0 seconds, not {o.timeout_s}")
 
 
 def _check_plans(cfg: EvalConfig, split: list[TaskSpec]) -> None:

@@ -72,3 +72,22 @@ def test_bad_plans_files_and_flags_are_refused_in_one_line(small_dataset, tmp_pa
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and says in err[0]
     assert not (tmp_path / "o.json").exists()
+
+
+@pytest.mark.parametrize(
+    ("flags", "says"),
+    [
+        (["--planner", "supervised", "--model", "m", "--checkpoint", "c"], "give one"),
+        (["--planner", "supervised", "--lora", "adapter"], "give --model too"),
+        (["--planner", "tree-planner", "--tree-samples", "0"], "tree_samples must be 1 or more"),
+        (["--planner", "openai-compatible", "--timeout", "0"], "timeout must be more than 0"),
+        (["--planner", "openai-compatible", "--api-model", "m"], "needs --base-url"),
+    ],
+)
+def test_bring_your_own_flags_are_checked_before_any_episode(small_dataset, tmp_path, capsys, flags, says):
+    (tmp_path / "c").mkdir()
+    argv = ["evaluate", "--split", "novel_scene", "--dataset", small_dataset, "--symbolic", "--json", str(tmp_path / "o.json"), *flags]
+    argv = [str(tmp_path / "c") if x == "c" else x for x in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and says in err[0], err
