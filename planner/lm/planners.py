@@ -27,7 +27,7 @@ otherwise: evaluations run one planner per worker process, one worker per core.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -59,6 +59,7 @@ class Context:
     grammar: PlanGrammar | LineGrammar | None
     ids: IdMap | None
     suffix: list[int] = field(default_factory=list)  # after the draft: a chat template's end of turn and assistant header
+    read: int = 0  # tokens the model has read in this round: the prefix, then every continuation fed (`PlanTrace.prompt_tokens`)
 
 
 class LMPlanner:
@@ -104,7 +105,8 @@ class LMPlanner:
         text = f"{self.frame.before}{instruction}\n{self.few_shot}{task}"
         cache = PrefixCache(self.model, self.tok.prefix_ids(text), self.options.device)
         grammar = self.grammar(graph) if self.options.constrained else None
-        return Context(cache, self.tok.encode(header), grammar, ids, self.tok.encode(self.frame.after) if self.frame.after else [])
+        suffix = self.tok.encode(self.frame.after) if self.frame.after else []
+        return Context(cache, self.tok.encode(header), grammar, ids, suffix, cache.length)
 
     def plan(self, inp: PlannerInput) -> list[str]:
         """The planner's solution from its last plan (None: from `Null`). With `restarts`, a solution that
@@ -118,7 +120,7 @@ class LMPlanner:
                 break
             tried.add(trace.drafts[-1])
             trace = trace.then(self.solve(ctx, None, sampled=True))
-        self.last_trace = trace
+        self.last_trace = replace(trace, prompt_tokens=ctx.read)
         return list(trace.drafts[-1])
 
     def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
@@ -134,6 +136,7 @@ class LMPlanner:
         """(lines in scene ids, forward passes, tokens written) of one draft after `previous` (None: the Null draft)."""
         shown = ctx.ids.lines(previous) if ctx.ids and previous else previous
         continuation = ctx.header + self.tok.encode(draft_text(shown)) + ctx.suffix
+        ctx.read += len(continuation)
         result = decode(ctx.cache, continuation, self.tok, ctx.grammar, self.max_plan_tokens, top_k, rng, top_p)
         lines, _ = self.tok.decode_lines(result.tokens)
         return (ctx.ids.lines(lines, to_model=False) if ctx.ids else tuple(lines)), result.forward_passes, len(result.tokens)

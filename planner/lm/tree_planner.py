@@ -12,7 +12,8 @@ followed without asking. The chosen path is the plan. On a failure, the step tha
 decision) is closed, and the next call decides again from the root: the same choices lead to the
 closed node's next best sibling, which is backtracking. When every path is closed the plan
 already tried comes back, which ends the episode. Costs: tokens written by the N samples, tokens
-read while scoring (`prompt_tokens`), and every forward pass of both.
+read (`prompt_tokens`: the prompt, each sample's draft header, and what scoring feeds), and every
+forward pass of both.
 
 Made for `--replan-from reset`, as the paper's protocol runs it: each plan is a whole path from
 the task's start.
@@ -96,7 +97,7 @@ class TreePlanner(LMPlanner):
 
     def plan(self, inp: PlannerInput) -> list[str]:
         ctx = self.prefix(inp)
-        costs = [0, 0, 0]  # forward passes, tokens written, tokens read
+        costs = [0, 0]  # forward passes, tokens written
         if not inp.previous_plans or self.tree is None or inp.task_id != self.task_id:
             self.tree, self.task_id = self._grow(ctx, costs), inp.task_id
         else:
@@ -104,7 +105,7 @@ class TreePlanner(LMPlanner):
             step = inp.failed_steps[-1] if len(inp.failed_steps) == len(inp.previous_plans) else None
             self.tree.close(last, step if step is not None else self.tree.last_decision(last))
         path = tuple(inp.previous_plans[-1]) if self.tree.exhausted and inp.previous_plans else self._decide(ctx, costs)
-        self.last_trace = PlanTrace((path,), False, costs[0], costs[1], prompt_tokens=costs[2])
+        self.last_trace = PlanTrace((path,), False, costs[0], costs[1], prompt_tokens=ctx.read)
         return list(path)
 
     def _grow(self, ctx: Context, costs: list[int]) -> ActionTree:
@@ -142,6 +143,6 @@ class TreePlanner(LMPlanner):
             ctx.cache.rewind(start)
             logits = torch.cat([last[None], ctx.cache.feed_all(tokens[:-1])]) if len(tokens) > 1 else last[None]
             scores.append(float(torch.log_softmax(logits.float(), -1)[torch.arange(len(tokens)), tokens].sum()))
-            costs[0], costs[2] = costs[0] + (len(tokens) > 1), costs[2] + len(tokens)
-        costs[0], costs[2] = costs[0] + 1, costs[2] + len(base)
+            costs[0], ctx.read = costs[0] + (len(tokens) > 1), ctx.read + len(tokens) - 1
+        costs[0], ctx.read = costs[0] + 1, ctx.read + len(base)
         return scores

@@ -80,6 +80,9 @@ def test_the_inner_loop_reuses_the_prefix_cache_and_decodes_as_a_fresh_one_would
     assert passes <= written + 1  # one pass feeds the draft, one each written token: the prefix is not run again
     ctx.cache.reset()
     assert ctx.cache.cache.get_seq_length() == ctx.cache.length
+    planner.plan(inp)  # the trace counts what the model read: the prefix once, then each draft fed after it
+    trace = planner.last_trace
+    assert trace.prompt_tokens > ctx.cache.length + trace.inner_iterations * len(ctx.header)
 
 
 def test_few_shot_examples_are_training_tasks_before_the_task(model_folder):
