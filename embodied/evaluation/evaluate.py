@@ -149,6 +149,8 @@ def prepare(cfg: EvalConfig, out: Path) -> RunPlan:
     _check_writable(out, "--json")
     if cfg.videos is not None and not cfg.episode.symbolic:
         _check_writable(Path(cfg.videos) / "probe.mp4", "--videos")
+    checkpoint = planner_checkpoint(cfg.planner, cfg.planner_options)  # the planner loads (or is refused) before a split is built
+    world_model = world_model_identity(cfg.world_model)  # a bad name is refused even where the feedback mode would not use it
     split = split_tasks(cfg.split, cfg.dataset)
     if not split:
         raise UsageError(f"split {cfg.split} has no tasks" + (f" in {cfg.dataset}" if cfg.dataset else ""))
@@ -156,8 +158,7 @@ def prepare(cfg: EvalConfig, out: Path) -> RunPlan:
     check_fresh(tasks)
     if cfg.planner_options.plans is not None:
         _check_plans(cfg, split)
-    world_model = world_model_identity(cfg.world_model)  # a bad name is refused even where the feedback mode would not use it
-    identity = RunIdentity(planner=cfg.planner, planner_checkpoint=planner_checkpoint(cfg.planner, cfg.planner_options),
+    identity = RunIdentity(planner=cfg.planner, planner_checkpoint=checkpoint,
                            planner_options=_jsonable(cfg.planner_options), world_model=world_model if _world_model_name(cfg) else None,
                            episode=_jsonable(cfg.episode), split=cfg.split, dataset=dataset_fingerprint(split),
                            code=code_version())  # fmt: skip

@@ -23,6 +23,13 @@ from embodied.tasks.dataset import (
 from embodied.tasks.spec import TaskSpec
 
 
+def validation_tasks(scenes: tuple[int, ...] = VALIDATION_SCENES) -> list[TaskSpec]:
+    """The `validation` split in `scenes`: the training templates' tasks, then `VALIDATION_CURRICULUM` curriculum drafts a house."""
+    cfg = replace(DatasetConfig(), train_scenes=scenes, novel_scenes=())
+    tasks = [replace(t, split=VALIDATION) for t in iter_tasks(cfg, ("train",)) if isinstance(t, TaskSpec)]
+    return tasks + [t for seed in scenes for t in house_curriculum(seed, VALIDATION_CURRICULUM, VALIDATION)[0]]
+
+
 def split_tasks(split: str, dataset: str | None = None) -> list[TaskSpec]:
     """The tasks of `split`: read from a built dataset folder, or generated in memory (`validation`
     always is: the training templates in `VALIDATION_SCENES`)."""
@@ -31,9 +38,7 @@ def split_tasks(split: str, dataset: str | None = None) -> list[TaskSpec]:
     if split == VALIDATION:
         if dataset is not None:
             raise UsageError("the validation split is generated in the validation houses; give it without --dataset")
-        cfg = replace(DatasetConfig(), train_scenes=VALIDATION_SCENES, novel_scenes=())
-        tasks = [replace(t, split=VALIDATION) for t in iter_tasks(cfg, ("train",)) if isinstance(t, TaskSpec)]
-        return tasks + [t for seed in VALIDATION_SCENES for t in house_curriculum(seed, VALIDATION_CURRICULUM, VALIDATION)[0]]
+        return validation_tasks()
     if dataset is None:
         return [t for t in iter_tasks(DatasetConfig(), (split,)) if isinstance(t, TaskSpec)]
     folder = Path(dataset)

@@ -117,7 +117,7 @@ def test_a_record_of_a_task_whose_content_changed_is_run_again(dataset, tmp_path
 @pytest.mark.parametrize(
     "extra, words",
     [
-        (["--planner", "foo"], "valid planners: equilibrium, keyword, noop, oracle, self-refine, supervised"),
+        (["--planner", "foo"], "valid planners: equilibrium, keyword, noop, openai-compatible, oracle, plans, self-refine, supervised"),
         (["--max-corrections", "-1", "--feedback", "env"], "max_corrections must be 0 or more"),
         (["--episodes", "0"], "episodes must be 1 or more"),
         (["--episodes", "-1"], "episodes must be 1 or more"),
@@ -314,7 +314,7 @@ def test_a_world_model_checkpoint_is_refused_where_it_cannot_apply(capsys, tmp_p
 @pytest.mark.parametrize(
     ("argv", "says"),
     [
-        (["demo", "--planner", "orcale"], "unknown planner 'orcale'; valid planners: equilibrium, keyword, noop, oracle"),
+        (["demo", "--planner", "orcale"], "unknown planner 'orcale'; valid planners: equilibrium, keyword, noop, openai-compatible"),
         (["demo", "--world-model", "assets/checkpoints/planner-supervised"], "holds a planner checkpoint, not a world_model one"),
         (["demo", "--task", "store_leftovers-s102-7"], "its tasks in house 102: store_leftovers-s102-0"),
         (["run", "--task", "store_leftovers-s102-99", "--plan", "README.md", "--symbolic"], "is not a task of the novel_scene split"),

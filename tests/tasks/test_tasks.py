@@ -170,7 +170,7 @@ def test_fresh_houses_are_drawn_reproducibly_from_seeds_no_dataset_or_training_r
     seeds = fresh_seeds(30, seed=3)
     assert seeds == fresh_seeds(30, seed=3) != fresh_seeds(30, seed=4) and len(set(seeds)) == 30
     used = {*DatasetConfig().train_scenes, *DatasetConfig().novel_scenes, *TrainingData().scenes, *TrainingData().validation_scenes}
-    assert all(s in FRESH_SEEDS for s in seeds) and not used & set(seeds) and min(FRESH_SEEDS) > max(used)
+    assert all(s in FRESH_SEEDS for s in seeds) and not used & set(seeds) and FRESH_SEEDS.start > max(used)
     folder = fresh_dataset(1, seed=3, root=tmp_path)
     tasks = load_split(folder / "novel_scene.jsonl")
     assert tasks and {t.scene.seed for t in tasks} == set(fresh_seeds(1, seed=3))
