@@ -14,6 +14,7 @@ FIELDS = {
     "resolve_first_draft": "resolve_first_draft", "plans": "plans", "model": "model", "lora": "lora",
     "model_device": "device", "dtype": "dtype", "few_shot": "few_shot", "base_url": "base_url", "api_model": "api_model",
     "api_key_env": "api_key_env", "timeout": "timeout_s", "retries": "retries", "tree_samples": "tree_samples",
+    "batch_size": "batch_size",
 }  # fmt: skip
 
 
@@ -42,6 +43,7 @@ def add_planner_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--timeout", type=float, default=None, help=f"openai-compatible: seconds per request (default {d.timeout_s:g})")
     g.add_argument("--retries", type=int, default=None, help=f"openai-compatible: further tries of a failed request (default {d.retries})")
     g.add_argument("--tree-samples", type=int, default=None, help=f"tree-planner: plans sampled into its tree (default {d.tree_samples})")
+    g.add_argument("--batch-size", type=int, default=None, help=f"tree-planner: plans sampled at once, for a GPU (default {d.batch_size})")
 
 
 def planner_options(args: argparse.Namespace) -> PlannerOptions:

@@ -127,6 +127,7 @@ class PlannerOptions:
     timeout_s: float = 60.0  # per request
     retries: int = 2  # further tries after a timeout, a refused connection, 429 or 5xx
     tree_samples: int = 25  # Tree-Planner: plans sampled into its action tree (N)
+    batch_size: int = 1  # Tree-Planner: plans sampled at once (1: one after another, each after the cached prompt)
 
     def __post_init__(self) -> None:
         try:

@@ -97,7 +97,12 @@ def _check_planner_options(o: PlannerOptions) -> None:
         raise UsageError("--model and --checkpoint both name the planner's model; give one")
     if o.lora is not None and o.model is None:
         raise UsageError("--lora is an adapter over a Hugging Face model: give --model too")
-    for name, value, least in (("few_shot", o.few_shot, 0), ("tree_samples", o.tree_samples, 1), ("retries", o.retries, 0)):
+    for name, value, least in (
+        ("few_shot", o.few_shot, 0),
+        ("tree_samples", o.tree_samples, 1),
+        ("retries", o.retries, 0),
+        ("batch_size", o.batch_size, 1),
+    ):
         if value < least:
             raise UsageError(f"{name} must be {least} or more, not {value}")
     if o.timeout_s <= 0:

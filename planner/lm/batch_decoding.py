@@ -6,13 +6,15 @@ waiting on Python. Here B prompts are left-padded into one batch (positions coun
 row's first real token), decoded together one token per step with a key-value cache, and each
 row is masked by its own `PlanGrammar` state (`decoding.next_tokens`, the step `decode` takes
 too). Rows that wrote END keep stepping on padding until the whole batch is done or `max_new` is
-reached. Greedy only: sampling stays in `decoding.decode`.
+reached. Greedy, or sampled per row (top-k / top-p with one seeded generator, rows in order), as
+Tree-Planner samples its N plans in batches of `PlannerOptions.batch_size`.
 """
 
 from __future__ import annotations
 
 import inspect
 
+import numpy as np
 import torch
 from transformers import DynamicCache
 
@@ -23,9 +25,11 @@ from planner.lm.tokenizer import PlanTokenizer
 
 @torch.no_grad()
 def decode_batch(
-    model, tokenizer: PlanTokenizer, prompts: list[list[int]], grammars: list[PlanGrammar | None], max_new: int, device: str = "cpu"
-) -> list[Decoded]:
-    """Greedy continuations of `prompts` (each a full token list, [bos] first), one per prompt."""
+    model, tokenizer: PlanTokenizer, prompts: list[list[int]], grammars: list[PlanGrammar | None], max_new: int, device: str = "cpu",
+    top_k: int | None = None, rng: np.random.Generator | None = None, top_p: float | None = None,
+) -> list[Decoded]:  # fmt: skip
+    """Continuations of `prompts` (each a full token list, [bos] first), one per prompt: greedy,
+    or sampled with `rng` (`decoding.next_tokens`)."""
     if not prompts:
         return []
     width = max(len(p) for p in prompts)
@@ -44,7 +48,7 @@ def decode_batch(
     done = [False] * len(prompts)
     next_position = positions[:, -1] + 1
     for _ in range(max_new):
-        tokens = next_tokens(logits, processor)
+        tokens = next_tokens(logits, processor, top_k, rng, top_p)
         for row, token in enumerate(tokens):
             if done[row]:
                 continue

@@ -35,6 +35,7 @@ class PrefixCache:
 
     def __init__(self, model, prefix: list[int], device: str = "cpu"):
         self.model, self.length, self.device = model, len(prefix), device
+        self.tokens = list(prefix)  # the prefix itself, for a batch that starts from the same text (`batch_decoding`)
         self.cache = DynamicCache()
         # transformers renamed the forward argument `past_key_values` to `cache` (5.x); take either.
         self.cache_arg = "cache" if "cache" in inspect.signature(model.forward).parameters else "past_key_values"
@@ -72,7 +73,7 @@ class PrefixCache:
         self.reset()
         if 0 < length < self.length:
             self.cache.crop(length - self.length)
-            self.length, self.prefix_logits = length, self.prefix_logits[:length]
+            self.length, self.prefix_logits, self.tokens = length, self.prefix_logits[:length], self.tokens[:length]
             self.last_logits = self.prefix_logits[-1]
 
 

@@ -16,7 +16,9 @@ read (`prompt_tokens`: the prompt, each sample's draft header, and what scoring 
 forward pass of both.
 
 Made for `--replan-from reset`, as the paper's protocol runs it: each plan is a whole path from
-the task's start.
+the task's start. With `PlannerOptions.batch_size` B > 1 the N samples are drawn B at a time in
+one batch (`batch_decoding.decode_batch`), which a GPU runs in the time of one; the draws then
+differ from the one-by-one ones, for the same seed.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from dataclasses import dataclass, field
 import torch
 
 from planner.base import PlannerInput, PlanTrace
+from planner.lm.batch_decoding import decode_batch
 from planner.lm.planners import Context, LMPlanner
 from planner.lm.text import END, draft_text
 
@@ -110,12 +113,29 @@ class TreePlanner(LMPlanner):
 
     def _grow(self, ctx: Context, costs: list[int]) -> ActionTree:
         costs[0] += 1  # the prefix
+        if self.options.batch_size > 1:
+            return ActionTree(self._sample_batched(ctx, costs))
         plans = []
         for _ in range(self.samples):
             lines, passes, written = self.draft(ctx, None, rng=self.rng, top_p=TOP_P)
             plans.append(lines)
             costs[0], costs[1] = costs[0] + passes, costs[1] + written
         return ActionTree(plans)
+
+    def _sample_batched(self, ctx: Context, costs: list[int]) -> list[tuple[str, ...]]:
+        """The N samples, `batch_size` rows at a time, each row the whole prompt (no shared cache: on a GPU the rows cost one pass)."""
+        prompt = ctx.cache.tokens + ctx.header + self.tok.encode(draft_text(None)) + ctx.suffix
+        plans: list[tuple[str, ...]] = []
+        while len(plans) < self.samples:
+            rows = min(self.options.batch_size, self.samples - len(plans))
+            results = decode_batch(self.model, self.tok, [prompt] * rows, [ctx.grammar] * rows, self.max_plan_tokens,
+                                   self.options.device, rng=self.rng, top_p=TOP_P)  # fmt: skip
+            for result in results:
+                lines, _ = self.tok.decode_lines(result.tokens)
+                plans.append(ctx.ids.lines(lines, to_model=False) if ctx.ids else tuple(lines))
+                costs[1] += len(result.tokens)
+            costs[0], ctx.read = costs[0] + results[0].forward_passes, ctx.read + rows * len(prompt)
+        return plans
 
     def _decide(self, ctx: Context, costs: list[int]) -> tuple[str, ...]:
         """The path the model chooses from the root, following open children until END."""

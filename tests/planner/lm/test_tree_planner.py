@@ -82,3 +82,15 @@ def test_an_exhausted_tree_gives_the_last_plan_back(planner):
         plans.append(nxt)
     assert planner.tree.exhausted and nxt == plans[-1]
     assert len(set(plans)) == len(plans)  # no plan tried twice before the tree ran out
+
+
+def test_batched_sampling_grows_a_tree_of_well_formed_plans(tmp_path):
+    from embodied.script.actions import parse_action
+    from embodied.script.parser import ParseIssue
+
+    folder = save_tiny_model(tmp_path / "llama", "llama")
+    planner = TreePlanner(PlannerOptions(model=str(folder), tree_samples=5, batch_size=2, seed=3))
+    first = tuple(planner.plan(_input()))
+    assert planner.tree.root.count == 5 and first in set(_paths(planner.tree.root))
+    assert all(not isinstance(parse_action(x), ParseIssue) for path in _paths(planner.tree.root) for x in path)
+    assert planner.last_trace.generated_tokens > 0 and planner.last_trace.prompt_tokens > 5 * planner.prefix(_input()).cache.length
