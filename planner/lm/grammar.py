@@ -9,7 +9,8 @@ and malformed lines come back from the executor as feedback.
 
 `GrammarProcessor` holds one grammar state per row of a batch and masks the rows' logits, as a
 `transformers` `LogitsProcessor` does, apart from the decoding loop (`planner.lm.decoding`) that
-calls it; a row without a grammar is left as the model wrote it.
+calls it; a row without a grammar is left as the model wrote it. `GenerateGrammar` is the same as a
+real `LogitsProcessor`, for `model.generate`.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from dataclasses import dataclass
 from enum import Enum, auto
 
 import torch
+from transformers import LogitsProcessor
 
 from planner.lm.tokenizer import PlanTokenizer
 from skills.verbs import VERBS
@@ -124,3 +126,20 @@ class GrammarProcessor:
         grammar = self.grammars[row]
         if grammar is not None:
             self.states[row] = grammar.advance(self.states[row], token)
+
+
+class GenerateGrammar(LogitsProcessor):
+    """The grammar as a `transformers` LogitsProcessor, for `model.generate(..., logits_processor=[...])`
+    with any model: it reads each row's newest token from `input_ids` (everything after `prompt_length`
+    is the plan), advances that row's grammar state, and masks the scores. The planners' own
+    decoding loop calls `GrammarProcessor` directly."""
+
+    def __init__(self, grammars: Sequence[PlanGrammar | None], prompt_length: int):
+        self.rows, self.prompt_length, self.seen = GrammarProcessor(grammars), prompt_length, prompt_length
+
+    def __call__(self, input_ids: torch.LongTensor, scores: torch.FloatTensor) -> torch.FloatTensor:
+        for position in range(self.seen, input_ids.shape[1]):
+            for row in range(input_ids.shape[0]):
+                self.rows.advance(row, int(input_ids[row, position]))
+        self.seen = input_ids.shape[1]
+        return self.rows(scores)

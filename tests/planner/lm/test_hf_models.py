@@ -4,6 +4,7 @@ with tokenizers of their own (`tests/support/tiny_hf.py`)."""
 import json
 
 import pytest
+import torch
 from transformers.utils import logging as hf_logging
 
 from embodied.episodes.config import EpisodeConfig
@@ -107,3 +108,20 @@ def test_a_folder_that_is_not_a_model_is_refused(tmp_path):
         SupervisedPlanner(PlannerOptions(model=str(tmp_path / "missing")))
     with pytest.raises(UsageError, match="no config.json"):
         SupervisedPlanner(PlannerOptions(model=str(tmp_path)))
+
+
+def test_the_grammar_constrains_model_generate_as_a_logits_processor(model_folder):
+    from transformers import LogitsProcessorList
+
+    from planner.lm.grammar import GenerateGrammar
+    from planner.lm.text import prompt_text
+
+    planner, inp = SupervisedPlanner(PlannerOptions(model=model_folder)), _input()
+    prompt = planner.tok.prefix_ids(prompt_text(inp.title, inp.description, inp.scene_graph))
+    processor = GenerateGrammar([planner.grammar(inp.scene_graph)], len(prompt))
+    processors = LogitsProcessorList([processor])
+    out = planner.model.generate(torch.tensor([prompt]), max_new_tokens=60, do_sample=False, logits_processor=processors,
+                                 pad_token_id=planner.tok.pad_id)  # fmt: skip
+    lines, _ = planner.tok.decode_lines(out[0, len(prompt) :].tolist())
+    ids = {int(n["id"]) for n in inp.scene_graph["nodes"]}
+    assert lines and all(not isinstance(parse_action(x), ParseIssue) and set(parse_action(x).args) <= ids for x in lines)
