@@ -12,7 +12,8 @@ so a closed loop (`--feedback wm`, `env+wm`) can refine a plan before it runs. R
 - `learned`: the committed learned world model (`assets/checkpoints/world-model`; the name
   episode records give every learned world model). Any other is given by its checkpoint folder
   (`embodied train world-model --out DIR`), loaded by `load_checkpoint`; torch is imported only
-  then. Nothing here imports MuJoCo.
+  then. A Hugging Face model folder is any causal LM as a world model (`planner.lm.hf_world_model`).
+  Nothing here imports MuJoCo.
 """
 
 from __future__ import annotations
@@ -60,12 +61,22 @@ def load_checkpoint(folder: Path) -> WorldModel:
     return LearnedWorldModel(folder)
 
 
+def is_hf_model_folder(folder: Path) -> bool:
+    """A Hugging Face model folder (`save_pretrained` writes `tokenizer_config.json`; the project's
+    checkpoints hold their own `tokenizer.json` and a manifest instead)."""
+    return (folder / "config.json").is_file() and (folder / "tokenizer_config.json").is_file() and not (folder / "manifest.json").is_file()
+
+
 def make_world_model(name_or_checkpoint: str) -> WorldModel:
     """A registered world model by name, a learned one from its checkpoint folder, or a plug-in
     (an installed entry point or `package.module:Name`, `planner.plugins`)."""
     if name_or_checkpoint in WORLD_MODELS:
         return WORLD_MODELS[name_or_checkpoint]()
     if Path(name_or_checkpoint).is_dir():
+        if is_hf_model_folder(Path(name_or_checkpoint)):
+            from planner.lm.hf_world_model import HFWorldModel
+
+            return HFWorldModel(Path(name_or_checkpoint))
         return load_checkpoint(Path(name_or_checkpoint))
     factory = plugins.find(name_or_checkpoint, plugins.WORLD_MODEL_GROUP)
     if factory is not None:

@@ -125,3 +125,17 @@ def test_the_grammar_constrains_model_generate_as_a_logits_processor(model_folde
     lines, _ = planner.tok.decode_lines(out[0, len(prompt) :].tolist())
     ids = {int(n["id"]) for n in inp.scene_graph["nodes"]}
     assert lines and all(not isinstance(parse_action(x), ParseIssue) and set(parse_action(x).args) <= ids for x in lines)
+
+
+def test_a_model_folder_is_a_world_model_too(model_folder, small_dataset, tmp_path):
+    from planner.world_models import make_world_model, world_model_identity
+
+    wm = make_world_model(model_folder)
+    assert wm.name == "hf" and world_model_identity(model_folder)["checkpoint"] == wm.checkpoint_hash
+    inp = _input()
+    kind, sentence = wm.outcome(inp, list(kitchen_task().expert_plan))
+    assert (sentence is None) == (kind == "success") and wm.predict(inp, list(kitchen_task().expert_plan)) == sentence
+    cfg = EvalConfig(planner="oracle", split="novel_scene", episodes=2, dataset=small_dataset, world_model=model_folder,
+                     episode=EpisodeConfig(symbolic=True, feedback="wm", max_corrections=1))  # fmt: skip
+    summary = evaluate(cfg, tmp_path / "wm.json", progress=False)
+    assert summary["errored_episodes"] == 0 and summary["wm_calls_per_episode"] >= 1
