@@ -14,7 +14,9 @@ default) at each request and is never part of the options, a manifest or a run's
 timeout, a refused connection, 429 or a 5xx is tried again `retries` times with a doubling pause;
 any other error, or the last try's, raises `ApiError` (the evaluation records the episode as
 errored and runs it again on resume). The server's token usage goes into `last_trace`, so the
-summary's prompt and generated tokens count what the server counted. Standard library only.
+summary's prompt and generated tokens count what the server counted. `OpenAICompatibleWorldModel`
+asks the same server what executing a plan would say (`--world-model openai-compatible`).
+Standard library only.
 """
 
 from __future__ import annotations
@@ -27,9 +29,13 @@ import urllib.request
 
 from embodied.errors import UsageError
 from planner.base import PlannerInput, PlannerOptions, PlanTrace
-from planner.lm.text import END, prompt_text
+from planner.lm.text import END, prompt_text, world_model_prompt
 
 SYSTEM = "You plan for a household robot. Answer with script lines only, one action per line, and end with END."
+WORLD_MODEL_SYSTEM = (
+    "You predict what a household robot's executor says of a plan. Answer the outcome's kind on one line "
+    "(success, goal_unmet, or a failure kind such as PRECONDITION), the executor's sentence on the next, then END."
+)
 MAX_ANSWER_TOKENS = 512  # a 30-step plan is about 400 tokens of a typical BPE vocabulary
 RETRY_PAUSE_S = 0.5  # the first pause; each further try waits twice as long
 RETRYABLE_STATUS = (408, 429, 500, 502, 503, 504)
@@ -100,3 +106,22 @@ class OpenAICompatiblePlanner:
         self.last_trace = PlanTrace((tuple(lines),), False, 0, int(usage.get("completion_tokens", 0)),
                                     prompt_tokens=int(usage.get("prompt_tokens", 0)))  # fmt: skip
         return lines
+
+
+class OpenAICompatibleWorldModel:
+    """The same server as a world model (`--world-model openai-compatible`, with `--base-url` and
+    `--api-model`): it reads the learned world model's prompt and answers the outcome's kind, then
+    the sentence; `success` (or an empty answer) is a predicted success."""
+
+    name = "openai-compatible"
+
+    def __init__(self, options: PlannerOptions):
+        self.client = ChatClient(options)
+
+    def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
+        prompt = world_model_prompt(inp.title, inp.description, inp.scene_graph, plan)
+        text, _ = self.client.complete([{"role": "system", "content": WORLD_MODEL_SYSTEM}, {"role": "user", "content": prompt}])
+        lines = answer_lines(text)
+        if not lines or lines[0].lower() == "success":
+            return None
+        return lines[1] if len(lines) > 1 else lines[0]

@@ -27,7 +27,8 @@ from embodied.paths import ASSETS_DIR
 from embodied.state.goals import goal_from_rows
 from embodied.state.symbolic import SymbolicState
 from planner import plugins
-from planner.base import PlannerInput, WorldModel
+from planner.base import PlannerInput, PlannerOptions, WorldModel
+from planner.openai_compatible import OpenAICompatibleWorldModel
 
 
 class SymbolicWorldModel:
@@ -51,6 +52,8 @@ WORLD_MODELS: dict[str, Callable[[], WorldModel]] = {
     "symbolic": SymbolicWorldModel,
     "learned": committed_world_model,  # what `LearnedWorldModel.name` records; any other learned one: its folder
 }
+# World models that read the run's planner options (the server of `--base-url` / `--api-model`).
+SERVED_WORLD_MODELS: dict[str, Callable[[PlannerOptions], WorldModel]] = {"openai-compatible": OpenAICompatibleWorldModel}
 
 
 def load_checkpoint(folder: Path) -> WorldModel:
@@ -67,11 +70,14 @@ def is_hf_model_folder(folder: Path) -> bool:
     return (folder / "config.json").is_file() and (folder / "tokenizer_config.json").is_file() and not (folder / "manifest.json").is_file()
 
 
-def make_world_model(name_or_checkpoint: str) -> WorldModel:
+def make_world_model(name_or_checkpoint: str, options: PlannerOptions | None = None) -> WorldModel:
     """A registered world model by name, a learned one from its checkpoint folder, or a plug-in
-    (an installed entry point or `package.module:Name`, `planner.plugins`)."""
+    (an installed entry point or `package.module:Name`, `planner.plugins`). `options` are the
+    run's planner options, which the API world model reads its server from."""
     if name_or_checkpoint in WORLD_MODELS:
         return WORLD_MODELS[name_or_checkpoint]()
+    if name_or_checkpoint in SERVED_WORLD_MODELS:
+        return SERVED_WORLD_MODELS[name_or_checkpoint](options or PlannerOptions())
     if Path(name_or_checkpoint).is_dir():
         if is_hf_model_folder(Path(name_or_checkpoint)):
             from planner.lm.hf_world_model import HFWorldModel
@@ -81,15 +87,15 @@ def make_world_model(name_or_checkpoint: str) -> WorldModel:
     factory = plugins.find(name_or_checkpoint, plugins.WORLD_MODEL_GROUP)
     if factory is not None:
         return plugins.build(factory, None, name_or_checkpoint)
-    valid = sorted({*WORLD_MODELS, *plugins.installed(plugins.WORLD_MODEL_GROUP)})
+    valid = sorted({*WORLD_MODELS, *SERVED_WORLD_MODELS, *plugins.installed(plugins.WORLD_MODEL_GROUP)})
     raise UsageError(f"unknown world model {name_or_checkpoint!r}; valid world models: {', '.join(valid)} "
                      "(or a checkpoint folder, or package.module:Name)")  # fmt: skip
 
 
-def world_model_identity(name_or_checkpoint: str | None) -> dict | None:
+def world_model_identity(name_or_checkpoint: str | None, options: PlannerOptions | None = None) -> dict | None:
     """What a run's identity records of its world model: its name and its weights' hash (a learned
     world model exposes `checkpoint_hash`, as learned planners do)."""
     if name_or_checkpoint is None:
         return None
-    model = make_world_model(name_or_checkpoint)
+    model = make_world_model(name_or_checkpoint, options)
     return {"name": model.name, "checkpoint": getattr(model, "checkpoint_hash", None)}

@@ -155,7 +155,7 @@ def prepare(cfg: EvalConfig, out: Path) -> RunPlan:
     if cfg.videos is not None and not cfg.episode.symbolic:
         _check_writable(Path(cfg.videos) / "probe.mp4", "--videos")
     checkpoint = planner_checkpoint(cfg.planner, cfg.planner_options)  # the planner loads (or is refused) before a split is built
-    world_model = world_model_identity(cfg.world_model)  # a bad name is refused even where the feedback mode would not use it
+    world_model = world_model_identity(cfg.world_model, cfg.planner_options)  # a bad name is refused even where it would go unused
     split = split_tasks(cfg.split, cfg.dataset)
     if not split:
         raise UsageError(f"split {cfg.split} has no tasks" + (f" in {cfg.dataset}" if cfg.dataset else ""))
@@ -206,11 +206,11 @@ class EpisodeJob:
 
 
 @cache
-def _world_model(name: str):
+def _world_model(name: str, options: PlannerOptions):
     """One world model per worker process: a learned one loads its weights once, not per episode."""
     from planner.world_models import make_world_model
 
-    return make_world_model(name)
+    return make_world_model(name, options)
 
 
 def _episode_job(job: EpisodeJob) -> dict:
@@ -218,7 +218,7 @@ def _episode_job(job: EpisodeJob) -> dict:
 
     task = TaskSpec.from_json(job.task)
     try:
-        world_model = _world_model(job.world_model) if job.world_model else None
+        world_model = _world_model(job.world_model, job.planner_options) if job.world_model else None
         planner = make_planner(job.planner, job.planner_options)
         return run_episode(task, planner, job.episode, Path(job.video) if job.video else None, world_model=world_model)
     except Exception as e:  # a bug in the harness: record it, keep the run going

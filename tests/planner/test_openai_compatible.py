@@ -12,7 +12,7 @@ from embodied.episodes.config import EpisodeConfig
 from embodied.evaluation.evaluate import EvalConfig, evaluate
 from embodied.tasks.splits import split_tasks
 from planner.base import PlannerInput, PlannerOptions
-from planner.openai_compatible import ApiError, OpenAICompatiblePlanner, answer_lines
+from planner.openai_compatible import WORLD_MODEL_SYSTEM, ApiError, OpenAICompatiblePlanner, answer_lines
 
 
 class FakeServer:
@@ -21,6 +21,7 @@ class FakeServer:
 
     def __init__(self, plans: dict[str, list[str]], fail_first: int = 0, delay: float = 0.0):
         self.plans, self.fail_left, self.delay, self.requests = plans, fail_first, delay, []
+        self.wm_answer = "success\nEND"
         server = self
 
         class Handler(BaseHTTPRequestHandler):
@@ -36,8 +37,12 @@ class FakeServer:
                     self.end_headers()
                     return
                 time.sleep(server.delay)
+                if body["messages"][0]["content"] == WORLD_MODEL_SYSTEM:  # asked as a world model
+                    return self._reply(server.wm_answer)
                 title = re.search(r"^Task: (.*)$", body["messages"][-1]["content"], re.M).group(1)
-                answer = "```\n" + "\n".join(server.plans.get(title, ["[WALK] <nowhere> (1)"])) + "\nEND\n```"
+                self._reply("```\n" + "\n".join(server.plans.get(title, ["[WALK] <nowhere> (1)"])) + "\nEND\n```")
+
+            def _reply(self, answer: str):
                 reply = {"choices": [{"message": {"role": "assistant", "content": answer}}],
                          "usage": {"prompt_tokens": 1000, "completion_tokens": 40}}  # fmt: skip
                 data = json.dumps(reply).encode()
@@ -128,3 +133,25 @@ def test_answers_are_cut_at_end_and_bad_options_refused():
         OpenAICompatiblePlanner(PlannerOptions())
     with pytest.raises(ValueError, match="not an http"):
         OpenAICompatiblePlanner(PlannerOptions(base_url="ftp://x", api_model="m"))
+
+
+def test_the_server_as_a_world_model_in_a_wm_loop(small_dataset, tasks, tmp_path):
+    from planner.world_models import make_world_model
+
+    server = FakeServer({t.title: list(t.expert_plan) for t in tasks})
+    server.wm_answer = "PRECONDITION\nThe fridge is closed.\nEND"
+    try:
+        options = PlannerOptions(base_url=server.url, api_model="m")
+        wm = make_world_model("openai-compatible", options)
+        assert wm.predict(_input(tasks[0]), list(tasks[0].expert_plan)) == "The fridge is closed."
+        server.wm_answer = "success\nEND"
+        assert wm.predict(_input(tasks[0]), list(tasks[0].expert_plan)) is None
+        server.wm_answer = "PRECONDITION\nThe fridge is closed.\nEND"
+        episode = EpisodeConfig(symbolic=True, feedback="wm", max_corrections=1)
+        cfg = EvalConfig(planner="oracle", split="novel_scene", episodes=2, dataset=small_dataset, planner_options=options,
+                         world_model="openai-compatible", episode=episode)  # fmt: skip
+        summary = evaluate(cfg, tmp_path / "wm.json", progress=False)
+    finally:
+        server.close()
+    assert summary["errored_episodes"] == 0 and summary["wm_calls_per_episode"] >= 1
+    assert any(r["body"]["messages"][0]["content"] == WORLD_MODEL_SYSTEM for r in server.requests)
