@@ -143,7 +143,7 @@ def test_the_symbolic_world_model_words_its_prediction_as_the_executor_does(plan
 
 def test_world_models_are_looked_up_by_name_and_a_missing_one_is_refused_before_anything_runs(tmp_path):
     assert make_world_model("symbolic").reads_privileged
-    with pytest.raises(UsageError, match="valid world models: learned, symbolic"):
+    with pytest.raises(UsageError, match="valid world models: learned, openai-compatible, symbolic"):
         make_world_model("crystal_ball")
     with pytest.raises(UsageError, match="embodied train world-model"):  # a folder is a learned world model's checkpoint
         make_world_model(str(tmp_path))
