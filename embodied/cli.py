@@ -321,6 +321,9 @@ def cmd_train(args: argparse.Namespace) -> int:
     with --suite virtualhome, runs/train/virtualhome)."""
     if args.epochs is not None and args.epochs <= 0:
         raise UsageError(f"--epochs must be more than 0, not {args.epochs}")
+    for flag, value in (("--rounds", args.rounds), ("--tasks-per-round", args.tasks_per_round), ("--max-examples", args.max_examples)):
+        if value is not None and value < 1:
+            raise UsageError(f"{flag} must be 1 or more, not {value}")
     if args.curriculum < 0 or args.subwords < 0:
         raise UsageError(f"--curriculum and --subwords must be 0 or more, not {args.curriculum} and {args.subwords}")
     if args.suite != Suite.VIRTUALHOME and (args.dataset or args.data):
@@ -381,31 +384,53 @@ def _train_supervised(args: argparse.Namespace, out: Path, init: Path | None = N
 
 
 def _train_lora(args: argparse.Namespace) -> int:
-    if args.stage != "supervised":
-        raise UsageError(f"--model trains LoRA adapters for the supervised stage only, not {args.stage}; "
-                         "the equilibrium rounds and the world model train the project's own models")  # fmt: skip
-    if args.suite != Suite.PROCEDURAL or args.init or args.curriculum or args.subwords:
-        raise UsageError("--model takes the procedural training data as it is: leave out --suite, --init, --curriculum and --subwords")
-    from planner.training.lora import LoraTrainConfig, train_lora
+    """LoRA adapters over `--model`: the supervised stage, the equilibrium rounds (`--init` a supervised adapter) or the world model."""
+    if args.stage == "all":
+        raise UsageError("--model trains one stage at a time: supervised, then planner --init ADAPTER, then world-model")
+    if args.suite != Suite.PROCEDURAL or args.curriculum or args.subwords or (args.init and args.stage != "planner"):
+        raise UsageError("--model takes the procedural training data as it is: leave out --suite, --curriculum and --subwords "
+                         "(and --init, except for planner: the supervised adapter the rounds go on training)")  # fmt: skip
+    from planner.training.lora import LoraTrainConfig
 
-    cfg = LoraTrainConfig(model=args.model, out=str(args.out or "runs/train/lora"), r=args.lora_r, qlora=args.qlora,
-                          max_examples=args.max_examples, device=args.device, seed=args.seed,
-                          **({"epochs": args.epochs} if args.epochs is not None else {}))  # fmt: skip
-    out = train_lora(cfg)
-    manifest = json.loads((out / "manifest.json").read_text())
-    keys = ("examples", "trainable_parameters", "steps", "wall_s", "first_loss", "final_loss")
-    print(json.dumps({k: manifest[k] for k in keys}, indent=2))
-    print(f"wrote {out}/: the adapter, manifest.json and its plots; plan with --model {args.model} --lora {out}")
+    epochs = {"epochs": args.epochs} if args.epochs is not None else {}
+    out = args.out or f"runs/train/lora{'' if args.stage == 'supervised' else '-' + args.stage}"
+    cfg = LoraTrainConfig(model=args.model, out=str(out), r=args.lora_r, qlora=args.qlora, max_examples=args.max_examples,
+                          device=args.device, seed=args.seed, **epochs)  # fmt: skip
+    if args.stage == "planner":
+        from planner.training.lora_rounds import LoraRoundsConfig, train_lora_rounds
+
+        rounds = LoraRoundsConfig(model=args.model, init=args.init, out=str(out), r=args.lora_r, qlora=args.qlora, device=args.device,
+                                  seed=args.seed, **_round_counts(args))  # fmt: skip
+        written, keys = train_lora_rounds(rounds), ("rounds", "trainable_parameters", "steps", "first_loss", "final_loss")
+        use = f"plan with --planner equilibrium --model {args.model} --lora {written}"
+    elif args.stage == "world-model":
+        from planner.training.world_model import WorldModelConfig, train_world_model_lora
+
+        written = train_world_model_lora(cfg, WorldModelConfig(pairs=args.pairs))
+        keys = ("examples", "trainable_parameters", "steps", "wall_s", "first_loss", "final_loss")
+        use = f"judge with --world-model {written}"
+    else:
+        from planner.training.lora import train_lora
+
+        written, keys = train_lora(cfg), ("examples", "trainable_parameters", "steps", "wall_s", "first_loss", "final_loss")
+        use = f"plan with --model {args.model} --lora {written}; go on with `embodied train planner --model {args.model} --init {written}`"
+    manifest = json.loads((Path(written) / "manifest.json").read_text())
+    print(json.dumps({k: manifest[k] for k in keys if k in manifest}, indent=2, default=str))
+    print(f"wrote {written}/: the adapter, manifest.json and its plots; {use}")
     return 0
 
 
+def _round_counts(args: argparse.Namespace) -> dict:
+    """The rounds config's fields the flags set: `rounds`, `tasks_per_round`."""
+    return {k: v for k, v in (("rounds", args.rounds), ("tasks_per_round", args.tasks_per_round)) if v is not None}
+
+
 def _train_rounds(args: argparse.Namespace, init: Path, out: Path) -> Path:
-    from dataclasses import replace
 
     from planner.training.equilibrium_rounds import EquilibriumConfig, train_equilibrium
 
-    cfg = EquilibriumConfig(init=str(init), out=str(out), seed=args.seed, **_training_data(args))
-    return _trained(train_equilibrium(replace(cfg, rounds=args.rounds) if args.rounds is not None else cfg), ("parameters", "rounds"))
+    cfg = EquilibriumConfig(init=str(init), out=str(out), seed=args.seed, **_training_data(args), **_round_counts(args))
+    return _trained(train_equilibrium(cfg), ("parameters", "rounds"))
 
 
 def _train_world_model(args: argparse.Namespace, out: Path, pairs: Path | None) -> Path:
@@ -611,7 +636,9 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
                     "embodied train supervised --out runs/train/supervised",
                     "embodied train planner --init runs/train/supervised --out runs/train/equilibrium",
                     "embodied train all",
-                    "embodied train supervised --model my-hf-model --lora-r 8 --max-examples 2000 --out runs/train/lora")  # fmt: skip
+                    "embodied train supervised --model my-hf-model --lora-r 8 --max-examples 2000 --out runs/train/lora",
+                    "embodied train planner --model my-hf-model --init runs/train/lora --rounds 2 --tasks-per-round 64",
+                    "embodied train world-model --model my-hf-model --lora-r 8 --max-examples 4000")  # fmt: skip
     p.add_argument(
         "stage",
         choices=("supervised", "planner", "world-model", "all"),
@@ -632,6 +659,7 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
         "to go on training one epoch, expert plans in id order (the committed planner's second stage)",
     )
     p.add_argument("--rounds", type=int, default=None, help="planner: equilibrium training rounds (default: the config's)")
+    p.add_argument("--tasks-per-round", type=int, default=None, help="planner: training tasks solved a round (default: the config's)")
     p.add_argument("--curriculum", type=int, default=0,
                    help="curriculum drafts per training house (embodied/tasks/curriculum.py; about half are kept); "
                         "default 0, as the committed checkpoints")  # fmt: skip
@@ -650,11 +678,14 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--dataset", default=None, help="--suite virtualhome: the suite folder")
     p.add_argument("--data", default=None, help=DATA_HELP)
-    g = p.add_argument_group("LoRA on any Hugging Face model (supervised)")
-    g.add_argument("--model", default=None, help="a local Hugging Face causal LM folder to fine-tune with LoRA adapters")
+    g = p.add_argument_group("LoRA on any Hugging Face model (supervised, planner: the equilibrium rounds, world-model)")
+    g.add_argument("--model", default=None, help="a local Hugging Face causal LM folder to fine-tune with LoRA adapters; "
+                   "planner: --init is the supervised adapter (without one, new adapters)")  # fmt: skip
     g.add_argument("--lora-r", type=int, default=8, help="the adapters' rank")
     g.add_argument("--qlora", action="store_true", help="the base model in 4 bits (bitsandbytes; --device cuda)")
-    g.add_argument("--max-examples", type=int, default=None, help="a seeded draw of N training examples (default: all)")
+    g.add_argument("--max-examples", type=int, default=None,
+                   help="supervised, world-model: a seeded draw of N training examples (default: all)")  # fmt: skip
+
     p.set_defaults(func=cmd_train)
 
 

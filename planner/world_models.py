@@ -12,12 +12,14 @@ so a closed loop (`--feedback wm`, `env+wm`) can refine a plan before it runs. R
 - `learned`: the committed learned world model (`assets/checkpoints/world-model`; the name
   episode records give every learned world model). Any other is given by its checkpoint folder
   (`embodied train world-model --out DIR`), loaded by `load_checkpoint`; torch is imported only
-  then. A Hugging Face model folder is any causal LM as a world model (`planner.lm.hf_world_model`).
+  then. A Hugging Face model folder is any causal LM as a world model (`planner.lm.hf_world_model`),
+  and a world model's LoRA adapter folder that model with its adapter (its manifest names the base).
   Nothing here imports MuJoCo.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from pathlib import Path
 
@@ -70,6 +72,15 @@ def is_hf_model_folder(folder: Path) -> bool:
     return (folder / "config.json").is_file() and (folder / "tokenizer_config.json").is_file() and not (folder / "manifest.json").is_file()
 
 
+def adapter_base(adapter: Path) -> Path:
+    """The base model folder of a world model's LoRA adapter (`embodied train world-model --model PATH --lora-r N`)."""
+    manifest = json.loads((adapter / "manifest.json").read_text()) if (adapter / "manifest.json").is_file() else {}
+    if manifest.get("stage") != "world-model" or not manifest.get("base_model"):
+        raise UsageError(f"--world-model {adapter} is an adapter but not a world model's (its manifest names no world-model stage and "
+                         "base model); `embodied train world-model --model PATH --lora-r N` writes one")  # fmt: skip
+    return Path(manifest["base_model"])
+
+
 def make_world_model(name_or_checkpoint: str, options: PlannerOptions | None = None) -> WorldModel:
     """A registered world model by name, a learned one from its checkpoint folder, or a plug-in
     (an installed entry point or `package.module:Name`, `planner.plugins`). `options` are the
@@ -79,11 +90,12 @@ def make_world_model(name_or_checkpoint: str, options: PlannerOptions | None = N
     if name_or_checkpoint in SERVED_WORLD_MODELS:
         return SERVED_WORLD_MODELS[name_or_checkpoint](options or PlannerOptions())
     if Path(name_or_checkpoint).is_dir():
-        if is_hf_model_folder(Path(name_or_checkpoint)):
+        folder = Path(name_or_checkpoint)
+        if is_hf_model_folder(folder) or (folder / "adapter_config.json").is_file():
             from planner.lm.hf_world_model import HFWorldModel
 
-            return HFWorldModel(Path(name_or_checkpoint))
-        return load_checkpoint(Path(name_or_checkpoint))
+            return HFWorldModel(folder) if is_hf_model_folder(folder) else HFWorldModel(adapter_base(folder), lora=str(folder))
+        return load_checkpoint(folder)
     factory = plugins.find(name_or_checkpoint, plugins.WORLD_MODEL_GROUP)
     if factory is not None:
         return plugins.build(factory, None, name_or_checkpoint)

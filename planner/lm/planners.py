@@ -40,7 +40,7 @@ from planner.lm.grammar import PlanGrammar
 from planner.lm.id_schemes import IdMap, IdScheme, classes_of, model_ids, scheme_of
 from planner.lm.line_grammar import LineGrammar
 from planner.lm.model import checkpoint_hash, load_checkpoint, set_threads
-from planner.lm.prompt_frame import PlainFrame, chat_frame, few_shot_text
+from planner.lm.prompt_frame import PlainFrame, chat_frame, few_shot_text, framed_prefix
 from planner.lm.text import draft_text, prompt_parts
 
 CHECKPOINTS = ASSETS_DIR / "checkpoints"
@@ -68,13 +68,15 @@ class LMPlanner:
     name = "lm"
     default_checkpoint = "planner-supervised"
 
-    def __init__(self, options: PlannerOptions):
+    def __init__(self, options: PlannerOptions, loaded: tuple | None = None):
+        """`loaded`: (model, `HFCodec`) of `options.model` already in memory, as the LoRA training
+        rounds solve with the adapters they train; None loads the model the options name."""
         set_threads(int(os.environ.get("EMBODIED_TORCH_THREADS", 1)))
         self.frame, self.max_plan_tokens = PlainFrame(), MAX_PLAN_TOKENS
         if options.model:
             from planner.lm.hf import load_hf_model, model_hash
 
-            self.model, self.tok = load_hf_model(options.model, options.device, options.dtype, options.lora)
+            self.model, self.tok = loaded or load_hf_model(options.model, options.device, options.dtype, options.lora)
             self.manifest, self.checkpoint_hash = {}, model_hash(options.model, options.lora)
             self.frame, self.max_plan_tokens = chat_frame(self.tok.hf), MAX_PLAN_TOKENS_HF
             self.scheme, self.classes = IdScheme.RAW, classes_of({})
@@ -101,9 +103,7 @@ class LMPlanner:
         title, description, feedback = (inp.title, inp.description, inp.feedback) if ids is None else \
             (ids.text(inp.title), ids.text(inp.description), ids.lines(inp.feedback))  # fmt: skip
         head, header = prompt_parts(title, description, graph, feedback, self.options.history)
-        instruction, _, task = head.partition("\n")
-        text = f"{self.frame.before}{instruction}\n{self.few_shot}{task}"
-        cache = PrefixCache(self.model, self.tok.prefix_ids(text), self.options.device)
+        cache = PrefixCache(self.model, self.tok.prefix_ids(framed_prefix(self.frame, head, self.few_shot)), self.options.device)
         grammar = self.grammar(graph) if self.options.constrained else None
         suffix = self.tok.encode(self.frame.after) if self.frame.after else []
         return Context(cache, self.tok.encode(header), grammar, ids, suffix, cache.length)

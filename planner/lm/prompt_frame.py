@@ -40,6 +40,13 @@ def chat_frame(tokenizer) -> PlainFrame:
     return PlainFrame(before, after)
 
 
+def framed_prefix(frame: PlainFrame, head: str, few_shot: str = "") -> str:
+    """The text the model reads before the draft header: the frame's opening, the prompt's
+    instruction line, the few-shot examples (if any), then the task and scene (`text.prompt_parts`'s head)."""
+    instruction, _, task = head.partition("\n")
+    return f"{frame.before}{instruction}\n{few_shot}{task}"
+
+
 def few_shot_text(examples: Sequence[tuple[str, str, Sequence[str]]]) -> str:
     """Worked examples, each (title, description, plan lines), as text that goes before the task."""
     blocks = [f"Example task: {title}\nDescription: {description}\nPlan:\n" + "".join(f"{x}\n" for x in plan) + END

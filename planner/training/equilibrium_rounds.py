@@ -22,8 +22,11 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
+from functools import partial
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import torch
@@ -88,14 +91,25 @@ class RoundRecord:
     wall_s: float
 
 
-def round_examples(model, tok, tasks: list[Example], cfg: EquilibriumConfig, pairs: list[dict],
-                   scheme: IdScheme = IdScheme.RAW) -> tuple[list[Example], list[Solution]]:  # fmt: skip
-    """Solve, execute and re-solve; the examples this round trains on and its depth-0 solutions."""
+class RoundRecipe(Protocol):
+    """What `round_examples` reads of a rounds config (`EquilibriumConfig`, `lora_rounds.LoraRoundsConfig`)."""
+
+    depth: int
+    keep: tuple[float, ...]
+    keep_working: bool
+    blind_repairs: bool
+    seed: int
+
+
+def round_examples(solver: Callable[[list[Example]], list[Solution]], tasks: list[Example], cfg: RoundRecipe,
+                   pairs: list[dict]) -> tuple[list[Example], list[Solution]]:  # fmt: skip
+    """Solve (`solver`: the equilibrium of each example from its draft), execute and re-solve; the
+    examples this round trains on and its depth-0 solutions."""
     rng = np.random.default_rng([cfg.seed, len(pairs)])
     examples: list[Example] = []
     frontier, first = [replace(t, feedback=(), draft=None) for t in tasks], None
     for depth in range(cfg.depth):
-        solutions = solve(model, tok, frontier, cfg.max_iters, cfg.history, cfg.solve_batch, scheme=scheme)
+        solutions = solver(frontier)
         first = first or solutions
         failed: list[tuple[Solution, str]] = []
         for s in solutions:
@@ -158,7 +172,8 @@ def train_equilibrium(cfg: EquilibriumConfig, progress: bool = True) -> Path:
     for r in tqdm(range(cfg.rounds), desc="equilibrium rounds", unit="round", disable=not progress):
         t0 = time.perf_counter()
         tasks = [train[int(i)] for i in rng.permutation(len(train))[: cfg.tasks_per_round]]
-        examples, first = round_examples(model, tok, tasks, cfg, pairs, scheme)
+        solver = partial(solve, model, tok, max_iters=cfg.max_iters, history=cfg.history, batch_size=cfg.solve_batch, scheme=scheme)
+        examples, first = round_examples(solver, tasks, cfg, pairs)
         mix = [train[int(i)] for i in rng.permutation(len(train))[: int(cfg.supervised_mix * len(examples))]]
         batch = examples + replayed(memory, cfg.replay_decay, rng) + mix
         loss = train_epoch(model, tok, batch, cfg, seed=cfg.seed + r, scheme=scheme, object_order=object_order)

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -30,6 +31,9 @@ from planner.training.examples import Example
 from planner.training.procedural_tasks import TrainingData
 from planner.training.supervised import TrainConfig, fit
 from planner.training.virtualhome_tasks import VirtualHomeTrainingData
+
+if TYPE_CHECKING:
+    from planner.training.lora import LoraTrainConfig
 
 
 @dataclass(frozen=True)
@@ -91,13 +95,28 @@ def world_model_examples(planner_examples: list[Example], cfg: WorldModelConfig,
     return out
 
 
-def train_world_model(cfg: WorldModelConfig, progress: bool = True) -> Path:
+def labelled_examples(cfg: WorldModelConfig) -> tuple[list[Example], list[Example], dict]:
+    """(training, validation world-model examples, their data card) of `cfg`."""
     train, validation = cfg.data.examples("train"), cfg.data.examples("validation")
     pairs = [json.loads(line) for line in Path(cfg.pairs).read_text().splitlines()] if cfg.pairs and Path(cfg.pairs).is_file() else []
     wm_train = world_model_examples(train, cfg, pairs, cfg.seed)
     wm_val = world_model_examples(validation, cfg, [], cfg.seed + 1)
-    about = {"kind": "world_model", "stage": "world-model", "role": cfg.role.value,
-             "data": {**cfg.data.card(train, validation), "examples": len(wm_train), "equilibrium_pairs": len(pairs),
-                      "corruptions_per_plan": cfg.corruptions, "corruption_kinds": [k.value for k in cfg.corruption_kinds],
-                      "inserted_step_plans_per_plan": cfg.inserted, "random_plans_per_task": cfg.random_plans}}  # fmt: skip
+    card = {**cfg.data.card(train, validation), "examples": len(wm_train), "equilibrium_pairs": len(pairs),
+            "corruptions_per_plan": cfg.corruptions, "corruption_kinds": [k.value for k in cfg.corruption_kinds],
+            "inserted_step_plans_per_plan": cfg.inserted, "random_plans_per_task": cfg.random_plans}  # fmt: skip
+    return wm_train, wm_val, card
+
+
+def train_world_model(cfg: WorldModelConfig, progress: bool = True) -> Path:
+    wm_train, wm_val, card = labelled_examples(cfg)
+    about = {"kind": "world_model", "stage": "world-model", "role": cfg.role.value, "data": card}
     return fit(wm_train, wm_val, replace(cfg.train, seed=cfg.seed), about, progress)
+
+
+def train_world_model_lora(lora: LoraTrainConfig, cfg: WorldModelConfig, progress: bool = True) -> Path:
+    """LoRA adapters over a Hugging Face model (`lora.model`) as the WORLD_MODEL role, the whole
+    plan judged at once (`planner.lm.hf_world_model` reads it), on `cfg`'s labelled plans; the adapter folder."""
+    from planner.training.lora import train_lora
+
+    wm_train, _, card = labelled_examples(replace(cfg, role=Role.WORLD_MODEL, seed=lora.seed))
+    return train_lora(lora, wm_train, progress, stage="world-model", data=card)

@@ -44,11 +44,10 @@ def test_equilibrium_rounds_run_end_to_end(tmp_path):
     assert manifest["stage"] == "equilibrium" and manifest["init"]["path"] == str(init)
 
 
-def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_where_it_fails(monkeypatch):
+def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_where_it_fails():
     """A solution that reaches the goal is the target of its iterates (a working plan is kept, not rewritten
     into the expert's); a failing one is taught the expert plan, with and without the executor's sentence
     (only with it when blind repairs are off)."""
-    from planner.training import equilibrium_rounds
     from planner.training.equilibria import Solution
     from planner.training.equilibrium_rounds import EquilibriumConfig, round_examples
 
@@ -60,19 +59,18 @@ def test_round_examples_keep_a_working_equilibrium_and_teach_the_expert_plan_whe
     assert tasks[0].outcome(working).sentence is None and tasks[0].outcome(failing).sentence is not None
     answers = {tasks[0].task_id: (failing, working), tasks[1].task_id: (working, failing)}
 
-    def solve(model, tok, examples, *args, **kw):
+    def solve(examples):
         return [Solution(e, answers[e.task_id], True) for e in examples]
 
-    monkeypatch.setattr(equilibrium_rounds, "solve", solve)
     for keep in (True, False):
-        examples, _ = round_examples(None, None, tasks, EquilibriumConfig(depth=1, keep_working=keep, blind_repairs=True), [])
+        examples, _ = round_examples(solve, tasks, EquilibriumConfig(depth=1, keep_working=keep, blind_repairs=True), [])
         first = [e for e in examples if e.task_id == tasks[0].task_id]
         second = [e for e in examples if e.task_id == "other"]
         assert {e.draft for e in first} == {failing, working} and all(e.target == (working if keep else PLAN) for e in first)
         assert all(e.target == PLAN for e in second) and any(e.feedback for e in second) and not any(e.feedback for e in first)
         assert any(not e.feedback for e in second)  # the paper's blind repair: the failed iterates without the sentence
     # Without blind repairs, a failing solution teaches only (its equilibrium + the executor's sentence) -> the expert plan.
-    examples, _ = round_examples(None, None, tasks, EquilibriumConfig(depth=1, keep_working=True, blind_repairs=False), [])
+    examples, _ = round_examples(solve, tasks, EquilibriumConfig(depth=1, keep_working=True, blind_repairs=False), [])
     second = [e for e in examples if e.task_id == "other"]
     assert [(e.draft, e.target) for e in second] == [(failing, PLAN)] and second[0].feedback == (tasks[1].outcome(failing).sentence,)
     assert {e.draft for e in examples if e.task_id == tasks[0].task_id} == {failing, working}
