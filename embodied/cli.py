@@ -220,14 +220,15 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
                      videos=args.videos, workers=args.workers, backend=args.backend, seed=args.seed, planner_options=options,
                      world_model=args.world_model)  # fmt: skip
     summary = evaluate(cfg, Path(args.json), fresh=args.fresh)
-    if options.plans:  # said after the run, so a refusal before it stays one line
-        _say_missing_plans(cfg)
+    if summary.get("tasks_without_plan"):  # said after the run, so a refusal before it stays one line
+        print(f"{summary['tasks_without_plan']} of {summary['episodes']} tasks had no plan in {options.plans}: each ran the empty plan "
+              "and failed", file=sys.stderr)  # fmt: skip
     if args.max_corrections is None and corrections:  # said after the run, so a refusal before it stays one line
         print(f"--feedback {args.feedback}: up to {corrections} corrections an episode (--max-corrections N to change)", file=sys.stderr)
     keys = ("episodes", "sr", "gcr", "exec", "exec_lax", "wall_s_per_episode", "planner_s_per_episode", "mean_inner_iterations",
             "repairs", "replans_after_env_failure", "env_interactions_per_episode", "wm_calls_per_episode", "wm_false_pass_rate",
             "wm_false_reject_rate", "ended_because",
-            "symbolic_physical_agreement", "failure_kinds",
+            "symbolic_physical_agreement", "failure_kinds", "tasks_without_plan",
             "run_wall_s", "resumed_episodes", "errored_episodes")  # fmt: skip
     print(json.dumps({k: summary[k] for k in keys if k in summary}, indent=2))
     print(f"wrote {args.json} and {Path(args.json).parent / 'report.md'}")
@@ -235,17 +236,6 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         print(f"{len(summary['errors'])} episodes ended in an error (listed in {args.json}); they run again on resume", file=sys.stderr)
         return 1
     return 0
-
-
-def _say_missing_plans(cfg) -> None:
-    from embodied.evaluation.evaluate import select_tasks
-    from planner.plans_file import read_plans
-
-    chosen = {t.id for t in select_tasks(cfg)}
-    missing = len(chosen - read_plans(Path(cfg.planner_options.plans)).keys())
-    if missing:
-        print(f"{missing} of {len(chosen)} tasks had no plan in {cfg.planner_options.plans}: each ran the empty plan and failed",
-              file=sys.stderr)  # fmt: skip
 
 
 def cmd_prompts(args: argparse.Namespace) -> int:

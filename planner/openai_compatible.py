@@ -29,7 +29,7 @@ import urllib.request
 
 from embodied.errors import UsageError
 from planner.base import PlannerInput, PlannerOptions, PlanTrace
-from planner.lm.text import END, prompt_text, world_model_prompt
+from planner.lm.text import prompt_text, script_lines, world_model_prompt
 
 SYSTEM = "You plan for a household robot. Answer with script lines only, one action per line, and end with END."
 WORLD_MODEL_SYSTEM = (
@@ -46,9 +46,8 @@ class ApiError(RuntimeError):
 
 
 def answer_lines(text: str) -> list[str]:
-    """A model's answer as script lines: fences and blank lines dropped, cut at `END`."""
-    lines = [x.strip() for x in text.splitlines() if x.strip() and not x.strip().startswith("```")]
-    return lines[: lines.index(END)] if END in lines else lines
+    """A model's answer as script lines: fences and blank lines dropped, cut at `END` (`text.script_lines`)."""
+    return script_lines(text.splitlines())[0]
 
 
 class ChatClient:

@@ -7,7 +7,7 @@ plan a task, one-shot. A plans file holds one JSON object a line:
     {"task_id": "novel_scene/0007", "plan": ["[WALK] <fridge> (30)", "[OPEN] <fridge> (30)"]}
 
 `plan` is a list of script lines or one string of them (a model's raw answer: split at newlines,
-an `END` line and what follows dropped). Lines are not checked here: a malformed one is
+an `END` line and what follows, blank lines and code fences dropped: `text.script_lines`). Lines are not checked here: a malformed one is
 executed as any planner's is and comes back as a feedback sentence. A line that is not such an
 object, a task id given twice, or an id the split does not have is refused before any episode
 runs, in one line that says where. The file's hash is the planner's `checkpoint_hash`, so a
@@ -22,18 +22,16 @@ from pathlib import Path
 
 from embodied.errors import UsageError
 from planner.base import PlannerInput, PlannerOptions
-
-END = "END"
+from planner.lm.text import script_lines
 
 
 def _lines(plan: str | list, where: str) -> tuple[str, ...]:
-    """A plan's script lines: a list of strings as given, or a string split at newlines; cut at `END`."""
+    """A plan's script lines: a list of strings, or a string split at newlines; cut at `END`."""
     if isinstance(plan, str):
         plan = plan.splitlines()
     if not isinstance(plan, list) or not all(isinstance(x, str) for x in plan):
         raise UsageError(f'{where}: "plan" must be a list of script lines or one string of them')
-    lines = [x.strip() for x in plan if x.strip()]
-    return tuple(lines[: lines.index(END)] if END in lines else lines)
+    return tuple(script_lines(plan)[0])
 
 
 def read_plans(path: Path) -> dict[str, tuple[str, ...]]:

@@ -109,8 +109,8 @@ def _check_planner_options(o: PlannerOptions) -> None:
         raise UsageError(f"timeout must be more than 0 seconds, not {o.timeout_s}")
 
 
-def _check_plans(cfg: EvalConfig, split: list[TaskSpec]) -> None:
-    """A plans file is scored one-shot, on the split it was written for."""
+def _check_plans(cfg: EvalConfig, split: list[TaskSpec], tasks: list[TaskSpec]) -> int:
+    """A plans file is scored one-shot, on the split it was written for; how many of `tasks` it has no plan for."""
     from planner.plans_file import check_task_ids, read_plans
 
     if cfg.planner != "plans":
@@ -118,7 +118,9 @@ def _check_plans(cfg: EvalConfig, split: list[TaskSpec]) -> None:
     if cfg.episode.feedback.value != "none" or cfg.episode.max_corrections:
         raise UsageError("--plans scores one plan a task (no feedback, no corrections); closed loops go through "
                          "--planner package.module:Name or --planner openai-compatible")  # fmt: skip
-    check_task_ids(read_plans(Path(cfg.planner_options.plans)), {t.id for t in split}, cfg.split)
+    plans = read_plans(Path(cfg.planner_options.plans))
+    check_task_ids(plans, {t.id for t in split}, cfg.split)
+    return sum(t.id not in plans for t in tasks)
 
 
 def select_tasks(cfg: EvalConfig, tasks: list[TaskSpec] | None = None) -> list[TaskSpec]:
@@ -138,6 +140,7 @@ class RunPlan:
     identity: RunIdentity
     summary_path: Path
     log: EpisodeLog
+    tasks_without_plan: int | None = None  # with a plans file: the tasks it has no plan for (each runs the empty plan)
 
 
 def episode_log_path(out: Path) -> Path:
@@ -161,13 +164,12 @@ def prepare(cfg: EvalConfig, out: Path) -> RunPlan:
         raise UsageError(f"split {cfg.split} has no tasks" + (f" in {cfg.dataset}" if cfg.dataset else ""))
     tasks = select_tasks(cfg, split)
     check_fresh(tasks)
-    if cfg.planner_options.plans is not None:
-        _check_plans(cfg, split)
+    without_plan = _check_plans(cfg, split, tasks) if cfg.planner_options.plans is not None else None
     identity = RunIdentity(planner=cfg.planner, planner_checkpoint=checkpoint,
                            planner_options=_jsonable(cfg.planner_options), world_model=world_model if _world_model_name(cfg) else None,
                            episode=_jsonable(cfg.episode), split=cfg.split, dataset=dataset_fingerprint(split),
                            code=code_version())  # fmt: skip
-    return RunPlan(cfg, tasks, identity, out, EpisodeLog(episode_log_path(out)))
+    return RunPlan(cfg, tasks, identity, out, EpisodeLog(episode_log_path(out)), without_plan)
 
 
 def _jsonable(config) -> dict:
@@ -300,6 +302,8 @@ def _run(plan: RunPlan, done: dict[str, dict], progress: bool) -> dict:
                     "backend": cfg.backend, "run_wall_s": time.perf_counter() - t0, "resumed_episodes": resumed,
                     "run": plan.identity.to_json(), "errored_episodes": len(errors),
                     "errors": [{"task_id": e["task_id"], "kind": e["error_kind"], "error": e["error"]} for e in errors]})  # fmt: skip
+    if plan.tasks_without_plan is not None:
+        summary["tasks_without_plan"] = plan.tasks_without_plan
     plan.summary_path.write_text(json.dumps(summary, indent=2) + "\n")
     write_manifest(plan.summary_path.with_name(plan.summary_path.stem + ".manifest.json"), "evaluate", cfg, cfg.seed)
     write_report(plan.summary_path.parent)

@@ -19,7 +19,7 @@ from pathlib import Path
 import torch
 
 from embodied.errors import UsageError
-from planner.lm.text import END
+from planner.lm.text import END, script_lines
 
 DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16, "float16": torch.float16}
 WEIGHT_SUFFIXES = (".safetensors", ".bin", ".pt")
@@ -55,13 +55,11 @@ class HFCodec:
         token budget ran out) a last line the newline did not finish is dropped: a line is several
         pieces here, and one cut in the middle would be executed as a malformed line."""
         text = self.text(ids)
-        lines = [x.strip() for x in text.splitlines()]
-        ended = END in lines
-        if ended:
-            lines = lines[: lines.index(END)]
-        elif lines and not text.endswith("\n"):
-            lines = lines[:-1]
-        return [x for x in lines if x], ended
+        raw = text.splitlines()
+        lines, ended = script_lines(raw)
+        if not ended and raw and not text.endswith("\n"):
+            lines, _ = script_lines(raw[:-1])
+        return lines, ended
 
     def ended(self, ids: list[int]) -> bool:
         """Whether decoding may stop: end of sequence, or a line `END` written."""

@@ -27,6 +27,7 @@ cache across iterations. Nothing here imports torch or MuJoCo.
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from embodied.scene.spec import PLACEMENTS, Relation
@@ -179,6 +180,13 @@ def step_world_model_segments(title: str, description: str, graph: dict, plan: l
         segments.append((OUTCOME_HEADER + "\n", False))
     segments.append((target_text(verdicts[runs:]), True))
     return segments
+
+
+def script_lines(lines: Iterable[str]) -> tuple[list[str], bool]:
+    """(script lines, ended) of a model's answer, one place for every reader of answers: each line
+    stripped, blank lines and code fences (```) dropped, cut before an `END` line (ended: there was one)."""
+    kept = [x.strip() for x in lines if x.strip() and not x.strip().startswith("```")]
+    return (kept[: kept.index(END)], True) if END in kept else (kept, False)
 
 
 def target_text(plan: list[str] | tuple[str, ...]) -> str:

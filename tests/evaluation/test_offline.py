@@ -43,7 +43,7 @@ def test_scoring_a_plans_file_expert_plans_succeed_and_a_bad_line_is_feedback(sm
     argv = ["evaluate", "--plans", str(plans), "--split", "novel_scene", "--dataset", small_dataset, "--episodes", "4",
             "--symbolic", "--json", str(out)]  # fmt: skip
     assert main(argv) == 0
-    assert "1 of 4 tasks had no plan" in capsys.readouterr().err
+    assert "1 of 4 tasks had no plan" in capsys.readouterr().err and json.loads(out.read_text())["tasks_without_plan"] == 1
     records = {r["task_id"]: r for r in map(json.loads, out.with_suffix(".episodes.jsonl").read_text().splitlines())}
     assert records[rows[0]["task_id"]]["sr"] == 1.0 and records[rows[1]["task_id"]]["sr"] == 1.0  # END cuts the rest
     bad = records[rows[2]["task_id"]]
