@@ -23,6 +23,7 @@ from planner.lm.text import END, script_lines
 
 DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16, "float16": torch.float16}
 WEIGHT_SUFFIXES = (".safetensors", ".bin", ".pt")
+ENDED_TAIL_TOKENS = 8  # `END` and the newline before it are at most a few pieces of any tokenizer
 
 
 class HFCodec:
@@ -62,10 +63,14 @@ class HFCodec:
         return lines, ended
 
     def ended(self, ids: list[int]) -> bool:
-        """Whether decoding may stop: end of sequence, or a line `END` written."""
+        """Whether decoding may stop: end of sequence, or a line `END` written. Decoding asks after
+        every token, so only the last `ENDED_TAIL_TOKENS` are read (an END line earlier would have
+        stopped it already): reading the whole text each time made a long plan's decoding quadratic."""
         if ids and ids[-1] == self.eos_id:
             return True
-        return END in (x.strip() for x in self.text(ids).splitlines())
+        tail = ids[-ENDED_TAIL_TOKENS:]
+        lines = self.text(tail).splitlines()
+        return END in (x.strip() for x in (lines[1:] if len(ids) > len(tail) else lines))  # a cut first line is no END line
 
 
 def _check_folder(folder: Path) -> None:

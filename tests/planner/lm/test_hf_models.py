@@ -139,3 +139,18 @@ def test_a_model_folder_is_a_world_model_too(model_folder, small_dataset, tmp_pa
                      episode=EpisodeConfig(symbolic=True, feedback="wm", max_corrections=1))  # fmt: skip
     summary = evaluate(cfg, tmp_path / "wm.json", progress=False)
     assert summary["errored_episodes"] == 0 and summary["wm_calls_per_episode"] >= 1
+
+
+def test_ended_reads_the_tail_as_reading_the_whole_text_would(model_folder):
+    """At every step of writing a long plan, then END, `ended` (which reads the last few pieces) says
+    what reading the whole text says: not before the END line, and at it."""
+    from planner.lm.hf import HFCodec
+    from planner.lm.text import END
+
+    codec = SupervisedPlanner(PlannerOptions(model=model_folder)).tok
+    assert isinstance(codec, HFCodec)
+    text = "".join(f"[WALK] <kitchencabinet> ({i})\n[ENDURE] <x> (1)\n" for i in range(12)) + "ENDING\n" + END + "\n[WALK] <a> (2)\n"
+    ids = codec.encode(text)
+    steps = [codec.ended(ids[:n]) for n in range(1, len(ids) + 1)]
+    whole = [END in (x.strip() for x in codec.text(ids[:n]).splitlines()) for n in range(1, len(ids) + 1)]
+    assert steps[: whole.index(True) + 1] == whole[: whole.index(True) + 1] and steps.index(True) == whole.index(True)
