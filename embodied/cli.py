@@ -328,12 +328,12 @@ def cmd_train(args: argparse.Namespace) -> int:
         first = _train_supervised(args, runs / "supervised-first")
         supervised = _train_supervised(argparse.Namespace(**{**vars(args), "epochs": None}), root / "planner-supervised", init=first)
         _train_rounds(args, supervised, root / "planner-equilibrium")
-        _train_world_model(args, root / "world-model", None)  # as committed: without the rounds' pairs (--pairs adds them)
+        _train_world_model(args, root / "world-model", None, None)  # as committed: without the rounds' pairs (--pairs adds them)
         return 0
     if args.stage == "supervised":
         _train_supervised(args, Path(args.out or runs / "supervised"), Path(args.init) if args.init else None)
     elif args.stage == "world-model":
-        _train_world_model(args, Path(args.out or runs / "world-model"), Path(args.pairs) if args.pairs else None)
+        _train_world_model(args, Path(args.out or runs / "world-model"), Path(args.pairs) if args.pairs else None, args.init)
     else:
         init = Path(args.init or runs / "supervised")
         if not init.is_dir():
@@ -423,13 +423,21 @@ def _train_rounds(args: argparse.Namespace, init: Path, out: Path) -> Path:
     return _trained(train_equilibrium(cfg), ("parameters", "rounds"))
 
 
-def _train_world_model(args: argparse.Namespace, out: Path, pairs: Path | None) -> Path:
+def _train_world_model(args: argparse.Namespace, out: Path, pairs: Path | None, init: str | None) -> Path:
+    """The world model from scratch, or (`init`, a world-model checkpoint) one more epoch of it."""
     from dataclasses import replace
 
     from planner.training.world_model import WorldModelConfig, train_world_model
 
-    cfg = WorldModelConfig(seed=args.seed, pairs=str(pairs) if pairs else None, **_training_data(args, state_variants=0))
-    train = replace(cfg.train, out=str(out), device=args.device, **({"epochs": args.epochs} if args.epochs is not None else {}))
+    for flag, folder in (("--init", init), ("--pairs-from", args.pairs_from)):  # before minutes of building data
+        if folder is not None and not (Path(folder) / "manifest.json").is_file():
+            raise UsageError(f"{flag} {folder} is not a checkpoint folder (no manifest.json)")
+    cfg = WorldModelConfig(seed=args.seed, pairs=str(pairs) if pairs else None, pairs_from=args.pairs_from,
+                           **_training_data(args, state_variants=0))  # fmt: skip
+    train = replace(cfg.train, out=str(out), device=args.device)
+    if init:  # one more epoch at the rate the planner's second stage goes on with (`supervised.continued`)
+        train = replace(train, init=init, epochs=1.0, lr=5e-4, warmup_steps=20)
+    train = replace(train, **({"epochs": args.epochs} if args.epochs is not None else {}))
     keys = ("parameters", "steps", "tokens_per_s", "wall_s", "final_val_loss", "data")
     return _trained(train_world_model(replace(cfg, train=train)), keys)
 
@@ -646,7 +654,8 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
         "--init",
         default=None,
         help="planner: the supervised checkpoint the rounds start from (runs/train[/virtualhome]/supervised); supervised: a checkpoint "
-        "to go on training one epoch, expert plans in id order (the committed planner's second stage)",
+        "to go on training one epoch, expert plans in id order (the committed planner's second stage); world-model: a world-model "
+        "checkpoint to go on training one epoch",
     )
     p.add_argument("--rounds", type=int, default=None, help="planner: equilibrium training rounds (default: the config's)")
     p.add_argument("--tasks-per-round", type=int, default=None, help="planner: training tasks solved a round (default: the config's)")
@@ -657,6 +666,9 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
                    help="supervised from scratch: WordPiece pieces in the tokenizer beyond its words (default 0: word level, "
                         "as the committed checkpoints)")  # fmt: skip
     p.add_argument("--pairs", default=None, help="world-model: the (plan, feedback) pairs of a planner's rounds (world_model_pairs.jsonl)")
+    p.add_argument("--pairs-from", default=None,
+                   help="world-model: a planner checkpoint; its equilibria on 1,024 training tasks, labelled by the executor, are "
+                        "trained on too")  # fmt: skip
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu", help="where the model trains")
     p.add_argument("--seed", type=int, default=0, help="the training seed (same seed, same weights)")
     p.add_argument(

@@ -55,6 +55,10 @@ class WorldModelConfig:
     inserted: int = 0  # copies of each expert plan with steps inserted (`random_plans.with_inserted_steps`)
     random_plans: int = 0  # plans drawn step by step from each task's start (`random_plans.random_plan`)
     pairs: str | None = None  # a planner's rounds' world_model_pairs.jsonl: its equilibria, labelled too
+    # A planner checkpoint whose equilibria (from Null, greedy, `planner_equilibria`) on `pair_tasks` training tasks are
+    # labelled too: the plans a world model is asked about at test time are the planner's, not corrupted expert plans.
+    pairs_from: str | None = None
+    pair_tasks: int = 1024
     seed: int = 0
 
 
@@ -95,13 +99,31 @@ def world_model_examples(planner_examples: list[Example], cfg: WorldModelConfig,
     return out
 
 
+def planner_equilibria(checkpoint: str, tasks: list[Example], n: int, seed: int, max_iters: int = 10, history: int = 3) -> list[dict]:
+    """The equilibria a planner checkpoint solves (from Null, greedy, batched: `equilibria.solve`)
+    on a seeded draw of `n` of `tasks`, as the rounds' pairs: task id, plan, the executor's sentence, depth 0."""
+    from planner.lm.id_schemes import scheme_of
+    from planner.lm.model import load_checkpoint
+    from planner.training.equilibria import solve
+
+    model, tok, manifest = load_checkpoint(Path(checkpoint))
+    chosen = [tasks[int(i)] for i in sorted(np.random.default_rng(seed).permutation(len(tasks))[:n])]
+    solutions = solve(model, tok, [replace(t, feedback=(), draft=None) for t in chosen], max_iters, history, scheme=scheme_of(manifest))
+    return [{"task_id": s.example.task_id, "plan": list(s.equilibrium), "feedback": s.example.outcome(s.equilibrium).sentence, "depth": 0}
+            for s in solutions]  # fmt: skip
+
+
 def labelled_examples(cfg: WorldModelConfig) -> tuple[list[Example], list[Example], dict]:
     """(training, validation world-model examples, their data card) of `cfg`."""
     train, validation = cfg.data.examples("train"), cfg.data.examples("validation")
     pairs = [json.loads(line) for line in Path(cfg.pairs).read_text().splitlines()] if cfg.pairs and Path(cfg.pairs).is_file() else []
+    solved = planner_equilibria(cfg.pairs_from, train, cfg.pair_tasks, cfg.seed) if cfg.pairs_from else []
+    pairs += solved
     wm_train = world_model_examples(train, cfg, pairs, cfg.seed)
     wm_val = world_model_examples(validation, cfg, [], cfg.seed + 1)
     card = {**cfg.data.card(train, validation), "examples": len(wm_train), "equilibrium_pairs": len(pairs),
+            "planner_equilibria": {"checkpoint": cfg.pairs_from, "tasks": len(solved),
+                                   "failing": sum(p["feedback"] is not None for p in solved)} if cfg.pairs_from else None,
             "corruptions_per_plan": cfg.corruptions, "corruption_kinds": [k.value for k in cfg.corruption_kinds],
             "inserted_step_plans_per_plan": cfg.inserted, "random_plans_per_task": cfg.random_plans}  # fmt: skip
     return wm_train, wm_val, card

@@ -172,3 +172,22 @@ def test_the_bench_plots_each_template(tmp_path):
               "rows": rows}  # fmt: skip
     plot(result, tmp_path / "wm.png")
     assert (tmp_path / "wm.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_planners_equilibria_are_labelled_by_the_executor_and_trained_on(tmp_path):
+    """`pairs_from`: the plans the world model learns include a planner checkpoint's own equilibria on
+    training tasks, each labelled with the executor's outcome of that plan."""
+    from planner.training.procedural_tasks import TrainingData
+    from planner.training.supervised import TrainConfig, train_supervised
+    from planner.training.world_model import labelled_examples
+
+    data = TrainingData(scenes=(0,), validation_scenes=(1,), tasks_per_pair=1, curriculum_per_house=0, cache_dir=str(tmp_path / "data"))
+    planner = train_supervised(TrainConfig(out=str(tmp_path / "sup"), data=data, model=TINY, epochs=1, batch_size=4, warmup_steps=2,
+                                           eval_every=100, threads=1), progress=False)  # fmt: skip
+    cfg = WorldModelConfig(data=data, corruptions=0, pairs_from=str(planner), pair_tasks=3, role=Role.WORLD_MODEL)
+    examples, _, card = labelled_examples(cfg)
+    train = {e.task_id: e for e in data.examples("train")}
+    assert card["planner_equilibria"]["tasks"] == 3 and card["equilibrium_pairs"] == 3 and len(examples) == len(train) + 3
+    for e in examples[len(train) :]:  # the planner's three, after the expert plans
+        outcome = train[e.task_id].outcome(e.draft)
+        assert e.target == (outcome.kind, outcome.sentence or "Success.")
