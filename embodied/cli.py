@@ -429,9 +429,10 @@ def _train_world_model(args: argparse.Namespace, out: Path, pairs: Path | None, 
 
     from planner.training.world_model import WorldModelConfig, train_world_model
 
-    for flag, folder in (("--init", init), ("--pairs-from", args.pairs_from)):  # before minutes of building data
-        if folder is not None and not (Path(folder) / "manifest.json").is_file():
-            raise UsageError(f"{flag} {folder} is not a checkpoint folder (no manifest.json)")
+    for flag, folder, kind in (("--init", init, "world_model"), ("--pairs-from", args.pairs_from, "planner")):  # before minutes of data
+        manifest = Path(folder or "") / "manifest.json"
+        if folder is not None and (not manifest.is_file() or json.loads(manifest.read_text()).get("kind") != kind):
+            raise UsageError(f"{flag} {folder} is not a {kind.replace('_', '-')} checkpoint (no manifest.json of kind {kind})")
     cfg = WorldModelConfig(seed=args.seed, pairs=str(pairs) if pairs else None, pairs_from=args.pairs_from,
                            **_training_data(args, state_variants=0))  # fmt: skip
     train = replace(cfg.train, out=str(out), device=args.device)

@@ -26,7 +26,7 @@ from tqdm import tqdm
 from embodied.errors import UsageError
 from embodied.manifest import versions
 from planner.lm.id_schemes import ID_CLASSES, IdScheme, classes_of, scheme_of
-from planner.lm.model import ModelConfig, build_model, load_checkpoint, parameter_count, save_checkpoint, set_threads
+from planner.lm.model import CheckpointKind, ModelConfig, build_model, load_checkpoint, parameter_count, save_checkpoint, set_threads
 from planner.lm.tokenizer import PlanTokenizer
 from planner.training.drafts import DraftMix
 from planner.training.examples import Batcher, Example, encode
@@ -132,7 +132,7 @@ def fit(train: list[Example], validation: list[Example], cfg: TrainConfig, about
     out = Path(cfg.out)
     # -- data
     if cfg.init:
-        model, tokenizer, init_manifest = load_checkpoint(Path(cfg.init))
+        model, tokenizer, init_manifest = load_checkpoint(Path(cfg.init), kind=CheckpointKind(about.get("kind", CheckpointKind.PLANNER)))
         if classes_of(init_manifest) != ID_CLASSES or scheme_of(init_manifest) != IdScheme(cfg.ids):
             raise UsageError(
                 f"--init {cfg.init} reads ids another way (scheme or class table) than this training ({IdScheme(cfg.ids).value})"

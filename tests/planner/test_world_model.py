@@ -108,6 +108,13 @@ def test_a_tiny_world_model_trains_and_loads_as_a_world_model(tmp_path):
     assert world_model_identity(str(out))["checkpoint"] == wm.checkpoint_hash
     with pytest.raises(ValueError, match="not a checkpoint"):
         make_world_model(str(tmp_path))
+    # and it goes on training from itself (`embodied train world-model --init DIR`)
+    import json
+    from dataclasses import replace
+
+    more = replace(train, out=str(tmp_path / "wm2"), init=str(out), epochs=0.5)
+    again = train_world_model(WorldModelConfig(train=more, data=data, corruptions=1, pairs=None), progress=False)
+    assert json.loads((again / "manifest.json").read_text())["init"]["path"] == str(out)
 
 
 def test_the_bench_scores_hand_built_rows():
