@@ -396,7 +396,7 @@ def _train_lora(args: argparse.Namespace) -> int:
     elif args.stage == "world-model":
         from planner.training.world_model import WorldModelConfig, train_world_model_lora
 
-        written = train_world_model_lora(cfg, WorldModelConfig(pairs=args.pairs))
+        written = train_world_model_lora(cfg, WorldModelConfig(pairs=args.pairs, pairs_from=args.pairs_from))
         keys = ("examples", "trainable_parameters", "steps", "wall_s", "first_loss", "final_loss")
         use = f"judge with --world-model {written}"
     else:

@@ -29,7 +29,7 @@ import urllib.request
 
 from embodied.errors import UsageError
 from planner.base import PlannerInput, PlannerOptions, PlanTrace
-from planner.lm.text import prompt_text, script_lines, world_model_prompt
+from planner.lm.text import prompt_text, script_lines, world_model_prompt, written_outcome
 
 SYSTEM = "You plan for a household robot. Answer with script lines only, one action per line, and end with END."
 WORLD_MODEL_SYSTEM = (
@@ -120,7 +120,4 @@ class OpenAICompatibleWorldModel:
     def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
         prompt = world_model_prompt(inp.title, inp.description, inp.scene_graph, plan)
         text, _ = self.client.complete([{"role": "system", "content": WORLD_MODEL_SYSTEM}, {"role": "user", "content": prompt}])
-        lines = answer_lines(text)
-        if not lines or lines[0].lower() == "success":
-            return None
-        return lines[1] if len(lines) > 1 else lines[0]
+        return written_outcome(answer_lines(text))[1]

@@ -13,13 +13,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from embodied.execution.outcome import PlanEnd
 from planner.base import PlannerInput
 from planner.lm.decoding import PrefixCache, decode
 from planner.lm.hf import HFCodec, load_hf_model, model_hash
 from planner.lm.prompt_frame import PlainFrame, chat_frame
-from planner.lm.text import world_model_prompt
-from planner.lm.world_model import MAX_OUTCOME_TOKENS, canonical_kind
+from planner.lm.text import world_model_prompt, written_outcome
+from planner.lm.world_model import MAX_OUTCOME_TOKENS
 
 
 def world_model_ids(codec: HFCodec, frame: PlainFrame, title: str, description: str, graph: dict,
@@ -40,11 +39,7 @@ class HFWorldModel:
         """(kind as the executor names it, sentence | None) the model writes for `plan`."""
         prefix, after = world_model_ids(self.tok, self.frame, inp.title, inp.description, inp.scene_graph, plan)
         written = decode(PrefixCache(self.model, prefix, self.device), after, self.tok, None, MAX_OUTCOME_TOKENS)
-        lines, _ = self.tok.decode_lines(written.tokens)
-        if not lines:
-            return PlanEnd.SUCCESS, None
-        kind = canonical_kind(lines[0].strip().lower())
-        return kind, None if kind == PlanEnd.SUCCESS else (lines[1] if len(lines) > 1 else lines[0])
+        return written_outcome(self.tok.decode_lines(written.tokens)[0])
 
     def predict(self, inp: PlannerInput, plan: list[str]) -> str | None:
         return self.outcome(inp, plan)[1]

@@ -30,8 +30,10 @@ from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from embodied.execution.outcome import PlanEnd
 from embodied.scene.spec import PLACEMENTS, Relation
 from planner.lm.plan_tracking import claimed_states
+from skills.results import FailureKind
 from skills.verbs import PHYSICAL_VERBS
 
 END = "END"
@@ -156,6 +158,24 @@ def world_model_prompt(title: str, description: str, graph: dict, plan: list[str
     outcome's kind on one line and the executor's sentence on the next (`target_text`)."""
     parts = [WORLD_MODEL_INSTRUCTION, f"Task: {title}", f"Description: {description}", scene_text(graph), PLAN_HEADER]
     return "\n".join([*parts, *(plan or [NULL]), OUTCOME_HEADER]) + "\n"
+
+
+def canonical_kind(written: str) -> str:
+    """A kind as the model writes it (lower case) -> as the executor names it (`PRECONDITION`,
+    `goal_unmet`, `success`); a word that names no kind is kept as written."""
+    if written in (PlanEnd.SUCCESS, PlanEnd.GOAL_UNMET):
+        return written
+    return written.upper() if written.upper() in FailureKind.__members__ else written
+
+
+def written_outcome(lines: list[str]) -> tuple[str, str | None]:
+    """(kind as the executor names it, sentence | None) of a world model's answer lines (`script_lines`
+    of what it wrote): the kind on the first line, the sentence on the next; no lines, or `success`,
+    is a predicted success, and a failure without a sentence is worded by its kind line alone."""
+    if not lines:
+        return PlanEnd.SUCCESS, None
+    kind = canonical_kind(lines[0].strip().lower())
+    return kind, None if kind == PlanEnd.SUCCESS else (lines[1] if len(lines) > 1 else lines[0])
 
 
 def step_world_model_segments(title: str, description: str, graph: dict, plan: list[str] | tuple[str, ...],

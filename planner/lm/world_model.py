@@ -27,18 +27,9 @@ from planner.lm.decoding import PrefixCache, decode
 from planner.lm.id_schemes import classes_of, model_ids, scheme_of
 from planner.lm.model import CheckpointKind, checkpoint_hash, load_checkpoint
 from planner.lm.roles import Role
-from planner.lm.text import STEP_OK, step_world_model_segments, world_model_prompt
-from skills.results import FailureKind
+from planner.lm.text import STEP_OK, canonical_kind, step_world_model_segments, world_model_prompt
 
 MAX_OUTCOME_TOKENS = 96
-
-
-def canonical_kind(written: str) -> str:
-    """A kind as the model writes it (lower case) -> as the executor names it (`PRECONDITION`,
-    `goal_unmet`, `success`); a word that names no kind is kept as written."""
-    if written in (PlanEnd.SUCCESS, PlanEnd.GOAL_UNMET):
-        return written
-    return written.upper() if written.upper() in FailureKind.__members__ else written
 
 
 class LearnedWorldModel:
