@@ -131,11 +131,15 @@ class LMPlanner:
         """(top_k, rng) of a draft: sampled from the most likely tokens with the planner's seeded generator, or greedy."""
         return (FIRST_DRAFT_TOP_K, self.rng) if sampled else (None, None)
 
+    def continuation(self, ctx: Context, draft: tuple[str, ...] | None) -> list[int]:
+        """What follows the cached prefix before the model writes: the draft header, `draft` (in the
+        model's ids; None: Null), the frame's close."""
+        return ctx.header + self.tok.encode(draft_text(draft)) + ctx.suffix
+
     def draft(self, ctx: Context, previous: tuple[str, ...] | None, top_k: int | None = None, rng: np.random.Generator | None = None,
               top_p: float | None = None):  # fmt: skip
         """(lines in scene ids, forward passes, tokens written) of one draft after `previous` (None: the Null draft)."""
-        shown = ctx.ids.lines(previous) if ctx.ids and previous else previous
-        continuation = ctx.header + self.tok.encode(draft_text(shown)) + ctx.suffix
+        continuation = self.continuation(ctx, ctx.ids.lines(previous) if ctx.ids and previous else previous)
         ctx.read += len(continuation)
         result = decode(ctx.cache, continuation, self.tok, ctx.grammar, self.max_plan_tokens, top_k, rng, top_p)
         lines, _ = self.tok.decode_lines(result.tokens)

@@ -30,7 +30,7 @@ import torch
 from planner.base import PlannerInput, PlanTrace
 from planner.lm.batch_decoding import decode_batch
 from planner.lm.planners import Context, LMPlanner
-from planner.lm.text import END, draft_text
+from planner.lm.text import END
 
 TOP_P = 0.95  # nucleus of the plan samples
 
@@ -124,7 +124,7 @@ class TreePlanner(LMPlanner):
 
     def _sample_batched(self, ctx: Context, costs: list[int]) -> list[tuple[str, ...]]:
         """The N samples, `batch_size` rows at a time, each row the whole prompt (no shared cache: on a GPU the rows cost one pass)."""
-        prompt = ctx.cache.tokens + ctx.header + self.tok.encode(draft_text(None)) + ctx.suffix
+        prompt = ctx.cache.tokens + self.continuation(ctx, None)
         plans: list[tuple[str, ...]] = []
         while len(plans) < self.samples:
             rows = min(self.options.batch_size, self.samples - len(plans))
@@ -153,7 +153,7 @@ class TreePlanner(LMPlanner):
     def _scores(self, ctx: Context, path: list[str], options: list[Node], costs: list[int]) -> list[float]:
         """Each option's log-probability (summed over its tokens) after the prompt and the lines of `path`."""
         shown = (lambda lines: ctx.ids.lines(lines)) if ctx.ids else (lambda lines: lines)
-        base = ctx.header + self.tok.encode(draft_text(None)) + ctx.suffix + self.tok.encode("".join(f"{x}\n" for x in shown(path)))
+        base = self.continuation(ctx, None) + self.tok.encode("".join(f"{x}\n" for x in shown(path)))
         ctx.cache.reset()
         last = ctx.cache.feed_all(base)[-1]
         start = ctx.cache.length + len(base)
