@@ -380,6 +380,9 @@ def _train_lora(args: argparse.Namespace) -> int:
     if args.suite != Suite.PROCEDURAL or args.curriculum or args.subwords or (args.init and args.stage != "planner"):
         raise UsageError("--model takes the procedural training data as it is: leave out --suite, --curriculum and --subwords "
                          "(and --init, except for planner: the supervised adapter the rounds go on training)")  # fmt: skip
+    if args.stage == "planner" and (args.epochs is not None or args.max_examples is not None):
+        raise UsageError("train planner --model runs one epoch a round over that round's examples: give --rounds and "
+                         "--tasks-per-round, not --epochs or --max-examples")  # fmt: skip
     from planner.training.lora import LoraTrainConfig
 
     epochs = {"epochs": args.epochs} if args.epochs is not None else {}

@@ -123,6 +123,7 @@ def test_a_world_model_adapter_trains_on_labelled_plans_and_judges_through_its_f
         (["train", "supervised", "--init", "runs/train/lora"], "and --init, except for planner"),
         (["train", "planner", "--init", "."], "is not an adapter folder"),
         (["train", "planner", "--tasks-per-round", "0"], "--tasks-per-round must be 1 or more, not 0"),
+        (["train", "planner", "--max-examples", "64"], "not --epochs or --max-examples"),
     ],
 )
 def test_the_lora_commands_refuse_bad_input_in_one_line(base, argv, said, tmp_path, capsys):
