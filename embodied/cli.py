@@ -316,6 +316,10 @@ def cmd_train(args: argparse.Namespace) -> int:
             raise UsageError(f"{flag} must be 1 or more, not {value}")
     if args.curriculum < 0 or args.subwords < 0:
         raise UsageError(f"--curriculum and --subwords must be 0 or more, not {args.curriculum} and {args.subwords}")
+    if args.state_variants is not None and (args.state_variants < 0 or args.stage != "world-model" or args.model
+                                           or args.suite == Suite.VIRTUALHOME):
+        raise UsageError(f"--state-variants is 0 or more, for train world-model on the procedural houses without --model; "
+                         f"not {args.state_variants} for {args.stage}")  # fmt: skip
     if args.suite != Suite.VIRTUALHOME and (args.dataset or args.data):
         raise UsageError("--dataset and --data name the VirtualHome suite and data: give them with --suite virtualhome")
     runs = Path("runs/train/virtualhome" if args.suite == Suite.VIRTUALHOME else "runs/train")
@@ -436,8 +440,10 @@ def _train_world_model(args: argparse.Namespace, out: Path, pairs: Path | None, 
         manifest = Path(folder or "") / "manifest.json"
         if folder is not None and (not manifest.is_file() or json.loads(manifest.read_text()).get("kind") != kind):
             raise UsageError(f"{flag} {folder} is not a {kind.replace('_', '-')} checkpoint (no manifest.json of kind {kind})")
-    cfg = WorldModelConfig(seed=args.seed, pairs=str(pairs) if pairs else None, pairs_from=args.pairs_from,
-                           **_training_data(args, state_variants=0))  # fmt: skip
+    data = _training_data(args, state_variants=args.state_variants or 0)
+    if args.state_variants and "data" not in data:  # the committed data but with flipped start states
+        data = {"data": replace(WorldModelConfig().data, state_variants=args.state_variants)}
+    cfg = WorldModelConfig(seed=args.seed, pairs=str(pairs) if pairs else None, pairs_from=args.pairs_from, **data)
     train = replace(cfg.train, out=str(out), device=args.device)
     if init:  # one more epoch at the rate the planner's second stage goes on with (`supervised.continued`)
         train = replace(train, init=init, epochs=1.0, lr=5e-4, warmup_steps=20)
@@ -669,6 +675,9 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--subwords", type=int, default=0,
                    help="supervised from scratch: WordPiece pieces in the tokenizer beyond its words (default 0: word level, "
                         "as the committed checkpoints)")  # fmt: skip
+    p.add_argument("--state-variants", type=int, default=None,
+                   help="world-model: draws of flipped start states per training task, as the planner's data has one "
+                        "(default 0, as the committed world model)")  # fmt: skip
     p.add_argument("--pairs", default=None, help="world-model: the (plan, feedback) pairs of a planner's rounds (world_model_pairs.jsonl)")
     p.add_argument("--pairs-from", default=None,
                    help="world-model: a planner checkpoint; its equilibria on 1,024 training tasks, labelled by the executor, are "

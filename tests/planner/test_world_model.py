@@ -1,6 +1,8 @@
 """The learned world model on tiny configs: its examples are labelled by the symbolic executor, it
 trains and loads as `--world-model DIR`, and the bench's accuracies are right on hand-built rows."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -198,3 +200,34 @@ def test_a_planners_equilibria_are_labelled_by_the_executor_and_trained_on(tmp_p
     for e in examples[len(train) :]:  # the planner's three, after the expert plans
         outcome = train[e.task_id].outcome(e.draft)
         assert e.target == (outcome.kind, outcome.sentence or "Success.")
+
+
+@pytest.mark.parametrize(
+    ("argv", "said"),
+    [
+        (["train", "planner", "--state-variants", "1"], "not 1 for planner"),
+        (["train", "world-model", "--state-variants", "-1"], "not -1 for world-model"),
+        (["train", "world-model", "--state-variants", "1", "--suite", "virtualhome"], "on the procedural houses"),
+    ],
+)
+def test_state_variants_are_refused_outside_the_procedural_world_model_in_one_line(argv, said, tmp_path, capsys):
+    from embodied.cli import main
+
+    assert main([*argv, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert said in err and len(err.splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+def test_state_variants_give_the_world_model_the_planners_flipped_starts(tmp_path, monkeypatch):
+    """`train world-model --state-variants 1`: the committed world model's data with one draw of flipped
+    start states per task (the plans the planner is trained on include them); without it, none."""
+    import planner.training.world_model as wm
+    from embodied.cli import main
+
+    seen: list[WorldModelConfig] = []
+    monkeypatch.setattr(wm, "train_world_model", lambda cfg: seen.append(cfg) or tmp_path)
+    monkeypatch.setattr("embodied.cli._trained", lambda out, keys: out)
+    for flags in ([], ["--state-variants", "1"]):
+        assert main(["train", "world-model", *flags, "--out", str(tmp_path / "wm")]) == 0
+    assert [c.data.state_variants for c in seen] == [0, 1]
+    assert seen[1].data == replace(WorldModelConfig().data, state_variants=1)
