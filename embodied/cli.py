@@ -316,8 +316,9 @@ def cmd_train(args: argparse.Namespace) -> int:
             raise UsageError(f"{flag} must be 1 or more, not {value}")
     if args.curriculum < 0 or args.subwords < 0:
         raise UsageError(f"--curriculum and --subwords must be 0 or more, not {args.curriculum} and {args.subwords}")
-    if args.state_variants is not None and (args.state_variants < 0 or args.stage != "world-model" or args.model
-                                           or args.suite == Suite.VIRTUALHOME):
+    if args.state_variants is not None and (
+        args.state_variants < 0 or args.stage != "world-model" or args.model or args.suite == Suite.VIRTUALHOME
+    ):
         raise UsageError(f"--state-variants is 0 or more, for train world-model on the procedural houses without --model; "
                          f"not {args.state_variants} for {args.stage}")  # fmt: skip
     if args.suite != Suite.VIRTUALHOME and (args.dataset or args.data):
