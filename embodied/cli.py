@@ -764,6 +764,25 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_bench)
 
 
+def cmd_choose(args: argparse.Namespace) -> int:
+    from planner.training.selection import record_choice
+
+    choice = record_choice(Path(args.checkpoint), Path(args.run), Path(args.against), args.metric)
+    print(f"{args.checkpoint}: chosen on {choice['split']} ({choice['chosen']['episodes']} episodes), {args.metric} "
+          f"{choice['chosen'][args.metric]:.3f} against {choice['against'][args.metric]:.3f}; written to its manifest.json")  # fmt: skip
+    return 0
+
+
+def _add_choose(sub: argparse._SubParsersAction) -> None:
+    p = _subcommand(sub, "choose", "record in a checkpoint's manifest the validation runs it was chosen on",
+                    "embodied choose --checkpoint runs/train/equilibrium --run runs/val/new.json --against runs/val/old.json")  # fmt: skip
+    p.add_argument("--checkpoint", required=True, help="the checkpoint folder chosen")
+    p.add_argument("--run", required=True, help="an `embodied evaluate --split validation --json` summary of it")
+    p.add_argument("--against", required=True, help="the same evaluation of the checkpoint it replaces")
+    p.add_argument("--metric", default="sr", help="what it must score higher on")
+    p.set_defaults(func=cmd_choose)
+
+
 SUBCOMMANDS = (
     _add_demo,
     _add_evaluate,
@@ -776,6 +795,7 @@ SUBCOMMANDS = (
     _add_virtualhome,
     _add_state,
     _add_bench,
+    _add_choose,
 )  # in the order `embodied --help` lists them
 
 
