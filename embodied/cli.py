@@ -488,6 +488,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
         if args.target != "skills":
             raise UsageError(f"--fresh-scenes applies to `bench skills` only, not `bench {args.target}`")
         options["fresh"] = (args.fresh_scenes, args.seed)
+    if args.run is not None:
+        if args.target != "world-model":
+            raise UsageError(f"--run applies to `bench world-model` only, not `bench {args.target}`")
+        options["run"] = args.run
     if args.episodes is not None:
         if args.target != "planners":
             raise UsageError(f"--episodes applies to `bench planners` only, not `bench {args.target}`")
@@ -759,6 +763,9 @@ def _add_bench(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fresh-scenes", type=int, default=None, help="bench skills: N houses never used before, drawn with --seed")
     p.add_argument("--episodes", type=int, default=None, help="bench planners: tasks a split, a seeded draw (default 80)")
     p.add_argument("--seed", type=int, default=0, help="the draw of --fresh-scenes")
+    p.add_argument("--run", default=None,
+                   help="bench world-model: an evaluation's --json summary (--feedback env+wm, --replan-from reset) whose "
+                        "plans the world model was asked about are judged again, by each verdict bar")  # fmt: skip
     p.add_argument("--checkpoint", default=None,
                    help="bench world-model / feedback / tokenizer: the checkpoint folder (default: the committed one)")  # fmt: skip
     p.set_defaults(func=cmd_bench)

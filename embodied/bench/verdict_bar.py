@@ -12,11 +12,14 @@ templates only, where the model seldom rejects a plan that runs.
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 from tqdm import tqdm
 
+from embodied.errors import UsageError
 from embodied.execution.outcome import fails_at_step
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
@@ -25,7 +28,8 @@ if TYPE_CHECKING:
     from planner.lm.world_model import LearnedWorldModel
     from planner.training.examples import Example
 
-VERDICT_BARS = (0.5, 0.2, 0.05, 0.01)  # p(ok) under which a step fails; 0.5 is about the model's own rule
+# p(ok) under which a step fails; 0.5 is about the model's own rule, the bars above it reject more
+VERDICT_BARS = (0.95, 0.9, 0.5, 0.2, 0.05, 0.01)
 
 
 def bar_sweep(rows: list[dict], bars: tuple[float, ...] = VERDICT_BARS) -> dict[str, dict]:
@@ -83,3 +87,34 @@ def validation_rows(model: LearnedWorldModel, tasks: int | None, corruptions: in
             kind = e.outcome(plan).kind
             rows.append({"task_id": e.task_id, "kind": kind, "min_p_ok": lowest_ok(model, e, plan)})
     return rows
+
+
+def run_rows(model: LearnedWorldModel, run: Path, examples: dict[str, Example] | None = None) -> list[dict]:
+    """The distinct plans an evaluation asked its world model about (`embodied evaluate --json RUN
+    --feedback wm|env+wm --replan-from reset`: every plan judged from the task's start), each
+    judged by `model`, with the kind the symbolic executor gives it: the planner's own plans, which
+    the expert plans and corruptions of `validation_rows` are not. `examples`: task id -> its
+    example (default: the run's split, as it was evaluated)."""
+    summary = json.loads(run.read_text()) if run.is_file() else None
+    if summary is None or summary.get("replan_from") != "reset" or summary.get("feedback") not in ("wm", "env+wm"):
+        raise UsageError(f"--run {run}: give the --json summary of an evaluation with --feedback wm or env+wm and --replan-from reset")
+    episodes = [json.loads(line) for line in run.with_name(run.stem + ".episodes.jsonl").read_text().splitlines()]
+    examples = examples if examples is not None else _run_examples(run, summary["split"], {e["task_id"] for e in episodes})
+    rows, seen = [], set()
+    for episode in episodes:
+        e = examples[episode["task_id"]]
+        for plan in (tuple(r["plan"]) for r in episode["rounds"] if r.get("wm_asked")):
+            if (e.task_id, plan) not in seen:
+                seen.add((e.task_id, plan))
+                rows.append({"task_id": e.task_id, "kind": e.outcome(plan).kind, "min_p_ok": lowest_ok(model, e, plan)})
+    return rows
+
+
+def _run_examples(run: Path, split: str, ids: set[str]) -> dict[str, Example]:
+    """The examples of the tasks `ids` of `split`, read from the dataset the run was evaluated on (generated when none)."""
+    from embodied.tasks.splits import split_tasks
+    from planner.training.examples import example_of
+
+    manifest = run.with_name(run.stem + ".manifest.json")
+    dataset = json.loads(manifest.read_text())["config"].get("dataset") if manifest.is_file() else None
+    return {t.id: example_of(t) for t in split_tasks(split, dataset) if t.id in ids}

@@ -20,7 +20,8 @@ import numpy as np
 from tqdm import tqdm
 
 from embodied.bench.results import write_bench
-from embodied.bench.verdict_bar import bar_sweep, judged_plans, lowest, validation_rows
+from embodied.bench.verdict_bar import bar_sweep, judged_plans, lowest, run_rows, validation_rows
+from embodied.errors import UsageError
 from embodied.execution.outcome import PlanEnd
 from embodied.paths import ASSETS_DIR
 from embodied.tasks.dataset import check_fresh
@@ -156,9 +157,10 @@ def plot(result: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | None = None) -> dict:
+def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | None = None, run: str | None = None) -> dict:
     """The bench's entry point; runs in this process (`workers` unused). `checkpoint`: a world
-    model's folder (default: the committed one)."""
+    model's folder (default: the committed one); `run`: an evaluation whose world model's plans are
+    judged too (`run_rows`: a planner's own plans)."""
     from planner.lm.model import set_threads
     from planner.lm.world_model import LearnedWorldModel
 
@@ -167,6 +169,8 @@ def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | N
         cfg = replace(cfg, checkpoint=str(checkpoint))
     set_threads()  # one per core, or $EMBODIED_TORCH_THREADS
     model = LearnedWorldModel(Path(cfg.checkpoint))
+    if run is not None and not model.role.judges_steps:
+        raise UsageError(f"--run judges p(ok) at each step; {cfg.checkpoint} is a {model.role.value}, which writes none")
     sym, phys = symbolic_rows(model, cfg), physical_rows(model, cfg)
     result = {"checkpoint": cfg.checkpoint, "checkpoint_hash": model.checkpoint_hash, "role": model.role.value,
               "symbolic": score(sym), "physical": score(phys),
@@ -176,6 +180,8 @@ def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | N
     if model.role.judges_steps:
         validation = validation_rows(model, cfg.validation_tasks, cfg.corruptions, cfg.seed)
         result["verdict_bars"] = {"held_out": bar_sweep(sym), "validation": bar_sweep(validation)}
+        if run is not None:
+            result["verdict_bars"]["run"] = {"run": run, **bar_sweep(run_rows(model, Path(run)))}
     write_bench(out, "world-model", cfg, cfg.seed, result | {"rows": sym + phys}, indent=1)
     plot(result | {"rows": sym + phys}, Path(out).with_suffix(".png"))
     return result

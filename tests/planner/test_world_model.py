@@ -231,3 +231,34 @@ def test_state_variants_give_the_world_model_the_planners_flipped_starts(tmp_pat
         assert main(["train", "world-model", *flags, "--out", str(tmp_path / "wm")]) == 0
     assert [c.data.state_variants for c in seen] == [0, 1]
     assert seen[1].data == replace(WorldModelConfig().data, state_variants=1)
+
+
+def test_a_runs_plans_are_judged_again_once_each_with_the_executors_kind(tmp_path):
+    """`bench world-model --run`: the plans an env+wm evaluation asked its world model about, each
+    distinct (task, plan) once, the true kind from the task's start, the lowest p(ok) the model gives."""
+    import json
+
+    from embodied.bench.verdict_bar import run_rows
+    from embodied.errors import UsageError
+    from embodied.execution.outcome import PlanEnd
+
+    task = goal_example()
+    grab = next(i for i, line in enumerate(task.target) if line.startswith("[GRAB]"))
+    failing = list(dropped(task.target, grab))  # nothing held: the put cannot run
+    rounds = [{"plan": failing, "wm_asked": True}, {"plan": failing, "wm_asked": True}, {"plan": list(task.target), "wm_asked": True},
+              {"plan": ["[WALK] <kitchen> (1)"], "wm_asked": False}]  # fmt: skip
+    run = tmp_path / "run.json"
+    run.write_text(json.dumps({"split": "validation", "feedback": "env+wm", "replan_from": "reset"}))
+    (tmp_path / "run.episodes.jsonl").write_text(json.dumps({"task_id": task.task_id, "rounds": rounds}) + "\n")
+
+    class Judge:  # p(ok) falls with the plan's length: only the rows' bookkeeping is under test
+        def ok_probabilities(self, title, description, graph, plan):
+            return [1.0 - 0.01 * len(plan)] * len(plan)
+
+    rows = run_rows(Judge(), run, {task.task_id: task})
+    kinds = [str(r["kind"]) for r in rows]
+    assert len(rows) == 2 and kinds[0] != str(PlanEnd.SUCCESS) and kinds[1] == str(PlanEnd.SUCCESS)
+    assert rows[0]["min_p_ok"] == pytest.approx(1.0 - 0.01 * len(failing))
+    run.write_text(json.dumps({"split": "validation", "feedback": "env+wm", "replan_from": "current"}))
+    with pytest.raises(UsageError, match="--replan-from reset"):
+        run_rows(Judge(), run, {task.task_id: task})
