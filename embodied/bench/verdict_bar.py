@@ -42,6 +42,7 @@ def bar_sweep(rows: list[dict], bars: tuple[float, ...] = VERDICT_BARS) -> dict[
         rejected = lowest < bar
         out[f"{bar:g}"] = {
             "plans": len(rows),
+            "failing_plans": int(np.sum(truth)),  # plans that fail at a step
             "step_failure_accuracy": float(np.mean(rejected == truth)) if rows else None,
             "running_plans_rejected": int(np.sum(rejected & ~truth)),
             "failing_plans_passed": int(np.sum(~rejected & truth)),

@@ -177,11 +177,12 @@ def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | N
               "symbolic_by_split": {s: score([r for r in sym if r["split"] == s]) for s in cfg.splits},
               "symbolic_by_template": {t: score([r for r in sym if r["template"] == t]) for t in sorted({r["template"] for r in sym})},
               }  # fmt: skip
+    judged = run_rows(model, Path(run)) if run is not None else None  # the planner's own plans
     if model.role.judges_steps:
         validation = validation_rows(model, cfg.validation_tasks, cfg.corruptions, cfg.seed)
         result["verdict_bars"] = {"held_out": bar_sweep(sym), "validation": bar_sweep(validation)}
-        if run is not None:
-            result["verdict_bars"]["run"] = {"run": run, **bar_sweep(run_rows(model, Path(run)))}
-    write_bench(out, "world-model", cfg, cfg.seed, result | {"rows": sym + phys}, indent=1)
+        if judged is not None:
+            result["verdict_bars"]["run"] = {"run": run, **bar_sweep(judged)}
+    write_bench(out, "world-model", cfg, cfg.seed, result | {"rows": sym + phys, "run_rows": judged}, indent=1)
     plot(result | {"rows": sym + phys}, Path(out).with_suffix(".png"))
     return result

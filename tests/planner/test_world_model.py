@@ -138,9 +138,11 @@ def test_a_lower_verdict_bar_trades_rejected_running_plans_for_passed_failures()
     rows = [{"kind": "success", "min_p_ok": 0.3}, {"kind": "goal_unmet", "min_p_ok": 0.9},
             {"kind": "PRECONDITION", "min_p_ok": 0.1}, {"kind": "PRECONDITION", "min_p_ok": 0.01}]  # fmt: skip
     sweep = bar_sweep(rows, bars=(0.5, 0.2, 0.05))
-    assert sweep["0.5"] == {"plans": 4, "step_failure_accuracy": 0.75, "running_plans_rejected": 1, "failing_plans_passed": 0}
+    assert sweep["0.5"] == {"plans": 4, "failing_plans": 2, "step_failure_accuracy": 0.75, "running_plans_rejected": 1,
+                            "failing_plans_passed": 0}  # fmt: skip
     assert sweep["0.2"]["running_plans_rejected"] == 0 and sweep["0.2"]["step_failure_accuracy"] == 1.0
-    assert sweep["0.05"] == {"plans": 4, "step_failure_accuracy": 0.75, "running_plans_rejected": 0, "failing_plans_passed": 1}
+    assert sweep["0.05"] == {"plans": 4, "failing_plans": 2, "step_failure_accuracy": 0.75, "running_plans_rejected": 0,
+                             "failing_plans_passed": 1}  # fmt: skip
 
 
 def test_the_validation_sample_is_spread_evenly_and_refuses_an_empty_one():
