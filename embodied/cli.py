@@ -441,9 +441,8 @@ def _train_world_model(args: argparse.Namespace, out: Path, pairs: Path | None, 
         manifest = Path(folder or "") / "manifest.json"
         if folder is not None and (not manifest.is_file() or json.loads(manifest.read_text()).get("kind") != kind):
             raise UsageError(f"{flag} {folder} is not a {kind.replace('_', '-')} checkpoint (no manifest.json of kind {kind})")
-    data = _training_data(args, state_variants=args.state_variants or 0)
-    if args.state_variants and "data" not in data:  # the committed data but with flipped start states
-        data = {"data": replace(WorldModelConfig().data, state_variants=args.state_variants)}
+    variants = args.state_variants or 0  # without --curriculum: the committed world model's data with these variants
+    data = _training_data(args, state_variants=variants) or {"data": replace(WorldModelConfig().data, state_variants=variants)}
     cfg = WorldModelConfig(seed=args.seed, pairs=str(pairs) if pairs else None, pairs_from=args.pairs_from, **data)
     train = replace(cfg.train, out=str(out), device=args.device)
     if init:  # one more epoch at the rate the planner's second stage goes on with (`supervised.continued`)

@@ -72,6 +72,12 @@ def to_jsonable(obj: Any) -> Any:
     return obj
 
 
+def manifest_beside(out: Path) -> Path:
+    """Where the manifest of a run whose result is the JSON file `out` sits: `<out stem>.manifest.json`."""
+    out = Path(out)
+    return out.with_name(out.stem + ".manifest.json")
+
+
 def write_manifest(path: Path, command: str, config: Any, seed: int | list[int] | None) -> Path:
     """Write `run_manifest.json`-style metadata to `path` and return it."""
     record = {

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from embodied.manifest import write_manifest
+from embodied.manifest import manifest_beside, write_manifest
 
 
 def write_bench(out: Path | str, name: str, cfg: Any, seed: Any, result: dict, indent: int = 2) -> dict:
@@ -15,5 +15,5 @@ def write_bench(out: Path | str, name: str, cfg: Any, seed: Any, result: dict, i
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=indent) + "\n")
-    write_manifest(out.with_name(out.stem + ".manifest.json"), f"bench {name}", cfg, seed)
+    write_manifest(manifest_beside(out), f"bench {name}", cfg, seed)
     return result

@@ -20,7 +20,9 @@ import numpy as np
 from tqdm import tqdm
 
 from embodied.errors import UsageError
+from embodied.evaluation.evaluate import episode_log_path
 from embodied.execution.outcome import fails_at_step
+from embodied.manifest import manifest_beside
 from embodied.state.symbolic import SymbolicState
 from embodied.tasks.corrupt import DEFAULT_CORRUPTIONS, corrupt
 
@@ -99,7 +101,7 @@ def run_rows(model: LearnedWorldModel, run: Path, examples: dict[str, Example] |
     summary = json.loads(run.read_text()) if run.is_file() else None
     if summary is None or summary.get("replan_from") != "reset" or summary.get("feedback") not in ("wm", "env+wm"):
         raise UsageError(f"--run {run}: give the --json summary of an evaluation with --feedback wm or env+wm and --replan-from reset")
-    episodes = [json.loads(line) for line in run.with_name(run.stem + ".episodes.jsonl").read_text().splitlines()]
+    episodes = [json.loads(line) for line in episode_log_path(run).read_text().splitlines()]
     examples = examples if examples is not None else _run_examples(run, summary["split"], {e["task_id"] for e in episodes})
     rows, seen = [], set()
     for episode in episodes:
@@ -116,6 +118,6 @@ def _run_examples(run: Path, split: str, ids: set[str]) -> dict[str, Example]:
     from embodied.tasks.splits import split_tasks
     from planner.training.examples import example_of
 
-    manifest = run.with_name(run.stem + ".manifest.json")
+    manifest = manifest_beside(run)
     dataset = json.loads(manifest.read_text())["config"].get("dataset") if manifest.is_file() else None
     return {t.id: example_of(t) for t in split_tasks(split, dataset) if t.id in ids}

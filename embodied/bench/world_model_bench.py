@@ -171,13 +171,13 @@ def main(quick: bool, out: Path, workers: int | None = None, checkpoint: str | N
     model = LearnedWorldModel(Path(cfg.checkpoint))
     if run is not None and not model.role.judges_steps:
         raise UsageError(f"--run judges p(ok) at each step; {cfg.checkpoint} is a {model.role.value}, which writes none")
+    judged = run_rows(model, Path(run)) if run is not None else None  # the planner's own plans; a bad --run fails first
     sym, phys = symbolic_rows(model, cfg), physical_rows(model, cfg)
     result = {"checkpoint": cfg.checkpoint, "checkpoint_hash": model.checkpoint_hash, "role": model.role.value,
               "symbolic": score(sym), "physical": score(phys),
               "symbolic_by_split": {s: score([r for r in sym if r["split"] == s]) for s in cfg.splits},
               "symbolic_by_template": {t: score([r for r in sym if r["template"] == t]) for t in sorted({r["template"] for r in sym})},
               }  # fmt: skip
-    judged = run_rows(model, Path(run)) if run is not None else None  # the planner's own plans
     if model.role.judges_steps:
         validation = validation_rows(model, cfg.validation_tasks, cfg.corruptions, cfg.seed)
         result["verdict_bars"] = {"held_out": bar_sweep(sym), "validation": bar_sweep(validation)}

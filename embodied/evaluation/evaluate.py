@@ -268,7 +268,7 @@ def evaluate(cfg: EvalConfig, out: Path, progress: bool = True, fresh: bool = Fa
 
 def _run(plan: RunPlan, done: dict[str, dict], progress: bool) -> dict:
     from embodied.evaluation.report import write_report
-    from embodied.manifest import write_manifest
+    from embodied.manifest import manifest_beside, write_manifest
 
     cfg, ep_cfg = plan.cfg, plan.cfg.episode
     todo = [t for t in plan.tasks if t.id not in done]
@@ -305,7 +305,7 @@ def _run(plan: RunPlan, done: dict[str, dict], progress: bool) -> dict:
     if plan.tasks_without_plan is not None:
         summary["tasks_without_plan"] = plan.tasks_without_plan
     plan.summary_path.write_text(json.dumps(summary, indent=2) + "\n")
-    write_manifest(plan.summary_path.with_name(plan.summary_path.stem + ".manifest.json"), "evaluate", cfg, cfg.seed)
+    write_manifest(manifest_beside(plan.summary_path), "evaluate", cfg, cfg.seed)
     write_report(plan.summary_path.parent)
     return summary
 

@@ -14,6 +14,7 @@ import json
 from pathlib import Path
 
 from embodied.errors import UsageError
+from embodied.manifest import manifest_beside
 
 CHOICE_SPLIT = "validation"  # the only split a checkpoint may be chosen on
 COMPARED = ("sr", "gcr", "exec", "repairs", "wm_false_pass_rate", "mean_inner_iterations")  # what the record keeps of each run
@@ -26,7 +27,7 @@ def run_summary(path: Path) -> dict:
     summary = json.loads(path.read_text())
     if summary.get("split") != CHOICE_SPLIT:
         raise UsageError(f"{path} evaluates split {summary.get('split')!r}; a checkpoint is chosen on {CHOICE_SPLIT!r} only")
-    manifest = path.with_name(path.stem + ".manifest.json")
+    manifest = manifest_beside(path)
     command = json.loads(manifest.read_text()).get("argv") if manifest.is_file() else None
     return {"run": str(path), "command": command, "episodes": summary["episodes"], "planner": summary.get("planner"),
             "world_model": summary.get("world_model"), **{k: summary.get(k) for k in COMPARED}}  # fmt: skip
