@@ -585,6 +585,9 @@ def _add_evaluate(sub: argparse._SubParsersAction) -> None:
         help="current: a re-planned round goes on from where the robot is; reset: the world goes back to the task's start",
     )
     p.add_argument("--world-model", default=None, help="world model for --feedback wm / env+wm: a name (symbolic) or a checkpoint folder")
+    p.add_argument("--wm-bar", type=float, default=None,
+                   help="a learned step world model fails the first step whose p(ok) is under this (default: the first whose "
+                        "likeliest verdict is not ok; `embodied bench world-model --run` shows each bar's trade)")  # fmt: skip
     add_planner_flags(p)
     p.add_argument(
         "--goal-feedback",

@@ -14,7 +14,7 @@ FIELDS = {
     "resolve_first_draft": "resolve_first_draft", "plans": "plans", "model": "model", "lora": "lora",
     "model_device": "device", "dtype": "dtype", "few_shot": "few_shot", "base_url": "base_url", "api_model": "api_model",
     "api_key_env": "api_key_env", "timeout": "timeout_s", "retries": "retries", "tree_samples": "tree_samples",
-    "batch_size": "batch_size",
+    "batch_size": "batch_size", "wm_bar": "wm_bar",
 }  # fmt: skip
 
 

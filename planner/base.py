@@ -128,6 +128,9 @@ class PlannerOptions:
     retries: int = 2  # further tries after a timeout, a refused connection, 429 or 5xx
     tree_samples: int = 25  # Tree-Planner: plans sampled into its action tree (N)
     batch_size: int = 1  # Tree-Planner: plans sampled at once (1: one after another, each after the cached prompt)
+    # A learned step world model fails the first step whose p(ok) is under this; None: the first whose likeliest verdict is
+    # not ok. Above 0.5 it rejects more plans (`embodied bench world-model` shows the trade bar by bar).
+    wm_bar: float | None = None
 
     def __post_init__(self) -> None:
         try:

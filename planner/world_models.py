@@ -45,9 +45,9 @@ class SymbolicWorldModel:
         return plan_outcome(SymbolicState.from_graph(inp.scene_graph), goal, plan).sentence
 
 
-def committed_world_model() -> WorldModel:
+def committed_world_model(verdict_bar: float | None = None) -> WorldModel:
     """The committed learned world model (`assets/checkpoints/world-model`), by the name episodes record it under."""
-    return load_checkpoint(ASSETS_DIR / "checkpoints" / "world-model")
+    return load_checkpoint(ASSETS_DIR / "checkpoints" / "world-model", verdict_bar)
 
 
 WORLD_MODELS: dict[str, Callable[[], WorldModel]] = {
@@ -58,12 +58,13 @@ WORLD_MODELS: dict[str, Callable[[], WorldModel]] = {
 SERVED_WORLD_MODELS: dict[str, Callable[[PlannerOptions], WorldModel]] = {"openai-compatible": OpenAICompatibleWorldModel}
 
 
-def load_checkpoint(folder: Path) -> WorldModel:
+def load_checkpoint(folder: Path, verdict_bar: float | None = None) -> WorldModel:
     """The learned world model saved in `folder` (`embodied train world-model`); torch is imported
-    only here. A folder that holds no checkpoint is refused in one line."""
+    only here. A folder that holds no checkpoint is refused in one line. `verdict_bar`: the p(`ok`)
+    under which it fails a step (`LearnedWorldModel`; None: its likeliest verdict)."""
     from planner.lm.world_model import LearnedWorldModel
 
-    return LearnedWorldModel(folder)
+    return LearnedWorldModel(folder, verdict_bar)
 
 
 def is_hf_model_folder(folder: Path) -> bool:
@@ -84,18 +85,25 @@ def adapter_base(adapter: Path) -> Path:
 def make_world_model(name_or_checkpoint: str, options: PlannerOptions | None = None) -> WorldModel:
     """A registered world model by name, a learned one from its checkpoint folder, or a plug-in
     (an installed entry point or `package.module:Name`, `planner.plugins`). `options` are the
-    run's planner options, which the API world model reads its server from."""
+    run's planner options, which the API world model reads its server from, and a learned world
+    model its verdict bar (`PlannerOptions.wm_bar`, refused for any other)."""
+    bar = options.wm_bar if options else None
+    if name_or_checkpoint == "learned":
+        return committed_world_model(bar)
+    folder = Path(name_or_checkpoint)
+    own_checkpoint = folder.is_dir() and not (is_hf_model_folder(folder) or (folder / "adapter_config.json").is_file())
+    if bar is not None and not own_checkpoint:
+        raise UsageError(f"--wm-bar applies to a learned step world model (`learned` or its checkpoint folder), not {name_or_checkpoint!r}")
+    if own_checkpoint:
+        return load_checkpoint(folder, bar)
     if name_or_checkpoint in WORLD_MODELS:
         return WORLD_MODELS[name_or_checkpoint]()
     if name_or_checkpoint in SERVED_WORLD_MODELS:
         return SERVED_WORLD_MODELS[name_or_checkpoint](options or PlannerOptions())
-    if Path(name_or_checkpoint).is_dir():
-        folder = Path(name_or_checkpoint)
-        if is_hf_model_folder(folder) or (folder / "adapter_config.json").is_file():
-            from planner.lm.hf_world_model import HFWorldModel
+    if folder.is_dir():  # a Hugging Face model folder, or a world model's adapter over one
+        from planner.lm.hf_world_model import HFWorldModel
 
-            return HFWorldModel(folder) if is_hf_model_folder(folder) else HFWorldModel(adapter_base(folder), lora=str(folder))
-        return load_checkpoint(folder)
+        return HFWorldModel(folder) if is_hf_model_folder(folder) else HFWorldModel(adapter_base(folder), lora=str(folder))
     factory = plugins.find(name_or_checkpoint, plugins.WORLD_MODEL_GROUP)
     if factory is not None:
         return plugins.build(factory, None, name_or_checkpoint)

@@ -81,6 +81,8 @@ class EvalConfig:
 
             raise UsageError(f"feedback {self.episode.feedback.value!r} needs --world-model (valid: {', '.join(sorted(WORLD_MODELS))}, "
                              "or a checkpoint folder)")  # fmt: skip
+        if self.planner_options.wm_bar is not None and not self.episode.feedback.uses_world_model:
+            raise UsageError("--wm-bar is the world model's verdict bar: give it with --feedback wm or env+wm")
         _check_planner_options(self.planner_options)
 
 

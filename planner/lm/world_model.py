@@ -19,10 +19,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from embodied.errors import UsageError
 from embodied.execution.outcome import PlanEnd, fails_at_step
 from embodied.script.actions import parse_action
 from embodied.script.parser import ParseIssue
 from planner.base import PlannerInput
+from skills.results import FailureKind
 from planner.lm.decoding import PrefixCache, decode
 from planner.lm.id_schemes import classes_of, model_ids, scheme_of
 from planner.lm.model import CheckpointKind, checkpoint_hash, load_checkpoint
@@ -37,12 +39,19 @@ class LearnedWorldModel:
 
     name = "learned"
 
-    def __init__(self, folder: Path):
+    def __init__(self, folder: Path, verdict_bar: float | None = None):
+        """`verdict_bar`: a step world model fails the first step whose p(`ok`) is under it (None:
+        the first whose likeliest verdict is not `ok`); `embodied bench world-model` shows the trade."""
+        if verdict_bar is not None and not 0.0 < verdict_bar < 1.0:
+            raise UsageError(f"a world model's verdict bar is a probability between 0 and 1 (exclusive), not {verdict_bar}")
         self.model, self.tok, self.manifest = load_checkpoint(Path(folder), kind=CheckpointKind.WORLD_MODEL)
         self.checkpoint_hash = checkpoint_hash(Path(folder))
         self.scheme, self.classes = scheme_of(self.manifest), classes_of(self.manifest)
         # Checkpoints from before step world models write the outcome after the whole plan.
         self.role = Role(self.manifest.get("role", Role.WORLD_MODEL.value))
+        if verdict_bar is not None and not self.role.judges_steps:
+            raise UsageError(f"--wm-bar needs a step world model; {folder} reads the whole plan (role {self.role.value})")
+        self.verdict_bar = verdict_bar
 
     def outcome(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[str, str | None]:
         """(kind, sentence | None) it predicts for `plan`; the kind as the executor names it, the
@@ -55,7 +64,7 @@ class LearnedWorldModel:
         ids = model_ids(self.scheme, graph, words=(title, description), classes=self.classes)
         title, description, graph, plan = self._in_model_ids(ids, title, description, graph, plan)
         cache, failing, p_ok = self._judged_prefix(title, description, graph, plan)
-        written = decode(cache, [], self.tok, None, MAX_OUTCOME_TOKENS).tokens
+        written = self._verdict(cache, failing is not None)
         if failing is not None:
             written = self._naming_the_step(cache, written, plan[failing])
         lines, _ = self.tok.decode_lines(written)
@@ -101,10 +110,23 @@ class LearnedWorldModel:
         cache, verdicts_at = self._read_with_ok(title, description, graph, plan)
         ok = self.tok.id_of(STEP_OK)
         p_ok = self._p_ok(cache, verdicts_at)
-        failing = next((i for i, p in enumerate(verdicts_at) if int(cache.prefix_logits[p - 1].argmax()) != ok), None)
+        if self.verdict_bar is None:
+            failing = next((i for i, p in enumerate(verdicts_at) if int(cache.prefix_logits[p - 1].argmax()) != ok), None)
+        else:
+            failing = next((i for i, p in enumerate(p_ok) if p < self.verdict_bar), None)
         if failing is not None:
             cache.shorten(verdicts_at[failing])
         return cache, failing, p_ok
+
+    def _verdict(self, cache: PrefixCache, at_failing_step: bool) -> list[int]:
+        """The tokens the model writes after the judged prefix: the outcome, or at the step judged
+        failing its kind and sentence. A bar above 0.5 can fail a step whose likeliest verdict is
+        still `ok`, so there the first token is the likeliest that opens a failure's kind."""
+        openings = sorted({self.tok.encode(k.lower())[0] for k in FailureKind if k is not FailureKind.NONE} - {self.tok.unk_id})
+        if not at_failing_step or self.verdict_bar is None or not openings:  # no kind in its vocabulary: it was never taught one
+            return decode(cache, [], self.tok, None, MAX_OUTCOME_TOKENS).tokens
+        first = openings[int(cache.last_logits[openings].argmax())]
+        return [first, *decode(cache, [first], self.tok, None, MAX_OUTCOME_TOKENS - 1).tokens]
 
     def _p_ok(self, cache: PrefixCache, verdicts_at: list[int]) -> list[float]:
         """p(`ok`) at each verdict position of a `_read_with_ok` pass (before the cache is shortened)."""

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from embodied.bench.verdict_bar import bar_sweep, evenly, judged_plans
+from embodied.execution.outcome import fails_at_step
 from embodied.bench.world_model_bench import failing_line, plot, score, spread_over_templates
 from planner.base import PlannerInput
 from planner.lm.roles import Role
@@ -88,6 +89,46 @@ def test_a_step_world_model_fitted_to_two_plans_finds_the_failing_step(tmp_path,
     other = (*broken[:-1], broken[-1].replace("<apple> (14)", "<cup> (13)"))
     kind, sentence = wm.outcome(e.title, e.description, e.graph, list(other))
     assert kind == trace.kind and failing_line(sentence) == other[-1].lower() != failing_line(trace.sentence)
+    # A verdict bar (`--wm-bar`) above a running step's p(ok) fails the plan at the first step under it with a failure's
+    # kind, never `ok`; a bar under every p(ok) of a plan that runs passes it, and the failing plan fails where it did.
+    runs = wm.ok_probabilities(e.title, e.description, e.graph, list(PLAN))
+    assert min(runs) < 1.0, "the overfitted model is too sure to test a bar above it"
+    bar = (min(runs) + 1.0) / 2
+    strict = LearnedWorldModel(tmp_path / "wm", verdict_bar=bar)
+    kind, sentence = strict.outcome(e.title, e.description, e.graph, list(PLAN))
+    first_under = next(i for i, p in enumerate(runs) if p < bar)
+    assert fails_at_step(kind) and failing_line(sentence) == PLAN[first_under].lower()
+    lenient = LearnedWorldModel(tmp_path / "wm", verdict_bar=min(runs) / 2)
+    assert lenient.outcome(e.title, e.description, e.graph, list(PLAN)) == ("success", None)
+    if p_ok[trace.step] < min(runs) / 2 < min(p_ok[: trace.step], default=1.0):
+        assert lenient.outcome(e.title, e.description, e.graph, list(broken)) == (trace.kind, trace.sentence)
+
+
+def test_a_verdict_bar_is_refused_where_it_cannot_apply(tmp_path):
+    """A bar outside (0, 1), on a whole-plan world model, on a world model that is not learned, or without a world model
+    in the loop, is refused in one line."""
+    from embodied.errors import UsageError
+    from embodied.evaluation.evaluate import EvalConfig
+    from planner.base import PlannerOptions
+    from planner.lm.model import build_model, save_checkpoint
+    from planner.lm.tokenizer import PlanTokenizer
+    from planner.lm.world_model import LearnedWorldModel
+    from planner.world_models import make_world_model
+
+    e = goal_example()
+    tok = PlanTokenizer.train([outcome_example(e, PLAN, e.outcome(PLAN), Role.WORLD_MODEL).text(3)], min_frequency=1)
+    save_checkpoint(tmp_path / "whole", build_model(TINY, tok, seed=0), tok, {"role": Role.WORLD_MODEL.value, "ids": "raw"})
+    save_checkpoint(tmp_path / "step", build_model(TINY, tok, seed=0), tok, {"role": Role.STEP_WORLD_MODEL.value, "ids": "raw"})
+    for bar in (0.0, 1.0, 1.5):
+        with pytest.raises(UsageError, match="between 0 and 1"):
+            LearnedWorldModel(tmp_path / "step", verdict_bar=bar)
+    with pytest.raises(UsageError, match="needs a step world model"):
+        make_world_model(str(tmp_path / "whole"), PlannerOptions(wm_bar=0.9))
+    assert make_world_model(str(tmp_path / "step"), PlannerOptions(wm_bar=0.9)).verdict_bar == 0.9
+    with pytest.raises(UsageError, match="applies to a learned step world model"):
+        make_world_model("symbolic", PlannerOptions(wm_bar=0.9))
+    with pytest.raises(UsageError, match="--feedback wm or env"):
+        EvalConfig(planner="oracle", split="validation", planner_options=PlannerOptions(wm_bar=0.9))
 
 
 def test_kinds_come_back_as_the_executor_names_them():
