@@ -24,12 +24,12 @@ from embodied.execution.outcome import PlanEnd, fails_at_step
 from embodied.script.actions import parse_action
 from embodied.script.parser import ParseIssue
 from planner.base import PlannerInput
-from skills.results import FailureKind
 from planner.lm.decoding import PrefixCache, decode
 from planner.lm.id_schemes import classes_of, model_ids, scheme_of
 from planner.lm.model import CheckpointKind, checkpoint_hash, load_checkpoint
 from planner.lm.roles import Role
 from planner.lm.text import STEP_OK, canonical_kind, step_world_model_segments, world_model_prompt
+from skills.results import FailureKind
 
 MAX_OUTCOME_TOKENS = 96
 

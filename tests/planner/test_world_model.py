@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from embodied.bench.verdict_bar import bar_sweep, evenly, judged_plans
-from embodied.execution.outcome import fails_at_step
 from embodied.bench.world_model_bench import failing_line, plot, score, spread_over_templates
+from embodied.execution.outcome import fails_at_step
 from planner.base import PlannerInput
 from planner.lm.roles import Role
 from planner.lm.text import OUTCOME_HEADER, STEP_OK
