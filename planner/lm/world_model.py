@@ -28,7 +28,7 @@ from planner.lm.decoding import PrefixCache, decode
 from planner.lm.id_schemes import classes_of, model_ids, scheme_of
 from planner.lm.model import CheckpointKind, checkpoint_hash, load_checkpoint
 from planner.lm.roles import Role
-from planner.lm.text import STEP_OK, canonical_kind, step_world_model_segments, world_model_prompt
+from planner.lm.text import STEP_OK, canonical_kind, step_world_model_segments, world_model_prompt, written_outcome
 from skills.results import FailureKind
 
 MAX_OUTCOME_TOKENS = 96
@@ -67,9 +67,7 @@ class LearnedWorldModel:
         written = self._verdict(cache, failing is not None)
         if failing is not None:
             written = self._naming_the_step(cache, written, plan[failing])
-        lines, _ = self.tok.decode_lines(written)
-        kind = canonical_kind(lines[0].lower()) if lines else PlanEnd.SUCCESS
-        sentence = None if kind == PlanEnd.SUCCESS or len(lines) < 2 else lines[1]
+        kind, sentence = written_outcome(self.tok.decode_lines(written)[0])  # a failure on one line is still a failure
         return kind, (ids.back(sentence) if ids is not None and sentence else sentence), p_ok
 
     @staticmethod

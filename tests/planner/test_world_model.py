@@ -305,3 +305,21 @@ def test_a_runs_plans_are_judged_again_once_each_with_the_executors_kind(tmp_pat
     run.write_text(json.dumps({"split": "validation", "feedback": "env+wm", "replan_from": "current"}))
     with pytest.raises(UsageError, match="--replan-from reset"):
         run_rows(Judge(), run, {task.task_id: task})
+
+
+def test_a_failure_written_on_one_line_is_a_predicted_failure(tmp_path, monkeypatch):
+    """A world model that writes a failure's kind and no sentence predicts that failure (worded by
+    the kind line), not a success: the loop must not run a plan its world model rejected."""
+    from planner.lm.model import build_model, save_checkpoint
+    from planner.lm.tokenizer import PlanTokenizer
+    from planner.lm.world_model import LearnedWorldModel
+
+    e = goal_example()
+    tok = PlanTokenizer.train([outcome_example(e, PLAN, e.outcome(PLAN), Role.WORLD_MODEL).text(3)], min_frequency=1)
+    save_checkpoint(tmp_path / "wm", build_model(TINY, tok, seed=0), tok, {"role": Role.WORLD_MODEL.value, "ids": "raw"})
+    wm = LearnedWorldModel(tmp_path / "wm")
+    monkeypatch.setattr(wm.tok, "decode_lines", lambda tokens: (["precondition"], True))
+    assert wm.outcome(e.title, e.description, e.graph, list(PLAN)) == ("PRECONDITION", "precondition")
+    assert wm.predict(PlannerInput("t", e.title, e.description, "", e.graph), list(PLAN)) == "precondition"
+    monkeypatch.setattr(wm.tok, "decode_lines", lambda tokens: (["success", "Success."], True))
+    assert wm.predict(PlannerInput("t", e.title, e.description, "", e.graph), list(PLAN)) is None
