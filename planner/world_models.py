@@ -91,7 +91,8 @@ def make_world_model(name_or_checkpoint: str, options: PlannerOptions | None = N
     if name_or_checkpoint == "learned":
         return committed_world_model(bar)
     folder = Path(name_or_checkpoint)
-    own_checkpoint = folder.is_dir() and not (is_hf_model_folder(folder) or (folder / "adapter_config.json").is_file())
+    registered = name_or_checkpoint in WORLD_MODELS or name_or_checkpoint in SERVED_WORLD_MODELS  # a name wins over a folder of that name
+    own_checkpoint = not registered and folder.is_dir() and not (is_hf_model_folder(folder) or (folder / "adapter_config.json").is_file())
     if bar is not None and not own_checkpoint:
         raise UsageError(f"--wm-bar applies to a learned step world model (`learned` or its checkpoint folder), not {name_or_checkpoint!r}")
     if own_checkpoint:

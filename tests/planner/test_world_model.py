@@ -131,6 +131,19 @@ def test_a_verdict_bar_is_refused_where_it_cannot_apply(tmp_path):
         EvalConfig(planner="oracle", split="validation", planner_options=PlannerOptions(wm_bar=0.9))
 
 
+def test_a_registered_name_wins_over_a_folder_of_that_name(tmp_path, monkeypatch):
+    from planner.lm.model import build_model, save_checkpoint
+    from planner.lm.tokenizer import PlanTokenizer
+    from planner.world_models import SymbolicWorldModel, make_world_model
+
+    e = goal_example()
+    tok = PlanTokenizer.train([outcome_example(e, PLAN, e.outcome(PLAN), Role.WORLD_MODEL).text(3)], min_frequency=1)
+    save_checkpoint(tmp_path / "symbolic", build_model(TINY, tok, seed=0), tok, {"role": Role.STEP_WORLD_MODEL.value, "ids": "raw"})
+    monkeypatch.chdir(tmp_path)
+    assert isinstance(make_world_model("symbolic"), SymbolicWorldModel)
+    assert make_world_model("./symbolic").name == "learned"
+
+
 def test_kinds_come_back_as_the_executor_names_them():
     assert canonical_kind("precondition") == "PRECONDITION" and canonical_kind("goal_unmet") == "goal_unmet"
     assert canonical_kind("success") == "success" and canonical_kind("banana") == "banana"
