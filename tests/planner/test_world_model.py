@@ -282,7 +282,7 @@ def test_state_variants_give_the_world_model_the_planners_flipped_starts(tmp_pat
 
     seen: list[WorldModelConfig] = []
     monkeypatch.setattr(wm, "train_world_model", lambda cfg: seen.append(cfg) or tmp_path)
-    monkeypatch.setattr("embodied.cli._trained", lambda out, keys: out)
+    monkeypatch.setattr("embodied.cli.train._trained", lambda out, keys: out)
     for flags in ([], ["--state-variants", "1"]):
         assert main(["train", "world-model", *flags, "--out", str(tmp_path / "wm")]) == 0
     assert [c.data.state_variants for c in seen] == [0, 1]
