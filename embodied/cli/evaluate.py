@@ -47,8 +47,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.max_corrections is None and corrections:  # said after the run, so a refusal before it stays one line
         print(f"--feedback {args.feedback}: up to {corrections} corrections an episode (--max-corrections N to change)", file=sys.stderr)
     keys = ("episodes", "sr", "gcr", "exec", "exec_lax", "wall_s_per_episode", "planner_s_per_episode", "mean_inner_iterations",
-            "repairs", "replans_after_env_failure", "env_interactions_per_episode", "wm_calls_per_episode", "wm_false_pass_rate",
-            "wm_false_reject_rate", "ended_because",
+            "repairs", "repairs_stopping_earlier", "replans_after_env_failure", "env_interactions_per_episode", "wm_calls_per_episode",
+            "wm_false_pass_rate", "wm_false_reject_rate", "ended_because",
             "symbolic_physical_agreement", "failure_kinds", "tasks_without_plan",
             "run_wall_s", "resumed_episodes", "errored_episodes")  # fmt: skip
     print(json.dumps({k: summary[k] for k in keys if k in summary}, indent=2))

@@ -21,7 +21,7 @@ from enum import StrEnum
 
 from embodied.episodes.config import EndReason, EpisodeConfig, Feedback, ReplanFrom
 from embodied.episodes.metrics import scores
-from embodied.episodes.repairs import repairs_failure
+from embodied.episodes.repairs import Repair, judge_repair
 from embodied.episodes.steps import Execution, execute_plan
 from embodied.execution.outcome import PlanEnd, plan_outcome
 from embodied.state.goals import unmet_goal_sentence
@@ -49,7 +49,7 @@ class Attempt:
     execution: Execution | None = None  # None: not executed
     feedback_source: FeedbackSource | None = None  # where the feedback this attempt gave the planner came from
     start: SymbolicState | None = None  # the state its execution began from
-    repairs: bool | None = None  # a re-plan after a step failure: whether it gets past it (`embodied.episodes.repairs`)
+    repair: Repair | None = None  # a re-plan after a step failure: what it did with it (`embodied.episodes.repairs`)
     wm_truth: bool | None = None  # whether the plan the world model judged succeeds, by the symbolic executor (None: not judged)
 
     def to_json(self, task: TaskSpec, names: dict[int, str]) -> dict:
@@ -62,7 +62,8 @@ class Attempt:
                 "gcr_after": scores(task.goal, ex.final, failure is None)["gcr"] if ex else None, "goal_unmet": unmet,
                 "feedback_source": self.feedback_source.value if self.feedback_source else None, "trace": self.trace,
                 "planner_seconds": self.planner_seconds, "wm_asked": self.wm_asked, "wm_prediction": self.prediction,
-                "repairs": self.repairs, "wm_truth": self.wm_truth}  # fmt: skip
+                "repairs": self.repair.repairs if self.repair else None,
+                "repair": self.repair.value if self.repair else None, "wm_truth": self.wm_truth}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -99,7 +100,7 @@ class EpisodeLoop:
         for rnd in range(budget + 1):
             attempt = self.ask_planner(rnd)
             if rnd > 0:
-                attempt.repairs = self.repairs(self.executed()[-1], attempt)
+                attempt.repair = self.judge_repair(self.executed()[-1], attempt)
                 if attempt.plan == self.attempts[-2].plan:  # the plan that was just executed
                     return EndReason.SAME_PLAN
             if self.cfg.feedback is Feedback.ENV_WM:
@@ -188,12 +189,13 @@ class EpisodeLoop:
         attempt.execution = execute_plan(self.backend, attempt.plan, attempt.round, steps_left, self.cfg.max_steps, self.names)
         self.steps_total += attempt.execution.executed
 
-    def repairs(self, failed: Attempt, replan: Attempt) -> bool | None:
-        """Whether `replan` gets past the step `failed` stopped at (None: it did not stop at a step)."""
+    def judge_repair(self, failed: Attempt, replan: Attempt) -> Repair | None:
+        """What `replan` did with the step `failed` stopped at (None: it did not stop at a step)."""
         ex = failed.execution
         if ex is None or ex.failure is None or failed.start is None:
             return None
-        return repairs_failure(self.task.goal, failed.start, failed.plan, ex.failure.index, self.scene(), replan.plan)
+        from_start = self.cfg.replan_from is ReplanFrom.RESET
+        return judge_repair(self.task.goal, failed.start, failed.plan, ex.failure.index, self.scene(), replan.plan, from_start)
 
     def unmet(self, state: SymbolicState) -> list:
         return [g for g in self.task.goal if not g.holds(state)]

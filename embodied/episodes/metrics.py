@@ -9,7 +9,8 @@ What a planner costs, per episode: planner calls and seconds, world-model calls,
 (`env_interactions`), and for planners with a `PlanTrace` the model's forward passes and generated
 tokens; `mean_inner_iterations` (every draft, restarts' included) and `restarts_per_planner_call`
 are per planner call, over the calls that have a trace. `repairs`: how often a re-plan after an
-environment failure gets past the failing step (`embodied.episodes.repairs`).
+environment failure does not stop at the failing step the same way again, and
+`repairs_stopping_earlier` how many of those stop earlier at another line (`embodied.episodes.repairs`).
 """
 
 from __future__ import annotations

@@ -1,11 +1,11 @@
-"""`repairs`: whether the re-plan after an environment failure gets past the failing step, on
+"""`repairs`: what the re-plan after an environment failure does with the failing step, on
 hand-written plans and on real symbolic episodes."""
 
 import pytest
 
 from embodied.episodes.config import ReplanFrom
 from embodied.episodes.metrics import summarize
-from embodied.episodes.repairs import repairs_failure
+from embodied.episodes.repairs import Repair, judge_repair
 from embodied.episodes.runner import EpisodeConfig, run_episode
 from embodied.execution.symbolic import SymbolicExecutor
 from embodied.script.actions import parse_action
@@ -25,6 +25,7 @@ APPLE, CABINET = label("apple"), label("kitchencabinet")
 GOOD = [f"[WALK] {APPLE}", f"[GRAB] {APPLE}", f"[WALK] {CABINET}", f"[PUTIN] {APPLE} {CABINET}"]
 NOT_HELD = [f"[WALK] {CABINET}", f"[PUTIN] {APPLE} {CABINET}"]  # fails at its second line: the apple is not held
 ROOM = "[WALK] <kitchen> (2)"
+BREAKS_BEFORE = [f"[OPEN] {CABINET}", *NOT_HELD]  # an answer to the wrong question that fails at its first line: already open
 
 
 def after(lines) -> object:
@@ -36,29 +37,33 @@ def after(lines) -> object:
 
 
 @pytest.mark.parametrize(
-    "new, repaired",
+    "new, judged",
     [
-        (NOT_HELD, False),  # the same plan
-        ([*NOT_HELD, ROOM], False),  # changed, but after the failing step
-        ([ROOM, *NOT_HELD], False),  # changed before it, but nothing that the failing step needs
-        (GOOD, True),  # the apple grabbed first: the same line now succeeds
-        (NOT_HELD[:1], True),  # the failing line removed (the plan now ends short of the goal: another feedback)
-        ([NOT_HELD[0], f"[PUTIN] <apple> (999) {CABINET}"], True),  # rewritten: it fails, but not the same way
+        (NOT_HELD, Repair.REPEATED),  # the same plan
+        ([*NOT_HELD, ROOM], Repair.REPEATED),  # changed, but after the failing step
+        ([ROOM, *NOT_HELD], Repair.REPEATED),  # changed before it, but nothing that the failing step needs
+        (GOOD, Repair.GOES_ON),  # the apple grabbed first: the same line now succeeds
+        (NOT_HELD[:1], Repair.GOES_ON),  # the failing line removed (the plan now ends short of the goal: another feedback)
+        ([NOT_HELD[0], f"[PUTIN] <apple> (999) {CABINET}"], Repair.GOES_ON),  # rewritten: it fails, but not the same way
+        (BREAKS_BEFORE, Repair.STOPS_EARLIER),  # changed before it, and that change fails first
     ],
 )
-def test_a_replan_repairs_a_failure_only_when_it_gets_past_it(new, repaired):
-    assert repairs_failure(GOAL, START, NOT_HELD, 1, START, new) is repaired
+def test_a_replan_repairs_a_failure_only_when_it_does_not_stop_there_the_same_way(new, judged):
+    assert judge_repair(GOAL, START, NOT_HELD, 1, START, new, from_same_start=True) is judged
+    assert judged.repairs is (judged is not Repair.REPEATED)
 
 
 def test_from_where_the_failure_left_the_world_the_replan_starts_there():
     state = after(NOT_HELD[:1])
-    assert repairs_failure(GOAL, START, NOT_HELD, 1, state, NOT_HELD[1:]) is False
-    assert repairs_failure(GOAL, START, NOT_HELD, 1, state, GOOD) is True
+    assert judge_repair(GOAL, START, NOT_HELD, 1, state, NOT_HELD[1:], from_same_start=False) is Repair.REPEATED
+    assert judge_repair(GOAL, START, NOT_HELD, 1, state, GOOD, from_same_start=False) is Repair.GOES_ON
+    # From there the re-plan begins at the failing step's position: stopping at its first line is not stopping earlier.
+    assert judge_repair(GOAL, START, NOT_HELD, 1, state, BREAKS_BEFORE, from_same_start=False) is Repair.GOES_ON
 
 
 def test_a_failure_the_symbolic_executor_does_not_reproduce_is_not_judged():
     """A step that failed in physics only (here: index 0, which symbolically succeeds) has no verdict."""
-    assert repairs_failure(GOAL, START, NOT_HELD, 0, START, NOT_HELD) is None
+    assert judge_repair(GOAL, START, NOT_HELD, 0, START, NOT_HELD, from_same_start=True) is None
 
 
 def _episode(*plans) -> dict:
@@ -70,8 +75,10 @@ def test_the_summary_counts_the_first_replan_after_each_environment_failure():
     unread = _episode(NOT_HELD, [*NOT_HELD, f"[WALK] {CABINET}"], GOOD)  # a change that keeps the failure, then a repair
     read = _episode(NOT_HELD, GOOD)
     clean = _episode(GOOD)  # nothing failed: no re-plan to judge
+    broke = _episode(NOT_HELD, BREAKS_BEFORE, GOOD)  # a repair that stops earlier, at another line
     s = summarize([unread, read, clean])
     assert s["replans_after_env_failure"] == 3 and s["repairs"] == pytest.approx(2 / 3) and s["replans_changed"] == 1.0
+    assert s["repairs_stopping_earlier"] == 0.0 and summarize([broke])["repairs_stopping_earlier"] == pytest.approx(1 / 2)
     assert summarize([clean])["repairs"] is None and summarize([clean])["replans_after_env_failure"] == 0
 
 
