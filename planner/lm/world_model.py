@@ -52,6 +52,9 @@ class LearnedWorldModel:
         if verdict_bar is not None and not self.role.judges_steps:
             raise UsageError(f"--wm-bar needs a step world model; {folder} reads the whole plan (role {self.role.value})")
         self.verdict_bar = verdict_bar
+        # The first token of each failure kind the model can write (none it was never taught), for `_verdict` under a bar.
+        kinds = (k for k in FailureKind if k is not FailureKind.NONE)
+        self.kind_openings = sorted({self.tok.encode(k.lower())[0] for k in kinds} - {self.tok.unk_id})
 
     def outcome(self, title: str, description: str, graph: dict, plan: list[str]) -> tuple[str, str | None]:
         """(kind, sentence | None) it predicts for `plan`; the kind as the executor names it, the
@@ -120,7 +123,7 @@ class LearnedWorldModel:
         """The tokens the model writes after the judged prefix: the outcome, or at the step judged
         failing its kind and sentence. A bar above 0.5 can fail a step whose likeliest verdict is
         still `ok`, so there the first token is the likeliest that opens a failure's kind."""
-        openings = sorted({self.tok.encode(k.lower())[0] for k in FailureKind if k is not FailureKind.NONE} - {self.tok.unk_id})
+        openings = self.kind_openings
         if not at_failing_step or self.verdict_bar is None or not openings:  # no kind in its vocabulary: it was never taught one
             return decode(cache, [], self.tok, None, MAX_OUTCOME_TOKENS).tokens
         first = openings[int(cache.last_logits[openings].argmax())]
