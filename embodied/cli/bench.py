@@ -44,8 +44,8 @@ def add_bench(sub: argparse._SubParsersAction) -> None:
     from embodied.bench import BENCHES
 
     p = subcommand(sub, "bench", "benchmarks that write JSON figures",
-                    "embodied bench skills --quick --json runs/bench_skills_quick.json",
-                    "embodied bench world-model --json runs/bench_world_model.json")  # fmt: skip
+                   "embodied bench skills --quick --json runs/bench_skills_quick.json",
+                   "embodied bench world-model --json runs/bench_world_model.json")  # fmt: skip
     p.add_argument("target", choices=sorted(BENCHES), help="which bench")
     p.add_argument("--quick", action="store_true", help="a short run (under a minute)")
     p.add_argument("--json", required=True, help="output JSON path")
@@ -72,7 +72,7 @@ def cmd_choose(args: argparse.Namespace) -> int:
 
 def add_choose(sub: argparse._SubParsersAction) -> None:
     p = subcommand(sub, "choose", "record in a checkpoint's manifest the validation runs it was chosen on",
-                    "embodied choose --checkpoint runs/train/equilibrium --run runs/val/new.json --against runs/val/old.json")  # fmt: skip
+                   "embodied choose --checkpoint runs/train/equilibrium --run runs/val/new.json --against runs/val/old.json")  # fmt: skip
     p.add_argument("--checkpoint", required=True, help="the checkpoint folder chosen")
     p.add_argument("--run", required=True, help="an `embodied evaluate --split validation --json` summary of it")
     p.add_argument("--against", required=True, help="the same evaluation of the checkpoint it replaces")

@@ -14,7 +14,6 @@ from embodied.errors import UsageError
 DEMO_TASK = "store_leftovers-s102-0"  # open the fridge, put the chicken in, close it
 
 
-# `evaluate`'s re-plans when feedback is on and --max-corrections is not given: the paper's reported K (its code's default is 3)
 def cmd_demo(args: argparse.Namespace) -> int:
     """The quick start: one task, planned by the equilibrium planner (its world model predicting the
     feedback before each execution), executed physically, with report and video."""
@@ -139,8 +138,8 @@ def cmd_tasks(args: argparse.Namespace) -> int:
 
 def add_demo(sub: argparse._SubParsersAction) -> None:
     p = subcommand(sub, "demo", "plan a task with the equilibrium planner, execute it physically, write report and video",
-                    "embodied demo", "embodied demo --planner oracle --out runs/demo-oracle",
-                    "embodied demo --task put_food_in_fridge-s100-0 --max-corrections 3")  # fmt: skip
+                   "embodied demo", "embodied demo --planner oracle --out runs/demo-oracle",
+                   "embodied demo --task put_food_in_fridge-s100-0 --max-corrections 3")  # fmt: skip
     p.add_argument("--task", default=DEMO_TASK, help="the task id (`embodied tasks list` shows them)")
     p.add_argument("--planner", default="equilibrium", help=planner_help("equilibrium uses the committed checkpoints"))
     p.add_argument(
@@ -156,8 +155,8 @@ def add_demo(sub: argparse._SubParsersAction) -> None:
 
 def add_run(sub: argparse._SubParsersAction) -> None:
     p = subcommand(sub, "run", "execute a script file (one line per action) on a task",
-                    "embodied run --task store_leftovers-s102-0 --plan my_plan.txt --symbolic",
-                    "embodied run --task store_leftovers-s102-0 --plan my_plan.txt --video runs/run.mp4 --json runs/run.json")  # fmt: skip
+                   "embodied run --task store_leftovers-s102-0 --plan my_plan.txt --symbolic",
+                   "embodied run --task store_leftovers-s102-0 --plan my_plan.txt --video runs/run.mp4 --json runs/run.json")  # fmt: skip
     p.add_argument("--task", required=True, help="the task id (`embodied tasks list` shows them)")
     p.add_argument("--plan", required=True, help="text file, one script line per line ('#' comments allowed)")
     p.add_argument("--symbolic", action="store_true", help="execute in the symbolic executor instead of physics")

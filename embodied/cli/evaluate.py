@@ -11,6 +11,7 @@ from embodied.cli.common import DATA_HELP, VIRTUALHOME_SUITE, planner_help, subc
 from embodied.errors import UsageError
 from embodied.tasks.suites import SUITES, Suite
 
+# `evaluate`'s re-plans when feedback is on and --max-corrections is not given: the paper's reported K (its code's default is 3)
 FEEDBACK_CORRECTIONS = 10
 
 
@@ -78,10 +79,10 @@ def add_evaluate(sub: argparse._SubParsersAction) -> None:
     from embodied.tasks.dataset import EVAL_SPLITS
 
     p = subcommand(sub, "evaluate", "run a planner over a split and report SR / GCR / Exec",
-                    "embodied evaluate --planner oracle --split novel_scene --episodes 20 --workers 2 --json runs/eval/oracle.json",
-                    "embodied evaluate --planner equilibrium --split novel_scene --symbolic --feedback env+wm --world-model learned "
-                    "--replan-from reset --json runs/eval/eq.json",
-                    "embodied evaluate --plans answers.jsonl --split novel_scene --symbolic --json runs/eval/offline.json")  # fmt: skip
+                   "embodied evaluate --planner oracle --split novel_scene --episodes 20 --workers 2 --json runs/eval/oracle.json",
+                   "embodied evaluate --planner equilibrium --split novel_scene --symbolic --feedback env+wm --world-model learned "
+                   "--replan-from reset --json runs/eval/eq.json",
+                   "embodied evaluate --plans answers.jsonl --split novel_scene --symbolic --json runs/eval/offline.json")  # fmt: skip
     p.add_argument(
         "--planner",
         default=None,
@@ -136,8 +137,8 @@ def add_prompts(sub: argparse._SubParsersAction) -> None:
     from embodied.tasks.dataset import EVAL_SPLITS
 
     p = subcommand(sub, "prompts", "write each task's prompt to a JSONL file, for models that run elsewhere",
-                    "embodied prompts export --split novel_scene --out runs/prompts/novel_scene.jsonl",
-                    "embodied prompts export --split both_novel --episodes 20 --seed 3 --out runs/prompts/both_novel-20.jsonl")  # fmt: skip
+                   "embodied prompts export --split novel_scene --out runs/prompts/novel_scene.jsonl",
+                   "embodied prompts export --split both_novel --episodes 20 --seed 3 --out runs/prompts/both_novel-20.jsonl")  # fmt: skip
     p.add_argument("action", choices=("export",), help="what to do")
     p.add_argument("--split", choices=EVAL_SPLITS, default="novel_scene", help="the split whose tasks to write")
     p.add_argument("--episodes", type=int, default=None, help="the first N tasks `embodied evaluate` draws with --seed (default: all)")

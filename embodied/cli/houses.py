@@ -96,8 +96,8 @@ def add_dataset(sub: argparse._SubParsersAction) -> None:
 
 def add_render(sub: argparse._SubParsersAction) -> None:
     p = subcommand(sub, "render", "render a labelled floor plan or a camera view of a house",
-                    "embodied render --seed 0 --out house.png", "embodied render --seed 0 --camera follow --preset quality --out robot.png",
-                    "embodied render --suite virtualhome --scene 1 --out apartment1.png")  # fmt: skip
+                   "embodied render --seed 0 --out house.png", "embodied render --seed 0 --camera follow --preset quality --out robot.png",
+                   "embodied render --suite virtualhome --scene 1 --out apartment1.png")  # fmt: skip
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="the procedural house's seed")
     p.add_argument("--suite", choices=SUITES, default=Suite.PROCEDURAL.value, help="procedural houses or VirtualHome's apartments")
     p.add_argument("--scene", type=int, default=None, help="--suite virtualhome: the apartment, 1 to 7")
@@ -112,7 +112,7 @@ def add_render(sub: argparse._SubParsersAction) -> None:
 
 def add_virtualhome(sub: argparse._SubParsersAction) -> None:
     p = subcommand(sub, "virtualhome", "import VirtualHome's apartments into physics and ground its programs as tasks",
-                    "embodied virtualhome import --json runs/virtualhome_import.json")  # fmt: skip
+                   "embodied virtualhome import --json runs/virtualhome_import.json")  # fmt: skip
     p.add_argument("action", choices=("import",), help="what to do")
     p.add_argument("--data", default=None, help=DATA_HELP)
     p.add_argument("--json", default=None, help="write the import report here")

@@ -168,12 +168,12 @@ def _trained(out: Path, keys: tuple[str, ...]) -> Path:
 
 def add_train(sub: argparse._SubParsersAction) -> None:
     p = subcommand(sub, "train", "train the language-model planner: supervised first, then the equilibrium rounds (planner)",
-                    "embodied train supervised --out runs/train/supervised",
-                    "embodied train planner --init runs/train/supervised --out runs/train/equilibrium",
-                    "embodied train all",
-                    "embodied train supervised --model my-hf-model --lora-r 8 --max-examples 2000 --out runs/train/lora",
-                    "embodied train planner --model my-hf-model --init runs/train/lora --rounds 2 --tasks-per-round 64",
-                    "embodied train world-model --model my-hf-model --lora-r 8 --max-examples 4000")  # fmt: skip
+                   "embodied train supervised --out runs/train/supervised",
+                   "embodied train planner --init runs/train/supervised --out runs/train/equilibrium",
+                   "embodied train all",
+                   "embodied train supervised --model my-hf-model --lora-r 8 --max-examples 2000 --out runs/train/lora",
+                   "embodied train planner --model my-hf-model --init runs/train/lora --rounds 2 --tasks-per-round 64",
+                   "embodied train world-model --model my-hf-model --lora-r 8 --max-examples 4000")  # fmt: skip
     p.add_argument(
         "stage",
         choices=("supervised", "planner", "world-model", "all"),
