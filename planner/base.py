@@ -49,13 +49,14 @@ class PlannerInput:
 class PlanTrace:
     """How an iterative planner reached its plan: every draft of its inner loop, first to last."""
 
-    drafts: tuple[tuple[str, ...], ...]  # each inner iterate's plan lines; the last is what `plan` returned
+    drafts: tuple[tuple[str, ...], ...]  # each inner iterate's plan lines; the last is what `plan` returned (unless `kept_first`)
     converged: bool  # the last draft repeated the one before it (a fixed point), not the iteration cap
     forward_passes: int  # model forward passes over all drafts (prefill and decoding steps)
     generated_tokens: int  # tokens decoded over all drafts
     restarts: int = 0  # solves begun again from a sampled draft because the last repeated a plan already tried
     cycle: int = 0  # the period of the cycle the last solve's drafts entered (0: none); its last draft was not decoded again
     prompt_tokens: int = 0  # tokens the model read (prompts and drafts fed, not written): API planners' usage, Tree-Planner's scoring
+    kept_first: bool = False  # no restart found a new plan, so the first solve's last draft was returned, not the last draft
 
     @property
     def inner_iterations(self) -> int:
@@ -70,7 +71,8 @@ class PlanTrace:
     def to_json(self) -> dict:
         return {"drafts": [list(d) for d in self.drafts], "converged": self.converged, "cycle": self.cycle,
                 "inner_iterations": self.inner_iterations, "forward_passes": self.forward_passes,
-                "generated_tokens": self.generated_tokens, "prompt_tokens": self.prompt_tokens, "restarts": self.restarts}  # fmt: skip
+                "generated_tokens": self.generated_tokens, "prompt_tokens": self.prompt_tokens, "restarts": self.restarts,
+                "kept_first": self.kept_first}  # fmt: skip
 
 
 class Planner(Protocol):

@@ -111,17 +111,21 @@ class LMPlanner:
     def plan(self, inp: PlannerInput) -> list[str]:
         """The planner's solution from its last plan (None: from `Null`). With `restarts`, a solution that
         repeats a plan already tried (executed, or judged by the world model), or is empty, is solved
-        again from a sampled `Null` draft, up to `restarts` times; the trace keeps every draft."""
+        again from a sampled `Null` draft, up to `restarts` times; the trace keeps every draft. When no
+        restart finds a new plan, the first solution stands if it has lines (`PlanTrace.kept_first`):
+        an empty plan would end the episode, while a plan the world model only judged can still be run."""
         ctx = self.prefix(inp)
         trace = self.solve(ctx, tuple(inp.previous_plans[-1]) if inp.previous_plans else None, sampled=False)
-        tried = {tuple(p) for p in inp.previous_plans}
+        first, tried = trace.drafts[-1], {tuple(p) for p in inp.previous_plans}
         for _ in range(self.options.restarts):
             if trace.drafts[-1] and trace.drafts[-1] not in tried:
                 break
             tried.add(trace.drafts[-1])
             trace = trace.then(self.solve(ctx, None, sampled=True))
-        self.last_trace = replace(trace, prompt_tokens=ctx.read)
-        return list(trace.drafts[-1])
+        last = trace.drafts[-1]
+        keep_first = trace.restarts > 0 and first and (not last or last in tried)
+        self.last_trace = replace(trace, prompt_tokens=ctx.read, kept_first=bool(keep_first))
+        return list(first if keep_first else last)
 
     def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
         """The plan for one context from `start` (the last plan; None: none yet); `sampled`: from a sampled `Null` draft."""

@@ -90,14 +90,17 @@ def test_a_cycling_inner_loop_stops_at_the_repeat_and_returns_the_plan_the_cap_w
 @pytest.mark.parametrize("name", ["supervised", "self-refine", "equilibrium"])
 def test_a_plan_already_tried_is_solved_again_from_a_sampled_draft_up_to_restarts(name, tokenizer, tmp_path):
     """With `restarts`, a solution that repeats a tried plan (or is empty) is solved again from a sampled `Null` draft until
-    it is new or the restarts run out; the trace keeps every draft and counts the restarts; a new plan is never re-solved."""
+    it is new or the restarts run out; the trace keeps every draft and counts the restarts; a new plan is never re-solved.
+    When the restarts find nothing new, the first solution is returned if it has lines (`kept_first`), else the last."""
     save_checkpoint(tmp_path, build_model(TINY, tokenizer, seed=0), tokenizer, {"stage": "test"})
     task = kitchen_task()
     other = PLAN[:-1]
     inp = PlannerInput(task.id, task.title, task.description, "", GRAPH, previous_plans=(other, PLAN), feedback=("a", "b"))
-    cases = ((3, (PLAN, other, PLAN[:1]), PLAN[:1], 2), (1, (PLAN, other), other, 1), (0, (PLAN,), PLAN, 0),
-             (3, (PLAN[:2],), PLAN[:2], 0), (3, ((), PLAN[:2]), PLAN[:2], 1))  # fmt: skip
-    for restarts, answers, want, restarted in cases:
+    # (restarts, what each solve returns, the plan returned, restarts made, kept_first)
+    cases = ((3, (PLAN, other, PLAN[:1]), PLAN[:1], 2, False), (1, (PLAN, other), PLAN, 1, True), (0, (PLAN,), PLAN, 0, False),
+             (3, (PLAN[:2],), PLAN[:2], 0, False), (3, ((), PLAN[:2]), PLAN[:2], 1, False), (2, (PLAN, (), other), PLAN, 2, True),
+             (1, ((), other), other, 1, False))  # fmt: skip
+    for restarts, answers, want, restarted, kept_first in cases:
         planner = make_planner(name, PlannerOptions(checkpoint=str(tmp_path), restarts=restarts))
         calls = []
 
@@ -110,7 +113,7 @@ def test_a_plan_already_tried_is_solved_again_from_a_sampled_draft_up_to_restart
         assert calls[0] == (PLAN, False) and all(c == (None, True) for c in calls[1:]) and len(calls) == restarted + 1
         trace = planner.last_trace
         assert trace.restarts == restarted and trace.drafts == answers[: restarted + 1] and trace.forward_passes == 2 * (restarted + 1)
-        assert trace.to_json()["restarts"] == restarted
+        assert trace.to_json()["restarts"] == restarted and trace.kept_first == kept_first == trace.to_json()["kept_first"]
 
 
 @pytest.mark.parametrize(("name", "from_last_plan"), [("supervised", False), ("self-refine", True)])
