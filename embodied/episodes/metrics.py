@@ -7,10 +7,11 @@
 
 What a planner costs, per episode: planner calls and seconds, world-model calls, actions executed
 (`env_interactions`), and for planners with a `PlanTrace` the model's forward passes and generated
-tokens; `mean_inner_iterations` (every draft, restarts' included) and `restarts_per_planner_call`
-are per planner call, over the calls that have a trace. `repairs`: how often a re-plan after an
-environment failure does not stop at the failing step the same way again, and
-`repairs_stopping_earlier` how many of those stop earlier at another line (`embodied.episodes.repairs`).
+tokens; `mean_inner_iterations` (every draft, restarts' included), `restarts_per_planner_call` and
+`kept_first_per_planner_call` (calls whose restarts found nothing new) are per planner call, over
+the calls that have a trace. `repairs`: how often a re-plan after an environment failure does not
+stop at the failing step the same way again, and `repairs_stopping_earlier` how many of those stop
+earlier at another line (`embodied.episodes.repairs`).
 """
 
 from __future__ import annotations
@@ -54,6 +55,8 @@ def costs(records: list[dict]) -> dict:
         "mean_inner_iterations": _mean(t["inner_iterations"] for t in traces) if traces else None,  # None: no planner traced
         "traced_planner_calls": len(traces),
         "restarts_per_planner_call": _mean(t.get("restarts", 0) for t in traces) if traces else None,  # `--restarts`
+        # calls whose restarts found no new plan, so the first solution stood (`PlanTrace.kept_first`)
+        "kept_first_per_planner_call": _mean(bool(t.get("kept_first")) for t in traces) if traces else None,
         "planner_calls_per_episode": _mean(r["planner_calls"] for r in records),
         "planner_s_per_episode": _mean(r["planner_seconds"] for r in records),
         "forward_passes_per_episode": _mean(r["forward_passes"] for r in records),

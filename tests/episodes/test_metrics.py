@@ -34,9 +34,9 @@ def test_empty_goal_is_met():
     assert goal_condition_rate((), _state()) == 1.0
 
 
-def _trace(iterations: int, passes: int, tokens: int, restarts: int = 0) -> dict:
+def _trace(iterations: int, passes: int, tokens: int, restarts: int = 0, kept_first: bool = False) -> dict:
     return {"drafts": [["[WALK] <apple> (7)"]] * iterations, "converged": True, "inner_iterations": iterations,
-            "forward_passes": passes, "generated_tokens": tokens, "restarts": restarts}  # fmt: skip
+            "forward_passes": passes, "generated_tokens": tokens, "restarts": restarts, "kept_first": kept_first}  # fmt: skip
 
 
 def _record(split, sr, gcr, ex, kinds=(), verbs=(), lax=None, traces=(), wm_calls=0, planner_s=0.5, ended="budget"):
@@ -72,11 +72,11 @@ def test_summary_costs_and_lax_exec_from_traced_records():
     recs = [
         _record("a", 1.0, 1.0, 1.0, traces=[_trace(4, 100, 30)], wm_calls=1, planner_s=1.0, ended="success"),
         _record("a", 0.0, 0.5, 0.0, kinds=["PRECONDITION", "PRECONDITION"], lax=1.0, traces=[_trace(2, 50, 10), None], wm_calls=3),
-        _record("b", 1.0, 1.0, 1.0, kinds=["UNREACHABLE", None], traces=[_trace(6, 150, 50, 2), _trace(1, 20, 5)], ended="success"),
+        _record("b", 1.0, 1.0, 1.0, kinds=["UNREACHABLE", None], traces=[_trace(6, 150, 50, 2, True), _trace(1, 20, 5)], ended="success"),
     ]
     s = summarize(recs)
     assert s["mean_inner_iterations"] == pytest.approx((4 + 2 + 6 + 1) / 4) and s["traced_planner_calls"] == 4
-    assert s["restarts_per_planner_call"] == pytest.approx(2 / 4)
+    assert s["restarts_per_planner_call"] == pytest.approx(2 / 4) and s["kept_first_per_planner_call"] == pytest.approx(1 / 4)
     assert s["forward_passes_per_episode"] == pytest.approx((100 + 50 + 170) / 3)
     assert s["generated_tokens_per_episode"] == pytest.approx((30 + 10 + 55) / 3)
     assert s["planner_s_per_episode"] == pytest.approx(2.0 / 3) and s["wm_calls_per_episode"] == pytest.approx(4 / 3)
