@@ -100,7 +100,7 @@ class EpisodeLoop:
         for rnd in range(budget + 1):
             attempt = self.ask_planner(rnd)
             if rnd > 0:
-                attempt.repair = self.judge_repair(self.executed()[-1], attempt)
+                attempt.repair = self.repair_of(self.executed()[-1], attempt)
                 if attempt.plan == self.attempts[-2].plan:  # the plan that was just executed
                     return EndReason.SAME_PLAN
             if self.cfg.feedback is Feedback.ENV_WM:
@@ -189,7 +189,7 @@ class EpisodeLoop:
         attempt.execution = execute_plan(self.backend, attempt.plan, attempt.round, steps_left, self.cfg.max_steps, self.names)
         self.steps_total += attempt.execution.executed
 
-    def judge_repair(self, failed: Attempt, replan: Attempt) -> Repair | None:
+    def repair_of(self, failed: Attempt, replan: Attempt) -> Repair | None:
         """What `replan` did with the step `failed` stopped at (None: it did not stop at a step)."""
         ex = failed.execution
         if ex is None or ex.failure is None or failed.start is None:

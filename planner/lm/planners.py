@@ -117,15 +117,18 @@ class LMPlanner:
         ctx = self.prefix(inp)
         trace = self.solve(ctx, tuple(inp.previous_plans[-1]) if inp.previous_plans else None, sampled=False)
         first, tried = trace.drafts[-1], {tuple(p) for p in inp.previous_plans}
+
+        def is_new(plan: tuple[str, ...]) -> bool:
+            return bool(plan) and plan not in tried
+
         for _ in range(self.options.restarts):
-            if trace.drafts[-1] and trace.drafts[-1] not in tried:
+            if is_new(trace.drafts[-1]):
                 break
             tried.add(trace.drafts[-1])
             trace = trace.then(self.solve(ctx, None, sampled=True))
-        last = trace.drafts[-1]
-        keep_first = trace.restarts > 0 and first and (not last or last in tried)
-        self.last_trace = replace(trace, prompt_tokens=ctx.read, kept_first=bool(keep_first))
-        return list(first if keep_first else last)
+        keep_first = trace.restarts > 0 and bool(first) and not is_new(trace.drafts[-1])
+        self.last_trace = replace(trace, prompt_tokens=ctx.read, kept_first=keep_first)
+        return list(first if keep_first else trace.drafts[-1])
 
     def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
         """The plan for one context from `start` (the last plan; None: none yet); `sampled`: from a sampled `Null` draft."""
