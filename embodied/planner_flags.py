@@ -6,12 +6,13 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
-from planner.base import DEVICES, DTYPES, FirstDraft, PlannerOptions
+from planner.base import DEVICES, DTYPES, FirstDraft, PlannerOptions, RestartFrom
 
 # flag dest -> PlannerOptions field, for every flag whose unset value (None) means "the default"
 FIELDS = {
     "checkpoint": "checkpoint", "max_iters": "max_iters", "history": "history", "restarts": "restarts",
-    "resolve_first_draft": "resolve_first_draft", "plans": "plans", "model": "model", "lora": "lora",
+    "restart_from": "restart_from", "prune_failed": "prune_failed", "resolve_first_draft": "resolve_first_draft", "plans": "plans",
+    "model": "model", "lora": "lora",
     "model_device": "device", "dtype": "dtype", "few_shot": "few_shot", "base_url": "base_url", "api_model": "api_model",
     "api_key_env": "api_key_env", "timeout": "timeout_s", "retries": "retries", "tree_samples": "tree_samples",
     "batch_size": "batch_size", "wm_bar": "wm_bar",
@@ -27,6 +28,12 @@ def add_planner_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--restarts", type=int, default=None,
                    help="language-model planners: solve again from a sampled draft when a plan repeats one already tried, "
                         "up to N times per call (default 0: the paper's protocol, a repeat ends the episode)")  # fmt: skip
+    p.add_argument("--restart-from", choices=[m.value for m in RestartFrom], default=None,
+                   help="where a restart's first draft is sampled from: null, a new plan, or last, the repeated solution "
+                        f"(planners that refine their last plan; default {d.restart_from.value})")  # fmt: skip
+    p.add_argument("--prune-failed", action="store_true", default=None,
+                   help="language-model planners: never write a plan that begins as a failed plan did, through its failing "
+                        "step (needs --replan-from reset, where that prefix fails again)")  # fmt: skip
     p.add_argument("--resolve-first-draft", choices=[m.value for m in FirstDraft], default=None,
                    help="equilibrium: the first step of a re-solve from the last equilibrium, sampled top-k 10 (the paper's) "
                         f"or greedy (default {d.resolve_first_draft.value})")  # fmt: skip

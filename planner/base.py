@@ -100,6 +100,13 @@ class FirstDraft(StrEnum):
     GREEDY = "greedy"  # the most likely tokens: feedback that leaves them unchanged gives the same plan back
 
 
+class RestartFrom(StrEnum):
+    """Where a restart (`PlannerOptions.restarts`) begins when a solution repeats a plan already tried."""
+
+    NULL = "null"  # a first draft sampled from `Null`: a new plan, the feedback read only through the prompt
+    LAST = "last"  # x_1 = f(x*, c) sampled from the repeated solution (planners that refine their last plan): a plan near it
+
+
 DEVICES = ("cpu", "cuda")
 DTYPES = ("float32", "bfloat16", "float16")
 
@@ -115,6 +122,10 @@ class PlannerOptions:
     # times per call. 0 is the paper's protocol (a repeated equilibrium ends the episode).
     restarts: int = 0
     resolve_first_draft: FirstDraft = FirstDraft.GREEDY  # a `FirstDraft` or its name
+    restart_from: RestartFrom = RestartFrom.NULL  # a `RestartFrom` or its name
+    # Language-model planners: never write a plan that begins with the lines up to and with the failing step of a plan that
+    # failed there (`planner.lm.pruning`); sound when every plan runs from the task's start (`--replan-from reset`).
+    prune_failed: bool = False
     plans: str | None = None  # the `plans` planner's file of task id -> plan lines (`embodied evaluate --plans`)
     # Any local Hugging Face causal LM instead of the committed checkpoints (`planner.lm.hf`).
     model: str | None = None  # a folder with config.json, weights and a tokenizer
@@ -135,11 +146,12 @@ class PlannerOptions:
     wm_bar: float | None = None
 
     def __post_init__(self) -> None:
-        try:
-            object.__setattr__(self, "resolve_first_draft", FirstDraft(self.resolve_first_draft))
-        except ValueError:
-            valid = ", ".join(m.value for m in FirstDraft)
-            raise ValueError(f"unknown first draft {self.resolve_first_draft!r}; valid: {valid}") from None
+        for name, kind, what in (("resolve_first_draft", FirstDraft, "first draft"), ("restart_from", RestartFrom, "restart start")):
+            try:
+                object.__setattr__(self, name, kind(getattr(self, name)))
+            except ValueError:
+                valid = ", ".join(m.value for m in kind)
+                raise ValueError(f"unknown {what} {getattr(self, name)!r}; valid: {valid}") from None
         if self.device not in DEVICES:
             raise ValueError(f"unknown device {self.device!r}; valid: {', '.join(DEVICES)}")
         if self.dtype not in DTYPES:

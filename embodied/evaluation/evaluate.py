@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from embodied.episodes.config import ReplanFrom
 from embodied.episodes.metrics import summarize
 from embodied.episodes.runner import EpisodeConfig, run_episode
 from embodied.errors import Interrupted, RunConflict, UsageError
@@ -83,6 +84,8 @@ class EvalConfig:
                              "or a checkpoint folder)")  # fmt: skip
         if self.planner_options.wm_bar is not None and not self.episode.feedback.uses_world_model:
             raise UsageError("--wm-bar is the world model's verdict bar: give it with --feedback wm or env+wm")
+        if self.planner_options.prune_failed and self.episode.replan_from is not ReplanFrom.RESET:
+            raise UsageError("--prune-failed forbids prefixes that fail again from the task's start: give --replan-from reset")
         _check_planner_options(self.planner_options)
 
 

@@ -14,7 +14,9 @@ re-solve greedy or sampled (`PlannerOptions.resolve_first_draft`). The inner loo
 earlier one ends it, on the iterate the cap would have ended on. Decoding is greedy unless
 said otherwise and, by default, constrained to well-formed lines over the scene's objects
 (`planner.lm.grammar`). With `PlannerOptions.restarts` (0 by default, the paper's protocol), any of
-them that comes back with a plan already tried solves again from a sampled `Null` draft.
+them that comes back with a plan already tried solves again, its first draft sampled from `Null`
+or, with `PlannerOptions.restart_from` `last`, from the repeated solution (x_1 = f(x*, c), as the
+paper's outer round does; a planner that drafts from `Null` only, `supervised`, ignores it).
 
 The checkpoint is `PlannerOptions.checkpoint`, or the committed default under
 `assets/checkpoints/`; with `PlannerOptions.model`, any local Hugging Face causal LM instead
@@ -33,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from embodied.paths import ASSETS_DIR
-from planner.base import FirstDraft, PlannerInput, PlannerOptions, PlanTrace
+from planner.base import FirstDraft, PlannerInput, PlannerOptions, PlanTrace, RestartFrom
 from planner.lm.decoding import PrefixCache, decode
 from planner.lm.fixed_point import fixed_points
 from planner.lm.grammar import PlanGrammar
@@ -41,6 +43,7 @@ from planner.lm.id_schemes import IdMap, IdScheme, classes_of, model_ids, scheme
 from planner.lm.line_grammar import LineGrammar
 from planner.lm.model import checkpoint_hash, load_checkpoint, set_threads
 from planner.lm.prompt_frame import PlainFrame, chat_frame, few_shot_text, framed_prefix
+from planner.lm.pruning import PrunedGrammar, failed_prefix_bans
 from planner.lm.text import draft_text, prompt_parts
 
 CHECKPOINTS = ASSETS_DIR / "checkpoints"
@@ -56,7 +59,7 @@ class Context:
 
     cache: PrefixCache
     header: list[int]
-    grammar: PlanGrammar | LineGrammar | None
+    grammar: PlanGrammar | LineGrammar | PrunedGrammar | None
     ids: IdMap | None
     suffix: list[int] = field(default_factory=list)  # after the draft: a chat template's end of turn and assistant header
     read: int = 0  # tokens the model has read in this round: the prefix, then every continuation fed (`PlanTrace.prompt_tokens`)
@@ -105,13 +108,21 @@ class LMPlanner:
         head, header = prompt_parts(title, description, graph, feedback, self.options.history)
         cache = PrefixCache(self.model, self.tok.prefix_ids(framed_prefix(self.frame, head, self.few_shot)), self.options.device)
         grammar = self.grammar(graph) if self.options.constrained else None
+        if self.options.prune_failed:
+            grammar = self.pruned(grammar, inp, ids)
         suffix = self.tok.encode(self.frame.after) if self.frame.after else []
         return Context(cache, self.tok.encode(header), grammar, ids, suffix, cache.length)
+
+    def pruned(self, grammar: PlanGrammar | LineGrammar | None, inp: PlannerInput, ids: IdMap | None) -> PrunedGrammar:
+        """`grammar` less every plan prefix that already failed (`PlannerOptions.prune_failed`), in the model's ids."""
+        plans = [ids.lines(p) if ids else p for p in inp.previous_plans]
+        vocab = self.model.get_output_embeddings().weight.shape[0]
+        return PrunedGrammar(grammar, failed_prefix_bans(grammar, vocab, self.tok.encode, plans, inp.failed_steps), vocab)
 
     def plan(self, inp: PlannerInput) -> list[str]:
         """The planner's solution from its last plan (None: from `Null`). With `restarts`, a solution that
         repeats a plan already tried (executed, or judged by the world model), or is empty, is solved
-        again from a sampled `Null` draft, up to `restarts` times; the trace keeps every draft. When no
+        again from a sampled draft (`restart_from`), up to `restarts` times; the trace keeps every draft. When no
         restart finds a new plan, the first solution stands if it has lines (`PlanTrace.kept_first`):
         an empty plan would end the episode, while a plan the world model only judged can still be run."""
         ctx = self.prefix(inp)
@@ -125,13 +136,15 @@ class LMPlanner:
             if is_new(trace.drafts[-1]):
                 break
             tried.add(trace.drafts[-1])
-            trace = trace.then(self.solve(ctx, None, sampled=True))
+            start = (trace.drafts[-1] or None) if self.options.restart_from is RestartFrom.LAST else None
+            trace = trace.then(self.solve(ctx, start, sampled=True))
         keep_first = trace.restarts > 0 and bool(first) and not is_new(trace.drafts[-1])
         self.last_trace = replace(trace, prompt_tokens=ctx.read, kept_first=keep_first)
         return list(first if keep_first else trace.drafts[-1])
 
     def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
-        """The plan for one context from `start` (the last plan; None: none yet); `sampled`: from a sampled `Null` draft."""
+        """The plan for one context from `start` (the last plan; None: none yet, `Null`); `sampled`: the
+        first draft after `start` drawn top-k, a restart's."""
         raise NotImplementedError
 
     def sampling(self, sampled: bool) -> tuple[int | None, np.random.Generator | None]:
@@ -174,7 +187,7 @@ class SupervisedPlanner(LMPlanner):
     refines_last_plan = False  # self-refine drafts from its own last plan instead
 
     def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
-        previous = start if self.refines_last_plan and not sampled else None
+        previous = start if self.refines_last_plan else None
         lines, passes, written = self.draft(ctx, previous, *self.sampling(sampled))
         return PlanTrace((lines,), False, passes + 1, written)
 
@@ -194,8 +207,9 @@ class EquilibriumPlanner(LMPlanner):
     default_checkpoint = "planner-equilibrium"
 
     def solve(self, ctx: Context, start: tuple[str, ...] | None, sampled: bool) -> PlanTrace:
-        """The fixed point from `start`, or (None) from a first draft x_0 = f(Null, c), sampled as the paper does."""
-        costs, draft = [1, 0], None if sampled else start  # forward passes (the prefix's one), tokens written
+        """The fixed point from `start`, or (None) from a first draft x_0 = f(Null, c), sampled as the paper does;
+        from `start`, the first step x_1 = f(x*, c) is sampled when `sampled` (a restart) or `resolve_first_draft` says so."""
+        costs, draft = [1, 0], start  # forward passes (the prefix's one), tokens written
 
         def step(rows: list[int], drafts: list[tuple[str, ...] | None], top_k: int | None = None, rng=None) -> list[tuple[str, ...]]:
             lines, passes, written = self.draft(ctx, drafts[0], top_k, rng)
@@ -204,7 +218,7 @@ class EquilibriumPlanner(LMPlanner):
 
         if draft is None:
             draft = step([0], [None], *self.sampling(True))[0]
-        elif self.options.resolve_first_draft is FirstDraft.SAMPLED:  # the outer round's first step, x_1 = f(x*, c)
+        elif sampled or self.options.resolve_first_draft is FirstDraft.SAMPLED:  # the outer round's first step, x_1 = f(x*, c)
             draft = step([0], [draft], *self.sampling(True))[0]
         loop = fixed_points(step, [draft], self.options.max_iters - 1)[0]
         return PlanTrace(loop.drafts, loop.converged, costs[0], costs[1], cycle=loop.period if loop.period > 1 else 0)

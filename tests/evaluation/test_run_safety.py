@@ -131,6 +131,8 @@ def test_a_record_of_a_task_whose_content_changed_is_run_again(dataset, tmp_path
         (["--replan-from", "sideways"], "invalid choice"),
         (["--max-iters", "0"], "max_iters must be 1 or more"),
         (["--history", "-1"], "history must be 0 or more"),
+        (["--prune-failed", "--feedback", "env", "--max-corrections", "2"], "--prune-failed forbids prefixes that fail again"),
+        (["--restart-from", "best"], "invalid choice"),
         (["--checkpoint", "/no/such/folder"], "is not a folder"),
     ],
 )

@@ -3,7 +3,7 @@ inner loop, cycles and restarts."""
 
 import pytest
 
-from planner.base import PlannerInput, PlannerOptions, PlanTrace
+from planner.base import PlannerInput, PlannerOptions, PlanTrace, RestartFrom
 from planner.lm.id_schemes import IdScheme
 from planner.lm.model import build_model, checkpoint_hash, save_checkpoint
 from planner.registry import make_planner
@@ -125,7 +125,9 @@ def test_self_refine_drafts_from_its_last_plan_and_supervised_from_null(name, fr
     ctx = planner.prefix(PlannerInput("t", "Put the apple away", "d", "", GRAPH))
     trace = planner.solve(ctx, PLAN, sampled=False)
     planner.solve(ctx, PLAN, sampled=True)
-    assert seen == [(PLAN if from_last_plan else None, None), (None, 10)]  # a sampled draft always starts from Null
+    planner.solve(ctx, None, sampled=True)
+    start = PLAN if from_last_plan else None
+    assert seen == [(start, None), (start, 10), (None, 10)]  # a restart's draft is sampled, from Null when told or when drafting from Null
     assert trace.drafts == (PLAN[:1],) and trace.forward_passes == 4 and not trace.converged
 
 
@@ -146,3 +148,19 @@ def test_a_re_solve_from_the_last_equilibrium_samples_its_first_step_only_when_t
 def test_an_unknown_first_draft_mode_is_refused_with_the_valid_ones():
     with pytest.raises(ValueError, match="valid: sampled, greedy"):
         PlannerOptions(resolve_first_draft="random")
+    with pytest.raises(ValueError, match="unknown restart start 'best'; valid: null, last"):
+        PlannerOptions(restart_from="best")
+
+
+@pytest.mark.parametrize("restart_from", list(RestartFrom))
+def test_a_restart_starts_from_null_or_from_the_repeated_solution_as_told(restart_from, tokenizer, tmp_path):
+    """`restart_from`: each restart solves from `Null` or from the solution that repeated a tried plan (an empty one: `Null`)."""
+    save_checkpoint(tmp_path, build_model(TINY, tokenizer, seed=0), tokenizer, {"stage": "test"})
+    planner = make_planner("equilibrium", PlannerOptions(checkpoint=str(tmp_path), restarts=3, restart_from=restart_from))
+    answers, calls = (PLAN, (), PLAN[:1]), []
+    planner.solve = lambda ctx, start, sampled: calls.append((start, sampled)) or PlanTrace((answers[len(calls) - 1],), True, 2, 5)
+    task = kitchen_task()
+    inp = PlannerInput(task.id, task.title, task.description, "", GRAPH, previous_plans=(PLAN,), feedback=("a",))
+    assert planner.plan(inp) == list(PLAN[:1])
+    last = restart_from is RestartFrom.LAST
+    assert calls == [(PLAN, False), (PLAN if last else None, True), (None, True)]

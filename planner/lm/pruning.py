@@ -1,0 +1,89 @@
+"""Known failures as a logits processor: a plan may not begin with a prefix that has already failed.
+
+With `--replan-from reset` every plan runs from the task's start, and the symbolic executor is
+deterministic, so a plan whose first k + 1 lines are those of a tried plan that failed at step k
+fails there again, the same way. `PrunedGrammar` wraps a grammar (`PlanGrammar`, `LineGrammar`,
+or none) and forbids, at the one point where a plan would complete such a prefix, the token that
+completes it: the last token of the failing line the grammar leaves a choice about (a forced `)`
+or newline cannot be forbidden without leaving nothing to write). Every other plan stays allowed,
+the failing line too, after other lines or at another step. Like the grammar, this is decoding
+only: the model's weights and prompt are unchanged, and what it writes instead is its own choice.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import torch
+
+
+@dataclass(frozen=True)
+class Ban:
+    """`token` may not follow `prefix` (token ids from the plan's first token)."""
+
+    prefix: tuple[int, ...]
+    token: int
+
+
+@dataclass(frozen=True)
+class PrunedState:
+    inner: object  # the wrapped grammar's state (None: unconstrained)
+    written: tuple[int, ...]  # every token of the plan so far
+
+
+class PrunedGrammar:
+    """A grammar (None: any token) less the `bans`; the `start` / `allowed` / `advance` of `PlanGrammar`."""
+
+    def __init__(self, grammar, bans: Sequence[Ban], vocab_size: int):
+        self.grammar, self.vocab_size = grammar, vocab_size
+        self.banned: dict[tuple[int, ...], set[int]] = defaultdict(set)
+        for ban in bans:
+            self.banned[ban.prefix].add(ban.token)
+
+    def start(self) -> PrunedState:
+        return PrunedState(self.grammar.start() if self.grammar is not None else None, ())
+
+    def allowed(self, state: PrunedState) -> torch.Tensor:
+        mask = self.grammar.allowed(state.inner) if self.grammar is not None else torch.ones(self.vocab_size, dtype=torch.bool)
+        banned = self.banned.get(state.written)
+        if banned:
+            mask = mask.clone()
+            mask[list(banned)] = False
+        return mask
+
+    def advance(self, state: PrunedState, token: int) -> PrunedState:
+        inner = self.grammar.advance(state.inner, token) if self.grammar is not None else None
+        return PrunedState(inner, (*state.written, token))
+
+
+def plan_tokens(encode: Callable[[str], list[int]], lines: Sequence[str]) -> list[int]:
+    """The tokens of `lines` as the model writes them, each line ended by a newline."""
+    return encode("".join(f"{line}\n" for line in lines)) if lines else []
+
+
+def failed_prefix_ban(grammar, vocab_size: int, encode: Callable[[str], list[int]], plan: Sequence[str], step: int) -> Ban | None:
+    """The ban that keeps a plan from repeating `plan`'s first `step` + 1 lines (it failed at `step`);
+    None where the grammar would not let the model write them (another scene, another tokenization)
+    or leaves no choice in the failing line."""
+    before, through = plan_tokens(encode, plan[:step]), plan_tokens(encode, plan[: step + 1])
+    if through[: len(before)] != before or len(through) == len(before):
+        return None
+    state, choice = (grammar.start() if grammar is not None else None), None
+    for i, token in enumerate(through):
+        allowed = grammar.allowed(state) if grammar is not None else torch.ones(vocab_size, dtype=torch.bool)
+        if not bool(allowed[token]):
+            return None
+        if i >= len(before) and int(allowed.sum()) > 1:
+            choice = i
+        state = grammar.advance(state, token) if grammar is not None else None
+    return Ban(tuple(through[:choice]), through[choice]) if choice is not None else None
+
+
+def failed_prefix_bans(grammar, vocab_size: int, encode: Callable[[str], list[int]], plans: Sequence[Sequence[str]],
+                       failed_steps: Sequence[int | None]) -> list[Ban]:  # fmt: skip
+    """One ban for each plan that failed at a step (`failed_steps[i]`, None: it did not, or only a world model said so)."""
+    bans = (failed_prefix_ban(grammar, vocab_size, encode, plan, step)
+            for plan, step in zip(plans, failed_steps, strict=False) if step is not None and 0 <= step < len(plan))  # fmt: skip
+    return [b for b in bans if b is not None]
