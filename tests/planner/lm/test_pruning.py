@@ -34,9 +34,8 @@ def test_the_failing_line_is_forbidden_only_after_the_lines_before_it(tokenizer)
     pruned = PrunedGrammar(grammar, [ban], tokenizer.vocab_size)
     for i, (mask, inner) in enumerate(zip(_allowed_along(pruned, tokens), _allowed_along(grammar, tokens), strict=True)):
         assert bool(mask[tokens[i]]) == (i != at) and int((inner & ~mask).sum()) == (i == at)
-    other = ("[WALK] <cup> (13)", PLAN[1])
-    assert all(bool(m[t]) for m, t in zip(_allowed_along(pruned, plan_tokens(tokenizer.encode, other)), plan_tokens(tokenizer.encode, other),
-                                         strict=True))  # fmt: skip
+    other = plan_tokens(tokenizer.encode, ("[WALK] <cup> (13)", PLAN[1]))
+    assert all(bool(m[t]) for m, t in zip(_allowed_along(pruned, other), other, strict=True))
 
 
 def test_without_a_grammar_the_failing_lines_newline_is_banned(tokenizer):
