@@ -117,7 +117,7 @@ class LMPlanner:
         """`grammar` less every plan prefix that already failed (`PlannerOptions.prune_failed`), in the model's ids."""
         plans = [ids.lines(p) if ids else p for p in inp.previous_plans]
         vocab = self.model.get_output_embeddings().weight.shape[0]
-        return PrunedGrammar(grammar, failed_prefix_bans(grammar, vocab, self.tok.encode, plans, inp.failed_steps), vocab)
+        return PrunedGrammar(grammar, failed_prefix_bans(grammar, self.tok.encode, plans, inp.failed_steps), vocab)
 
     def plan(self, inp: PlannerInput) -> list[str]:
         """The planner's solution from its last plan (None: from `Null`). With `restarts`, a solution that

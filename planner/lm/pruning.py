@@ -3,11 +3,13 @@
 With `--replan-from reset` every plan runs from the task's start, and the symbolic executor is
 deterministic, so a plan whose first k + 1 lines are those of a tried plan that failed at step k
 fails there again, the same way. `PrunedGrammar` wraps a grammar (`PlanGrammar`, `LineGrammar`,
-or none) and forbids, at the one point where a plan would complete such a prefix, the token that
-completes it: the last token of the failing line the grammar leaves a choice about (a forced `)`
-or newline cannot be forbidden without leaving nothing to write). Every other plan stays allowed,
-the failing line too, after other lines or at another step. Like the grammar, this is decoding
-only: the model's weights and prompt are unchanged, and what it writes instead is its own choice.
+or none) and forbids the token that would complete such a prefix (the failing line's newline). A
+prefix after which nothing is left to write is dead, and the token that led to it is forbidden in
+turn: so a ban passes back over forced tokens (`)`, the only id of a class) to the last choice the
+model made, and when every id of a class has failed at one step, that class is forbidden there.
+Every other plan stays allowed, the failing line too, after other lines or at another step. Like
+the grammar, this is decoding only: the model's weights and prompt are unchanged, and what it
+writes instead is its own choice.
 """
 
 from __future__ import annotations
@@ -39,8 +41,21 @@ class PrunedGrammar:
     def __init__(self, grammar, bans: Sequence[Ban], vocab_size: int):
         self.grammar, self.vocab_size = grammar, vocab_size
         self.banned: dict[tuple[int, ...], set[int]] = defaultdict(set)
-        for ban in bans:
+        pending = list(bans)
+        while pending:
+            ban = pending.pop()
+            if ban.token in self.banned[ban.prefix]:
+                continue
             self.banned[ban.prefix].add(ban.token)
+            if ban.prefix and not bool(self.allowed(self.replay(ban.prefix)).any()):  # a dead prefix: ban the token that led to it
+                pending.append(Ban(ban.prefix[:-1], ban.prefix[-1]))
+
+    def replay(self, tokens: Sequence[int]) -> PrunedState:
+        """The state after writing `tokens` from the start."""
+        state = self.start()
+        for t in tokens:
+            state = self.advance(state, t)
+        return state
 
     def start(self) -> PrunedState:
         return PrunedState(self.grammar.start() if self.grammar is not None else None, ())
@@ -63,27 +78,25 @@ def plan_tokens(encode: Callable[[str], list[int]], lines: Sequence[str]) -> lis
     return encode("".join(f"{line}\n" for line in lines)) if lines else []
 
 
-def failed_prefix_ban(grammar, vocab_size: int, encode: Callable[[str], list[int]], plan: Sequence[str], step: int) -> Ban | None:
-    """The ban that keeps a plan from repeating `plan`'s first `step` + 1 lines (it failed at `step`);
-    None where the grammar would not let the model write them (another scene, another tokenization)
-    or leaves no choice in the failing line."""
+def failed_prefix_ban(grammar, encode: Callable[[str], list[int]], plan: Sequence[str], step: int) -> Ban | None:
+    """The ban that keeps a plan from repeating `plan`'s first `step` + 1 lines (it failed at `step`):
+    the failing line's last token after everything before it. None where the grammar would not let
+    the model write those lines (another scene, another tokenization)."""
     before, through = plan_tokens(encode, plan[:step]), plan_tokens(encode, plan[: step + 1])
     if through[: len(before)] != before or len(through) == len(before):
         return None
-    state, choice = (grammar.start() if grammar is not None else None), None
-    for i, token in enumerate(through):
-        allowed = grammar.allowed(state) if grammar is not None else torch.ones(vocab_size, dtype=torch.bool)
-        if not bool(allowed[token]):
-            return None
-        if i >= len(before) and int(allowed.sum()) > 1:
-            choice = i
-        state = grammar.advance(state, token) if grammar is not None else None
-    return Ban(tuple(through[:choice]), through[choice]) if choice is not None else None
+    state = grammar.start() if grammar is not None else None
+    for token in through:
+        if grammar is not None:
+            if not bool(grammar.allowed(state)[token]):
+                return None
+            state = grammar.advance(state, token)
+    return Ban(tuple(through[:-1]), through[-1])
 
 
-def failed_prefix_bans(grammar, vocab_size: int, encode: Callable[[str], list[int]], plans: Sequence[Sequence[str]],
+def failed_prefix_bans(grammar, encode: Callable[[str], list[int]], plans: Sequence[Sequence[str]],
                        failed_steps: Sequence[int | None]) -> list[Ban]:  # fmt: skip
     """One ban for each plan that failed at a step (`failed_steps[i]`, None: it did not, or only a world model said so)."""
-    bans = (failed_prefix_ban(grammar, vocab_size, encode, plan, step)
+    bans = (failed_prefix_ban(grammar, encode, plan, step)
             for plan, step in zip(plans, failed_steps, strict=False) if step is not None and 0 <= step < len(plan))  # fmt: skip
     return [b for b in bans if b is not None]

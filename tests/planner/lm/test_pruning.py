@@ -21,26 +21,47 @@ def _allowed_along(grammar, tokens: list[int]) -> list[torch.Tensor]:
     return masks
 
 
-def test_the_failing_line_is_forbidden_only_after_the_lines_before_it(tokenizer):
-    """PLAN failed at step 1 (`[GRAB] <apple> (14)`): after its first line the grammar no longer lets the
-    model finish that line (the kitchen has one apple, so its id is forced and the class is what is
-    banned); every other token of PLAN stays allowed, and the same line after another first line too."""
-    grammar = PlanGrammar(tokenizer, GRAPH)
-    ban = failed_prefix_ban(grammar, tokenizer.vocab_size, tokenizer.encode, PLAN, 1)
+def _pruned(tokenizer, graph, failures) -> tuple[PlanGrammar, PrunedGrammar]:
+    grammar = PlanGrammar(tokenizer, graph)
+    bans = failed_prefix_bans(grammar, tokenizer.encode, [plan for plan, _ in failures], [step for _, step in failures])
+    return grammar, PrunedGrammar(grammar, bans, tokenizer.vocab_size)
+
+
+def test_the_ban_passes_back_over_forced_tokens_to_the_last_choice_after_the_lines_before_it(tokenizer):
+    """PLAN failed at step 1 (`[GRAB] <apple> (14)`). The kitchen has one apple, so its id, `)` and the
+    newline are forced and the class is the last choice: after PLAN's first line and `[grab] <`, apple is
+    forbidden and nothing else is; every token before it stays allowed, and the same line after another first line too."""
+    grammar, pruned = _pruned(tokenizer, GRAPH, [(PLAN, 1)])
     tokens = plan_tokens(tokenizer.encode, PLAN)
-    assert ban is not None and tokenizer.tokens(PLAN[1])[:4] == ["[grab]", "<", "apple", ">"]
     at = len(plan_tokens(tokenizer.encode, PLAN[:1])) + 2  # `[grab]`, `<`, then the class
-    assert ban.prefix == tuple(tokens[:at]) and ban.token == tokens[at]
-    pruned = PrunedGrammar(grammar, [ban], tokenizer.vocab_size)
-    for i, (mask, inner) in enumerate(zip(_allowed_along(pruned, tokens), _allowed_along(grammar, tokens), strict=True)):
+    assert tokenizer.tokens(PLAN[1])[:4] == ["[grab]", "<", "apple", ">"]
+    for i, (mask, inner) in enumerate(
+        zip(_allowed_along(pruned, tokens[: at + 1]), _allowed_along(grammar, tokens[: at + 1]), strict=True)
+    ):
         assert bool(mask[tokens[i]]) == (i != at) and int((inner & ~mask).sum()) == (i == at)
     other = plan_tokens(tokenizer.encode, ("[WALK] <cup> (13)", PLAN[1]))
     assert all(bool(m[t]) for m, t in zip(_allowed_along(pruned, other), other, strict=True))
 
 
+def test_a_class_whose_every_id_failed_at_a_step_is_forbidden_there(tokenizer):
+    """With a second apple (18), GRAB of apple 14 failing at step 1 forbids id 14 there, and 18 is left;
+    once 18 has failed there too, the class itself is forbidden at that step."""
+    node = next(n for n in GRAPH["nodes"] if n["id"] == 14)
+    graph = {**GRAPH, "nodes": [*GRAPH["nodes"], {**node, "id": 18}]}
+    first = ("[WALK] <apple> (14)", "[GRAB] <apple> (14)")
+    second = ("[WALK] <apple> (14)", "[GRAB] <apple> (18)")
+    at_class = len(plan_tokens(tokenizer.encode, first[:1])) + 2
+    fourteen, eighteen = tokenizer.id_of("14"), tokenizer.id_of("18")
+    _, pruned = _pruned(tokenizer, graph, [(first, 1)])
+    at_id = _allowed_along(pruned, plan_tokens(tokenizer.encode, first))[at_class + 3]  # after `apple`, `>`, `(`
+    assert not bool(at_id[fourteen]) and bool(at_id[eighteen])
+    _, pruned = _pruned(tokenizer, graph, [(first, 1), (second, 1)])
+    assert not bool(_allowed_along(pruned, plan_tokens(tokenizer.encode, first))[at_class][tokenizer.id_of("apple")])
+
+
 def test_without_a_grammar_the_failing_lines_newline_is_banned(tokenizer):
     vocab = tokenizer.vocab_size
-    ban = failed_prefix_ban(None, vocab, tokenizer.encode, PLAN, 2)
+    ban = failed_prefix_ban(None, tokenizer.encode, PLAN, 2)
     through = plan_tokens(tokenizer.encode, PLAN[:3])
     assert ban.prefix == tuple(through[:-1]) and ban.token == through[-1] == tokenizer.newline_id
     pruned = PrunedGrammar(None, [ban], vocab)
@@ -50,9 +71,9 @@ def test_without_a_grammar_the_failing_lines_newline_is_banned(tokenizer):
 def test_a_plan_the_grammar_cannot_write_or_a_step_that_did_not_fail_gives_no_ban(tokenizer):
     grammar = PlanGrammar(tokenizer, GRAPH)
     elsewhere = ("[WALK] <apple> (99)", PLAN[1])  # no object 99 in this scene
-    assert failed_prefix_ban(grammar, tokenizer.vocab_size, tokenizer.encode, elsewhere, 1) is None
-    bans = failed_prefix_bans(grammar, tokenizer.vocab_size, tokenizer.encode, [PLAN, PLAN, PLAN, elsewhere], [None, 7, 3, 1])
-    assert bans == [failed_prefix_ban(grammar, tokenizer.vocab_size, tokenizer.encode, PLAN, 3)]
+    assert failed_prefix_ban(grammar, tokenizer.encode, elsewhere, 1) is None
+    bans = failed_prefix_bans(grammar, tokenizer.encode, [PLAN, PLAN, PLAN, elsewhere], [None, 7, 3, 1])
+    assert bans == [failed_prefix_ban(grammar, tokenizer.encode, PLAN, 3)]
 
 
 def test_a_pruning_planner_never_writes_the_failed_prefix_it_would_write_without(tokenizer, tmp_path):
