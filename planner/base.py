@@ -35,7 +35,6 @@ class PlannerInput:
     previous_plans: tuple[tuple[str, ...], ...] = ()  # the plans already tried, oldest first
     privileged: dict = field(default_factory=dict)  # goal and expert plan: only for planners with `reads_privileged`
     failed_steps: tuple[int | None, ...] = ()  # per earlier plan, its failing step's index (None: none, or a world model's)
-    executed: tuple[bool, ...] = ()  # per earlier plan, whether the environment ran it (False: a world model's prediction)
 
     def prompt(self) -> str:
         """The whole input as one text, for language-model planners."""
@@ -125,8 +124,7 @@ class PlannerOptions:
     resolve_first_draft: FirstDraft = FirstDraft.GREEDY  # a `FirstDraft` or its name
     restart_from: RestartFrom = RestartFrom.NULL  # a `RestartFrom` or its name
     # Language-model planners: never write a plan that begins with the lines up to and with the failing step of a plan that
-    # failed there, nor again a whole plan that ran short of the goal (`planner.lm.pruning`); sound when every plan runs
-    # from the task's start (`--replan-from reset`).
+    # failed there (`planner.lm.pruning`); sound when every plan runs from the task's start (`--replan-from reset`).
     prune_failed: bool = False
     plans: str | None = None  # the `plans` planner's file of task id -> plan lines (`embodied evaluate --plans`)
     # Any local Hugging Face causal LM instead of the committed checkpoints (`planner.lm.hf`).

@@ -3,8 +3,8 @@
 Every planner call is an `Attempt` (a record in the episode's `rounds`); `round` numbers the
 environment round it belongs to, so with `wm` and `env+wm` several attempts share a round and only
 one of them is executed. What the planner is shown is `history`: `Shown` plans with their feedback
-sentences (the failing step's index, and whether the environment ran them), oldest first, which
-`PlannerInput.previous_plans`, `.feedback`, `.failed_steps` and `.executed` carry side by side. A world
+sentences (and the failing step's index), oldest first, which `PlannerInput.previous_plans`,
+`.feedback` and `.failed_steps` carry side by side. A world
 model's sentence in `env+wm` is added for one call only and never enters `history`.
 
 A planner that returns the plan of its previous call again ends the loop: if that plan was
@@ -74,7 +74,6 @@ class Shown:
     plan: tuple[str, ...]
     sentence: str
     failed_step: int | None = None
-    executed: bool = False  # the sentence is the executor's, not a world model's prediction
 
 
 class EpisodeLoop:
@@ -114,7 +113,7 @@ class EpisodeLoop:
                 break
             attempt.feedback_source = FeedbackSource.ENV
             failed = attempt.execution.failure
-            self.history.append(Shown(tuple(attempt.plan), self.env_sentence(attempt.execution), failed.index if failed else None, True))
+            self.history.append(Shown(tuple(attempt.plan), self.env_sentence(attempt.execution), failed.index if failed else None))
         return EndReason.BUDGET
 
     def _check_once(self, attempt: Attempt) -> Attempt:
@@ -158,7 +157,7 @@ class EpisodeLoop:
         return PlannerInput(self.task.id, self.task.title, self.task.description, state.describe(), state.to_graph(),
                             tuple(s.sentence for s in shown), tuple(s.plan for s in shown),
                             self.privileged if getattr(reader, "reads_privileged", False) else {},
-                            tuple(s.failed_step for s in shown), tuple(s.executed for s in shown))  # fmt: skip
+                            tuple(s.failed_step for s in shown))  # fmt: skip
 
     def ask_planner(self, rnd: int, extra: list[Shown] | None = None) -> Attempt:
         inp = self._input(self.planner, self.history + (extra or []))

@@ -114,13 +114,10 @@ class LMPlanner:
         return Context(cache, self.tok.encode(header), grammar, ids, suffix, cache.length)
 
     def pruned(self, grammar: PlanGrammar | LineGrammar | None, inp: PlannerInput, ids: IdMap | None) -> PrunedGrammar:
-        """`grammar` less every plan prefix that already failed (`PlannerOptions.prune_failed`), in the model's ids: an
-        executed plan through its failing step, or through its `END` where it ran to its end short of the goal."""
+        """`grammar` less every plan prefix that already failed (`PlannerOptions.prune_failed`), in the model's ids."""
         plans = [ids.lines(p) if ids else p for p in inp.previous_plans]
-        ran = inp.executed + (False,) * (len(plans) - len(inp.executed))
-        failed_at = [len(p) if step is None and ran_it else step for p, step, ran_it in zip(plans, inp.failed_steps, ran, strict=False)]
         vocab = self.model.get_output_embeddings().weight.shape[0]
-        return PrunedGrammar(grammar, failed_prefix_bans(grammar, self.tok.encode, plans, failed_at), vocab)
+        return PrunedGrammar(grammar, failed_prefix_bans(grammar, self.tok.encode, plans, inp.failed_steps), vocab)
 
     def plan(self, inp: PlannerInput) -> list[str]:
         """The planner's solution from its last plan (None: from `Null`). With `restarts`, a solution that

@@ -3,8 +3,7 @@
 With `--replan-from reset` every plan runs from the task's start, and the symbolic executor is
 deterministic, so a plan whose first k + 1 lines are those of a tried plan that failed at step k
 fails there again, the same way. `PrunedGrammar` wraps a grammar (`PlanGrammar`, `LineGrammar`,
-or none) and forbids the token that would complete such a prefix (the failing line's newline); a
-plan that ran to its end short of the goal would do so again, so its `END` is forbidden after it. A
+or none) and forbids the token that would complete such a prefix (the failing line's newline). A
 prefix after which nothing is left to write is dead, and the token that led to it is forbidden in
 turn: so a ban passes back over forced tokens (`)`, the only id of a class) to the last choice the
 model made, and when every id of a class has failed at one step, that class is forbidden there.
@@ -20,8 +19,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import torch
-
-from planner.lm.text import target_text
 
 
 @dataclass(frozen=True)
@@ -76,18 +73,16 @@ class PrunedGrammar:
         return PrunedState(inner, (*state.written, token))
 
 
-def plan_tokens(encode: Callable[[str], list[int]], lines: Sequence[str], ended: bool = False) -> list[int]:
-    """The tokens of `lines` as the model writes them, each line ended by a newline (and `END`, when `ended`)."""
-    return encode(target_text(lines) if ended else "".join(f"{line}\n" for line in lines))
+def plan_tokens(encode: Callable[[str], list[int]], lines: Sequence[str]) -> list[int]:
+    """The tokens of `lines` as the model writes them, each line ended by a newline."""
+    return encode("".join(f"{line}\n" for line in lines)) if lines else []
 
 
 def failed_prefix_ban(grammar, encode: Callable[[str], list[int]], plan: Sequence[str], step: int) -> Ban | None:
-    """The ban that keeps a plan from repeating `plan` through its step `step` (it failed there;
-    `len(plan)`: it ran to its end short of the goal, so the ban is on its `END`): that step's last
-    token after everything before it. None where the grammar would not let the model write it
-    (another scene, another tokenization)."""
-    before = plan_tokens(encode, plan[:step])
-    through = plan_tokens(encode, plan, ended=True) if step == len(plan) else plan_tokens(encode, plan[: step + 1])
+    """The ban that keeps a plan from repeating `plan`'s first `step` + 1 lines (it failed at `step`):
+    the failing line's last token after everything before it. None where the grammar would not let
+    the model write those lines (another scene, another tokenization)."""
+    before, through = plan_tokens(encode, plan[:step]), plan_tokens(encode, plan[: step + 1])
     if through[: len(before)] != before or len(through) == len(before):
         return None
     state = grammar.start() if grammar is not None else None
@@ -100,9 +95,8 @@ def failed_prefix_ban(grammar, encode: Callable[[str], list[int]], plan: Sequenc
 
 
 def failed_prefix_bans(grammar, encode: Callable[[str], list[int]], plans: Sequence[Sequence[str]],
-                       failed_at: Sequence[int | None]) -> list[Ban]:  # fmt: skip
-    """One ban for each plan that failed (`failed_at[i]`: the failing step, `len(plans[i])` for its end, None: it did not
-    fail where the environment saw it, or only a world model said so)."""
+                       failed_steps: Sequence[int | None]) -> list[Ban]:  # fmt: skip
+    """One ban for each plan that failed at a step (`failed_steps[i]`, None: it did not, or only a world model said so)."""
     bans = (failed_prefix_ban(grammar, encode, plan, step)
-            for plan, step in zip(plans, failed_at, strict=False) if step is not None and 0 <= step <= len(plan))  # fmt: skip
+            for plan, step in zip(plans, failed_steps, strict=False) if step is not None and 0 <= step < len(plan))  # fmt: skip
     return [b for b in bans if b is not None]

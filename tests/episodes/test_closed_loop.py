@@ -77,8 +77,6 @@ def test_env_wm_keeps_the_prediction_for_its_round_only_and_counts_environment_r
     wm_sentence, env_sentence = r["rounds"][0]["wm_prediction"], r["rounds"][1]["failure"]
     assert planner.inputs[1].feedback == (wm_sentence,) and planner.inputs[1].previous_plans == (tuple(NOT_HELD),)
     assert planner.inputs[2].feedback == (env_sentence,) and planner.inputs[2].previous_plans == (tuple(ON_TABLE),)
-    assert (planner.inputs[1].executed, planner.inputs[1].failed_steps) == ((False,), (None,))  # a prediction: no step the executor saw
-    assert (planner.inputs[2].executed, planner.inputs[2].failed_steps) == ((True,), (2,))  # ON_TABLE's PUTIN failed in the executor
     assert [(x["round"], x["executed"], x["wm_asked"]) for x in r["rounds"]] == [(0, False, True), (0, True, False), (1, True, True)]
     assert (r["sr"], r["corrections"], r["wm_calls"], r["planner_calls"], r["ended_because"]) == (1.0, 1, 2, 3, "success")
     assert [x["feedback_source"] for x in r["rounds"]] == ["wm", "env", None]

@@ -68,16 +68,6 @@ def test_without_a_grammar_the_failing_lines_newline_is_banned(tokenizer):
     assert int(_allowed_along(pruned, through)[-1].sum()) == vocab - 1
 
 
-def test_a_plan_that_ran_short_of_the_goal_may_not_end_where_it_ended(tokenizer):
-    """Failed at `len(plan)`: the whole plan may be written again, but not its `END` after it."""
-    grammar, pruned = _pruned(tokenizer, GRAPH, [(PLAN[:3], 3)])
-    tokens = plan_tokens(tokenizer.encode, PLAN[:3], ended=True)
-    assert tokens[-1] == tokenizer.end_id and tokens[:-1] == plan_tokens(tokenizer.encode, PLAN[:3])
-    masks = _allowed_along(pruned, tokens)
-    assert all(bool(m[t]) for m, t in zip(masks[:-1], tokens[:-1], strict=True)) and not bool(masks[-1][tokenizer.end_id])
-    assert bool(_allowed_along(pruned, plan_tokens(tokenizer.encode, PLAN, ended=True))[-1][tokenizer.end_id])  # a longer plan may end
-
-
 def test_a_plan_the_grammar_cannot_write_or_a_step_that_did_not_fail_gives_no_ban(tokenizer):
     grammar = PlanGrammar(tokenizer, GRAPH)
     elsewhere = ("[WALK] <apple> (99)", PLAN[1])  # no object 99 in this scene
@@ -88,22 +78,19 @@ def test_a_plan_the_grammar_cannot_write_or_a_step_that_did_not_fail_gives_no_ba
 
 def test_a_pruning_planner_never_writes_the_failed_prefix_it_would_write_without(tokenizer, tmp_path):
     """A model trained to write PLAN writes it again; told that PLAN failed at step 1, none of its drafts
-    begins with PLAN's first two lines; told that it ran to its end short of the goal, it writes another plan;
-    a failure only the world model predicted prunes nothing."""
+    begins with PLAN's first two lines, while a failure only the world model predicted (None) prunes nothing."""
     model = build_model(TINY, tokenizer, seed=0)
     examples = [tiny_example(feedback=("failed",), draft=d) for d in (PLAN, None, PLAN[:2], PLAN[:1])]
     fit_steps(model, next(Batcher(examples, tokenizer, 4, relabel_p=0.0, history=3, seed=0).epoch()), steps=200)
     save_checkpoint(tmp_path, model.eval(), tokenizer, {"stage": "test"})
     task = kitchen_task()
 
-    def plan(prune: bool, failed: int | None, executed: bool = True) -> tuple[list[str], tuple]:
+    def plan(prune: bool, failed: int | None) -> tuple[list[str], tuple]:
         planner = make_planner("equilibrium", PlannerOptions(checkpoint=str(tmp_path), prune_failed=prune, max_iters=4))
-        inp = PlannerInput(task.id, task.title, task.description, "", GRAPH, ("failed",), (PLAN,), failed_steps=(failed,),
-                           executed=(executed,))  # fmt: skip
+        inp = PlannerInput(task.id, task.title, task.description, "", GRAPH, ("failed",), (PLAN,), failed_steps=(failed,))
         return planner.plan(inp), planner.last_trace.drafts
 
-    assert plan(False, 1)[0] == list(PLAN) and plan(True, None, executed=False)[0] == list(PLAN)
-    assert plan(True, None)[0] != list(PLAN)  # it ran to its end short of the goal: not again
+    assert plan(False, 1)[0] == list(PLAN) and plan(True, None)[0] == list(PLAN)
     lines, drafts = plan(True, 1)
     assert drafts[0] == PLAN and len(drafts) > 1  # the inner loop's start, the plan that failed
     assert all(d[:2] != PLAN[:2] for d in drafts[1:]) and drafts[1][:1] == PLAN[:1]  # written up to the banned token as before
