@@ -17,6 +17,8 @@ said otherwise and, by default, constrained to well-formed lines over the scene'
 them that comes back with a plan already tried solves again, its first draft sampled from `Null`
 or, with `PlannerOptions.restart_from` `last`, from the repeated solution (x_1 = f(x*, c), as the
 paper's outer round does; a planner that drafts from `Null` only, `supervised`, ignores it).
+With `PlannerOptions.prune_failed` the grammar of every draft also forbids the prefixes of
+executed plans through the step that failed (`planner.lm.pruning`).
 
 The checkpoint is `PlannerOptions.checkpoint`, or the committed default under
 `assets/checkpoints/`; with `PlannerOptions.model`, any local Hugging Face causal LM instead
