@@ -81,6 +81,11 @@ class PlanGrammar:
     def start(self) -> LineState:
         return LineState()
 
+    def spell(self, lines: Sequence[str]) -> list[int]:
+        """The tokens of `lines` as the model writes them, each line ended by a newline (the domain
+        tokenizer spells a line as its text)."""
+        return self.tok.encode("".join(f"{line}\n" for line in lines)) if lines else []
+
     def allowed(self, state: LineState) -> torch.Tensor:
         return self.id_masks[state.name] if state.slot is Slot.ID else self.masks[state.slot]
 

@@ -14,6 +14,8 @@ over ids the scene has; which of them is another matter, the model's.
 
 from __future__ import annotations
 
+import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import Enum, auto
 
@@ -23,6 +25,7 @@ from skills.verbs import VERBS
 
 END = "END"
 ANCHOR = "\n"  # a segment is tokenized as it would be after a line break
+ARG = re.compile(r"<[^<>]+> \(\d+\)")  # one object of a line, `<name> (id)`
 
 
 class Part(Enum):
@@ -80,14 +83,32 @@ class LineGrammar:
         for verb, spec in VERBS.items():
             self.tries[Part.LINE].add(_segment_tokens(tokenizer, f"[{verb}]"), spec.arity)
         self.tries[Part.LINE].add(_segment_tokens(tokenizer, END), -1)
+        self.args: dict[str, list[int]] = {}  # ` <name> (id)` -> its tokens, for `spell`
         for n in graph["nodes"]:
             if n.get("kind") != "robot":
-                self.tries[Part.ARG].add(_segment_tokens(tokenizer, f" <{n['class_name']}> ({int(n['id'])})"), 0)
+                arg = f" <{n['class_name']}> ({int(n['id'])})"
+                self.args[arg] = _segment_tokens(tokenizer, arg)
+                self.tries[Part.ARG].add(self.args[arg], 0)
         self.tries[Part.NEWLINE].add(_segment_tokens(tokenizer, "\n"), 0)
+        self.verbs = {f"[{verb}]": _segment_tokens(tokenizer, f"[{verb}]") for verb in VERBS}
+        self.newline = _segment_tokens(tokenizer, "\n")
         self._masks: dict[tuple[Part, int], torch.Tensor] = {}
 
     def start(self) -> TrieState:
         return TrieState()
+
+    def spell(self, lines: Sequence[str]) -> list[int] | None:
+        """The tokens the grammar lets the model write for `lines` (segment by segment, as the tries
+        hold them, which tokenizing the whole text need not give); None where a line is not a verb and
+        this scene's objects."""
+        tokens: list[int] = []
+        for line in lines:
+            verb, _, rest = line.partition(" ")
+            args = [f" {a}" for a in ARG.findall(rest)]
+            if verb not in self.verbs or any(a not in self.args for a in args) or "".join(args).strip() != rest.strip():
+                return None
+            tokens += self.verbs[verb] + [t for a in args for t in self.args[a]] + self.newline
+        return tokens
 
     def allowed(self, state: TrieState) -> torch.Tensor:
         key = (state.part, state.node)

@@ -36,7 +36,8 @@ class PrunedState:
 
 
 class PrunedGrammar:
-    """A grammar (None: any token) less the `bans`; the `start` / `allowed` / `advance` of `PlanGrammar`."""
+    """A grammar (`PlanGrammar`, `LineGrammar`; None: any token) less the `bans`; the `start` / `allowed` / `advance` of
+    `PlanGrammar`."""
 
     def __init__(self, grammar, bans: Sequence[Ban], vocab_size: int):
         self.grammar, self.vocab_size = grammar, vocab_size
@@ -74,16 +75,18 @@ class PrunedGrammar:
 
 
 def plan_tokens(encode: Callable[[str], list[int]], lines: Sequence[str]) -> list[int]:
-    """The tokens of `lines` as the model writes them, each line ended by a newline."""
+    """The tokens of `lines` as their text encodes, each line ended by a newline: what an unconstrained model writes."""
     return encode("".join(f"{line}\n" for line in lines)) if lines else []
 
 
 def failed_prefix_ban(grammar, encode: Callable[[str], list[int]], plan: Sequence[str], step: int) -> Ban | None:
     """The ban that keeps a plan from repeating `plan`'s first `step` + 1 lines (it failed at `step`):
-    the failing line's last token after everything before it. None where the grammar would not let
-    the model write those lines (another scene, another tokenization)."""
-    before, through = plan_tokens(encode, plan[:step]), plan_tokens(encode, plan[: step + 1])
-    if through[: len(before)] != before or len(through) == len(before):
+    the failing line's last token after everything before it, spelled as the grammar lets the model
+    write them (`spell`; without a grammar, as their text encodes). None where the grammar would not
+    let the model write those lines (another scene)."""
+    spell = grammar.spell if grammar is not None else (lambda lines: plan_tokens(encode, lines))
+    before, through = spell(plan[:step]), spell(plan[: step + 1])
+    if before is None or through is None or through[: len(before)] != before or len(through) == len(before):
         return None
     state = grammar.start() if grammar is not None else None
     for token in through:

@@ -2,6 +2,7 @@
 with tokenizers of their own (`tests/support/tiny_hf.py`)."""
 
 import json
+from dataclasses import replace
 
 import pytest
 import torch
@@ -154,3 +155,20 @@ def test_ended_reads_the_tail_as_reading_the_whole_text_would(model_folder):
     steps = [codec.ended(ids[:n]) for n in range(1, len(ids) + 1)]
     whole = [END in (x.strip() for x in codec.text(ids[:n]).splitlines()) for n in range(1, len(ids) + 1)]
     assert steps[: whole.index(True) + 1] == whole[: whole.index(True) + 1] and steps.index(True) == whole.index(True)
+
+
+def test_a_pruning_planner_forbids_a_failed_first_line_spelled_in_the_models_own_pieces(model_folder):
+    """`--prune-failed` over a pretrained tokenizer: the ban is spelled segment by segment as the grammar's tries
+    hold the line (tokenizing the whole text may give other pieces); told that the plan it writes failed at its
+    first line, the planner writes another first line."""
+    task, state = kitchen_task(), declared_state(SPEC)
+    inp = PlannerInput(task.id, task.title, task.description, state.describe(), state.to_graph(), ("failed",), (tuple(task.expert_plan),),
+                       failed_steps=(0,))  # fmt: skip
+    written = tuple(SupervisedPlanner(PlannerOptions(model=model_folder)).plan(inp))  # the prompt shows feedback, not plans
+    assert written
+    failed = replace(inp, previous_plans=(written,))
+    planner = SupervisedPlanner(PlannerOptions(model=model_folder, prune_failed=True))
+    assert planner.prefix(failed).grammar.banned and planner.plan(failed)[:1] != list(written[:1])
+    grammar = planner.grammar(inp.scene_graph)
+    assert grammar.spell(["[WALK] <apple> (99)"]) is None and grammar.spell(["[FLY] <apple> (14)"]) is None  # not this scene's, no verb
+    assert grammar.spell(["[WALK] <apple> (14) extra"]) is None and grammar.spell(list(task.expert_plan))
