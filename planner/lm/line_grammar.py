@@ -80,18 +80,17 @@ class LineGrammar:
     def __init__(self, tokenizer, graph: dict, vocab_size: int):
         self.vocab_size, self.eos_id = vocab_size, tokenizer.eos_token_id
         self.tries = {Part.LINE: TokenTrie(), Part.ARG: TokenTrie(), Part.NEWLINE: TokenTrie()}
-        for verb, spec in VERBS.items():
-            self.tries[Part.LINE].add(_segment_tokens(tokenizer, f"[{verb}]"), spec.arity)
-        self.tries[Part.LINE].add(_segment_tokens(tokenizer, END), -1)
-        self.args: dict[str, list[int]] = {}  # ` <name> (id)` -> its tokens, for `spell`
-        for n in graph["nodes"]:
-            if n.get("kind") != "robot":
-                arg = f" <{n['class_name']}> ({int(n['id'])})"
-                self.args[arg] = _segment_tokens(tokenizer, arg)
-                self.tries[Part.ARG].add(self.args[arg], 0)
-        self.tries[Part.NEWLINE].add(_segment_tokens(tokenizer, "\n"), 0)
+        # Each segment's tokens, for the tries and for `spell`: `[VERB]`, ` <name> (id)`, the newline.
         self.verbs = {f"[{verb}]": _segment_tokens(tokenizer, f"[{verb}]") for verb in VERBS}
+        self.args = {arg: _segment_tokens(tokenizer, arg) for arg in (f" <{n['class_name']}> ({int(n['id'])})" for n in graph["nodes"]
+                                                                     if n.get("kind") != "robot")}  # fmt: skip
         self.newline = _segment_tokens(tokenizer, "\n")
+        for verb, spec in VERBS.items():
+            self.tries[Part.LINE].add(self.verbs[f"[{verb}]"], spec.arity)
+        self.tries[Part.LINE].add(_segment_tokens(tokenizer, END), -1)
+        for tokens in self.args.values():
+            self.tries[Part.ARG].add(tokens, 0)
+        self.tries[Part.NEWLINE].add(self.newline, 0)
         self._masks: dict[tuple[Part, int], torch.Tensor] = {}
 
     def start(self) -> TrieState:

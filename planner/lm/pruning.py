@@ -88,9 +88,9 @@ def failed_prefix_ban(grammar, encode: Callable[[str], list[int]], plan: Sequenc
     before, through = spell(plan[:step]), spell(plan[: step + 1])
     if before is None or through is None or through[: len(before)] != before or len(through) == len(before):
         return None
-    state = grammar.start() if grammar is not None else None
-    for token in through:
-        if grammar is not None:
+    if grammar is not None:
+        state = grammar.start()
+        for token in through:
             if not bool(grammar.allowed(state)[token]):
                 return None
             state = grammar.advance(state, token)
