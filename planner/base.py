@@ -152,6 +152,8 @@ class PlannerOptions:
             except ValueError:
                 valid = ", ".join(m.value for m in kind)
                 raise ValueError(f"unknown {what} {getattr(self, name)!r}; valid: {valid}") from None
+        if self.prune_failed and not self.constrained:
+            raise ValueError("prune_failed forbids failed prefixes through the plan grammar: it needs constrained decoding")
         if self.device not in DEVICES:
             raise ValueError(f"unknown device {self.device!r}; valid: {', '.join(DEVICES)}")
         if self.dtype not in DTYPES:

@@ -86,6 +86,8 @@ class EvalConfig:
             raise UsageError("--wm-bar is the world model's verdict bar: give it with --feedback wm or env+wm")
         if self.planner_options.prune_failed and self.episode.replan_from is not ReplanFrom.RESET:
             raise UsageError("--prune-failed forbids prefixes that fail again from the task's start: give --replan-from reset")
+        if self.planner_options.prune_failed and self.planner == "tree-planner":
+            raise UsageError("--prune-failed is for planners that decode each plan; tree-planner backtracks its own action tree")
         _check_planner_options(self.planner_options)
 
 

@@ -20,6 +20,7 @@ from transformers import DynamicCache
 
 from planner.lm.grammar import GrammarProcessor, PlanGrammar
 from planner.lm.line_grammar import LineGrammar
+from planner.lm.pruning import PrunedGrammar
 from planner.lm.tokenizer import PlanTokenizer
 
 
@@ -89,8 +90,8 @@ def next_tokens(logits: torch.Tensor, processor: GrammarProcessor, top_k: int | 
 
 @torch.no_grad()
 def decode(
-    prefix: PrefixCache, continuation: list[int], tokenizer: PlanTokenizer, grammar: PlanGrammar | LineGrammar | None, max_new: int,
-    top_k: int | None = None, rng: np.random.Generator | None = None, top_p: float | None = None,
+    prefix: PrefixCache, continuation: list[int], tokenizer: PlanTokenizer, grammar: PlanGrammar | LineGrammar | PrunedGrammar | None,
+    max_new: int, top_k: int | None = None, rng: np.random.Generator | None = None, top_p: float | None = None,
 ) -> Decoded:  # fmt: skip
     """Feed `continuation` after the cached prefix, then write up to `max_new` tokens: greedy, or
     sampled from the `top_k` most likely (with `rng`), stopping where the tokenizer says the plan

@@ -83,7 +83,7 @@ class PlanGrammar:
 
     def spell(self, lines: Sequence[str]) -> list[int]:
         """The tokens of `lines` as the model writes them, each line ended by a newline (the domain
-        tokenizer spells a line as its text)."""
+        tokenizer spells a line as its text; pruning, `planner.lm.pruning`, reads it)."""
         return self.tok.encode("".join(f"{line}\n" for line in lines)) if lines else []
 
     def allowed(self, state: LineState) -> torch.Tensor:

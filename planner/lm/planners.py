@@ -110,16 +110,15 @@ class LMPlanner:
         head, header = prompt_parts(title, description, graph, feedback, self.options.history)
         cache = PrefixCache(self.model, self.tok.prefix_ids(framed_prefix(self.frame, head, self.few_shot)), self.options.device)
         grammar = self.grammar(graph) if self.options.constrained else None
-        if self.options.prune_failed:
+        if self.options.prune_failed and grammar is not None:  # PlannerOptions refuses pruning without the grammar
             grammar = self.pruned(grammar, inp, ids)
         suffix = self.tok.encode(self.frame.after) if self.frame.after else []
         return Context(cache, self.tok.encode(header), grammar, ids, suffix, cache.length)
 
-    def pruned(self, grammar: PlanGrammar | LineGrammar | None, inp: PlannerInput, ids: IdMap | None) -> PrunedGrammar:
+    def pruned(self, grammar: PlanGrammar | LineGrammar, inp: PlannerInput, ids: IdMap | None) -> PlanGrammar | LineGrammar | PrunedGrammar:
         """`grammar` less every plan prefix that already failed (`PlannerOptions.prune_failed`), in the model's ids."""
-        plans = [ids.lines(p) if ids else p for p in inp.previous_plans]
-        vocab = self.model.get_output_embeddings().weight.shape[0]
-        return PrunedGrammar(grammar, failed_prefix_bans(grammar, self.tok.encode, plans, inp.failed_steps), vocab)
+        bans = failed_prefix_bans(grammar, [ids.lines(p) if ids else p for p in inp.previous_plans], inp.failed_steps)
+        return PrunedGrammar(grammar, bans) if bans else grammar
 
     def plan(self, inp: PlannerInput) -> list[str]:
         """The planner's solution from its last plan (None: from `Null`). With `restarts`, a solution that

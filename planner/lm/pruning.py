@@ -2,23 +2,36 @@
 
 With `--replan-from reset` every plan runs from the task's start, and the symbolic executor is
 deterministic, so a plan whose first k + 1 lines are those of a tried plan that failed at step k
-fails there again, the same way. `PrunedGrammar` wraps a grammar (`PlanGrammar`, `LineGrammar`,
-or none) and forbids the token that would complete such a prefix (the failing line's newline). A
-prefix after which nothing is left to write is dead, and the token that led to it is forbidden in
-turn: so a ban passes back over forced tokens (`)`, the only id of a class) to the last choice the
-model made, and when every id of a class has failed at one step, that class is forbidden there.
-Every other plan stays allowed, the failing line too, after other lines or at another step. Like
-the grammar, this is decoding only: the model's weights and prompt are unchanged, and what it
-writes instead is its own choice.
+fails there again, the same way (in physics it almost always does; a step that failed by bad luck
+is then forbidden too). `PrunedGrammar` wraps the plan grammar (`PlanGrammar`, `LineGrammar`) and
+forbids the token that would complete such a prefix (the failing line's newline). A prefix after
+which nothing is left to write is dead, and the token that led to it is forbidden in turn: so a
+ban passes back over forced tokens (`)`, the only id of a class) to the last choice the model
+made, and when every id of a class has failed at one step, that class is forbidden there. A line
+start always allows `END`, so no ban reaches back past the failing line. Every other plan stays
+allowed, the failing line too, after other lines or at another step. Like the grammar, this is
+decoding only: the model's weights and prompt are unchanged, and what it writes instead is its
+own choice. Without the grammar a model could end the failing line another way, so pruning needs
+constrained decoding (`PlannerOptions`).
 """
 
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import torch
+
+
+class SpelledGrammar(Protocol):
+    """What pruning needs of a grammar: its state machine, and how it lets the model write lines."""
+
+    def start(self) -> object: ...
+    def allowed(self, state) -> torch.Tensor: ...
+    def advance(self, state, token: int) -> object: ...
+    def spell(self, lines: Sequence[str]) -> list[int] | None: ...
 
 
 @dataclass(frozen=True)
@@ -31,24 +44,28 @@ class Ban:
 
 @dataclass(frozen=True)
 class PrunedState:
-    inner: object  # the wrapped grammar's state (None: unconstrained)
+    inner: object  # the wrapped grammar's state
     written: tuple[int, ...]  # every token of the plan so far
 
 
 class PrunedGrammar:
-    """A grammar (`PlanGrammar`, `LineGrammar`; None: any token) less the `bans`; the `start` / `allowed` / `advance` of
-    `PlanGrammar`."""
+    """A grammar less the `bans`, and less every prefix they leave dead; its `start` / `allowed` / `advance`."""
 
-    def __init__(self, grammar, bans: Sequence[Ban], vocab_size: int):
-        self.grammar, self.vocab_size = grammar, vocab_size
+    def __init__(self, grammar: SpelledGrammar, bans: Sequence[Ban]):
+        self.grammar = grammar
         self.banned: dict[tuple[int, ...], set[int]] = defaultdict(set)
-        pending = list(bans)
+        for ban in bans:
+            self._ban(ban)
+
+    def _ban(self, ban: Ban) -> None:
+        """Forbid `ban`, and, where that leaves its prefix nothing to write, the token that led there, and so on back."""
+        pending = [ban]
         while pending:
             ban = pending.pop()
             if ban.token in self.banned[ban.prefix]:
                 continue
             self.banned[ban.prefix].add(ban.token)
-            if ban.prefix and not bool(self.allowed(self.replay(ban.prefix)).any()):  # a dead prefix: ban the token that led to it
+            if ban.prefix and not bool(self.allowed(self.replay(ban.prefix)).any()):
                 pending.append(Ban(ban.prefix[:-1], ban.prefix[-1]))
 
     def replay(self, tokens: Sequence[int]) -> PrunedState:
@@ -59,10 +76,10 @@ class PrunedGrammar:
         return state
 
     def start(self) -> PrunedState:
-        return PrunedState(self.grammar.start() if self.grammar is not None else None, ())
+        return PrunedState(self.grammar.start(), ())
 
     def allowed(self, state: PrunedState) -> torch.Tensor:
-        mask = self.grammar.allowed(state.inner) if self.grammar is not None else torch.ones(self.vocab_size, dtype=torch.bool)
+        mask = self.grammar.allowed(state.inner)
         banned = self.banned.get(state.written)
         if banned:
             mask = mask.clone()
@@ -70,36 +87,26 @@ class PrunedGrammar:
         return mask
 
     def advance(self, state: PrunedState, token: int) -> PrunedState:
-        inner = self.grammar.advance(state.inner, token) if self.grammar is not None else None
-        return PrunedState(inner, (*state.written, token))
+        return PrunedState(self.grammar.advance(state.inner, token), (*state.written, token))
 
 
-def plan_tokens(encode: Callable[[str], list[int]], lines: Sequence[str]) -> list[int]:
-    """The tokens of `lines` as their text encodes, each line ended by a newline: what an unconstrained model writes."""
-    return encode("".join(f"{line}\n" for line in lines)) if lines else []
-
-
-def failed_prefix_ban(grammar, encode: Callable[[str], list[int]], plan: Sequence[str], step: int) -> Ban | None:
+def failed_prefix_ban(grammar: SpelledGrammar, plan: Sequence[str], step: int) -> Ban | None:
     """The ban that keeps a plan from repeating `plan`'s first `step` + 1 lines (it failed at `step`):
     the failing line's last token after everything before it, spelled as the grammar lets the model
-    write them (`spell`; without a grammar, as their text encodes). None where the grammar would not
-    let the model write those lines (another scene)."""
-    spell = grammar.spell if grammar is not None else (lambda lines: plan_tokens(encode, lines))
-    before, through = spell(plan[:step]), spell(plan[: step + 1])
+    write them. None where the grammar would not let the model write those lines (another scene)."""
+    before, through = grammar.spell(plan[:step]), grammar.spell(plan[: step + 1])
     if before is None or through is None or through[: len(before)] != before or len(through) == len(before):
         return None
-    if grammar is not None:
-        state = grammar.start()
-        for token in through:
-            if not bool(grammar.allowed(state)[token]):
-                return None
-            state = grammar.advance(state, token)
+    state = grammar.start()
+    for token in through:
+        if not bool(grammar.allowed(state)[token]):
+            return None
+        state = grammar.advance(state, token)
     return Ban(tuple(through[:-1]), through[-1])
 
 
-def failed_prefix_bans(grammar, encode: Callable[[str], list[int]], plans: Sequence[Sequence[str]],
-                       failed_steps: Sequence[int | None]) -> list[Ban]:  # fmt: skip
+def failed_prefix_bans(grammar: SpelledGrammar, plans: Sequence[Sequence[str]], failed_steps: Sequence[int | None]) -> list[Ban]:
     """One ban for each plan that failed at a step (`failed_steps[i]`, None: it did not, or only a world model said so)."""
-    bans = (failed_prefix_ban(grammar, encode, plan, step)
+    bans = (failed_prefix_ban(grammar, plan, step)
             for plan, step in zip(plans, failed_steps, strict=False) if step is not None and 0 <= step < len(plan))  # fmt: skip
     return [b for b in bans if b is not None]

@@ -133,6 +133,7 @@ def test_a_record_of_a_task_whose_content_changed_is_run_again(dataset, tmp_path
         (["--history", "-1"], "history must be 0 or more"),
         (["--prune-failed", "--feedback", "env", "--max-corrections", "2"], "--prune-failed forbids prefixes that fail again"),
         (["--restart-from", "best"], "invalid choice"),
+        (["--prune-failed", "--planner", "tree-planner", "--replan-from", "reset"], "tree-planner backtracks its own action tree"),
         (["--checkpoint", "/no/such/folder"], "is not a folder"),
     ],
 )

@@ -1,11 +1,13 @@
 """Pruning plans that begin as a failed plan did (`planner.lm.pruning`), under the grammar and in the planner."""
 
+import pytest
 import torch
 
 from planner.base import PlannerInput, PlannerOptions
 from planner.lm.grammar import PlanGrammar
+from planner.lm.id_schemes import IdScheme
 from planner.lm.model import build_model, save_checkpoint
-from planner.lm.pruning import PrunedGrammar, failed_prefix_ban, failed_prefix_bans, plan_tokens
+from planner.lm.pruning import PrunedGrammar, failed_prefix_ban, failed_prefix_bans
 from planner.registry import make_planner
 from planner.training.examples import Batcher
 from tests.support.kitchen import kitchen_task
@@ -23,8 +25,8 @@ def _allowed_along(grammar, tokens: list[int]) -> list[torch.Tensor]:
 
 def _pruned(tokenizer, graph, failures) -> tuple[PlanGrammar, PrunedGrammar]:
     grammar = PlanGrammar(tokenizer, graph)
-    bans = failed_prefix_bans(grammar, tokenizer.encode, [plan for plan, _ in failures], [step for _, step in failures])
-    return grammar, PrunedGrammar(grammar, bans, tokenizer.vocab_size)
+    bans = failed_prefix_bans(grammar, [plan for plan, _ in failures], [step for _, step in failures])
+    return grammar, PrunedGrammar(grammar, bans)
 
 
 def test_the_ban_passes_back_over_forced_tokens_to_the_last_choice_after_the_lines_before_it(tokenizer):
@@ -32,14 +34,14 @@ def test_the_ban_passes_back_over_forced_tokens_to_the_last_choice_after_the_lin
     newline are forced and the class is the last choice: after PLAN's first line and `[grab] <`, apple is
     forbidden and nothing else is; every token before it stays allowed, and the same line after another first line too."""
     grammar, pruned = _pruned(tokenizer, GRAPH, [(PLAN, 1)])
-    tokens = plan_tokens(tokenizer.encode, PLAN)
-    at = len(plan_tokens(tokenizer.encode, PLAN[:1])) + 2  # `[grab]`, `<`, then the class
+    tokens = grammar.spell(PLAN)
+    at = len(grammar.spell(PLAN[:1])) + 2  # `[grab]`, `<`, then the class
     assert tokenizer.tokens(PLAN[1])[:4] == ["[grab]", "<", "apple", ">"]
     for i, (mask, inner) in enumerate(
         zip(_allowed_along(pruned, tokens[: at + 1]), _allowed_along(grammar, tokens[: at + 1]), strict=True)
     ):
         assert bool(mask[tokens[i]]) == (i != at) and int((inner & ~mask).sum()) == (i == at)
-    other = plan_tokens(tokenizer.encode, ("[WALK] <cup> (13)", PLAN[1]))
+    other = grammar.spell(("[WALK] <cup> (13)", PLAN[1]))
     assert all(bool(m[t]) for m, t in zip(_allowed_along(pruned, other), other, strict=True))
 
 
@@ -50,39 +52,38 @@ def test_a_class_whose_every_id_failed_at_a_step_is_forbidden_there(tokenizer):
     graph = {**GRAPH, "nodes": [*GRAPH["nodes"], {**node, "id": 18}]}
     first = ("[WALK] <apple> (14)", "[GRAB] <apple> (14)")
     second = ("[WALK] <apple> (14)", "[GRAB] <apple> (18)")
-    at_class = len(plan_tokens(tokenizer.encode, first[:1])) + 2
+    at_class = len(tokenizer.encode(first[0] + "\n")) + 2
     fourteen, eighteen = tokenizer.id_of("14"), tokenizer.id_of("18")
-    _, pruned = _pruned(tokenizer, graph, [(first, 1)])
-    at_id = _allowed_along(pruned, plan_tokens(tokenizer.encode, first))[at_class + 3]  # after `apple`, `>`, `(`
+    grammar, pruned = _pruned(tokenizer, graph, [(first, 1)])
+    at_id = _allowed_along(pruned, grammar.spell(first))[at_class + 3]  # after `apple`, `>`, `(`
     assert not bool(at_id[fourteen]) and bool(at_id[eighteen])
     _, pruned = _pruned(tokenizer, graph, [(first, 1), (second, 1)])
-    assert not bool(_allowed_along(pruned, plan_tokens(tokenizer.encode, first))[at_class][tokenizer.id_of("apple")])
+    assert not bool(_allowed_along(pruned, grammar.spell(first))[at_class][tokenizer.id_of("apple")])
 
 
-def test_without_a_grammar_the_failing_lines_newline_is_banned(tokenizer):
-    vocab = tokenizer.vocab_size
-    ban = failed_prefix_ban(None, tokenizer.encode, PLAN, 2)
-    through = plan_tokens(tokenizer.encode, PLAN[:3])
-    assert ban.prefix == tuple(through[:-1]) and ban.token == through[-1] == tokenizer.newline_id
-    pruned = PrunedGrammar(None, [ban], vocab)
-    assert int(_allowed_along(pruned, through)[-1].sum()) == vocab - 1
+def test_pruning_without_the_grammar_is_refused():
+    """Unconstrained, a model could end the failing line another way (END right after it), so the ban would not hold."""
+    with pytest.raises(ValueError, match="needs constrained decoding"):
+        PlannerOptions(prune_failed=True, constrained=False)
 
 
 def test_a_plan_the_grammar_cannot_write_or_a_step_that_did_not_fail_gives_no_ban(tokenizer):
     grammar = PlanGrammar(tokenizer, GRAPH)
     elsewhere = ("[WALK] <apple> (99)", PLAN[1])  # no object 99 in this scene
-    assert failed_prefix_ban(grammar, tokenizer.encode, elsewhere, 1) is None
-    bans = failed_prefix_bans(grammar, tokenizer.encode, [PLAN, PLAN, PLAN, elsewhere], [None, 7, 3, 1])
-    assert bans == [failed_prefix_ban(grammar, tokenizer.encode, PLAN, 3)]
+    assert failed_prefix_ban(grammar, elsewhere, 1) is None
+    bans = failed_prefix_bans(grammar, [PLAN, PLAN, PLAN, elsewhere], [None, 7, 3, 1])
+    assert bans == [failed_prefix_ban(grammar, PLAN, 3)]
 
 
-def test_a_pruning_planner_never_writes_the_failed_prefix_it_would_write_without(tokenizer, tmp_path):
+@pytest.mark.parametrize("scheme", [IdScheme.RAW, IdScheme.CLASS])
+def test_a_pruning_planner_never_writes_the_failed_prefix_it_would_write_without(scheme, tokenizer, tmp_path):
     """A model trained to write PLAN writes it again; told that PLAN failed at step 1, none of its drafts
-    begins with PLAN's first two lines, while a failure only the world model predicted (None) prunes nothing."""
+    begins with PLAN's first two lines, while a failure only the world model predicted (None) prunes nothing.
+    The bans are built in the ids the model reads (`scheme`)."""
     model = build_model(TINY, tokenizer, seed=0)
     examples = [tiny_example(feedback=("failed",), draft=d) for d in (PLAN, None, PLAN[:2], PLAN[:1])]
-    fit_steps(model, next(Batcher(examples, tokenizer, 4, relabel_p=0.0, history=3, seed=0).epoch()), steps=200)
-    save_checkpoint(tmp_path, model.eval(), tokenizer, {"stage": "test"})
+    fit_steps(model, next(Batcher(examples, tokenizer, 4, relabel_p=0.0, history=3, seed=0, scheme=scheme).epoch()), steps=200)
+    save_checkpoint(tmp_path, model.eval(), tokenizer, {"stage": "test", "ids": scheme.value})
     task = kitchen_task()
 
     def plan(prune: bool, failed: int | None) -> tuple[list[str], tuple]:
