@@ -23,6 +23,7 @@ from enum import Enum, auto
 import torch
 from transformers import LogitsProcessor
 
+from planner.lm.text import lines_text
 from planner.lm.tokenizer import PlanTokenizer
 from skills.verbs import VERBS
 
@@ -84,7 +85,7 @@ class PlanGrammar:
     def spell(self, lines: Sequence[str]) -> list[int]:
         """The tokens of `lines` as the model writes them, each line ended by a newline (the domain
         tokenizer spells a line as its text; pruning, `planner.lm.pruning`, reads it)."""
-        return self.tok.encode("".join(f"{line}\n" for line in lines)) if lines else []
+        return self.tok.encode(lines_text(lines)) if lines else []
 
     def allowed(self, state: LineState) -> torch.Tensor:
         return self.id_masks[state.name] if state.slot is Slot.ID else self.masks[state.slot]

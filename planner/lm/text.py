@@ -27,7 +27,7 @@ cache across iterations. Nothing here imports torch or MuJoCo.
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from embodied.execution.outcome import PlanEnd
@@ -209,6 +209,11 @@ def script_lines(lines: Iterable[str]) -> tuple[list[str], bool]:
     return (kept[: kept.index(END)], True) if END in kept else (kept, False)
 
 
+def lines_text(lines: Sequence[str]) -> str:
+    """Script lines as the model writes them, each ended by a newline."""
+    return "".join(f"{line}\n" for line in lines)
+
+
 def target_text(plan: list[str] | tuple[str, ...]) -> str:
     """What the model writes after the prompt: the plan's lines, then END."""
-    return "".join(f"{line}\n" for line in plan) + END
+    return lines_text(plan) + END
