@@ -14,18 +14,17 @@ over ids the scene has; which of them is another matter, the model's.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import Enum, auto
 
 import torch
 
+from embodied.script.parser import ParseIssue, parse_line
 from skills.verbs import VERBS
 
 END = "END"
 ANCHOR = "\n"  # a segment is tokenized as it would be after a line break
-ARG = re.compile(r"<[^<>]+> \(\d+\)")  # one object of a line, `<name> (id)`
 
 
 class Part(Enum):
@@ -98,13 +97,15 @@ class LineGrammar:
 
     def spell(self, lines: Sequence[str]) -> list[int] | None:
         """The tokens the grammar lets the model write for `lines` (segment by segment, as the tries
-        hold them, which tokenizing the whole text need not give); None where a line is not a verb and
-        this scene's objects."""
+        hold them, which tokenizing the whole text need not give); None where a line is not a script
+        line (`embodied.script.parser`) over this scene's objects."""
         tokens: list[int] = []
         for line in lines:
-            verb, _, rest = line.partition(" ")
-            args = [f" {a}" for a in ARG.findall(rest)]
-            if verb not in self.verbs or any(a not in self.args for a in args) or "".join(args).strip() != rest.strip():
+            parsed = parse_line(line)
+            if isinstance(parsed, ParseIssue):
+                return None
+            verb, args = f"[{parsed.verb}]", [f" <{a.name}> ({a.id})" for a in parsed.args]
+            if verb not in self.verbs or any(a not in self.args for a in args):
                 return None
             tokens += self.verbs[verb] + [t for a in args for t in self.args[a]] + self.newline
         return tokens
