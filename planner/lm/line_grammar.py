@@ -62,6 +62,16 @@ class TokenTrie:
             self.value[node] = value
 
 
+def _verb_text(verb: str) -> str:
+    """A line's first segment, `[VERB]`."""
+    return f"[{verb}]"
+
+
+def _arg_text(name: str, node_id: int | str) -> str:
+    """An argument segment, ` <name> (id)`: the one spelling the tries hold and `spell` reads back."""
+    return f" <{name}> ({node_id})"
+
+
 def _segment_tokens(tokenizer, text: str) -> list[int]:
     """`text`'s tokens as they come after a newline (the anchor's own tokens cut off); plain
     `encode(text)` when the anchor merges with the text's first characters."""
@@ -80,12 +90,12 @@ class LineGrammar:
         self.vocab_size, self.eos_id = vocab_size, tokenizer.eos_token_id
         self.tries = {Part.LINE: TokenTrie(), Part.ARG: TokenTrie(), Part.NEWLINE: TokenTrie()}
         # Each segment's tokens, for the tries and for `spell`: `[VERB]`, ` <name> (id)`, the newline.
-        self.verbs = {f"[{verb}]": _segment_tokens(tokenizer, f"[{verb}]") for verb in VERBS}
-        self.args = {arg: _segment_tokens(tokenizer, arg) for arg in (f" <{n['class_name']}> ({int(n['id'])})" for n in graph["nodes"]
-                                                                     if n.get("kind") != "robot")}  # fmt: skip
+        self.verbs = {verb: _segment_tokens(tokenizer, _verb_text(verb)) for verb in VERBS}
+        self.args = {arg: _segment_tokens(tokenizer, arg)
+                     for arg in (_arg_text(n["class_name"], int(n["id"])) for n in graph["nodes"] if n.get("kind") != "robot")}  # fmt: skip
         self.newline = _segment_tokens(tokenizer, "\n")
         for verb, spec in VERBS.items():
-            self.tries[Part.LINE].add(self.verbs[f"[{verb}]"], spec.arity)
+            self.tries[Part.LINE].add(self.verbs[verb], spec.arity)
         self.tries[Part.LINE].add(_segment_tokens(tokenizer, END), -1)
         for tokens in self.args.values():
             self.tries[Part.ARG].add(tokens, 0)
@@ -104,10 +114,10 @@ class LineGrammar:
             parsed = parse_line(line)
             if isinstance(parsed, ParseIssue):
                 return None
-            verb, args = f"[{parsed.verb}]", [f" <{a.name}> ({a.id})" for a in parsed.args]
-            if verb not in self.verbs or any(a not in self.args for a in args):
+            args = [_arg_text(a.name, a.id) for a in parsed.args]
+            if parsed.verb not in self.verbs or any(a not in self.args for a in args):
                 return None
-            tokens += self.verbs[verb] + [t for a in args for t in self.args[a]] + self.newline
+            tokens += self.verbs[parsed.verb] + [t for a in args for t in self.args[a]] + self.newline
         return tokens
 
     def allowed(self, state: TrieState) -> torch.Tensor:

@@ -52,9 +52,9 @@ def test_a_class_whose_every_id_failed_at_a_step_is_forbidden_there(tokenizer):
     graph = {**GRAPH, "nodes": [*GRAPH["nodes"], {**node, "id": 18}]}
     first = ("[WALK] <apple> (14)", "[GRAB] <apple> (14)")
     second = ("[WALK] <apple> (14)", "[GRAB] <apple> (18)")
-    at_class = len(tokenizer.encode(first[0] + "\n")) + 2
     fourteen, eighteen = tokenizer.id_of("14"), tokenizer.id_of("18")
     grammar, pruned = _pruned(tokenizer, graph, [(first, 1)])
+    at_class = len(grammar.spell(first[:1])) + 2
     at_id = _allowed_along(pruned, grammar.spell(first))[at_class + 3]  # after `apple`, `>`, `(`
     assert not bool(at_id[fourteen]) and bool(at_id[eighteen])
     _, pruned = _pruned(tokenizer, graph, [(first, 1), (second, 1)])
